@@ -1,0 +1,2 @@
+add_subdirectory(pbm)
+add_subdirectory(dem)

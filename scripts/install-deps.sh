@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages millpbm needs to build, test and benchmark.
+# Idempotent: asks apt only for what is missing, so a second run costs a few dpkg queries.
+set -euo pipefail
+packages=(
+  build-essential cmake pkg-config
+  petsc-dev libsundials-dev libceres-dev libeigen3-dev libhdf5-openmpi-dev
+  libcli11-dev libtomlplusplus-dev libfmt-dev libgtest-dev libbenchmark-dev
+  openmpi-bin python3-numpy python3-scipy python3-h5py python3-matplotlib
+)
+if [[ "${MILLPBM_WITH_LIGGGHTS:-0}" == 1 ]]; then packages+=(liggghts); fi
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "install-deps: installing ${missing[*]}"
+  sudo_cmd=()
+  [[ $(id -u) -ne 0 ]] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -q
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all packages present"
+fi

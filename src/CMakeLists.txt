@@ -1,0 +1,29 @@
+# The PBM library: size grids, selection and breakage functions, kinetics, the batch grinding
+# model, the forward solvers, case files and result files. Shared, so that the PETSc plugin and the
+# executable use one copy of it.
+add_library(millpbm_core SHARED
+  size_grid.cpp
+  austin_selection.cpp
+  table_selection.cpp
+  breakage.cpp
+  kinetics.cpp
+  batch_grinding.cpp
+  solver.cpp
+  reid_solver.cpp
+  cvode_solver.cpp
+  case_file.cpp
+  hdf5_writer.cpp
+  psd_output.cpp
+)
+target_include_directories(millpbm_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(millpbm_core
+  PUBLIC Eigen3::Eigen millpbm_hdf5
+  PRIVATE millpbm_warnings SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared tomlplusplus::tomlplusplus fmt::fmt ${CMAKE_DL_LIBS})
+
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rates.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/rates.cmake)
+endif()
+
+if(MILLPBM_WITH_PETSC)
+  add_subdirectory(petsc)
+endif()

@@ -1,0 +1,206 @@
+#include "src/breakage.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "src/selection.h"
+
+namespace millpbm {
+namespace {
+
+std::string cls(std::size_t i) { return std::to_string(i + 1); }
+
+}  // namespace
+
+BreakageDistribution BreakageDistribution::austin(const SizeGrid& grid, const AustinBreakageParams& p) {
+  if (!(p.gamma > 0.0) || !std::isfinite(p.gamma)) throw std::invalid_argument("gamma must be finite and > 0");
+  if (!(p.beta > 0.0) || !std::isfinite(p.beta)) throw std::invalid_argument("beta must be finite and > 0");
+  if (!std::isfinite(p.delta)) throw std::invalid_argument("delta must be finite");
+  if (!std::isfinite(p.phi)) throw std::invalid_argument("phi must be finite");
+  const std::size_t n = grid.size();
+  BreakageDistribution d;
+  d.n_ = n;
+  d.terms_.resize(2);
+  for (int t = 0; t < 2; ++t) {
+    const double e = t == 0 ? p.gamma : p.beta;
+    PowerTerm& term = d.terms_[t];
+    term.decay.resize(n);
+    term.one_minus_decay.resize(n);
+    term.weight.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double rho = grid.lower_to_upper(i);
+      // decay = 1 − (1 − rho^e) with 1 − rho^e from expm1: both accurate on very fine grids, and
+      // exact complements, so that every column telescopes to a total of 1 (mass conservation).
+      const double omd = rho > 0.0 ? -std::expm1(e * std::log(rho)) : 1.0;
+      term.decay[i] = 1.0 - omd;
+      term.one_minus_decay[i] = 1.0 - term.decay[i];
+    }
+  }
+  for (std::size_t j = 0; j < n; ++j) {
+    const double phi_j = p.delta == 0.0 ? p.phi
+                                        : p.phi * std::pow(grid.representative_m(j) / kAustinReferenceSize_m, -p.delta);
+    if (j + 1 < n && !(phi_j >= 0.0 && phi_j <= 1.0))
+      throw std::invalid_argument("Phi_j = " + std::to_string(phi_j) + " for class " + cls(j) +
+                                  " is outside [0, 1] (phi and delta): B would not be monotone");
+    d.terms_[0].weight[j] = j + 1 < n ? phi_j : 0.0;
+    d.terms_[1].weight[j] = j + 1 < n ? 1.0 - phi_j : 0.0;
+  }
+  return d;
+}
+
+BreakageDistribution BreakageDistribution::vogel(const SizeGrid& grid, double exponent_q) {
+  if (!(exponent_q > 0.0) || !std::isfinite(exponent_q)) throw std::invalid_argument("q must be finite and > 0");
+  BreakageDistribution d = austin(grid, {1.0, exponent_q, exponent_q, 0.0});
+  d.terms_.pop_back();  // Φ = 1: the β term carries no mass
+  return d;
+}
+
+BreakageDistribution BreakageDistribution::tabulated(const SizeGrid& grid, const std::vector<std::vector<double>>& b) {
+  const std::size_t n = grid.size();
+  if (b.size() != n)
+    throw std::invalid_argument("b has " + std::to_string(b.size()) + " rows; the grid has " + std::to_string(n) + " classes");
+  std::vector<double> column_sum(n, 0.0);
+  BreakageDistribution d;
+  d.n_ = n;
+  d.row_start_.push_back(0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (b[i].size() != n)
+      throw std::invalid_argument("b row " + cls(i) + " has " + std::to_string(b[i].size()) + " entries; expected " + std::to_string(n));
+    for (std::size_t j = 0; j < n; ++j) {
+      const double v = b[i][j];
+      if (!std::isfinite(v)) throw std::invalid_argument("b[" + cls(i) + "][" + cls(j) + "] is not finite");
+      if (v < 0.0) throw std::invalid_argument("b[" + cls(i) + "][" + cls(j) + "] is negative");
+      if (j >= i && v != 0.0)
+        throw std::invalid_argument("b[" + cls(i) + "][" + cls(j) + "] must be 0: b is strictly lower triangular (row i receives from coarser column j < i)");
+      if (j < i && v != 0.0) {
+        d.column_.push_back(j);
+        d.value_.push_back(v);
+        column_sum[j] += v;
+      }
+    }
+    d.row_start_.push_back(d.column_.size());
+  }
+  for (std::size_t j = 0; j + 1 < n; ++j)
+    if (std::abs(column_sum[j] - 1.0) > 1e-12)
+      throw std::invalid_argument("b column " + cls(j) + " sums to " + std::to_string(column_sum[j]) +
+                                  "; every breaking column must sum to 1 within 1e-12");
+  return d;
+}
+
+double BreakageDistribution::cumulative(std::size_t i, std::size_t j) const {
+  if (i <= j) return 1.0;
+  if (structured()) {
+    // B_ij = Σ_t w_t(j) Π_{l=j+1}^{i-1} decay_t(l)
+    double total = 0.0;
+    for (const PowerTerm& t : terms_) {
+      double ratio = 1.0;
+      for (std::size_t l = j + 1; l < i; ++l) ratio *= t.decay[l];
+      total += t.weight[j] * ratio;
+    }
+    return total;
+  }
+  double total = 0.0;
+  for (std::size_t l = i; l < n_; ++l) total += b(l, j);
+  return total;
+}
+
+double BreakageDistribution::b(std::size_t i, std::size_t j) const {
+  if (i <= j) return 0.0;
+  if (structured()) {
+    double total = 0.0;
+    for (const PowerTerm& t : terms_) {
+      double ratio = 1.0;
+      for (std::size_t l = j + 1; l < i; ++l) ratio *= t.decay[l];
+      total += t.weight[j] * ratio * t.one_minus_decay[i];
+    }
+    return total;
+  }
+  for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p)
+    if (column_[p] == j) return value_[p];
+  return 0.0;
+}
+
+void BreakageDistribution::birth(std::span<const double> v, std::span<double> out) const {
+  if (!structured()) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      double sum = 0.0;
+      for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p) sum += value_[p] * v[column_[p]];
+      out[i] = sum;
+    }
+    return;
+  }
+  // Running sums Q_t(i) = decay_t(i) Q_t(i−1) + w_t(i) v_i; birth_i = Σ_t (1 − decay_t(i)) Q_t(i−1).
+  if (terms_.size() == 2) {
+    const PowerTerm& g = terms_[0];
+    const PowerTerm& h = terms_[1];
+    double qg = 0.0, qh = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      out[i] = g.one_minus_decay[i] * qg + h.one_minus_decay[i] * qh;
+      qg = g.decay[i] * qg + g.weight[i] * v[i];
+      qh = h.decay[i] * qh + h.weight[i] * v[i];
+    }
+    return;
+  }
+  const PowerTerm& g = terms_[0];
+  double qg = 0.0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    out[i] = g.one_minus_decay[i] * qg;
+    qg = g.decay[i] * qg + g.weight[i] * v[i];
+  }
+}
+
+void BreakageDistribution::solve_lower(std::span<const double> s, std::span<const double> c, std::span<double> y) const {
+  if (!structured()) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      double sum = c[i];
+      for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p) sum += value_[p] * s[column_[p]] * y[column_[p]];
+      y[i] = sum / (1.0 + s[i]);
+    }
+    return;
+  }
+  if (terms_.size() == 2) {
+    const PowerTerm& g = terms_[0];
+    const PowerTerm& h = terms_[1];
+    double qg = 0.0, qh = 0.0;
+    for (std::size_t i = 0; i < n_; ++i) {
+      const double yi = (c[i] + g.one_minus_decay[i] * qg + h.one_minus_decay[i] * qh) / (1.0 + s[i]);
+      y[i] = yi;
+      const double v = s[i] * yi;
+      qg = g.decay[i] * qg + g.weight[i] * v;
+      qh = h.decay[i] * qh + h.weight[i] * v;
+    }
+    return;
+  }
+  const PowerTerm& g = terms_[0];
+  double qg = 0.0;
+  for (std::size_t i = 0; i < n_; ++i) {
+    const double yi = (c[i] + g.one_minus_decay[i] * qg) / (1.0 + s[i]);
+    y[i] = yi;
+    qg = g.decay[i] * qg + g.weight[i] * s[i] * yi;
+  }
+}
+
+void BreakageDistribution::solve_lower_from(std::size_t first, std::span<const double> s, std::span<const double> d,
+                                            std::span<const double> c, std::span<double> y) const {
+  if (!structured()) {
+    for (std::size_t i = first; i < n_; ++i) {
+      double sum = c[i];
+      for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p) sum += value_[p] * s[column_[p]] * y[column_[p]];
+      y[i] = sum / d[i];
+    }
+    return;
+  }
+  std::vector<double> q(terms_.size(), 0.0);
+  for (std::size_t i = 0; i < n_; ++i) {
+    if (i >= first) {
+      double sum = c[i];
+      for (std::size_t t = 0; t < terms_.size(); ++t) sum += terms_[t].one_minus_decay[i] * q[t];
+      y[i] = sum / d[i];
+    }
+    const double v = s[i] * y[i];
+    for (std::size_t t = 0; t < terms_.size(); ++t) q[t] = terms_[t].decay[i] * q[t] + terms_[t].weight[i] * v;
+  }
+}
+
+}  // namespace millpbm

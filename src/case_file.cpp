@@ -1,0 +1,324 @@
+#include "src/case_file.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "src/input_error.h"
+
+namespace millpbm {
+namespace {
+
+constexpr double kMicrometre = 1e-6;
+constexpr double kMinute = 60.0;
+
+// Reads one TOML table with the file name and key path in every message, and refuses keys it was
+// not asked for (a misspelt key would otherwise be silently ignored).
+class TableReader {
+ public:
+  TableReader(const toml::table* table, std::string path_name, std::string file)
+      : table_(table), name_(std::move(path_name)), file_(std::move(file)) {}
+
+  bool has(const std::string& key) const { return table_ && table_->contains(key); }
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    std::string where = file_;
+    if (const toml::node* node = table_ ? table_->get(key) : nullptr)
+      where += ":" + std::to_string(node->source().begin.line);
+    else if (table_)
+      where += ":" + std::to_string(table_->source().begin.line);
+    throw InputError(where + ": key '" + full(key) + "': " + what);
+  }
+
+  double number(const std::string& key) {
+    const toml::node* node = require(key);
+    std::optional<double> v = node->value<double>();
+    if (!v || node->is_boolean()) fail(key, "expected a number, found " + type_name(*node));
+    if (!std::isfinite(*v)) fail(key, "expected a finite number, found " + std::to_string(*v));
+    return *v;
+  }
+  double positive(const std::string& key) {
+    const double v = number(key);
+    if (!(v > 0.0)) fail(key, "expected a positive number, found " + format(v));
+    return v;
+  }
+  double non_negative(const std::string& key) {
+    const double v = number(key);
+    if (v < 0.0) fail(key, "expected a number >= 0, found " + format(v));
+    return v;
+  }
+  double number_or(const std::string& key, double fallback) { return has(key) ? number(key) : fallback; }
+  std::size_t count(const std::string& key) {
+    const toml::node* node = require(key);
+    std::optional<int64_t> v = node->value_exact<int64_t>();
+    if (!v) fail(key, "expected a whole number, found " + type_name(*node));
+    if (*v < 1) fail(key, "expected a whole number >= 1, found " + std::to_string(*v));
+    return static_cast<std::size_t>(*v);
+  }
+  std::string text(const std::string& key) {
+    const toml::node* node = require(key);
+    std::optional<std::string> v = node->value_exact<std::string>();
+    if (!v) fail(key, "expected a string, found " + type_name(*node));
+    return *v;
+  }
+  std::vector<double> numbers(const std::string& key) {
+    const toml::node* node = require(key);
+    const toml::array* arr = node->as_array();
+    if (!arr) fail(key, "expected an array of numbers, found " + type_name(*node));
+    return numbers_of(*arr, key);
+  }
+  std::vector<std::vector<double>> matrix(const std::string& key) {
+    const toml::node* node = require(key);
+    const toml::array* arr = node->as_array();
+    if (!arr) fail(key, "expected an array of arrays of numbers, found " + type_name(*node));
+    std::vector<std::vector<double>> rows;
+    for (std::size_t r = 0; r < arr->size(); ++r) {
+      const toml::array* row = (*arr)[r].as_array();
+      if (!row) fail(key, "row " + std::to_string(r + 1) + " is not an array");
+      rows.push_back(numbers_of(*row, key + " row " + std::to_string(r + 1)));
+    }
+    return rows;
+  }
+
+  // Every key of the table must have been read.
+  void finish() const {
+    if (!table_) return;
+    for (const auto& [key, node] : *table_)
+      if (!used_.count(std::string(key.str()))) {
+        throw InputError(file_ + ":" + std::to_string(node.source().begin.line) + ": unknown key '" +
+                         full(std::string(key.str())) + "'");
+      }
+  }
+
+  static std::string format(double v) {
+    std::ostringstream s;
+    s.precision(10);
+    s << v;
+    return s.str();
+  }
+
+ private:
+  std::string full(const std::string& key) const { return name_.empty() ? key : name_ + "." + key; }
+  const toml::node* require(const std::string& key) {
+    if (!table_) throw InputError(file_ + ": missing table [" + name_ + "] (needed for key '" + full(key) + "')");
+    const toml::node* node = table_->get(key);
+    if (!node) throw InputError(file_ + ":" + std::to_string(table_->source().begin.line) + ": missing key '" + full(key) + "'");
+    used_.insert(key);
+    return node;
+  }
+  static std::string type_name(const toml::node& node) {
+    switch (node.type()) {
+      case toml::node_type::string: return "a string";
+      case toml::node_type::boolean: return "a boolean";
+      case toml::node_type::array: return "an array";
+      case toml::node_type::table: return "a table";
+      case toml::node_type::integer: return "an integer";
+      case toml::node_type::floating_point: return "a number";
+      default: return "a date or time";
+    }
+  }
+  std::vector<double> numbers_of(const toml::array& arr, const std::string& what) {
+    std::vector<double> out;
+    for (std::size_t i = 0; i < arr.size(); ++i) {
+      std::optional<double> v = arr[i].value<double>();
+      if (!v || arr[i].is_boolean()) fail_in(what, "element " + std::to_string(i + 1) + " is " + type_name(arr[i]) + ", expected a number");
+      if (!std::isfinite(*v)) fail_in(what, "element " + std::to_string(i + 1) + " is not finite");
+      out.push_back(*v);
+    }
+    return out;
+  }
+  [[noreturn]] void fail_in(const std::string& what, const std::string& msg) const {
+    const std::string key = what.substr(0, what.find(' '));
+    fail(key, (what == key ? "" : what.substr(key.size() + 1) + ": ") + msg);
+  }
+
+  const toml::table* table_;
+  std::string name_, file_;
+  std::set<std::string> used_;
+};
+
+SizeGrid read_grid(TableReader& t) {
+  try {
+    if (t.has("upper_um")) {
+      std::vector<double> upper = t.numbers("upper_um");
+      for (double& x : upper) x *= kMicrometre;
+      return SizeGrid::from_upper_edges(std::move(upper));
+    }
+    const double top_m = t.positive("top_um") * kMicrometre;
+    const std::size_t classes = t.count("classes");
+    if (t.has("classes_per_octave")) return SizeGrid::per_octave(top_m, t.positive("classes_per_octave"), classes);
+    const double ratio = t.number("ratio");
+    if (!(ratio > 1.0)) t.fail("ratio", "expected a ratio above 1 (x_i / x_{i+1}), found " + TableReader::format(ratio));
+    return SizeGrid::geometric(top_m, ratio, classes);
+  } catch (const std::invalid_argument& e) {
+    t.fail(t.has("upper_um") ? "upper_um" : "top_um", e.what());
+  }
+}
+
+}  // namespace
+
+GrindingCase parse_case(const std::string& text, const std::filesystem::path& path, const CaseReadOptions& options) {
+  const std::string file = path.string();
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw InputError(file + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " + std::string(e.description()));
+  }
+  GrindingCase out;
+  out.source = path;
+  out.source_text = text;
+  auto& params = out.parameters;
+
+  TableReader top(&root, "", file);
+  auto section = [&](const char* name) {
+    const toml::node* node = root.get(name);
+    if (node && !node->is_table()) top.fail(name, "expected a table [" + std::string(name) + "]");
+    if (node) top.has(name);
+    return TableReader(node ? node->as_table() : nullptr, name, file);
+  };
+
+  TableReader grid_t = section("grid");
+  SizeGrid grid = read_grid(grid_t);
+  grid_t.finish();
+  const std::size_t n = grid.size();
+
+  TableReader sel = section("selection");
+  const std::string sel_model = sel.text("model");
+  std::shared_ptr<const SelectionFunction> selection;
+  try {
+    if (sel_model == "austin") {
+      AustinSelectionParams p;
+      p.a_per_s = sel.non_negative("a_per_min") / kMinute;
+      p.alpha = sel.number("alpha");
+      p.lambda = sel.has("lambda") ? sel.non_negative("lambda") : 0.0;
+      p.mu_m = p.lambda > 0.0 ? sel.positive("mu_um") * kMicrometre : (sel.has("mu_um") ? sel.positive("mu_um") * kMicrometre : 0.0);
+      params.insert(params.end(), {{"a_per_min", p.a_per_s * kMinute, "1/min"}, {"alpha", p.alpha, "1"},
+                                   {"mu_um", p.mu_m / kMicrometre, "um"}, {"lambda", p.lambda, "1"}});
+      selection = make_austin_selection(grid, p);
+    } else if (sel_model == "power-law") {
+      const double a = sel.non_negative("a_per_min");
+      const double alpha = sel.number("alpha");
+      params.insert(params.end(), {{"a_per_min", a, "1/min"}, {"alpha", alpha, "1"}});
+      selection = make_power_law_selection(grid, a / kMinute, alpha);
+    } else if (sel_model == "table") {
+      std::vector<double> k = sel.numbers("rate_per_min");
+      for (double& v : k) v /= kMinute;
+      for (std::size_t i = 0; i < k.size(); ++i) params.emplace_back("k_" + std::to_string(i + 1) + "_per_min", k[i] * kMinute, "1/min");
+      selection = make_table_selection(grid, std::move(k));
+    } else if (sel_model == "time-table") {
+      std::vector<double> times = sel.numbers("times_min");
+      for (double& v : times) v *= kMinute;
+      auto rows = sel.matrix("rate_per_min");
+      for (auto& row : rows)
+        for (double& v : row) v /= kMinute;
+      selection = make_time_table_selection(grid, std::move(times), std::move(rows));
+    } else {
+      sel.fail("model", "unknown selection model '" + sel_model + "'; expected austin, power-law, table or time-table");
+    }
+  } catch (const std::invalid_argument& e) {
+    sel.fail(sel_model == "table" || sel_model == "time-table" ? "rate_per_min" : "model", e.what());
+  }
+  sel.finish();
+
+  TableReader brk = section("breakage");
+  const std::string brk_model = brk.text("model");
+  std::optional<BreakageDistribution> breakage;
+  try {
+    if (brk_model == "austin") {
+      AustinBreakageParams p;
+      p.phi = brk.number("phi");
+      p.gamma = brk.number("gamma");
+      p.beta = brk.number("beta");
+      p.delta = brk.number_or("delta", 0.0);
+      params.insert(params.end(), {{"phi", p.phi, "1"}, {"gamma", p.gamma, "1"}, {"beta", p.beta, "1"}, {"delta", p.delta, "1"}});
+      breakage = BreakageDistribution::austin(grid, p);
+    } else if (brk_model == "vogel") {
+      const double q = brk.positive("q");
+      params.emplace_back("q", q, "1");
+      breakage = BreakageDistribution::vogel(grid, q);
+    } else if (brk_model == "table") {
+      breakage = BreakageDistribution::tabulated(grid, brk.matrix("b"));
+    } else {
+      brk.fail("model", "unknown breakage model '" + brk_model + "'; expected austin, vogel or table");
+    }
+  } catch (const std::invalid_argument& e) {
+    brk.fail(brk_model == "table" ? "b" : "model", e.what());
+  }
+  brk.finish();
+
+  PopulationKinetics kinetics;
+  std::string kin_model = "first-order";
+  if (root.contains("kinetics")) {
+    TableReader kin = section("kinetics");
+    kin_model = kin.text("model");
+    if (kin_model != "first-order") {
+      const double c = kin.non_negative("c");
+      const double ref_m = kin.positive("reference_um") * kMicrometre;
+      std::shared_ptr<const EffectivenessFactor> factor;
+      if (kin_model == "cushioning") factor = make_cushioning_factor(c);
+      else if (kin_model == "power") factor = make_power_factor(c);
+      else kin.fail("model", "unknown kinetics model '" + kin_model + "'; expected first-order, cushioning or power");
+      try {
+        kinetics = make_population_kinetics(grid, factor, ref_m);
+      } catch (const std::invalid_argument& e) {
+        kin.fail("reference_um", e.what());
+      }
+      params.insert(params.end(), {{"kinetics_c", c, "1"}, {"kinetics_reference_um", ref_m / kMicrometre, "um"}});
+    }
+    kin.finish();
+  }
+
+  TableReader feed = section("feed");
+  std::vector<double> m0 = feed.numbers("mass_fraction");
+  if (m0.size() > n) feed.fail("mass_fraction", "has " + std::to_string(m0.size()) + " values but the grid has " + std::to_string(n) + " classes");
+  double sum = 0.0;
+  for (std::size_t i = 0; i < m0.size(); ++i) {
+    if (m0[i] < 0.0) feed.fail("mass_fraction", "element " + std::to_string(i + 1) + " is negative");
+    sum += m0[i];
+  }
+  if (!(sum > 0.0)) feed.fail("mass_fraction", "the feed is empty");
+  if (std::abs(sum - 1.0) > 1e-9 && !options.normalize_feed)
+    feed.fail("mass_fraction", "sums to " + TableReader::format(sum) + ", expected 1 (use --normalize-feed to rescale)");
+  m0.resize(n, 0.0);
+  for (double& v : m0) v /= sum;  // exact unit mass, also when the sum was 1 within 1e-9
+  feed.finish();
+
+  TableReader output = section("output");
+  std::vector<double> times = output.numbers("times_min");
+  if (times.empty()) output.fail("times_min", "expected at least one output time");
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    if (times[i] < 0.0) output.fail("times_min", "element " + std::to_string(i + 1) + " is negative");
+    if (i > 0 && !(times[i] > times[i - 1]))
+      output.fail("times_min", "times must increase strictly; element " + std::to_string(i + 1) + " is not above element " + std::to_string(i));
+  }
+  for (double& t : times) t *= kMinute;
+  output.finish();
+  if (times[0] != 0.0) times.insert(times.begin(), 0.0);  // the feed is the state at t = 0
+
+  for (const auto& [key, node] : root)
+    if (!node.is_table() || (key != "grid" && key != "selection" && key != "breakage" && key != "kinetics" &&
+                             key != "feed" && key != "output"))
+      throw InputError(file + ":" + std::to_string(node.source().begin.line) + ": unknown key or table '" +
+                       std::string(key.str()) + "'; expected [grid], [selection], [breakage], [kinetics], [feed], [output]");
+
+  out.model = std::make_shared<BatchGrindingModel>(std::move(grid), std::move(selection), std::move(*breakage), std::move(kinetics));
+  out.feed_mass_fraction = std::move(m0);
+  out.times_s = std::move(times);
+  out.selection_model = sel_model;
+  out.breakage_model = brk_model;
+  out.kinetics_model = kin_model;
+  return out;
+}
+
+GrindingCase read_case_file(const std::filesystem::path& path, const CaseReadOptions& options) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open the case file for reading");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_case(text.str(), path, options);
+}
+
+}  // namespace millpbm

@@ -1,0 +1,16 @@
+# The millpbm executable. It links neither PETSc nor MPI: `--solver petsc` loads the plugin.
+add_library(millpbm_cli_commands STATIC predict_command.cpp petsc_arguments.cpp)
+target_link_libraries(millpbm_cli_commands PUBLIC millpbm_core CLI11::CLI11 fmt::fmt PRIVATE millpbm_warnings)
+foreach(module dem fit)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}_command.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${module}_command.cmake)
+    string(TOUPPER ${module} upper)
+    target_compile_definitions(millpbm_cli_commands PUBLIC MILLPBM_HAVE_${upper}_COMMAND)
+  endif()
+endforeach()
+
+add_executable(millpbm main.cpp)
+target_link_libraries(millpbm PRIVATE millpbm_cli_commands millpbm_warnings)
+if(MILLPBM_WITH_PETSC)
+  add_dependencies(millpbm millpbm_petsc)
+endif()

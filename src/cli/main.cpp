@@ -1,0 +1,48 @@
+// millpbm: the command-line shell over the library. Exit codes: 0 success, 2 bad input (a clear
+// one-line message naming the file and key), 1 anything else (a solver failure, a bug).
+#include <cstdio>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "src/cli/commands.h"
+#include "src/cli/petsc_arguments.h"
+#include "src/input_error.h"
+
+int main(int argc, char** argv) {
+  // PETSc options (-ts_type bdf, -ts_monitor, ...) are taken out before CLI11 sees the command
+  // line and passed through to the PETSc back end untouched.
+  std::vector<std::string> args(argv + 1, argv + argc);
+  millpbm::cli::petsc_arguments() = millpbm::cli::extract_petsc_arguments(args);
+
+  CLI::App app{"millpbm: population balance models and DEM of batch dry milling"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "millpbm 0.1.0");
+  millpbm::cli::register_predict_command(app);
+#ifdef MILLPBM_HAVE_DEM_COMMAND
+  millpbm::cli::register_dem_commands(app);
+#endif
+#ifdef MILLPBM_HAVE_FIT_COMMAND
+  millpbm::cli::register_fit_command(app);
+#endif
+  try {
+    std::vector<std::string> reversed(args.rbegin(), args.rend());
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  } catch (const millpbm::InputError& e) {
+    std::fprintf(stderr, "millpbm: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "millpbm: failed: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

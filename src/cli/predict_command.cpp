@@ -1,0 +1,77 @@
+#include <fmt/format.h>
+
+#include <cmath>
+
+#include "src/case_file.h"
+#include "src/cli/commands.h"
+#include "src/cli/petsc_arguments.h"
+#include "src/input_error.h"
+#include "src/psd_output.h"
+#include "src/solver.h"
+
+namespace millpbm::cli {
+namespace {
+
+struct PredictArguments {
+  std::string case_file;
+  std::string out_dir;
+  std::string solver = "cvode";
+  double rtol = 1e-8;
+  double atol = 1e-12;
+  bool normalize_feed = false;
+  bool quiet = false;
+};
+
+void run_predict(const PredictArguments& a) {
+  // Everything is read and checked before the output folder is touched.
+  GrindingCase grinding_case = read_case_file(a.case_file, {a.normalize_feed});
+  SolverOptions options;
+  options.relative_tolerance = a.rtol;
+  options.absolute_tolerance = a.atol;
+  options.backend_arguments = petsc_arguments();
+  if (!options.backend_arguments.empty() && a.solver != "petsc")
+    throw InputError("command line: PETSc options (" + options.backend_arguments.front() + " ...) need --solver petsc");
+  std::unique_ptr<ForwardSolver> solver = make_solver(a.solver);
+  Trajectory result;
+  try {
+    result = solver->solve(*grinding_case.model, grinding_case.feed_mass_fraction, grinding_case.times_s, options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(a.case_file + ": " + e.what());
+  }
+  if (!result.writes_output) return;
+  write_prediction(a.out_dir, grinding_case, result, options);
+  if (a.quiet) return;
+  const auto& last = result.mass_fraction.back();
+  double mass = 0.0, lowest = 0.0;
+  for (double v : last) {
+    mass += v;
+    lowest = std::min(lowest, v);
+  }
+  fmt::print("millpbm predict: {} classes, {} output times up to {:g} min, solver {} ({})\n", grinding_case.model->size(),
+             result.times_s.size(), result.times_s.back() / 60.0, result.stats.solver, result.stats.method);
+  if (result.stats.steps > 0)
+    fmt::print("  {} steps, {} right-hand sides, {} linear solves, {} error-test failures\n", result.stats.steps,
+               result.stats.rhs_evaluations, result.stats.linear_solves, result.stats.error_test_failures);
+  fmt::print("  solve time {:.3g} s; mass at the end {:.15f} (change {:.1e}); smallest mass fraction {:.1e}\n",
+             result.stats.solve_seconds, mass, mass - 1.0, lowest);
+  fmt::print("  wrote {}/psd.csv and {}/psd.h5\n", a.out_dir, a.out_dir);
+}
+
+}  // namespace
+
+void register_predict_command(CLI::App& app) {
+  auto args = std::make_shared<PredictArguments>();
+  CLI::App* cmd = app.add_subcommand("predict", "Forward prediction of a batch grinding case (TOML) over time");
+  cmd->add_option("case", args->case_file, "Case file (TOML): grid, selection, breakage, feed, output times")->required();
+  cmd->add_option("--out", args->out_dir, "Output folder for psd.csv and psd.h5")->required();
+  cmd->add_option("--solver", args->solver, "cvode (default), petsc or reid")
+      ->check(CLI::IsMember({"cvode", "petsc", "reid"}));
+  cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integrator (default 1e-8)")->check(CLI::PositiveNumber);
+  cmd->add_option("--atol", args->atol, "Absolute tolerance on mass fractions (default 1e-12)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--normalize-feed", args->normalize_feed, "Rescale a feed that does not sum to 1 instead of refusing it");
+  cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
+  cmd->footer("PETSc options (-ts_type bdf, -ts_monitor, -pc_type ...) pass through to --solver petsc.");
+  cmd->callback([args] { run_predict(*args); });
+}
+
+}  // namespace millpbm::cli

@@ -1,0 +1,129 @@
+// CVODES (variable-order BDF) with the structured Newton solve of SCIENCE.md §9 behind SUNDIALS'
+// linear-solver interface: a matrix-embedded SUNLinearSolver that asks CVODES for the current γ and
+// linearisation point and solves (I − γJ) x = b in O(n), exactly. No matrix is ever formed.
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "src/solver.h"
+
+namespace millpbm {
+namespace {
+
+struct CvodeContext {
+  ModelEvaluator evaluator;
+  void* cvode_memory = nullptr;
+  long linear_solves = 0;
+};
+
+int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* ctx = static_cast<CvodeContext*>(user_data);
+  const std::size_t n = static_cast<std::size_t>(N_VGetLength(y));
+  ctx->evaluator.rhs(t, {N_VGetArrayPointer(y), n}, {N_VGetArrayPointer(ydot), n});
+  return 0;
+}
+
+SUNLinearSolver_Type linear_solver_type(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
+
+int linear_solver_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
+  auto* ctx = static_cast<CvodeContext*>(ls->content);
+  sunrealtype tcur, gamma, rl1;
+  N_Vector ypred, yn, fn, zn1;
+  void* user_data;
+  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) != CV_SUCCESS)
+    return -1;
+  const std::size_t n = static_cast<std::size_t>(N_VGetLength(x));
+  ctx->evaluator.solve_newton(tcur, gamma, {N_VGetArrayPointer(ypred), n}, {N_VGetArrayPointer(b), n},
+                              {N_VGetArrayPointer(x), n});
+  ++ctx->linear_solves;
+  return 0;
+}
+
+int linear_solver_free(SUNLinearSolver ls) {
+  ls->content = nullptr;
+  SUNLinSolFreeEmpty(ls);
+  return 0;
+}
+
+void check(int flag, const char* call) {
+  if (flag < 0) throw std::runtime_error(std::string("CVODES: ") + call + " failed: " + CVodeGetReturnFlagName(flag));
+}
+
+class CvodeSolver final : public ForwardSolver {
+ public:
+  std::string name() const override { return "cvode"; }
+
+  Trajectory solve(const BatchGrindingModel& model, std::span<const double> initial, std::span<const double> times_s,
+                   const SolverOptions& options) override {
+    const auto start = std::chrono::steady_clock::now();
+    const std::size_t n = model.size();
+    if (initial.size() != n) throw std::invalid_argument("initial state has the wrong size");
+    Trajectory out;
+    out.stats.solver = "cvode";
+    out.stats.method = "CVODES BDF, structured O(n) Newton solve";
+    if (times_s.empty()) return out;
+
+    SUNContext sun = nullptr;
+    if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
+    CvodeContext ctx{ModelEvaluator(model)};
+    N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);
+    std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
+    void* mem = CVodeCreate(CV_BDF, sun);
+    ctx.cvode_memory = mem;
+    SUNLinearSolver ls = SUNLinSolNewEmpty(sun);
+    ls->content = &ctx;
+    ls->ops->gettype = linear_solver_type;
+    ls->ops->solve = linear_solver_solve;
+    ls->ops->free = linear_solver_free;
+    auto release = [&] {
+      CVodeFree(&mem);
+      SUNLinSolFree(ls);
+      N_VDestroy(y);
+      SUNContext_Free(&sun);
+    };
+    try {
+      check(CVodeInit(mem, rhs_callback, times_s[0], y), "CVodeInit");
+      check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
+      check(CVodeSStolerances(mem, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
+      check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
+      check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
+      for (double tout : times_s) {
+        if (tout > times_s[0]) {
+          sunrealtype t = 0.0;
+          check(CVode(mem, tout, y, &t, CV_NORMAL), "CVode");
+        }
+        const double* data = N_VGetArrayPointer(y);
+        out.times_s.push_back(tout);
+        out.mass_fraction.emplace_back(data, data + n);
+      }
+      long steps = 0, rhs = 0, etf = 0, ncf = 0;
+      CVodeGetNumSteps(mem, &steps);
+      CVodeGetNumRhsEvals(mem, &rhs);
+      CVodeGetNumErrTestFails(mem, &etf);
+      CVodeGetNumNonlinSolvConvFails(mem, &ncf);
+      out.stats.steps = steps;
+      out.stats.rhs_evaluations = rhs;
+      out.stats.error_test_failures = etf;
+      out.stats.nonlinear_failures = ncf;
+      out.stats.linear_solves = ctx.linear_solves;
+    } catch (...) {
+      release();
+      throw;
+    }
+    release();
+    out.stats.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ForwardSolver> make_cvode_solver() { return std::make_unique<CvodeSolver>(); }
+
+}  // namespace millpbm
