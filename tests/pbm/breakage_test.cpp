@@ -1,0 +1,140 @@
+#include "src/breakage.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <random>
+
+using millpbm::AustinBreakageParams;
+using millpbm::BreakageDistribution;
+using millpbm::SizeGrid;
+
+namespace {
+
+std::vector<std::vector<double>> dense(const BreakageDistribution& b) {
+  const std::size_t n = b.size();
+  std::vector<std::vector<double>> out(n, std::vector<double>(n, 0.0));
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < i; ++j) out[i][j] = b.b(i, j);
+  return out;
+}
+
+std::vector<double> random_vector(std::size_t n, unsigned seed) {
+  std::mt19937 gen(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> v(n);
+  for (double& x : v) x = u(gen);
+  return v;
+}
+
+}  // namespace
+
+TEST(AustinBreakage, CumulativeFollowsScienceConventionReferencedToLowerEdgeOfParent) {
+  const SizeGrid g = SizeGrid::geometric(4e-3, std::sqrt(2.0), 12);
+  const AustinBreakageParams p{0.4, 0.85, 4.5, 0.1};
+  const auto b = BreakageDistribution::austin(g, p);
+  for (std::size_t j = 0; j + 1 < g.size(); ++j) {
+    EXPECT_NEAR(b.cumulative(j + 1, j), 1.0, 1e-14) << "B_{j+1,j} = 1: everything broken leaves class j";
+    const double phi_j = p.phi * std::pow(g.representative_m(j) / 1e-3, -p.delta);
+    for (std::size_t i = j + 1; i < g.size(); ++i) {
+      const double z = g.upper_m(i) / g.lower_m(j);
+      EXPECT_NEAR(b.cumulative(i, j), phi_j * std::pow(z, p.gamma) + (1 - phi_j) * std::pow(z, p.beta), 1e-13);
+    }
+  }
+}
+
+TEST(AustinBreakage, EveryBreakingColumnSumsToOneAndEntriesAreNonNegative) {
+  const SizeGrid g = SizeGrid::per_octave(4e-3, 8.0, 120);
+  const auto b = BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0});
+  for (std::size_t j = 0; j + 1 < g.size(); ++j) {
+    double sum = 0.0;
+    for (std::size_t i = j + 1; i < g.size(); ++i) {
+      EXPECT_GE(b.b(i, j), 0.0);
+      sum += b.b(i, j);
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-13);
+  }
+}
+
+TEST(AustinBreakage, NormalisableFormDependsOnlyOnIMinusJOnGeometricGrid) {
+  const SizeGrid g = SizeGrid::geometric(4e-3, std::sqrt(2.0), 15);
+  const auto b = BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0});
+  for (std::size_t j = 1; j + 4 < g.size(); ++j) EXPECT_NEAR(b.b(j + 3, j), b.b(3, 0), 1e-14);
+}
+
+TEST(AustinBreakage, PhiOutsideUnitIntervalIsRefusedNotClipped) {
+  const SizeGrid g = SizeGrid::geometric(4e-3, std::sqrt(2.0), 20);
+  EXPECT_THROW(BreakageDistribution::austin(g, {1.2, 0.85, 4.5, 0.0}), std::invalid_argument);
+  // δ > 0 makes Φ_j grow for fine parents until it exceeds 1
+  EXPECT_THROW(BreakageDistribution::austin(g, {0.9, 0.85, 4.5, 0.5}), std::invalid_argument);
+  EXPECT_THROW(BreakageDistribution::austin(g, {0.5, -1.0, 4.5, 0.0}), std::invalid_argument);
+}
+
+TEST(BreakageOperator, StructuredBirthEqualsDenseMatrixProduct) {
+  const SizeGrid g = SizeGrid::per_octave(4e-3, 3.0, 40);
+  const auto b = BreakageDistribution::austin(g, {0.4, 0.9, 3.5, 0.1});
+  const auto d = dense(b);
+  const auto v = random_vector(g.size(), 1);
+  std::vector<double> r(g.size());
+  b.birth(v, r);
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    double expected = 0.0;
+    for (std::size_t j = 0; j < i; ++j) expected += d[i][j] * v[j];
+    EXPECT_NEAR(r[i], expected, 1e-14);
+  }
+}
+
+TEST(BreakageOperator, ForwardSubstitutionSolvesImplicitStepExactly) {
+  const SizeGrid g = SizeGrid::per_octave(4e-3, 3.0, 40);
+  for (const auto& b : {BreakageDistribution::austin(g, {0.4, 0.9, 3.5, 0.1}), BreakageDistribution::vogel(g, 1.3)}) {
+    const auto d = dense(b);
+    const std::size_t n = g.size();
+    auto s = random_vector(n, 2);
+    s[n - 1] = 0.0;
+    const auto c = random_vector(n, 3);
+    Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n, n);
+    for (std::size_t i = 0; i < n; ++i) {
+      M(i, i) += s[i];
+      for (std::size_t j = 0; j < i; ++j) M(i, j) = -d[i][j] * s[j];
+    }
+    const Eigen::VectorXd expected = M.partialPivLu().solve(Eigen::Map<const Eigen::VectorXd>(c.data(), n));
+    std::vector<double> y(n);
+    b.solve_lower(s, c, y);
+    for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(y[i], expected[i], 1e-12);
+  }
+}
+
+TEST(TabulatedBreakage, AgreesWithStructuredFormItWasTabulatedFrom) {
+  const SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 25);
+  const auto austin = BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0});
+  auto d = dense(austin);
+  // The tabulated check wants columns exact to 1e-12: renormalise away the last roundoff.
+  for (std::size_t j = 0; j + 1 < g.size(); ++j) {
+    double s = 0.0;
+    for (std::size_t i = j + 1; i < g.size(); ++i) s += d[i][j];
+    for (std::size_t i = j + 1; i < g.size(); ++i) d[i][j] /= s;
+  }
+  const auto table = BreakageDistribution::tabulated(g, d);
+  EXPECT_FALSE(table.structured());
+  const auto v = random_vector(g.size(), 4);
+  std::vector<double> r1(g.size()), r2(g.size()), y1(g.size()), y2(g.size());
+  austin.birth(v, r1);
+  table.birth(v, r2);
+  austin.solve_lower(v, v, y1);
+  table.solve_lower(v, v, y2);
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    EXPECT_NEAR(r1[i], r2[i], 1e-13);
+    EXPECT_NEAR(y1[i], y2[i], 1e-13);
+  }
+}
+
+TEST(TabulatedBreakage, RefusesColumnsNotSummingToOneNegativeEntriesAndUpperTriangle) {
+  const SizeGrid g = SizeGrid::from_upper_edges({4e-3, 2e-3, 1e-3});
+  EXPECT_NO_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}, {0.4, 1, 0}}));
+  EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}, {0.3, 1, 0}}), std::invalid_argument);
+  EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {1.2, 0, 0}, {-0.2, 1, 0}}), std::invalid_argument);
+  EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0.1, 0}, {0.6, 0, 0}, {0.4, 1, 0}}), std::invalid_argument);
+  EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}, {NAN, 1, 0}}), std::invalid_argument);
+  EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}}), std::invalid_argument);
+}

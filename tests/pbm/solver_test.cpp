@@ -1,0 +1,227 @@
+// The forward solvers against the exact solution and against each other (issue 2).
+#include "src/solver.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "tests/pbm/test_support.h"
+
+using namespace millpbm;
+using millpbm::test::austin_model;
+using millpbm::test::coarse_feed;
+using millpbm::test::max_abs_difference;
+
+namespace {
+
+std::vector<double> minutes(std::initializer_list<double> t) {
+  std::vector<double> s;
+  for (double v : t) s.push_back(v * 60.0);
+  return s;
+}
+
+std::shared_ptr<BatchGrindingModel> three_class_oracle_model() {
+  SizeGrid g = SizeGrid::from_upper_edges({4e-3, 2e-3, 1e-3});
+  auto sel = std::shared_ptr<const SelectionFunction>(make_table_selection(g, {0.5 / 60, 0.3 / 60, 0.0}));
+  auto b = BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}, {0.4, 1, 0}});
+  return std::make_shared<BatchGrindingModel>(std::move(g), sel, std::move(b));
+}
+
+// Thirty-minute run with 21 output times, as in the benchmark.
+std::vector<double> benchmark_times() {
+  std::vector<double> t;
+  for (int i = 0; i <= 20; ++i) t.push_back(90.0 * i);
+  return t;
+}
+
+}  // namespace
+
+TEST(ReidSolver, ReproducesThreeClassOracleOfScienceDoc) {
+  auto model = three_class_oracle_model();
+  auto sol = make_reid_solver()->solve(*model, std::vector<double>{1, 0, 0}, minutes({0, 1, 2, 5}), {});
+  const double expected[3][3] = {{0.606531, 0.201431, 0.192038}, {0.367879, 0.271398, 0.360722}, {0.082085, 0.211568, 0.706347}};
+  for (int t = 0; t < 3; ++t)
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(sol.mass_fraction[t + 1][i], expected[t][i], 1e-6) << "t index " << t + 1 << " class " << i + 1;
+}
+
+TEST(CvodeSolver, ReproducesThreeClassOracleOfScienceDoc) {
+  auto model = three_class_oracle_model();
+  auto sol = make_cvode_solver()->solve(*model, std::vector<double>{1, 0, 0}, minutes({0, 1, 2, 5}), {});
+  EXPECT_NEAR(sol.mass_fraction[3][0], 0.082085, 1e-6);
+  EXPECT_NEAR(sol.mass_fraction[3][1], 0.211568, 1e-6);
+  EXPECT_NEAR(sol.mass_fraction[3][2], 0.706347, 1e-6);
+}
+
+TEST(ReidSolver, AgreesWithDenseMatrixExponential) {
+  auto model = austin_model(30, 2.0);
+  const std::size_t n = model->size();
+  auto sol = make_reid_solver()->solve(*model, coarse_feed(n), minutes({0, 10}), {});
+  ASSERT_EQ(sol.stats.method, "Reid (1965) analytic solution");
+  std::vector<double> k(n);
+  model->selection().rates_per_s(0, k);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(n, n);
+  for (std::size_t j = 0; j < n; ++j) {
+    A(j, j) = -k[j];
+    for (std::size_t i = j + 1; i < n; ++i) A(i, j) = model->breakage().b(i, j) * k[j];
+  }
+  // expm by eigen-free Taylor series with squaring: independent of Reid's formula
+  Eigen::MatrixXd X = A * 600.0 / 1024.0, E = Eigen::MatrixXd::Identity(n, n), term = E;
+  for (int p = 1; p < 30; ++p) {
+    term = term * X / p;
+    E += term;
+  }
+  for (int s = 0; s < 10; ++s) E = E * E;
+  const auto m0 = coarse_feed(n);
+  const Eigen::VectorXd m = E * Eigen::Map<const Eigen::VectorXd>(m0.data(), n);
+  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(sol.mass_fraction[1][i], m[i], 1e-12);
+}
+
+TEST(ReidSolver, FallsBackToMatrixExponentialWhenRatesRepeat) {
+  SizeGrid g = SizeGrid::geometric(4e-3, 2.0, 4);
+  auto sel = std::shared_ptr<const SelectionFunction>(make_table_selection(g, {0.01, 0.01, 0.005, 0.0}));
+  auto model = std::make_shared<BatchGrindingModel>(g, sel, BreakageDistribution::austin(g, {0.5, 1.0, 4.0, 0.0}));
+  auto reid = make_reid_solver()->solve(*model, std::vector<double>{1, 0, 0, 0}, std::vector<double>{0.0, 100.0}, {});
+  EXPECT_NE(reid.stats.method.find("matrix exponential"), std::string::npos);
+  // Repeated k: m_1 = e^{-kt} and m_2 = b21 k t e^{-kt} exactly.
+  EXPECT_NEAR(reid.mass_fraction[1][0], std::exp(-1.0), 1e-13);
+  EXPECT_NEAR(reid.mass_fraction[1][1], model->breakage().b(1, 0) * 1.0 * std::exp(-1.0), 1e-13);
+}
+
+TEST(ReidSolver, RefusesTimeVariantAndNonLinearModels) {
+  auto model = austin_model(10, 2.0, make_population_kinetics(SizeGrid::per_octave(4e-3, 2.0, 10),
+                                                               make_cushioning_factor(1.0), 5e-4));
+  EXPECT_THROW(make_reid_solver()->solve(*model, coarse_feed(10), std::vector<double>{0.0, 60.0}, {}), std::invalid_argument);
+}
+
+class CvodeAgainstReid : public ::testing::TestWithParam<std::pair<std::size_t, double>> {};
+
+TEST_P(CvodeAgainstReid, AustinCaseAgreesTo1e7Absolute) {
+  const auto [n, q] = GetParam();
+  auto model = austin_model(n, q);
+  const auto m0 = coarse_feed(n);
+  const auto times = benchmark_times();
+  auto exact = make_reid_solver()->solve(*model, m0, times, {});
+  auto cv = make_cvode_solver()->solve(*model, m0, times, {});
+  EXPECT_LT(max_abs_difference(exact.mass_fraction, cv.mass_fraction), 1e-7);
+}
+
+INSTANTIATE_TEST_SUITE_P(Sizes, CvodeAgainstReid,
+                         ::testing::Values(std::pair<std::size_t, double>{20, 2.0}, std::pair<std::size_t, double>{60, 4.0},
+                                           std::pair<std::size_t, double>{200, 12.0}));
+
+TEST(CvodeSolver, ConservesMassTo1e12AndKeepsMassFractionsAboveMinus1e14) {
+  for (std::size_t n : {20u, 200u, 5000u}) {
+    auto model = austin_model(n, static_cast<double>(n) / 12.0);
+    auto sol = make_cvode_solver()->solve(*model, coarse_feed(n), benchmark_times(), {});
+    for (const auto& m : sol.mass_fraction) {
+      double mass = 0.0;
+      for (double v : m) {
+        mass += v;
+        EXPECT_GE(v, -1e-14);
+      }
+      EXPECT_NEAR(mass, 1.0, 1e-12) << n << " classes";
+    }
+  }
+}
+
+TEST(CvodeSolver, IsDeterministic) {
+  auto model = austin_model(300, 25.0);
+  auto a = make_cvode_solver()->solve(*model, coarse_feed(300), benchmark_times(), {});
+  auto b = make_cvode_solver()->solve(*model, coarse_feed(300), benchmark_times(), {});
+  EXPECT_EQ(a.mass_fraction, b.mass_fraction);
+  EXPECT_EQ(a.stats.steps, b.stats.steps);
+}
+
+TEST(CvodeSolver, TimeVariantRatesMatchFineRungeKutta) {
+  SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 12);
+  std::vector<double> k0(12), k1(12);
+  auto austin = make_austin_selection(g, {0.8 / 60, 1.2, 2.5e-3, 3.0});
+  austin->rates_per_s(0, k0);
+  for (std::size_t i = 0; i < 12; ++i) k1[i] = 0.3 * k0[i];  // rates fall to 30 % over 10 min
+  auto sel = std::shared_ptr<const SelectionFunction>(make_time_table_selection(g, {0.0, 300.0, 600.0}, {k0, k1, k1}));
+  auto model = std::make_shared<BatchGrindingModel>(g, sel, BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0}));
+  const std::vector<double> times = {0.0, 150.0, 300.0, 450.0, 900.0};
+  auto cv = make_cvode_solver()->solve(*model, coarse_feed(12), times, {1e-10, 1e-14, {}});
+  auto ref = millpbm::test::rk4_reference(*model, coarse_feed(12), times, 0.05);
+  EXPECT_LT(max_abs_difference(cv.mass_fraction, ref), 1e-7);
+  // and it is not the constant-rate answer
+  auto constant = std::make_shared<BatchGrindingModel>(g, std::shared_ptr<const SelectionFunction>(make_table_selection(g, k0)),
+                                                       BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0}));
+  auto cst = make_cvode_solver()->solve(*constant, coarse_feed(12), times, {});
+  EXPECT_GT(max_abs_difference(cst.mass_fraction, ref), 1e-2);
+}
+
+class NonFirstOrder : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(NonFirstOrder, MatchesFineRungeKuttaAndConservesMass) {
+  SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 16);
+  std::shared_ptr<const EffectivenessFactor> f =
+      GetParam() == "cushioning" ? std::shared_ptr<const EffectivenessFactor>(make_cushioning_factor(3.0))
+                                 : std::shared_ptr<const EffectivenessFactor>(make_power_factor(1.5));
+  auto model = austin_model(16, 2.0, make_population_kinetics(g, f, 1e-3));
+  const std::vector<double> times = {0.0, 60.0, 300.0, 900.0};
+  auto cv = make_cvode_solver()->solve(*model, coarse_feed(16), times, {1e-10, 1e-14, {}});
+  auto ref = millpbm::test::rk4_reference(*model, coarse_feed(16), times, 0.05);
+  EXPECT_LT(max_abs_difference(cv.mass_fraction, ref), 1e-7);
+  double mass = 0;
+  for (double v : cv.mass_fraction.back()) mass += v;
+  EXPECT_NEAR(mass, 1.0, 1e-12);
+  // fines slow breakage down: less of class 1 is broken than with first-order kinetics
+  auto linear = make_cvode_solver()->solve(*austin_model(16, 2.0), coarse_feed(16), times, {});
+  EXPECT_GT(cv.mass_fraction.back()[0], linear.mass_fraction.back()[0] + 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Forms, NonFirstOrder, ::testing::Values("cushioning", "power"));
+
+TEST(NonFirstOrder, ZeroParameterRecoversFirstOrder) {
+  SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 16);
+  for (auto f : {std::shared_ptr<const EffectivenessFactor>(make_cushioning_factor(0.0)),
+                 std::shared_ptr<const EffectivenessFactor>(make_power_factor(0.0))}) {
+    auto model = austin_model(16, 2.0, make_population_kinetics(g, f, 1e-3));
+    auto a = make_cvode_solver()->solve(*model, coarse_feed(16), benchmark_times(), {});
+    auto b = make_reid_solver()->solve(*austin_model(16, 2.0), coarse_feed(16), benchmark_times(), {});
+    EXPECT_LT(max_abs_difference(a.mass_fraction, b.mass_fraction), 1e-7);
+  }
+}
+
+TEST(ModelEvaluator, ShermanMorrisonNewtonSolveEqualsDenseSolve) {
+  SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 14);
+  auto model = austin_model(14, 2.0, make_population_kinetics(g, make_cushioning_factor(2.0), 1e-3));
+  ModelEvaluator ev(*model);
+  const std::size_t n = 14;
+  std::vector<double> m(n), c(n), y(n), e(n, 0.0), col(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    m[i] = 1.0 / (1.0 + static_cast<double>(i));
+    c[i] = std::sin(1.0 + static_cast<double>(i));
+  }
+  const double gamma = 7.0;
+  Eigen::MatrixXd M(n, n);
+  for (std::size_t j = 0; j < n; ++j) {
+    std::fill(e.begin(), e.end(), 0.0);
+    e[j] = 1.0;
+    ev.jacobian_times(0.0, m, e, col);
+    for (std::size_t i = 0; i < n; ++i) M(i, j) = (i == j ? 1.0 : 0.0) - gamma * col[i];
+  }
+  const Eigen::VectorXd expected = M.partialPivLu().solve(Eigen::Map<const Eigen::VectorXd>(c.data(), n));
+  ev.solve_newton(0.0, gamma, m, c, y);
+  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(y[i], expected[i], 1e-12);
+}
+
+TEST(ModelEvaluator, JacobianMatchesCentralDifferencesOfRightHandSide) {
+  SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 14);
+  auto model = austin_model(14, 2.0, make_population_kinetics(g, make_power_factor(1.7), 1e-3));
+  ModelEvaluator ev(*model);
+  const std::size_t n = 14;
+  std::vector<double> m(n, 1.0 / n), x(n), jx(n), fp(n), fm(n), mp(n), mm(n);
+  for (std::size_t i = 0; i < n; ++i) x[i] = std::cos(0.3 * static_cast<double>(i));
+  ev.jacobian_times(0.0, m, x, jx);
+  const double h = 1e-6;
+  for (std::size_t i = 0; i < n; ++i) {
+    mp[i] = m[i] + h * x[i];
+    mm[i] = m[i] - h * x[i];
+  }
+  ev.rhs(0.0, mp, fp);
+  ev.rhs(0.0, mm, fm);
+  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(jx[i], (fp[i] - fm[i]) / (2 * h), 1e-9);
+}
