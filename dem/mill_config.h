@@ -1,0 +1,104 @@
+// The description of a DEM ball-mill run (drum, materials, charge, schedule, outputs), read from a
+// mill TOML file. Every field documents its default; the loader validates physics (balls fit in the
+// drum, fillings <= 100 %, pairs defined) and throws millpbm::InputError naming file and key.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace millpbm::dem {
+
+// A solid material (SCIENCE.md §7).
+struct Material {
+  std::string name;
+  double density_kg_m3 = 0.0;
+  double youngs_modulus_Pa = 0.0;
+  double poisson_ratio = 0.0;
+};
+
+// Contact parameters of a material pair (symmetric).
+struct Interaction {
+  double restitution = 0.0;       // normal coefficient of restitution e, 0 < e <= 1
+  double friction = 0.0;          // Coulomb sliding friction mu
+  double rolling_friction = 0.0;  // dimensionless constant-torque rolling coefficient mu_r
+};
+
+// Rectangular lifter bars along the drum axis, equally spaced, attached to the shell.
+struct LifterConfig {
+  int count = 0;          // 0 = no lifters
+  double height_m = 0.0;  // radial height above the shell
+  double width_m = 0.0;   // tangential width
+};
+
+struct DrumConfig {
+  double diameter_m = 0.0;  // inner diameter D (the circle through the facet vertices)
+  double length_m = 0.0;    // inner length L, end walls at z = 0 and z = L
+  // Angular speed, counter-clockwise about +z (the rising side is +x). Given in the file as
+  // speed_rpm or speed_fraction_critical (n_c of SCIENCE.md §7 with the largest ball).
+  double speed_rev_per_s = 0.0;
+  double speed_fraction_critical = 0.0;  // derived for the report when speed_rpm is given
+  int facets = 64;                       // 0 = exact cylinder, else an n-gon of flat facets
+  int material = 0;                      // index into MillConfig::materials; default "steel"
+  LifterConfig lifters;
+};
+
+// One size class of monosized spheres.
+struct SizeClass {
+  double diameter_m = 0.0;
+  std::size_t count = 0;
+  double mass_fraction = 1.0;  // of the feed mass (feed only)
+};
+
+// What the spectra histograms cover (log-spaced bins).
+struct SpectraOptions {
+  double energy_min_J_per_kg = 1e-8;  // default matches spectra.py's histogram range
+  double energy_max_J_per_kg = 10.0;
+  int bins_per_decade = 4;
+  bool raw_impacts = false;  // write every impact record to /impacts in spectra.h5
+  // Onset-energy convention used for the histograms (all are stored in raw impacts):
+  // "reduced_mass" (default, SCIENCE.md §5), "pfm" (LIGGGHTS-PFM, / (m_p + m_q)), "musen" (2 m*).
+  std::string onset_convention = "reduced_mass";
+};
+
+struct RunConfig {
+  double settle_s = 0.5;
+  double record_s = 1.0;
+  std::optional<double> dt_s;  // empty = "auto": the stable limit of dem/timestep.h
+  std::uint64_t seed = 1;
+  // Largest impact speed the time-step rule must resolve; 0 = estimate as wall speed + free fall
+  // over the drum diameter.
+  double max_impact_speed_m_per_s = 0.0;
+  int threads = 1;              // OpenMP threads; results are deterministic per (seed, threads)
+  double vtk_interval_s = 0.0;  // 0 = no VTK output
+  double checkpoint_interval_s = 0.0;  // 0 = a checkpoint only at the end
+  double progress_interval_s = 2.0;    // wall-clock seconds between progress lines
+};
+
+struct MillConfig {
+  std::string source_path;  // for messages
+  DrumConfig drum;
+  std::vector<Material> materials;
+  // pair_table[a][b] for material indices a, b; defined[a][b] says whether the file gave it.
+  std::vector<std::vector<Interaction>> pair_table;
+  std::vector<std::vector<bool>> pair_defined;
+  int ball_material = 0;
+  SizeClass balls;            // one ball size; count 0 = no balls
+  int feed_material = 0;
+  std::vector<SizeClass> feed;  // coarsest first
+  double gravity_m_s2 = 9.81;   // along -y
+  RunConfig run;
+  SpectraOptions spectra;
+
+  int material_index(const std::string& name) const;  // -1 if unknown
+  const Interaction& interaction(int a, int b) const { return pair_table[a][b]; }
+};
+
+// Critical speed n_c = sqrt(2 g / (D - d)) / (2 pi) of SCIENCE.md §7, in rev/s.
+double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, double gravity_m_s2);
+
+// Reads and validates a mill TOML file. Throws millpbm::InputError (file, key, what was expected).
+MillConfig load_mill_config(const std::string& path);
+
+}  // namespace millpbm::dem

@@ -1,0 +1,179 @@
+// The DEM engine: soft spheres in a rotating drum, velocity Verlet, Hertz–Mindlin contacts
+// (dem/contact_model.h), linked cells with a Verlet skin, OpenMP with per-thread force buffers that
+// are reduced in thread order (so a run is deterministic for a seed and a thread count), impact
+// recording on feed particles (dem/impact.h) and the drum power / dissipation balance.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/contact_model.h"
+#include "dem/impact.h"
+#include "dem/mill_config.h"
+
+namespace millpbm::dem {
+
+// Initial state of one particle.
+struct ParticleInit {
+  double x_m = 0, y_m = 0, z_m = 0;
+  double vx = 0, vy = 0, vz = 0;  // m/s
+  double wx = 0, wy = 0, wz = 0;  // rad/s
+  double diameter_m = 0;
+  int material = 0;
+  bool feed = false;
+  int size_class = -1;  // feed class (0-based, coarsest first); -1 for balls
+};
+
+// Random non-overlapping insertion of the configured charge into the drum: balls first, then the
+// feed classes coarsest first. Throws InputError (key balls.count / feed) if they do not fit.
+std::vector<ParticleInit> insert_charge(const MillConfig& cfg);
+
+// Mechanical energy split, for the conservation tests and the balance.
+struct EnergyState {
+  double kinetic_J = 0.0;    // translational + rotational
+  double potential_J = 0.0;  // gravity, zero at y = 0
+  double elastic_J = 0.0;    // Hertz normal springs (tangential springs not included)
+};
+
+class Simulation {
+ public:
+  // `walls` = false removes the drum entirely (free-space tests of the contact law).
+  Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleInit> particles, bool walls = true);
+
+  // Advances n steps.
+  void run(std::uint64_t steps);
+  // Impact recording and the power/dissipation accumulators; turning it on clears them and starts
+  // the window.
+  void start_recording();
+  void stop_recording();
+  bool recording() const { return recording_; }
+
+  double dt_s() const { return dt_s_; }
+  std::uint64_t step_count() const { return step_; }
+  double time_s() const { return static_cast<double>(step_) * dt_s_; }
+  double drum_angle_rad() const { return omega_drum_ * time_s(); }
+  double drum_omega_rad_per_s() const { return omega_drum_; }
+  double window_s() const { return static_cast<double>(window_steps_) * dt_s_; }
+  std::size_t size() const { return x_.size(); }
+  std::size_t feed_count() const;
+
+  // Particle state (read only).
+  double x(std::size_t i) const { return x_[i]; }
+  double y(std::size_t i) const { return y_[i]; }
+  double z(std::size_t i) const { return z_[i]; }
+  double vx(std::size_t i) const { return vx_[i]; }
+  double vy(std::size_t i) const { return vy_[i]; }
+  double vz(std::size_t i) const { return vz_[i]; }
+  double wx(std::size_t i) const { return wx_[i]; }
+  double wy(std::size_t i) const { return wy_[i]; }
+  double wz(std::size_t i) const { return wz_[i]; }
+  double fx(std::size_t i) const { return fx_[i]; }
+  double fy(std::size_t i) const { return fy_[i]; }
+  double fz(std::size_t i) const { return fz_[i]; }
+  double radius_m(std::size_t i) const { return radius_[i]; }
+  double mass_kg(std::size_t i) const { return mass_[i]; }
+  bool is_feed(std::size_t i) const { return feed_[i] != 0; }
+  int size_class(std::size_t i) const { return size_class_[i]; }
+  // Sum of the default onset energies this particle received while recording [J/kg].
+  double accumulated_energy_J_per_kg(std::size_t i) const { return accumulated_energy_[i]; }
+
+  // Impacts recorded in the current window (incomplete ones have complete = 0).
+  const std::vector<Impact>& impacts() const { return impacts_; }
+  // Work done by the drum (shell, end walls, lifters) on the charge in the window [J].
+  double drum_work_J() const { return drum_work_J_; }
+  // Energy dissipated in all contacts in the window [J]: minus the work of the contact forces on
+  // the relative motion (normal, tangential, rolling), so that elastic energy returned does not count.
+  double dissipated_J() const { return dissipated_J_; }
+  EnergyState energy() const;
+  // Largest distance of any particle surface beyond the drum (0 when all are inside) [m].
+  double max_escape_m() const;
+
+  // Bytes held by the engine (particle arrays, neighbour lists, contact history, cells).
+  std::size_t memory_bytes() const;
+  std::uint64_t neighbour_rebuilds() const { return rebuilds_; }
+  std::size_t active_contacts() const;
+
+  // Checkpoint: the full state (particles, contact history, neighbour lists, recording window), so
+  // that a restarted single-thread run continues bit-identically.
+  void save_checkpoint(const std::string& path) const;
+  void load_checkpoint(const std::string& path);
+
+ private:
+  struct ActiveEvent {
+    std::int32_t record_i = -1, record_j = -1;  // impact records of the two sides (-1: not feed)
+    std::uint64_t start_step = 0;
+    double delta_prev_m = 0.0, fn_prev_N = 0.0, work_J = 0.0, peak_N = 0.0, dissipated_J = 0.0;
+    std::int32_t loading = 1;
+    std::int32_t next_free = -1;
+  };
+  struct Pending {  // a contact onset or end found in the (parallel) force loop
+    std::int32_t i, partner;  // partner: particle id or wall id
+    std::int64_t slot;        // pair index, or 4 * i + wall slot
+    double vn, vt, delta, fn, vrel2;
+    std::int32_t event;  // for ends
+    std::uint8_t is_end;
+  };
+  struct ThreadScratch {
+    std::vector<double> f;  // 6 N: fx fy fz tx ty tz
+    std::vector<Pending> pending;
+    double drum_work = 0.0, dissipated = 0.0;
+  };
+
+  void compute_forces();
+  void rebuild_neighbours();
+  void pair_forces(std::size_t i_begin, std::size_t i_end, double* f, ThreadScratch& s);
+  void wall_forces(std::size_t c_begin, std::size_t c_end, double* f, ThreadScratch& s);
+  void wall_contact(std::size_t i, int slot, std::int32_t wall_id, double nx, double ny, double nz, double overlap,
+                    double cx, double cy, double cz, double* f, ThreadScratch& s);
+  void process_pending(ThreadScratch& s);
+  std::int32_t new_event();
+  void update_event(ActiveEvent& ev, double delta, double fn, double dissipated);
+  void finish_event(std::int32_t ev, bool complete);
+  bool is_candidate_near_wall(std::size_t i) const;
+
+  // Configuration.
+  MillConfig cfg_;
+  double dt_s_;
+  bool walls_;
+  double omega_drum_ = 0.0;
+  double radius_drum_m_, length_m_, facet_plane_m_, skin_m_, gravity_;
+  int facets_;
+  int nthreads_;
+  std::vector<PairConstants> pair_constants_;  // material a * nm + b
+  int n_materials_;
+
+  // Particles (structure of arrays: the hot loops touch a few fields of many particles).
+  std::vector<double> x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
+  std::vector<double> radius_, mass_, inv_mass_, inv_inertia_, x0_, y0_, z0_, accumulated_energy_;
+  std::vector<std::int32_t> material_, size_class_;
+  std::vector<std::uint8_t> feed_;
+
+  // Half neighbour list (j > i) in CSR form, each row sorted, with the contact history per pair.
+  std::vector<std::uint32_t> pair_start_, pair_j_;
+  std::vector<double> pair_shear_;  // 3 per pair
+  std::vector<std::int32_t> pair_event_;
+  std::vector<std::uint8_t> pair_contact_;
+  std::vector<std::size_t> thread_i_begin_;  // row ranges per thread, balanced by pair count
+  // Wall contacts: 4 slots per particle (shell, low cap, high cap, lifter).
+  std::vector<double> wall_shear_;
+  std::vector<std::int32_t> wall_event_;
+  std::vector<std::uint8_t> wall_contact_;
+  std::vector<std::uint32_t> wall_candidates_;
+  // Linked cells (rebuilt with the list).
+  std::vector<std::uint32_t> cell_start_, cell_particles_;
+  int cells_x_ = 0, cells_y_ = 0, cells_z_ = 0;
+  double cell_size_m_ = 0.0;
+
+  std::vector<ThreadScratch> scratch_;
+  std::vector<ActiveEvent> events_;
+  std::int32_t free_event_ = -1;
+  std::vector<Impact> impacts_;
+
+  std::uint64_t step_ = 0, window_steps_ = 0, rebuilds_ = 0;
+  bool recording_ = false;
+  double drum_work_J_ = 0.0, dissipated_J_ = 0.0;
+  double max_disp2_ = 0.0;
+};
+
+}  // namespace millpbm::dem
