@@ -54,7 +54,7 @@ add_library(millpbm_hdf5 INTERFACE)
 target_include_directories(millpbm_hdf5 SYSTEM INTERFACE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS}
                            ${MPI_C_INCLUDE_DIRS})
 target_link_libraries(millpbm_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
-target_compile_definitions(millpbm_hdf5 INTERFACE ${HDF5_C_DEFINITIONS} H5_USE_110_API)
+target_compile_definitions(millpbm_hdf5 INTERFACE ${HDF5_C_DEFINITIONS} H5_USE_110_API OMPI_SKIP_MPICXX)
 
 # Data flows one way: dem (impacts, spectra) -> src (rates, PBM) -> estimation -> CLI.
 add_subdirectory(dem)

@@ -5,7 +5,7 @@
 namespace millpbm::cli {
 
 std::vector<std::string> extract_petsc_arguments(std::vector<std::string>& args) {
-  static constexpr std::array<const char*, 12> prefixes = {"-ts_", "-snes_", "-ksp_", "-pc_", "-mat_", "-vec_",
+  static constexpr std::array<const char*, 13> prefixes = {"-millpbm_", "-ts_", "-snes_", "-ksp_", "-pc_", "-mat_", "-vec_",
                                                            "-log_", "-options_", "-malloc", "-info", "-dm_", "-petsc"};
   std::vector<std::string> petsc, kept;
   for (std::size_t i = 0; i < args.size(); ++i) {

@@ -1,3 +1,14 @@
 add_executable(pbm_tests size_grid_test.cpp breakage_test.cpp solver_test.cpp)
 target_link_libraries(pbm_tests PRIVATE millpbm_core GTest::gtest_main millpbm_warnings)
 gtest_discover_tests(pbm_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+
+if(MILLPBM_WITH_PETSC)
+  add_executable(pbm_petsc_tests petsc_solver_test.cpp)
+  target_link_libraries(pbm_petsc_tests PRIVATE millpbm_core GTest::gtest_main MPI::MPI_C millpbm_warnings)
+  add_dependencies(pbm_petsc_tests millpbm_petsc)
+  add_test(NAME pbm_petsc_serial COMMAND pbm_petsc_tests)
+  # The same checks with the classes distributed over two MPI ranks.
+  add_test(NAME pbm_petsc_mpi2 COMMAND ${MPIEXEC_EXECUTABLE} -n 2 --oversubscribe $<TARGET_FILE:pbm_petsc_tests>)
+  set_tests_properties(pbm_petsc_serial pbm_petsc_mpi2 PROPERTIES
+    ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+endif()
