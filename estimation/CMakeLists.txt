@@ -1,0 +1,13 @@
+# Estimation with Ceres (issue 4): measured PSDs, parametrised models with their parameter
+# derivatives, CVODES forward sensitivities, the least-squares fit, its uncertainty and its reports.
+find_package(Boost REQUIRED)
+add_library(millpbm_estimation STATIC
+  psd_data.cpp
+  parametrised_model.cpp
+  sensitivities.cpp
+  fit.cpp
+)
+target_include_directories(millpbm_estimation PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(millpbm_estimation
+  PUBLIC millpbm_core
+  PRIVATE millpbm_warnings Ceres::ceres Boost::headers SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared fmt::fmt)

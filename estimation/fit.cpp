@@ -1,0 +1,616 @@
+#include "estimation/fit.h"
+
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+#include <fmt/format.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <boost/math/distributions/students_t.hpp>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+
+#include "src/input_error.h"
+
+namespace millpbm::estimation {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// With a relative error model, a class with (almost) nothing in it would get an infinite weight;
+// below this mass fraction the error is taken as absolute.
+constexpr double kRelativeErrorFloor = 1e-4;
+
+std::vector<double> refine_edges(const std::vector<double>& sieve_upper_m, std::size_t refine) {
+  std::vector<double> out;
+  const std::size_t n = sieve_upper_m.size();
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double ratio = sieve_upper_m[i] / sieve_upper_m[i + 1];
+    for (std::size_t s = 0; s < refine; ++s)
+      out.push_back(sieve_upper_m[i] / std::pow(ratio, static_cast<double>(s) / static_cast<double>(refine)));
+  }
+  out.push_back(sieve_upper_m.back());  // the pan stays one class
+  return out;
+}
+
+struct Observation {
+  std::size_t time;   // index into data.times_s (>= 1)
+  std::size_t sieve;  // sieve class
+  double value, sd;
+};
+
+}  // namespace
+
+struct FitProblem::Impl {
+  MeasuredPsd data;
+  FitOptions options;
+  std::unique_ptr<ParametrisedModel> model;
+  std::vector<Parameter> parameters;
+  std::vector<std::size_t> free;
+  std::vector<std::pair<std::size_t, std::size_t>> sieve_range;  // model classes [first, last) per sieve class
+  std::vector<double> feed;                                       // on the model grid
+  std::vector<Observation> observations;
+  bool mono_size_feed = false;
+
+  bool evaluate(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac) const {
+    const std::vector<double> values = to_values(internal);
+    ModelInstance instance;
+    try {
+      instance = model->instantiate(values);
+    } catch (const std::invalid_argument&) {
+      return false;
+    }
+    const std::size_t nf = free.size(), n = model->grid().size();
+    std::vector<double> chain(nf);
+    for (std::size_t k = 0; k < nf; ++k) chain[k] = parameters[free[k]].log_scale ? values[free[k]] : 1.0;
+    std::vector<double> scratch(2 * n);
+    ParameterDerivative derivative = [&](std::size_t k, double, std::span<const double> m, std::span<double> out) {
+      ParametrisedModel::rhs_parameter_derivative(instance, free[k], m, out, scratch);
+      for (double& v : out) v *= chain[k];
+    };
+    SensitivityTrajectory traj;
+    try {
+      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative, options.integration);
+    } catch (const std::runtime_error&) {
+      return false;
+    }
+    r.assign(observations.size(), 0.0);
+    if (jac) jac->assign(observations.size() * nf, 0.0);
+    for (std::size_t o = 0; o < observations.size(); ++o) {
+      const Observation& ob = observations[o];
+      const auto [first, last] = sieve_range[ob.sieve];
+      double pred = 0.0;
+      for (std::size_t i = first; i < last; ++i) pred += traj.mass_fraction[ob.time][i];
+      r[o] = (ob.value - pred) / ob.sd;
+      if (!std::isfinite(r[o])) return false;
+      if (jac)
+        for (std::size_t k = 0; k < nf; ++k) {
+          double s = 0.0;
+          for (std::size_t i = first; i < last; ++i) s += traj.sensitivity[ob.time][k][i];
+          (*jac)[o * nf + k] = -s / ob.sd;
+        }
+    }
+    return true;
+  }
+
+  std::vector<double> to_values(const std::vector<double>& internal) const {
+    std::vector<double> v(parameters.size());
+    for (std::size_t p = 0; p < parameters.size(); ++p) v[p] = parameters[p].value;
+    for (std::size_t k = 0; k < free.size(); ++k)
+      v[free[k]] = parameters[free[k]].log_scale ? std::exp(internal[k]) : internal[k];
+    return v;
+  }
+  double to_internal(std::size_t p, double value) const { return parameters[p].log_scale ? std::log(value) : value; }
+};
+
+FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : impl_(std::make_unique<Impl>()) {
+  Impl& d = *impl_;
+  d.data = data;
+  d.options = options;
+  if (options.refine < 1) throw InputError("--refine must be at least 1");
+  ModelDefinition def;
+  def.model = options.model;
+  def.upper_edges_m = refine_edges(data.upper_edges_m, options.refine);
+  def.kinetics = options.kinetics;
+  def.kinetics_reference_m = options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m
+                                                                 : data.upper_edges_m[data.classes() - 1];
+  def.spectrum = options.spectrum;
+  d.model = std::make_unique<ParametrisedModel>(def);
+  d.parameters = d.model->default_parameters();
+  const std::size_t ns = data.classes(), n = d.model->grid().size();
+
+  auto lookup = [&](const std::string& name, const char* what) -> Parameter& {
+    const std::size_t p = d.model->index_of(name);
+    if (p == d.parameters.size()) {
+      std::vector<std::string> names;
+      for (const auto& q : d.parameters) names.push_back(q.name);
+      throw InputError(fmt::format("{} {}: model {} has no such parameter; it has {}", what, name, options.model,
+                                   fmt::join(names, ", ")));
+    }
+    return d.parameters[p];
+  };
+  for (const auto& name : options.freed) lookup(name, "--free").fixed = false;
+  for (const auto& [name, range] : options.bounds) {
+    Parameter& p = lookup(name, "--bound");
+    if (!(range.first < range.second)) throw InputError(fmt::format("--bound {}: the lower bound must be below the upper", name));
+    if (p.log_scale && range.first <= 0.0)
+      throw InputError(fmt::format("--bound {}: a log-scaled parameter needs a positive lower bound", name));
+    p.lower = range.first;
+    p.upper = range.second;
+  }
+
+  // Starting values from the data: the coarsest class only loses mass, so k_1 = ln(m_1(0)/m_1(t_1))/t_1
+  // exactly (first order), and for a mono-size feed the Austin–Luckie BII estimate gives B_i1.
+  const auto& feed = data.mass_fraction[0];
+  const double t1_min = data.times_s[1] / 60.0;
+  double k1_per_min = kNaN;
+  if (feed[0] > 0.0 && data.mass_fraction[1][0] > 0.0 && data.mass_fraction[1][0] < feed[0])
+    k1_per_min = std::log(feed[0] / data.mass_fraction[1][0]) / t1_min;
+  d.mono_size_feed = feed[0] >= 0.999;
+  const SizeGrid& grid = d.model->grid();
+  if (std::isfinite(k1_per_min)) {
+    if (options.model == "austin") {
+      Parameter& a = d.parameters[0];
+      const double x = grid.representative_m(0) / 1e-3;
+      const double corr = 1.0 / (1.0 + std::pow(grid.representative_m(0) / (d.parameters[2].value * 1e-6), d.parameters[3].value));
+      a.value = std::clamp(k1_per_min / (std::pow(x, d.parameters[1].value) * corr), a.lower * 1.0001, a.upper * 0.9999);
+    } else if (options.model == "free-k") {
+      for (std::size_t i = 0; i + 1 < n; ++i)
+        d.parameters[i].value = std::clamp(k1_per_min * grid.representative_m(i) / grid.representative_m(0),
+                                           d.parameters[i].lower * 1.0001, d.parameters[i].upper * 0.9999);
+    }
+  }
+  if (d.mono_size_feed && options.austin_luckie_start) {
+    // BII: B_i1 ≈ ln[(1 − P_i(0))/(1 − P_i(t))] / ln[(1 − P_2(0))/(1 − P_2(t))], P_i passing x_i.
+    auto passing = [&](std::size_t t, std::size_t i) {
+      double s = 0.0;
+      for (std::size_t l = i; l < ns; ++l) s += std::isnan(data.mass_fraction[t][l]) ? 0.0 : data.mass_fraction[t][l];
+      return s;
+    };
+    const double den = std::log((1.0 - passing(0, 1)) / (1.0 - passing(1, 1)));
+    std::vector<double> lx, lb;
+    for (std::size_t i = 2; i < ns; ++i) {
+      const double rho = data.upper_edges_m[i] / data.upper_edges_m[1];
+      const double num = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i)));
+      const double b = num / den;
+      // Only the fine end, where (x_i/x_2)^β is negligible, is a straight line Φ ρ^γ.
+      if (rho < 0.3 && b > 0.0 && std::isfinite(b)) {
+        lx.push_back(std::log(rho));
+        lb.push_back(std::log(b));
+      }
+    }
+    if (lx.size() >= 2) {
+      const double mx = std::accumulate(lx.begin(), lx.end(), 0.0) / static_cast<double>(lx.size());
+      const double mb = std::accumulate(lb.begin(), lb.end(), 0.0) / static_cast<double>(lb.size());
+      double sxx = 0.0, sxb = 0.0;
+      for (std::size_t q = 0; q < lx.size(); ++q) {
+        sxx += (lx[q] - mx) * (lx[q] - mx);
+        sxb += (lx[q] - mx) * (lb[q] - mb);
+      }
+      const double gamma = sxb / sxx, phi = std::exp(mb - gamma * mx);
+      const std::size_t pg = d.model->index_of("gamma"), pp = d.model->index_of("phi");
+      if (std::isfinite(gamma) && std::isfinite(phi)) {
+        d.parameters[pg].value = std::clamp(gamma, 0.2, 2.5);
+        d.parameters[pp].value = std::clamp(phi, 0.05, 0.95);
+      }
+    }
+  }
+  for (const auto& [name, value] : options.start) lookup(name, "--start").value = value;
+  for (const auto& [name, value] : options.fixed) {
+    Parameter& p = lookup(name, "--fix");
+    p.value = value;
+    p.fixed = true;
+  }
+  for (std::size_t p = 0; p < d.parameters.size(); ++p) {
+    Parameter& q = d.parameters[p];
+    if (!std::isfinite(q.value) || (q.log_scale && q.value <= 0.0))
+      throw InputError(fmt::format("parameter {}: invalid value {}", q.name, q.value));
+    if (!q.fixed) {
+      if (q.value < q.lower || q.value > q.upper)
+        throw InputError(fmt::format("parameter {}: start {} outside its bounds [{}, {}]", q.name, q.value, q.lower, q.upper));
+      d.free.push_back(p);
+    }
+  }
+  if (d.free.empty()) throw InputError("every parameter is fixed: nothing to fit");
+
+  // Model grid <-> sieve grid and the feed on the model grid (split evenly over a sieve class's
+  // model classes: the data say nothing finer).
+  std::size_t first = 0;
+  for (std::size_t i = 0; i < ns; ++i) {
+    const std::size_t count = i + 1 < ns ? options.refine : 1;
+    d.sieve_range.emplace_back(first, first + count);
+    for (std::size_t s = 0; s < count; ++s) d.feed.push_back(feed[i] / static_cast<double>(count));
+    first += count;
+  }
+
+  // Observations: every measured class at every time after the feed, weighted by the error model.
+  const bool have_sd = !data.std_dev.empty();
+  for (std::size_t t = 1; t < data.times_s.size(); ++t)
+    for (std::size_t i = 0; i < ns; ++i) {
+      const double y = data.mass_fraction[t][i];
+      if (std::isnan(y)) continue;
+      double sd = 1.0;
+      if (have_sd) {
+        sd = data.std_dev[t][i];
+      } else if (options.relative_error > 0.0 || options.absolute_error > 0.0) {
+        const double rel = options.relative_error * std::max(y, options.absolute_error > 0.0 ? y : kRelativeErrorFloor);
+        sd = std::sqrt(options.absolute_error * options.absolute_error + rel * rel);
+      }
+      d.observations.push_back({t, i, y, sd});
+    }
+  if (d.observations.size() <= d.free.size())
+    throw InputError(fmt::format("{}: {} data points cannot determine {} free parameters", data.source.string(),
+                                 d.observations.size(), d.free.size()));
+}
+
+FitProblem::~FitProblem() = default;
+const ParametrisedModel& FitProblem::model() const { return *impl_->model; }
+const std::vector<Parameter>& FitProblem::parameters() const { return impl_->parameters; }
+const std::vector<std::size_t>& FitProblem::free_index() const { return impl_->free; }
+std::size_t FitProblem::residual_count() const { return impl_->observations.size(); }
+
+std::vector<double> FitProblem::to_internal(const std::vector<double>& all_values) const {
+  std::vector<double> out;
+  for (std::size_t p : impl_->free) out.push_back(impl_->to_internal(p, all_values[p]));
+  return out;
+}
+std::vector<double> FitProblem::to_values(const std::vector<double>& internal) const { return impl_->to_values(internal); }
+
+bool FitProblem::evaluate(const std::vector<double>& internal, std::vector<double>& residuals,
+                          std::vector<double>* jacobian) const {
+  return impl_->evaluate(internal, residuals, jacobian);
+}
+
+std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values) const {
+  const Impl& d = *impl_;
+  ModelInstance instance = d.model->instantiate(all_values);
+  SensitivityTrajectory traj = solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
+  std::vector<std::vector<double>> out;
+  for (const auto& m : traj.mass_fraction) {
+    std::vector<double> row(d.data.classes(), 0.0);
+    for (std::size_t i = 0; i < row.size(); ++i)
+      for (std::size_t j = d.sieve_range[i].first; j < d.sieve_range[i].second; ++j) row[i] += m[j];
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
+namespace {
+
+// The residuals of all observations against one-element parameter blocks, Jacobian from the
+// forward sensitivities.
+class SensitivityCost final : public ceres::CostFunction {
+ public:
+  explicit SensitivityCost(const FitProblem& problem) : problem_(problem) {
+    set_num_residuals(static_cast<int>(problem.residual_count()));
+    for (std::size_t k = 0; k < problem.free_index().size(); ++k) mutable_parameter_block_sizes()->push_back(1);
+  }
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const std::size_t nf = problem_.free_index().size(), nr = problem_.residual_count();
+    std::vector<double> internal(nf);
+    for (std::size_t k = 0; k < nf; ++k) internal[k] = parameters[k][0];
+    std::vector<double> r, jac;
+    if (!problem_.evaluate(internal, r, jacobians ? &jac : nullptr)) return false;
+    std::copy(r.begin(), r.end(), residuals);
+    if (jacobians)
+      for (std::size_t k = 0; k < nf; ++k)
+        if (jacobians[k])
+          for (std::size_t o = 0; o < nr; ++o) jacobians[k][o] = jac[o * nf + k];
+    return true;
+  }
+
+ private:
+  const FitProblem& problem_;
+};
+
+struct NumericResidual {
+  const FitProblem* problem;
+  bool operator()(double const* const* parameters, double* residuals) const {
+    const std::size_t nf = problem->free_index().size();
+    std::vector<double> internal(nf);
+    for (std::size_t k = 0; k < nf; ++k) internal[k] = parameters[k][0];
+    std::vector<double> r;
+    if (!problem->evaluate(internal, r, nullptr)) return false;
+    std::copy(r.begin(), r.end(), residuals);
+    return true;
+  }
+};
+
+ceres::LossFunction* make_loss(const FitOptions& o) {
+  if (o.loss == "none") return nullptr;
+  if (o.loss == "huber") return new ceres::HuberLoss(o.loss_scale);
+  if (o.loss == "cauchy") return new ceres::CauchyLoss(o.loss_scale);
+  if (o.loss == "soft_l1") return new ceres::SoftLOneLoss(o.loss_scale);
+  throw InputError(fmt::format("--loss {}: expected none, huber, cauchy or soft_l1", o.loss));
+}
+
+// Builds a Ceres problem over `x` (one block per free parameter), bounded in internal coordinates.
+void build_problem(ceres::Problem& problem, const FitProblem& fp, const FitOptions& options, std::vector<double>& x,
+                   bool numeric) {
+  std::vector<double*> blocks;
+  for (double& v : x) blocks.push_back(&v);
+  ceres::CostFunction* cost = nullptr;
+  if (numeric) {
+    auto* dyn = new ceres::DynamicNumericDiffCostFunction<NumericResidual, ceres::CENTRAL>(new NumericResidual{&fp});
+    for (std::size_t k = 0; k < x.size(); ++k) dyn->AddParameterBlock(1);
+    dyn->SetNumResiduals(static_cast<int>(fp.residual_count()));
+    cost = dyn;
+  } else {
+    cost = new SensitivityCost(fp);
+  }
+  problem.AddResidualBlock(cost, make_loss(options), blocks);
+  const auto& params = fp.parameters();
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    const Parameter& p = params[fp.free_index()[k]];
+    const double lo = p.log_scale ? std::log(p.lower) : p.lower, hi = p.log_scale ? std::log(p.upper) : p.upper;
+    problem.SetParameterLowerBound(blocks[k], 0, lo);
+    problem.SetParameterUpperBound(blocks[k], 0, hi);
+  }
+}
+
+}  // namespace
+
+FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
+  const auto clock_start = std::chrono::steady_clock::now();
+  if (options.jacobian != "sensitivities" && options.jacobian != "numeric")
+    throw InputError(fmt::format("--jacobian {}: expected sensitivities or numeric", options.jacobian));
+  make_loss(options) == nullptr ? void() : void();  // validates the name before any work
+  FitProblem fp(data, options);
+  const auto& params = fp.parameters();
+  const auto& free = fp.free_index();
+  const std::size_t nf = free.size();
+  std::vector<double> all(params.size());
+  for (std::size_t p = 0; p < params.size(); ++p) all[p] = params[p].value;
+
+  // Starts: the default (data-informed) one, then a Latin hypercube over the bounds in internal
+  // coordinates (log-uniform for log-scaled parameters).
+  std::vector<std::vector<double>> starts{fp.to_internal(all)};
+  std::mt19937_64 rng(options.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const std::size_t ns = options.latin_hypercube_starts;
+  std::vector<std::vector<std::size_t>> strata(nf);
+  for (auto& s : strata) {
+    s.resize(ns);
+    std::iota(s.begin(), s.end(), std::size_t{0});
+    std::shuffle(s.begin(), s.end(), rng);
+  }
+  for (std::size_t s = 0; s < ns; ++s) {
+    std::vector<double> x(nf);
+    for (std::size_t k = 0; k < nf; ++k) {
+      const Parameter& p = params[free[k]];
+      const double lo = p.log_scale ? std::log(p.lower) : p.lower, hi = p.log_scale ? std::log(p.upper) : p.upper;
+      x[k] = lo + (hi - lo) * (static_cast<double>(strata[k][s]) + unit(rng)) / static_cast<double>(ns);
+    }
+    starts.push_back(std::move(x));
+  }
+
+  FitResult res;
+  res.model = options.model;
+  res.jacobian = options.jacobian;
+  std::vector<double> best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  ceres::Solver::Summary best_summary;
+  for (const auto& start : starts) {
+    std::vector<double> x = start;
+    ceres::Problem problem;
+    build_problem(problem, fp, options, x, options.jacobian == "numeric");
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_QR;
+    so.max_num_iterations = options.max_iterations;
+    so.function_tolerance = options.function_tolerance;
+    so.gradient_tolerance = options.gradient_tolerance;
+    so.parameter_tolerance = options.parameter_tolerance;
+    so.logging_type = ceres::SILENT;
+    so.num_threads = 1;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    StartSummary ss;
+    const std::vector<double> start_values = fp.to_values(start);
+    for (std::size_t p : free) ss.start.push_back(start_values[p]);
+    ss.final_cost = summary.final_cost;
+    ss.iterations = static_cast<int>(summary.iterations.size()) - 1;
+    ss.usable = summary.IsSolutionUsable();
+    ss.message = summary.message;
+    res.starts.push_back(ss);
+    if (ss.usable && summary.final_cost < best_cost) {
+      best_cost = summary.final_cost;
+      best = x;
+      best_summary = summary;
+    }
+  }
+  if (best.empty()) throw std::runtime_error("no start gave a usable solution: " + res.starts.front().message);
+  res.iterations = static_cast<int>(best_summary.iterations.size()) - 1;
+  res.termination = best_summary.message;
+  res.converged = best_summary.termination_type == ceres::CONVERGENCE;
+  if (!res.converged) res.warnings.push_back("Ceres did not report convergence: " + best_summary.message);
+
+  // Residuals and Jacobian at the optimum (always from the sensitivities: exact).
+  std::vector<double> r, jac;
+  if (!fp.evaluate(best, r, &jac)) throw std::runtime_error("the model cannot be evaluated at the optimum");
+  const std::size_t nr = r.size();
+  const std::vector<double> values = fp.to_values(best);
+  res.observations = nr;
+  res.degrees_of_freedom = nr - nf;
+  double ss_res = 0.0;
+  for (double v : r) ss_res += v * v;
+  res.cost = 0.5 * ss_res;
+  res.residual_variance = ss_res / static_cast<double>(res.degrees_of_freedom);
+  const double s = std::sqrt(res.residual_variance);
+  const double t95 = boost::math::quantile(boost::math::complement(boost::math::students_t(static_cast<double>(res.degrees_of_freedom)), 0.025));
+
+  // Covariance of the internal coordinates, (JᵀJ)⁻¹ from Ceres scaled by s². DENSE_SVD with a
+  // pseudo-inverse (null_space_rank −1) survives a rank-deficient Jacobian; the directions it drops
+  // are reported below as non-identifiable.
+  Eigen::MatrixXd cov_int = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(nf), kNaN);
+  {
+    std::vector<double> x = best;
+    ceres::Problem problem;
+    build_problem(problem, fp, options, x, false);
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    co.null_space_rank = -1;
+    co.min_reciprocal_condition_number = 1e-14;
+    co.apply_loss_function = true;
+    ceres::Covariance covariance(co);
+    std::vector<const double*> blocks;
+    for (const double& v : x) blocks.push_back(&v);
+    if (covariance.Compute(blocks, &problem)) {
+      std::vector<double> c(nf * nf);
+      covariance.GetCovarianceMatrix(blocks, c.data());
+      for (std::size_t a = 0; a < nf; ++a)
+        for (std::size_t b = 0; b < nf; ++b)
+          cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = c[a * nf + b] * res.residual_variance;
+    } else {
+      res.warnings.push_back("ceres::Covariance could not be computed");
+    }
+  }
+
+  // Identifiability from the SVD of the Jacobian with columns scaled to relative changes.
+  Eigen::MatrixXd js(static_cast<Eigen::Index>(nr), static_cast<Eigen::Index>(nf));
+  std::vector<double> column_scale(nf);
+  for (std::size_t k = 0; k < nf; ++k) {
+    const Parameter& p = params[free[k]];
+    column_scale[k] = p.log_scale ? 1.0 : (std::abs(values[free[k]]) > 1e-8 ? std::abs(values[free[k]]) : 1.0);
+    for (std::size_t o = 0; o < nr; ++o)
+      js(static_cast<Eigen::Index>(o), static_cast<Eigen::Index>(k)) = jac[o * nf + k] * column_scale[k];
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  std::vector<bool> identifiable(nf, true);
+  for (Eigen::Index q = 0; q < sv.size(); ++q) res.singular_values.push_back(sv(q));
+  const double sv_max = sv.size() > 0 ? sv(0) : 0.0;
+  for (Eigen::Index q = 0; q < sv.size(); ++q) {
+    // A direction is undetermined when it is numerically null, or when moving the parameters along
+    // it by 100 % (relative) stays inside the 95 % interval of the noise.
+    const double half_width = sv(q) > 0.0 ? t95 * s / sv(q) : std::numeric_limits<double>::infinity();
+    if (sv(q) >= options.singular_value_floor * sv_max && half_width <= 1.0) continue;
+    std::vector<std::string> terms, names;
+    for (std::size_t k = 0; k < nf; ++k) {
+      const double v = svd.matrixV()(static_cast<Eigen::Index>(k), q);
+      if (v * v < 0.1) continue;
+      identifiable[k] = false;
+      names.push_back(params[free[k]].name);
+      terms.push_back(fmt::format("{:+.2f}·{}{}", v, params[free[k]].log_scale ? "ln " : "", params[free[k]].name));
+    }
+    if (names.empty()) continue;
+    const std::string why = sv(q) < options.singular_value_floor * sv_max
+                                ? fmt::format("singular value {:.2e} of {:.2e}", sv(q), sv_max)
+                                : fmt::format("a 95 % change along it of {:.3g} (relative)", half_width);
+    if (names.size() == 1)
+      res.non_identifiable.push_back(fmt::format("{} is not determined by the data ({}); fix it or measure sizes where it acts",
+                                                 names[0], why));
+    else
+      res.non_identifiable.push_back(fmt::format("the combination {} of {} is not determined by the data ({}); fix one of them",
+                                                 fmt::join(terms, " "), fmt::join(names, ", "), why));
+  }
+
+  // Parameter table in file units (delta method for the log-scaled ones).
+  for (std::size_t p = 0; p < params.size(); ++p) {
+    ParameterEstimate e;
+    e.name = params[p].name;
+    e.unit = params[p].unit;
+    e.value = values[p];
+    e.fixed = params[p].fixed;
+    e.std_error = e.ci95_low = e.ci95_high = kNaN;
+    res.parameters.push_back(e);
+  }
+  res.free_index = free;
+  res.covariance.assign(nf * nf, kNaN);
+  res.correlation.assign(nf * nf, kNaN);
+  std::vector<double> chain(nf);
+  for (std::size_t k = 0; k < nf; ++k) chain[k] = params[free[k]].log_scale ? values[free[k]] : 1.0;
+  for (std::size_t a = 0; a < nf; ++a)
+    for (std::size_t b = 0; b < nf; ++b) {
+      const double c = cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
+      res.covariance[a * nf + b] = c * chain[a] * chain[b];
+      const double ca = cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a));
+      const double cb = cov_int(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
+      res.correlation[a * nf + b] = c / std::sqrt(ca * cb);
+    }
+  for (std::size_t k = 0; k < nf; ++k) {
+    ParameterEstimate& e = res.parameters[free[k]];
+    e.identifiable = identifiable[k];
+    if (!identifiable[k]) continue;
+    const double se_int = std::sqrt(cov_int(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)));
+    if (!std::isfinite(se_int)) continue;
+    const Parameter& p = params[free[k]];
+    e.std_error = se_int * chain[k];
+    if (p.log_scale) {
+      e.ci95_low = e.value * std::exp(-t95 * se_int);
+      e.ci95_high = e.value * std::exp(t95 * se_int);
+    } else {
+      e.ci95_low = e.value - t95 * se_int;
+      e.ci95_high = e.value + t95 * se_int;
+    }
+  }
+  for (std::size_t k = 0; k < nf; ++k)
+    if (res.parameters[free[k]].value <= params[free[k]].lower * (1 + 1e-9) + 1e-300 ||
+        res.parameters[free[k]].value >= params[free[k]].upper * (1 - 1e-9))
+      res.warnings.push_back(fmt::format("{} = {:g} is at a bound: its interval assumes it is not", params[free[k]].name,
+                                         res.parameters[free[k]].value));
+
+  // Data, model and residuals on the sieve grid.
+  const auto predicted = fp.predict(values);
+  res.times_s = data.times_s;
+  res.sieve_upper_edges_m = data.upper_edges_m;
+  res.measured = data.mass_fraction;
+  res.predicted = predicted;
+  res.weighted_residual.assign(data.times_s.size(), std::vector<double>(data.classes(), kNaN));
+  res.std_dev.assign(data.times_s.size(), std::vector<double>(data.classes(), kNaN));
+  double sum_e2 = 0.0, mean_y = 0.0, ss_tot = 0.0;
+  std::size_t count = 0;
+  for (std::size_t t = 1; t < data.times_s.size(); ++t)
+    for (std::size_t i = 0; i < data.classes(); ++i)
+      if (!std::isnan(data.mass_fraction[t][i])) {
+        mean_y += data.mass_fraction[t][i];
+        ++count;
+      }
+  mean_y /= static_cast<double>(count);
+  std::size_t o = 0;
+  for (std::size_t t = 1; t < data.times_s.size(); ++t)
+    for (std::size_t i = 0; i < data.classes(); ++i) {
+      const double y = data.mass_fraction[t][i];
+      if (std::isnan(y)) continue;
+      const double e = y - predicted[t][i];
+      sum_e2 += e * e;
+      ss_tot += (y - mean_y) * (y - mean_y);
+      res.weighted_residual[t][i] = r[o];
+      res.std_dev[t][i] = e / r[o];
+      if (!std::isfinite(res.std_dev[t][i])) res.std_dev[t][i] = kNaN;
+      ++o;
+    }
+  res.rmse = std::sqrt(sum_e2 / static_cast<double>(count));
+  res.r_squared = 1.0 - sum_e2 / ss_tot;
+  const double N = static_cast<double>(nr), P = static_cast<double>(nf);
+  const double log_term = N * std::log(std::max(ss_res / N, 1e-300));
+  res.aic = log_term + 2.0 * P;
+  res.bic = log_term + P * std::log(N);
+
+  // Rates with intervals: var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i / ∂(internal).
+  const ModelInstance instance = fp.model().instantiate(values);
+  const SizeGrid& grid = fp.model().grid();
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    res.model_upper_edges_m.push_back(grid.upper_m(i));
+    const double k = instance.rate_per_s[i];
+    res.rate_per_min.push_back(k * 60.0);
+    double var = 0.0;
+    bool undetermined = false;
+    if (k > 0.0) {
+      Eigen::VectorXd g(static_cast<Eigen::Index>(nf));
+      for (std::size_t a = 0; a < nf; ++a) {
+        g(static_cast<Eigen::Index>(a)) = instance.drate_per_s[free[a]][i] * chain[a] / k;
+        if (g(static_cast<Eigen::Index>(a)) != 0.0 && !identifiable[a]) undetermined = true;
+      }
+      var = g.dot(cov_int * g);
+    }
+    const double half = undetermined || !std::isfinite(var) ? kNaN : t95 * std::sqrt(std::max(var, 0.0));
+    res.rate_ci95_low_per_min.push_back(k * 60.0 * std::exp(-half));
+    res.rate_ci95_high_per_min.push_back(k * 60.0 * std::exp(half));
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+  return res;
+}
+
+}  // namespace millpbm::estimation

@@ -1,0 +1,138 @@
+// Least-squares estimation of PBM parameters from measured PSDs with Ceres (SCIENCE.md §8):
+// residuals per sieve class and measured time (the model grid aggregated onto the sieve grid),
+// weighted by the error model, Jacobians from CVODES forward sensitivities (or Ceres numeric
+// differentiation for checking), Latin-hypercube multistart, and the uncertainty at the optimum.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "estimation/parametrised_model.h"
+#include "estimation/psd_data.h"
+#include "estimation/sensitivities.h"
+
+namespace millpbm::estimation {
+
+struct FitOptions {
+  // austin, free-k or vogel-peukert (estimation/parametrised_model.h).
+  std::string model = "austin";
+  // Parameters held at a value (name -> value, in the unit of params.csv); all others are fitted.
+  std::map<std::string, double> fixed;
+  // Parameters to free that are fixed by default (delta).
+  std::vector<std::string> freed;
+  // Starting values and bounds overriding the defaults (name -> value; name -> [lower, upper]).
+  std::map<std::string, double> start;
+  std::map<std::string, std::pair<double, double>> bounds;
+  // Model classes per sieve class (each sieve class split geometrically; the pan stays one class).
+  std::size_t refine = 1;
+  KineticsForm kinetics = KineticsForm::first_order;
+  double kinetics_reference_m = 0.0;  // default: the finest sieve above the pan
+  ImpactSpectrum spectrum;            // vogel-peukert
+  // "sensitivities" (CVODES forward sensitivities, exact; the default) or "numeric" (Ceres central
+  // differences of the forward solve, for checking).
+  std::string jacobian = "sensitivities";
+  // Error model when the file gives no sd columns: sd = sqrt(absolute² + (relative·value)²);
+  // both 0 means unweighted residuals (sd = 1).
+  double relative_error = 0.0;
+  double absolute_error = 0.0;
+  // Robust loss: "none", "huber", "cauchy", "soft_l1", with its scale in weighted-residual units.
+  std::string loss = "none";
+  double loss_scale = 1.0;
+  // Latin-hypercube starts in addition to the default start (0: the default start only).
+  std::size_t latin_hypercube_starts = 0;
+  unsigned seed = 1;
+  // Austin–Luckie BII starting values for Φ, γ (and k_1) when the feed is mono-size (all in class 1).
+  bool austin_luckie_start = true;
+  SensitivityOptions integration;
+  int max_iterations = 200;
+  double function_tolerance = 1e-14;
+  double gradient_tolerance = 1e-14;
+  double parameter_tolerance = 1e-12;
+  // A direction of the scaled Jacobian whose singular value is below this fraction of the largest
+  // is numerically undeterminable even with perfect data.
+  double singular_value_floor = 1e-7;
+};
+
+struct ParameterEstimate {
+  std::string name, unit;
+  double value = 0.0;
+  double std_error = 0.0;  // NaN when the parameter is not identifiable or fixed
+  double ci95_low = 0.0, ci95_high = 0.0;
+  bool fixed = false;
+  bool identifiable = true;
+};
+
+// One start of the multistart.
+struct StartSummary {
+  std::vector<double> start;  // free parameters, file units
+  double final_cost = 0.0;
+  int iterations = 0;
+  bool usable = false;        // Ceres reported a usable solution
+  std::string message;
+};
+
+struct FitResult {
+  std::string model;
+  std::vector<ParameterEstimate> parameters;   // all, fixed ones included, in model order
+  std::vector<std::size_t> free_index;         // indices of the fitted ones
+  // Covariance and correlation of the fitted parameters (file units, delta method for log-scaled
+  // ones), row-major free × free; NaN rows for non-identifiable parameters.
+  std::vector<double> covariance, correlation;
+  std::vector<double> singular_values;         // of the column-scaled weighted Jacobian, descending
+  std::vector<std::string> non_identifiable;   // sentences naming parameters or combinations
+  std::vector<std::string> warnings;
+  // Data and model on the sieve grid: [time][class]; residual = (measured − model)/sd (NaN if no data).
+  std::vector<double> times_s;
+  std::vector<double> sieve_upper_edges_m;
+  std::vector<std::vector<double>> measured, predicted, weighted_residual, std_dev;
+  // Fitted rates per model class with 95 % intervals (delta method on ln k).
+  std::vector<double> model_upper_edges_m, rate_per_min, rate_ci95_low_per_min, rate_ci95_high_per_min;
+  std::size_t observations = 0, degrees_of_freedom = 0;
+  double cost = 0.0;              // ½ Σ r² (weighted), Ceres' convention
+  double residual_variance = 0.0; // Σ r² / dof
+  double rmse = 0.0;              // of the unweighted residuals, mass fraction
+  double r_squared = 0.0, aic = 0.0, bic = 0.0;
+  int iterations = 0;
+  std::string termination;        // why Ceres stopped, in words
+  bool converged = false;
+  std::vector<StartSummary> starts;
+  double seconds = 0.0;
+  std::string jacobian;
+};
+
+// The least-squares problem itself, for fits and for checks of its Jacobian.
+class FitProblem {
+ public:
+  // Throws InputError when the options do not fit the data (unknown parameter, bad bounds, ...).
+  FitProblem(const MeasuredPsd& data, const FitOptions& options);
+  ~FitProblem();
+
+  const ParametrisedModel& model() const;
+  // All parameters with their start values and bounds after --fix/--start/--bound.
+  const std::vector<Parameter>& parameters() const;
+  const std::vector<std::size_t>& free_index() const;
+  std::size_t residual_count() const;
+  // Internal coordinates of the free parameters (ln of the value for log-scaled ones).
+  std::vector<double> to_internal(const std::vector<double>& all_values) const;
+  std::vector<double> to_values(const std::vector<double>& internal) const;  // all parameters
+  // Residuals (measured − model)/sd and, when jacobian is not null, ∂r/∂internal (row-major,
+  // residuals × free) from the sensitivities. Returns false if the model cannot be evaluated there.
+  bool evaluate(const std::vector<double>& internal, std::vector<double>& residuals, std::vector<double>* jacobian) const;
+  // Model mass fractions on the sieve grid at the data times.
+  std::vector<std::vector<double>> predict(const std::vector<double>& all_values) const;
+
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+// Fits, then computes the uncertainty and goodness of fit. Throws InputError for bad options and
+// std::runtime_error when no start gives a usable solution.
+FitResult fit(const MeasuredPsd& data, const FitOptions& options);
+
+}  // namespace millpbm::estimation

@@ -1,0 +1,92 @@
+// The batch grinding model of SCIENCE.md §3 as a function of named parameters, with the partial
+// derivatives of its right-hand side with respect to each one (the inhomogeneous terms of the
+// forward sensitivity equations). One class covers the models a fit can choose by name:
+//   austin         a_per_min, alpha, mu_um, lambda        + Austin B (phi, gamma, beta, delta)
+//   free-k         k_<i>_per_min, one per breaking class   + Austin B
+//   vogel-peukert  f_mat_kg_per_J_m, x_w_min_J_m_per_kg    + Austin B, the mill side from DEM spectra
+// and optionally the non-first-order factor κ(F; c) of src/kinetics.h as parameter kinetics_c.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "src/batch_grinding.h"
+#include "src/size_grid.h"
+
+namespace millpbm::estimation {
+
+// One named parameter in the unit of params.csv (per minute, µm, ...).
+struct Parameter {
+  std::string name;
+  std::string unit;
+  double value = 0.0;
+  double lower = 0.0;      // bounds, in the same unit; used by the fit and by the Latin-hypercube starts
+  double upper = 0.0;
+  bool log_scale = false;  // fitted as ln(value): keeps a positive parameter positive
+  bool fixed = false;
+};
+
+// Which non-first-order factor (src/kinetics.h), if any, the model carries.
+enum class KineticsForm { first_order, cushioning, power };
+
+// The mill side of the Vogel–Peukert rate (SCIENCE.md §6, form A) per model class: the collision
+// frequency and the impact energies the class receives. Filled from DEM spectra.
+struct ImpactSpectrum {
+  std::vector<double> frequency_per_s;               // ν_i, one per class (the pan's ignored)
+  std::vector<std::vector<double>> energies_J_per_kg;  // the impact energies of class i
+};
+
+struct ModelDefinition {
+  std::string model = "austin";                 // austin, free-k, vogel-peukert
+  std::vector<double> upper_edges_m;            // the model grid
+  KineticsForm kinetics = KineticsForm::first_order;
+  double kinetics_reference_m = 0.0;            // F counts classes at or below this size
+  ImpactSpectrum spectrum;                      // vogel-peukert only
+};
+
+// The value of the model and its derivatives at one set of parameter values.
+struct ModelInstance {
+  std::shared_ptr<const BatchGrindingModel> model;
+  std::vector<double> rate_per_s;                     // k_i
+  std::vector<std::vector<double>> drate_per_s;       // [p][i]: ∂k_i/∂p_p (zero rows for B and c)
+  std::vector<std::vector<double>> dbreakage;         // [p]: ∂b/∂p_p, dense n×n row-major, empty if 0
+  double kinetics_c = 0.0;
+  std::size_t kinetics_parameter = static_cast<std::size_t>(-1);  // index of kinetics_c, if present
+};
+
+class ParametrisedModel {
+ public:
+  // Throws InputError for an unknown model name or a vogel-peukert model without a spectrum.
+  explicit ParametrisedModel(ModelDefinition definition);
+
+  const ModelDefinition& definition() const { return definition_; }
+  const SizeGrid& grid() const { return grid_; }
+  // The parameters with their default values, units and bounds, in a fixed order.
+  const std::vector<Parameter>& default_parameters() const { return defaults_; }
+  std::size_t index_of(const std::string& name) const;  // npos-like size() when unknown
+
+  // Builds the model at `values` (one per parameter, in order). Throws std::invalid_argument when
+  // they give no valid model (Φ_j outside [0, 1], ...).
+  ModelInstance instantiate(std::span<const double> values) const;
+
+  // ∂f/∂p_p at (t, m): the inhomogeneous term of the sensitivity equation of parameter p,
+  //   ∂f/∂p = κ (B − I)(∂k/∂p ∘ m) + κ (∂B/∂p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m).
+  // `scratch` needs 2n entries.
+  static void rhs_parameter_derivative(const ModelInstance& instance, std::size_t p, std::span<const double> m,
+                                       std::span<double> out, std::span<double> scratch);
+
+ private:
+  ModelDefinition definition_;
+  SizeGrid grid_;
+  std::vector<Parameter> defaults_;
+  std::size_t breakage_first_ = 0;  // index of phi
+};
+
+// κ(F; c) and ∂κ/∂c for the two forms of src/kinetics.h (c appears only here and there).
+double kinetics_value(KineticsForm form, double c, double finer_fraction);
+double kinetics_dc(KineticsForm form, double c, double finer_fraction);
+
+}  // namespace millpbm::estimation

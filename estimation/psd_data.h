@@ -1,0 +1,48 @@
+// Measured particle size distributions over grinding time (SCIENCE.md §8): the data a fit is made
+// to. Two text layouts are read (both documented in estimation/README.md):
+//  - class table:  `# quantity: ...` then `upper_um,lower_um,t_<x>_min,...[,sd_t_<x>_min,...]`;
+//  - sieve table:  `# quantity: ...`, `# top_size_um: ...` then `aperture_um,t_<x>_min,...`, one row
+//    per sieve (the mass retained on it), the pan as aperture 0.
+// Every error is an InputError naming the file, the line and the column.
+#pragma once
+
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "src/size_grid.h"
+
+namespace millpbm::estimation {
+
+struct PsdReadOptions {
+  // Rescale every time's distribution to sum to 1 instead of refusing a sum off by more than 2 %.
+  bool normalize = false;
+};
+
+// Mass fractions per sieve class (coarsest first, the pan last) at each measured time; the first
+// time is 0 (the feed). Values that were left empty in the file are NaN and give no residual.
+struct MeasuredPsd {
+  std::filesystem::path source;
+  std::string quantity;                           // as declared in the file, e.g. "retained_fraction"
+  std::vector<double> upper_edges_m;              // one per class; the pan's lower edge is 0
+  std::vector<double> times_s;                    // strictly increasing, times_s[0] == 0
+  std::vector<std::vector<double>> mass_fraction; // [time][class], each time sums to 1
+  // Standard deviations in mass fraction, [time][class]; empty when the file gives none.
+  std::vector<std::vector<double>> std_dev;
+  // Sum of each time's values before conversion, in the file's quantity (for the report).
+  std::vector<double> raw_sums;
+
+  std::size_t classes() const { return upper_edges_m.size(); }
+  SizeGrid grid() const { return SizeGrid::from_upper_edges(upper_edges_m); }
+};
+
+// Reads either layout, told apart by the first column name (upper_um or aperture_um).
+MeasuredPsd read_psd_file(const std::filesystem::path& path, const PsdReadOptions& options = {});
+// The same from text in memory; `path` is used in messages only.
+MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path& path, const PsdReadOptions& options = {});
+
+// The quantities a file may declare.
+std::vector<std::string> psd_quantities();
+
+}  // namespace millpbm::estimation

@@ -1,0 +1,41 @@
+// Forward parameter sensitivities of the batch grinding equation with CVODES (SCIENCE.md §9):
+//   ds_p/dt = J(t, m) s_p + ∂f/∂θ_p,  s_p(0) = 0   (the feed does not depend on the parameters),
+// where J is applied matrix-free (ModelEvaluator::jacobian_times) and the Newton systems of the
+// state and of every sensitivity share the same matrix I − γJ, solved in O(n) by
+// ModelEvaluator::solve_newton behind a matrix-embedded SUNLinearSolver.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <vector>
+
+#include "src/batch_grinding.h"
+
+namespace millpbm::estimation {
+
+struct SensitivityOptions {
+  // Local error tolerances; the sensitivities are error-controlled with the same ones (CVodeSetSensErrCon),
+  // so that an exact Jacobian is exact to the integration accuracy, not just "a direction".
+  double relative_tolerance = 1e-9;
+  double absolute_tolerance = 1e-13;
+};
+
+// ∂f/∂θ_p at (t, m), written into `out` (size n).
+using ParameterDerivative = std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
+
+struct SensitivityTrajectory {
+  std::vector<std::vector<double>> mass_fraction;               // [time][class]
+  std::vector<std::vector<std::vector<double>>> sensitivity;   // [time][parameter][class], ∂m_i/∂θ_p
+  long steps = 0;
+  long rhs_evaluations = 0;
+};
+
+// Integrates the model from `initial` at times_s[0] to each time (non-decreasing), with
+// `parameters` sensitivities when parameters > 0 (`derivative` may then not be empty). Throws
+// std::runtime_error with CVODES' message when the integration fails.
+SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, std::span<const double> initial,
+                                               std::span<const double> times_s, std::size_t parameters,
+                                               const ParameterDerivative& derivative, const SensitivityOptions& options = {});
+
+}  // namespace millpbm::estimation
