@@ -11,6 +11,7 @@ add_library(millpbm_core SHARED
   solver.cpp
   reid_solver.cpp
   cvode_solver.cpp
+  cvode_vector_ops.cpp
   case_file.cpp
   hdf5_writer.cpp
   psd_output.cpp

@@ -159,25 +159,34 @@ void BreakageDistribution::solve_lower(std::span<const double> s, std::span<cons
     }
     return;
   }
+  // The recurrence through the running sums is the critical path: the reciprocal and the scaled
+  // weights do not depend on it, so they are written to be computed ahead (out of order), and the
+  // chain per class is one multiply-add deep for each sum.
   if (terms_.size() == 2) {
-    const PowerTerm& g = terms_[0];
-    const PowerTerm& h = terms_[1];
+    const double* __restrict dg = terms_[0].decay.data();
+    const double* __restrict og = terms_[0].one_minus_decay.data();
+    const double* __restrict wg = terms_[0].weight.data();
+    const double* __restrict dh = terms_[1].decay.data();
+    const double* __restrict oh = terms_[1].one_minus_decay.data();
+    const double* __restrict wh = terms_[1].weight.data();
     double qg = 0.0, qh = 0.0;
     for (std::size_t i = 0; i < n_; ++i) {
-      const double yi = (c[i] + g.one_minus_decay[i] * qg + h.one_minus_decay[i] * qh) / (1.0 + s[i]);
-      y[i] = yi;
-      const double v = s[i] * yi;
-      qg = g.decay[i] * qg + g.weight[i] * v;
-      qh = h.decay[i] * qh + h.weight[i] * v;
+      const double inv = 1.0 / (1.0 + s[i]);
+      const double sv = s[i] * inv;
+      const double total = c[i] + og[i] * qg + oh[i] * qh;
+      y[i] = total * inv;
+      qg = dg[i] * qg + (wg[i] * sv) * total;
+      qh = dh[i] * qh + (wh[i] * sv) * total;
     }
     return;
   }
   const PowerTerm& g = terms_[0];
   double qg = 0.0;
   for (std::size_t i = 0; i < n_; ++i) {
-    const double yi = (c[i] + g.one_minus_decay[i] * qg) / (1.0 + s[i]);
-    y[i] = yi;
-    qg = g.decay[i] * qg + g.weight[i] * s[i] * yi;
+    const double inv = 1.0 / (1.0 + s[i]);
+    const double total = c[i] + g.one_minus_decay[i] * qg;
+    y[i] = total * inv;
+    qg = g.decay[i] * qg + (g.weight[i] * s[i] * inv) * total;
   }
 }
 

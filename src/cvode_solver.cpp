@@ -11,6 +11,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "src/cvode_vector_ops.h"
 #include "src/solver.h"
 
 namespace millpbm {
@@ -18,6 +19,7 @@ namespace {
 
 struct CvodeContext {
   ModelEvaluator evaluator;
+  ErrorWeightTolerances tolerances{};
   void* cvode_memory = nullptr;
   long linear_solves = 0;
 };
@@ -27,6 +29,10 @@ int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   const std::size_t n = static_cast<std::size_t>(N_VGetLength(y));
   ctx->evaluator.rhs(t, {N_VGetArrayPointer(y), n}, {N_VGetArrayPointer(ydot), n});
   return 0;
+}
+
+int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
+  return error_weights(y, ewt, &static_cast<CvodeContext*>(user_data)->tolerances);
 }
 
 SUNLinearSolver_Type linear_solver_type(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
@@ -73,6 +79,7 @@ class CvodeSolver final : public ForwardSolver {
     if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
     CvodeContext ctx{ModelEvaluator(model)};
     N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);
+    install_fast_vector_ops(y);
     std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
     void* mem = CVodeCreate(CV_BDF, sun);
     ctx.cvode_memory = mem;
@@ -90,7 +97,10 @@ class CvodeSolver final : public ForwardSolver {
     try {
       check(CVodeInit(mem, rhs_callback, times_s[0], y), "CVodeInit");
       check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
-      check(CVodeSStolerances(mem, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
+      // The error weights CVodeSStolerances would give, in one pass (CVODES calls it every step);
+      // CVODES hands the user data to the weight function.
+      ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
+      check(CVodeWFtolerances(mem, ewt_callback), "CVodeWFtolerances");
       check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
       check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
       for (double tout : times_s) {

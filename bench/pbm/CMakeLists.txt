@@ -1,0 +1,2 @@
+add_executable(pbm_bench pbm_bench.cpp)
+target_link_libraries(pbm_bench PRIVATE millpbm_core millpbm_warnings)

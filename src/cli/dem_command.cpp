@@ -1,0 +1,112 @@
+// `millpbm dem MILL.toml --out DIR` and `millpbm rates SPECTRA.h5 MATERIAL.toml --out DIR`: thin
+// shells over dem/mill_run.h and src/vogel_peukert_rates.h.
+#include <filesystem>
+#include <fmt/format.h>
+#include <memory>
+#include <string>
+
+#include "dem/mill_run.h"
+#include "dem/spectra.h"
+#include "src/cli/commands.h"
+#include "src/input_error.h"
+#include "src/vogel_peukert_rates.h"
+
+namespace millpbm::cli {
+namespace {
+
+struct DemArguments {
+  std::string mill_file, out_dir, restart_file;
+  int threads = 0;
+  bool quiet = false;
+};
+
+struct RatesArguments {
+  std::string spectra_file, material_file, out_dir;
+  std::string form = "A", energy = "work";
+  bool no_threshold = false;
+  bool quiet = false;
+};
+
+// The output folder is created only after all input has been validated.
+void make_out_dir(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(fmt::format("--out {}: exists and is not a folder", dir));
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
+}
+
+void check_out_dir_usable(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(fmt::format("--out {}: exists and is not a folder", dir));
+}
+
+void run_dem(const DemArguments& a) {
+  check_out_dir_usable(a.out_dir);
+  dem::PreparedRun run = dem::prepare_mill_run(a.mill_file);
+  if (a.threads > 0) run.config.run.threads = a.threads;
+  if (!a.restart_file.empty() && !std::filesystem::exists(a.restart_file))
+    throw InputError(fmt::format("--restart {}: no such file", a.restart_file));
+  // run_mill creates the folder only after the insertion, the last check that can refuse the input.
+  dem::MillRunOptions opt;
+  opt.out_dir = a.out_dir;
+  opt.restart_file = a.restart_file;
+  opt.quiet = a.quiet;
+  dem::run_mill(run, opt);
+}
+
+void run_rates(const RatesArguments& a) {
+  check_out_dir_usable(a.out_dir);
+  const dem::Spectra spectra = dem::read_spectra_h5(a.spectra_file);
+  const VogelPeukertMaterial material = load_vogel_peukert_material(a.material_file);
+  RateOptions opt;
+  opt.form = a.form == "B" ? RateForm::kB : RateForm::kA;
+  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
+  opt.threshold = !a.no_threshold;
+  const auto rates = vogel_peukert_rates(spectra, material, opt);
+  make_out_dir(a.out_dir);
+  const std::string path = (std::filesystem::path(a.out_dir) / "rates.csv").string();
+  write_rates_csv(rates, path);
+  if (a.quiet) return;
+  fmt::print("millpbm rates: {} ({} energy, form {}, {}), f_Mat = {:g} kg/(J m), x W_min = {:g} J m/kg\n",
+             a.spectra_file, a.energy, a.form, opt.threshold ? "with threshold" : "no threshold",
+             material.f_mat_kg_per_J_m, opt.threshold ? material.x_w_min_J_m_per_kg : 0.0);
+  for (std::size_t i = 0; i < rates.size(); ++i) {
+    const auto& r = rates[i];
+    fmt::print("  class {} ({:.4g} mm): nu {:.4g} /s, above threshold {:.4g} /s ({:.2f} % of impacts, {:.2f} % of "
+               "impact energy), k = {:.5g} /s\n",
+               i + 1, r.representative_m * 1e3, r.collision_freq_per_s, r.above_threshold_freq_per_s,
+               100.0 * r.share_impacts_above, 100.0 * r.share_energy_above, r.rate_per_s);
+  }
+  fmt::print("wrote {}\n", path);
+}
+
+}  // namespace
+
+void register_dem_commands(CLI::App& app) {
+  auto d = std::make_shared<DemArguments>();
+  CLI::App* dem = app.add_subcommand("dem", "DEM of a ball mill: impact spectra per feed size class (spectra.h5)");
+  dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")->required();
+  dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin and vtk/")->required();
+  dem->add_option("--restart", d->restart_file, "Continue from a checkpoint.bin of the same mill file");
+  dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(CLI::PositiveNumber);
+  dem->add_flag("--quiet", d->quiet, "Print nothing on success");
+  dem->callback([d] { run_dem(*d); });
+
+  auto r = std::make_shared<RatesArguments>();
+  CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (rates.csv)");
+  rates->add_option("spectra", r->spectra_file, "spectra.h5 written by millpbm dem")->required();
+  rates->add_option("material", r->material_file, "Material file (TOML): f_mat_kg_per_J_m, x_w_min_J_m_per_kg")->required();
+  rates->add_option("--out", r->out_dir, "Output folder for rates.csv")->required();
+  rates->add_option("--form", r->form, "A (damage accumulates, default) or B (memory-less)")->check(CLI::IsMember({"A", "B"}));
+  rates->add_option("--energy", r->energy, "work (contact work of the loading phase, default) or onset")
+      ->check(CLI::IsMember({"onset", "work"}));
+  rates->add_flag("--no-threshold", r->no_threshold, "Set x W_min = 0 (the no-threshold analysis)");
+  rates->add_flag("--quiet", r->quiet, "Print nothing on success");
+  rates->callback([r] { run_rates(*r); });
+}
+
+}  // namespace millpbm::cli

@@ -1,0 +1,74 @@
+// DEM-predicted breakage rates from impact spectra (SCIENCE.md §6, Vogel & Peukert 2003): the
+// selection function k_i of a size class from its collision frequency and energy distribution and
+// the two size-independent material constants f_Mat and x W_min.
+//
+//   form A (damage accumulates):  k_i = f_Mat x̄_i nu_i <(E - W_min,i)+>_i
+//   form B (memory-less impacts): k_i = nu_i <1 - exp(-f_Mat x̄_i (E - W_min,i)+)>_i
+//   W_min,i = (x W_min) / x̄_i; each impact uses its own particle diameter for x.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "dem/spectra.h"
+
+namespace millpbm {
+
+struct VogelPeukertMaterial {
+  double f_mat_kg_per_J_m = 0.0;     // f_Mat [kg/(J m)]
+  double x_w_min_J_m_per_kg = 0.0;   // x W_min [J m / kg]
+};
+
+// Reads MATERIAL.toml with keys f_mat_kg_per_J_m and x_w_min_J_m_per_kg (InputError on bad input).
+VogelPeukertMaterial load_vogel_peukert_material(const std::string& path);
+
+enum class RateForm { kA, kB };
+enum class ImpactEnergy { kOnset, kWork };
+
+struct RateOptions {
+  RateForm form = RateForm::kA;
+  // Default: the contact work of the loading phase, which carries the energy of a particle nipped
+  // between two balls (the onset energy misses it; dem/README.md "Which energy").
+  ImpactEnergy energy = ImpactEnergy::kWork;
+  bool threshold = true;  // false: x W_min = 0 (the "no threshold" analysis)
+};
+
+// The impacts on one class over a window.
+struct ClassImpacts {
+  double upper_m = 0.0, lower_m = 0.0, representative_m = 0.0;
+  std::int64_t particles = 0;
+  double window_s = 0.0;
+  std::span<const double> energy_J_per_kg;  // one per impact
+  std::span<const double> diameter_m;       // the impacted particle's own diameter, one per impact
+};
+
+struct ClassRate {
+  double upper_m = 0.0, lower_m = 0.0, representative_m = 0.0;
+  std::int64_t particles = 0;
+  double collision_freq_per_s = 0.0;        // nu_i, all impacts
+  double above_threshold_freq_per_s = 0.0;  // impacts with E > W_min,i
+  double rate_per_s = 0.0;                  // k_i
+  double share_impacts_above = 0.0;         // fraction of impacts above threshold
+  double share_energy_above = 0.0;          // fraction of the summed E carried by them
+};
+
+ClassRate vogel_peukert_rate(const ClassImpacts& impacts, const VogelPeukertMaterial& material,
+                             const RateOptions& options);
+
+// Rates of every class of a spectra file, coarsest first.
+std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const VogelPeukertMaterial& material,
+                                           const RateOptions& options);
+
+// Closed forms for an exponential spectrum of mean theta (SCIENCE.md §6 oracle).
+double exponential_spectrum_rate_A_per_s(double x_m, double f_mat, double w_min_J_per_kg, double theta_J_per_kg,
+                                         double nu_per_s);
+double exponential_spectrum_rate_B_per_s(double x_m, double f_mat, double w_min_J_per_kg, double theta_J_per_kg,
+                                         double nu_per_s);
+
+// Writes DIR/rates.csv (class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,
+// above_threshold_freq_per_s,rate_per_s; classes from 1 at the coarsest) atomically.
+void write_rates_csv(const std::vector<ClassRate>& rates, const std::string& path);
+
+}  // namespace millpbm
