@@ -3,6 +3,9 @@ add_library(millpbm_dem
   mill_config.cpp
   timestep.cpp
   simulation.cpp
+  spectra.cpp
+  vtk_writer.cpp
+  mill_run.cpp
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem

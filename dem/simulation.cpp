@@ -676,6 +676,8 @@ void Simulation::start_recording() {
   std::fill(accumulated_energy_.begin(), accumulated_energy_.end(), 0.0);
   drum_work_J_ = dissipated_J_ = 0.0;
   window_steps_ = 0;
+  const EnergyState e = energy();
+  window_start_energy_J_ = e.kinetic_J + e.potential_J + e.elastic_J;
   recording_ = true;
 }
 
@@ -801,6 +803,7 @@ void Simulation::save_checkpoint(const std::string& path) const {
     put(os, static_cast<std::uint8_t>(recording_));
     put(os, drum_work_J_);
     put(os, dissipated_J_);
+    put(os, window_start_energy_J_);
     put(os, max_disp2_);
     put(os, free_event_);
     for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_,
@@ -853,6 +856,7 @@ void Simulation::load_checkpoint(const std::string& path) {
   recording_ = rec != 0;
   get(is, drum_work_J_);
   get(is, dissipated_J_);
+  get(is, window_start_energy_J_);
   get(is, max_disp2_);
   get(is, free_event_);
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_, &radius_,

@@ -85,6 +85,8 @@ class Simulation {
   // Energy dissipated in all contacts in the window [J]: minus the work of the contact forces on
   // the relative motion (normal, tangential, rolling), so that elastic energy returned does not count.
   double dissipated_J() const { return dissipated_J_; }
+  // Mechanical energy (kinetic + potential + elastic) when the window started [J].
+  double window_start_energy_J() const { return window_start_energy_J_; }
   EnergyState energy() const;
   // Largest distance of any particle surface beyond the drum (0 when all are inside) [m].
   double max_escape_m() const;
@@ -172,7 +174,7 @@ class Simulation {
 
   std::uint64_t step_ = 0, window_steps_ = 0, rebuilds_ = 0;
   bool recording_ = false;
-  double drum_work_J_ = 0.0, dissipated_J_ = 0.0;
+  double drum_work_J_ = 0.0, dissipated_J_ = 0.0, window_start_energy_J_ = 0.0;
   double max_disp2_ = 0.0;
 };
 

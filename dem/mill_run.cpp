@@ -1,0 +1,127 @@
+#include "dem/mill_run.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fmt/format.h>
+
+#include "dem/simulation.h"
+#include "dem/spectra.h"
+#include "dem/vtk_writer.h"
+
+namespace millpbm::dem {
+
+PreparedRun prepare_mill_run(const std::string& mill_file) {
+  PreparedRun p;
+  p.config = load_mill_config(mill_file);
+  p.limit = time_step_limit(p.config);
+  p.dt_s = choose_time_step_s(p.config, p.limit);
+  return p;
+}
+
+MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
+  const MillConfig& cfg = run.config;
+  auto say = [&](const std::string& s) {
+    if (options.quiet) return;
+    if (options.print)
+      options.print(s);
+    else
+      std::fputs((s + "\n").c_str(), stdout), std::fflush(stdout);
+  };
+  MillRunSummary sum;
+  sum.limit = run.limit;
+  sum.dt_s = run.dt_s;
+  // Insertion can refuse the charge (InputError) before anything is written.
+  Simulation sim(cfg, run.dt_s, insert_charge(cfg));
+  if (!options.restart_file.empty()) sim.load_checkpoint(options.restart_file);
+  namespace fs = std::filesystem;
+  const fs::path out(options.out_dir);
+  fs::create_directories(out);
+
+  say(fmt::format("millpbm dem: {} ({} balls, {} feed particles in {} classes), drum {:.4g} m x {:.4g} m, "
+                  "{:.4g} rev/s = {:.3f} n_c, {}",
+                  cfg.source_path, cfg.balls.count, sim.feed_count(), cfg.feed.size(), cfg.drum.diameter_m,
+                  cfg.drum.length_m, cfg.drum.speed_rev_per_s, cfg.drum.speed_fraction_critical,
+                  cfg.drum.facets > 0 ? fmt::format("{} facets", cfg.drum.facets) : std::string("exact cylinder")));
+  say(fmt::format("  time step {:.4g} s ({}); {}", run.dt_s, cfg.run.dt_s ? "given" : "auto", run.limit.describe()));
+  for (const auto& m : cfg.materials)
+    if (m.youngs_modulus_Pa < 1e9)
+      say(fmt::format("  note: Young's modulus of {} is {:.3g} Pa, a reduced ('soft') value; contact times scale "
+                      "as Y^-2/5 and overlaps as Y^-2/5, impact speeds are barely affected",
+                      m.name, m.youngs_modulus_Pa));
+
+  const auto settle_steps = static_cast<std::uint64_t>(std::llround(cfg.run.settle_s / run.dt_s));
+  const auto record_steps = static_cast<std::uint64_t>(std::llround(cfg.run.record_s / run.dt_s));
+  const std::uint64_t total_steps = settle_steps + record_steps;
+  const std::uint64_t vtk_every =
+      cfg.run.vtk_interval_s > 0 ? std::max<std::uint64_t>(1, std::llround(cfg.run.vtk_interval_s / run.dt_s)) : 0;
+  const std::uint64_t ckpt_every =
+      cfg.run.checkpoint_interval_s > 0 ? std::max<std::uint64_t>(1, std::llround(cfg.run.checkpoint_interval_s / run.dt_s))
+                                        : 0;
+  if (vtk_every) fs::create_directories(out / "vtk");
+  const std::uint64_t first_step = sim.step_count();
+  const auto t0 = std::chrono::steady_clock::now();
+  auto last_print = t0;
+  while (sim.step_count() < total_steps) {
+    if (sim.step_count() >= settle_steps && !sim.recording() && sim.window_s() == 0.0) sim.start_recording();
+    // Advance to the next event: end of settling, end of the run, a VTK frame or a checkpoint.
+    std::uint64_t target = std::min<std::uint64_t>(total_steps, sim.step_count() + 2000);
+    if (sim.step_count() < settle_steps) target = std::min(target, settle_steps);
+    auto next_multiple = [&](std::uint64_t every) { return (sim.step_count() / every + 1) * every; };
+    if (vtk_every) target = std::min(target, next_multiple(vtk_every));
+    if (ckpt_every) target = std::min(target, next_multiple(ckpt_every));
+    sim.run(target - sim.step_count());
+    const std::uint64_t s = sim.step_count();
+    if (vtk_every && s % vtk_every == 0) {
+      write_particles_vtk(sim, (out / "vtk" / fmt::format("particles_{:09d}.vtk", s)).string());
+      write_drum_vtk(cfg, sim.drum_angle_rad(), (out / "vtk" / fmt::format("drum_{:09d}.vtk", s)).string());
+    }
+    if (ckpt_every && s % ckpt_every == 0 && s < total_steps) sim.save_checkpoint((out / "checkpoint.bin").string());
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_print).count() >= cfg.run.progress_interval_s) {
+      last_print = now;
+      const double el = std::chrono::duration<double>(now - t0).count();
+      const double rate = static_cast<double>(s - first_step) / el;
+      say(fmt::format("  t = {:.4f} / {:.4f} s ({}), {:.0f} steps/s, {:.3g} particle-steps/s, ETA {:.0f} s",
+                      sim.time_s(), static_cast<double>(total_steps) * run.dt_s,
+                      s <= settle_steps ? "settling" : "recording", rate, rate * static_cast<double>(sim.size()),
+                      static_cast<double>(total_steps - s) / rate));
+    }
+  }
+  if (!sim.recording() && sim.window_s() == 0.0) sim.start_recording();  // record_s rounds to zero steps
+  const auto t1 = std::chrono::steady_clock::now();
+  sim.stop_recording();
+  const EnergyState e = sim.energy();
+  const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J + e.elastic_J - sim.window_start_energy_J());
+  write_spectra_h5(spectra, (out / "spectra.h5").string());
+  sim.save_checkpoint((out / "checkpoint.bin").string());
+
+  sum.particles = sim.size();
+  sum.feed_particles = sim.feed_count();
+  sum.steps = sim.step_count() - first_step;
+  sum.wall_s = std::chrono::duration<double>(t1 - t0).count();
+  sum.particle_steps_per_s = static_cast<double>(sum.steps) * static_cast<double>(sum.particles) / sum.wall_s;
+  sum.impacts = sim.impacts().size();
+  sum.power_W = spectra.power_W();
+  sum.dissipation_W = spectra.dissipation_W();
+  sum.torque_N_m = spectra.torque_N_m();
+  sum.balance_relative = spectra.drum_work_J > 0 ? (spectra.drum_work_J - spectra.dissipated_J) / spectra.drum_work_J : 0.0;
+  sum.memory_bytes_per_particle = static_cast<double>(sim.memory_bytes()) / static_cast<double>(sim.size());
+  sum.max_escape_m = sim.max_escape_m();
+  say(fmt::format("summary: {} particles ({} feed), {} steps in {:.1f} s, {:.3e} particle-steps/s, {} threads", sum.particles,
+                  sum.feed_particles, sum.steps, sum.wall_s, sum.particle_steps_per_s, cfg.run.threads));
+  double nu = 0.0;
+  for (const auto& c : spectra.classes) nu += c.collision_freq_per_s(spectra.window_s) * static_cast<double>(c.particles);
+  say(fmt::format("  window {:.4g} s: {} impacts on feed particles, {:.1f} impacts per feed particle per s", spectra.window_s,
+                  sum.impacts, sum.feed_particles ? nu / static_cast<double>(sum.feed_particles) : 0.0));
+  say(fmt::format("  drum power {:.5g} W (torque {:.4g} N m), dissipation {:.5g} W, balance (P - D)/P = {:+.2f} % "
+                  "(mechanical energy change {:.3g} J)",
+                  sum.power_W, sum.torque_N_m, sum.dissipation_W, 100.0 * sum.balance_relative,
+                  spectra.mechanical_energy_change_J));
+  say(fmt::format("  memory {:.0f} bytes per particle; largest escape beyond the drum {:.3g} m; wrote {}",
+                  sum.memory_bytes_per_particle, sum.max_escape_m, (out / "spectra.h5").string()));
+  return sum;
+}
+
+}  // namespace millpbm::dem

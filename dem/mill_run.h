@@ -1,0 +1,47 @@
+// A whole DEM mill run as `millpbm dem` performs it: validate, insert, settle, record, write
+// spectra.h5 (+ VTK files and checkpoints), and report. The CLI is a thin shell over this.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "dem/mill_config.h"
+#include "dem/timestep.h"
+
+namespace millpbm::dem {
+
+struct MillRunOptions {
+  std::string out_dir;       // spectra.h5, checkpoint.bin, vtk/ go here
+  std::string restart_file;  // empty = fresh start; else continue from this checkpoint
+  bool quiet = false;
+  // Progress and summary lines go here (stdout by default).
+  std::function<void(const std::string&)> print;
+};
+
+struct MillRunSummary {
+  TimeStepLimit limit;
+  double dt_s = 0.0;
+  std::size_t particles = 0, feed_particles = 0;
+  std::uint64_t steps = 0;  // steps taken by this process
+  double wall_s = 0.0;
+  double particle_steps_per_s = 0.0;
+  std::size_t impacts = 0;
+  double power_W = 0.0, dissipation_W = 0.0, torque_N_m = 0.0, balance_relative = 0.0;
+  double memory_bytes_per_particle = 0.0;
+  double max_escape_m = 0.0;
+};
+
+// Everything that can be checked before anything is written: the mill file, the time step and the
+// insertion. Throws InputError.
+struct PreparedRun {
+  MillConfig config;
+  TimeStepLimit limit;
+  double dt_s = 0.0;
+};
+PreparedRun prepare_mill_run(const std::string& mill_file);
+
+// Runs the schedule and writes the outputs; creates out_dir once the charge has been inserted.
+MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options);
+
+}  // namespace millpbm::dem

@@ -1,0 +1,368 @@
+#include "dem/spectra.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fmt/format.h>
+#include <hdf5.h>
+#include <stdexcept>
+
+#include "dem/simulation.h"
+#include "src/input_error.h"
+
+namespace millpbm::dem {
+
+double ClassSpectrum::collision_freq_per_s(double window_s, int partner) const {
+  if (particles <= 0 || window_s <= 0.0) return 0.0;
+  std::int64_t n = 0;
+  for (int t = 0; t < kPartnerTypes; ++t)
+    if (partner < 0 || partner == t) n += impacts[t];
+  return static_cast<double>(n) / (static_cast<double>(particles) * window_s);
+}
+
+void feed_class_edges(const std::vector<SizeClass>& feed, std::vector<double>& upper_m, std::vector<double>& lower_m) {
+  const std::size_t n = feed.size();
+  upper_m.assign(n, 0.0);
+  lower_m.assign(n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = feed[i].diameter_m;
+    upper_m[i] = i == 0 ? (n > 1 ? d * std::sqrt(d / feed[1].diameter_m) : d * std::sqrt(2.0))
+                        : std::sqrt(d * feed[i - 1].diameter_m);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = feed[i].diameter_m;
+    lower_m[i] = i + 1 < n ? upper_m[i + 1] : (n > 1 ? d / std::sqrt(feed[n - 2].diameter_m / d) : d / std::sqrt(2.0));
+  }
+}
+
+Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mechanical_energy_change_J) {
+  Spectra s;
+  s.mill_file = cfg.source_path;
+  s.onset_convention = cfg.spectra.onset_convention;
+  s.window_s = sim.window_s();
+  s.dt_s = sim.dt_s();
+  s.steps = static_cast<std::int64_t>(std::llround(s.window_s / s.dt_s));
+  s.particles = static_cast<std::int64_t>(sim.size());
+  s.feed_particles = static_cast<std::int64_t>(sim.feed_count());
+  s.balls = s.particles - s.feed_particles;
+  s.drum_work_J = sim.drum_work_J();
+  s.dissipated_J = sim.dissipated_J();
+  s.mechanical_energy_change_J = mechanical_energy_change_J;
+  s.drum_speed_rad_per_s = sim.drum_omega_rad_per_s();
+  const auto& so = cfg.spectra;
+  const double decades = std::log10(so.energy_max_J_per_kg / so.energy_min_J_per_kg);
+  const int nb = std::max(1, static_cast<int>(std::lround(decades * so.bins_per_decade)));
+  const double lmin = std::log10(so.energy_min_J_per_kg), lstep = decades / nb;
+  for (int b = 0; b <= nb; ++b) s.bin_edges_J_per_kg.push_back(std::pow(10.0, lmin + lstep * b));
+  std::vector<double> upper, lower;
+  feed_class_edges(cfg.feed, upper, lower);
+  s.classes.resize(cfg.feed.size());
+  for (std::size_t c = 0; c < cfg.feed.size(); ++c) {
+    auto& cs = s.classes[c];
+    cs.upper_m = upper[c];
+    cs.lower_m = lower[c];
+    cs.onset_histogram.assign(static_cast<std::size_t>(kPartnerTypes * nb), 0);
+    cs.work_histogram.assign(static_cast<std::size_t>(kPartnerTypes * nb), 0);
+  }
+  std::vector<double> dsum(cfg.feed.size(), 0.0);
+  for (std::size_t i = 0; i < sim.size(); ++i) {
+    if (!sim.is_feed(i)) continue;
+    const auto c = static_cast<std::size_t>(sim.size_class(i));
+    ++s.classes[c].particles;
+    dsum[c] += 2.0 * sim.radius_m(i);
+  }
+  for (std::size_t c = 0; c < s.classes.size(); ++c)
+    s.classes[c].representative_m = s.classes[c].particles > 0 ? dsum[c] / static_cast<double>(s.classes[c].particles)
+                                                               : cfg.feed[c].diameter_m;
+  auto bin_of = [&](double e) { return static_cast<int>(std::floor((std::log10(e) - lmin) / lstep)); };
+  auto add = [&](std::vector<std::int64_t>& h, std::array<std::int64_t, kPartnerTypes>& under,
+                 std::array<std::int64_t, kPartnerTypes>& over, int partner, double e) {
+    const int b = e > 0.0 ? bin_of(e) : -1;
+    if (b < 0)
+      ++under[partner];
+    else if (b >= nb)
+      ++over[partner];
+    else
+      ++h[static_cast<std::size_t>(partner * nb + b)];
+  };
+  for (const Impact& im : sim.impacts()) {
+    auto& cs = s.classes[static_cast<std::size_t>(im.size_class)];
+    const int pt = im.partner_type;
+    const double onset = s.onset_convention == "pfm"     ? im.onset_pfm_J_per_kg
+                         : s.onset_convention == "musen" ? im.onset_musen_J_per_kg
+                                                         : im.onset_J_per_kg;
+    ++cs.impacts[pt];
+    cs.onset_J_per_kg.push_back(onset);
+    cs.contact_work_J_per_kg.push_back(im.contact_work_J_per_kg);
+    cs.diameter_m.push_back(im.diameter_m);
+    cs.partner_type.push_back(im.partner_type);
+    cs.complete.push_back(im.complete);
+    add(cs.onset_histogram, cs.onset_underflow, cs.onset_overflow, pt, onset);
+    add(cs.work_histogram, cs.work_underflow, cs.work_overflow, pt, im.contact_work_J_per_kg);
+  }
+  if (so.raw_impacts) s.raw_impacts = sim.impacts();
+  return s;
+}
+
+// ---- HDF5 ----------------------------------------------------------------------------------------
+
+namespace {
+
+// Owns an HDF5 identifier and closes it with the matching function.
+class H5Id {
+ public:
+  H5Id(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  ~H5Id() {
+    if (id_ >= 0) close_(id_);
+  }
+  H5Id(const H5Id&) = delete;
+  H5Id& operator=(const H5Id&) = delete;
+  operator hid_t() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+void check(herr_t e, const std::string& what) {
+  if (e < 0) throw std::runtime_error("HDF5 error: " + what);
+}
+
+template <class T>
+hid_t native_type();
+template <>
+hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
+template <>
+hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+template <>
+hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+template <>
+hid_t native_type<std::int8_t>() { return H5T_NATIVE_INT8; }
+
+template <class T>
+void write_array(hid_t loc, const std::string& name, const T* data, std::vector<hsize_t> dims) {
+  H5Id space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
+  H5Id set(H5Dcreate2(loc, name.c_str(), native_type<T>(), space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+  if (!set.ok()) throw std::runtime_error("HDF5: cannot create " + name);
+  hsize_t total = 1;
+  for (auto d : dims) total *= d;
+  if (total > 0) check(H5Dwrite(set, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data), name);
+}
+template <class T>
+void write_vec(hid_t loc, const std::string& name, const std::vector<T>& v) {
+  write_array(loc, name, v.data(), {static_cast<hsize_t>(v.size())});
+}
+void attr_double(hid_t loc, const std::string& name, double v) {
+  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
+  H5Id a(H5Acreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &v), name);
+}
+void attr_int(hid_t loc, const std::string& name, std::int64_t v) {
+  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
+  H5Id a(H5Acreate2(loc, name.c_str(), H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  check(H5Awrite(a, H5T_NATIVE_INT64, &v), name);
+}
+void attr_string(hid_t loc, const std::string& name, const std::string& v) {
+  H5Id type(H5Tcopy(H5T_C_S1), H5Tclose);
+  check(H5Tset_size(type, std::max<std::size_t>(1, v.size())), name);
+  check(H5Tset_strpad(type, H5T_STR_NULLPAD), name);
+  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
+  H5Id a(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+  check(H5Awrite(a, type, v.empty() ? " " : v.c_str()), name);
+}
+
+// Reading: every failure names the file and the object.
+struct Reader {
+  std::string file;
+  [[noreturn]] void fail(const std::string& obj, const std::string& what) const {
+    throw InputError(fmt::format("{}: '{}': {}", file, obj, what));
+  }
+  double attr_double(hid_t loc, const std::string& obj, const std::string& name) const {
+    if (H5Aexists(loc, name.c_str()) <= 0) fail(obj + "@" + name, "missing attribute (is this a millpbm spectra.h5?)");
+    H5Id a(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
+    double v = 0.0;
+    if (H5Aread(a, H5T_NATIVE_DOUBLE, &v) < 0) fail(obj + "@" + name, "expected a number");
+    return v;
+  }
+  std::string attr_string(hid_t loc, const std::string& obj, const std::string& name) const {
+    if (H5Aexists(loc, name.c_str()) <= 0) fail(obj + "@" + name, "missing attribute");
+    H5Id a(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
+    H5Id t(H5Aget_type(a), H5Tclose);
+    if (H5Tget_class(t) != H5T_STRING) fail(obj + "@" + name, "expected a string");
+    const std::size_t n = H5Tget_size(t);
+    std::string s(n, '\0');
+    H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mt, n);
+    if (H5Aread(a, mt, s.data()) < 0) fail(obj + "@" + name, "unreadable string");
+    s.erase(std::find(s.begin(), s.end(), '\0'), s.end());
+    return s;
+  }
+  template <class T>
+  std::vector<T> vec(hid_t loc, const std::string& obj, const std::string& name) const {
+    if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) <= 0) fail(obj + "/" + name, "missing dataset");
+    H5Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose);
+    H5Id space(H5Dget_space(set), H5Sclose);
+    const hssize_t n = H5Sget_simple_extent_npoints(space);
+    std::vector<T> v(static_cast<std::size_t>(std::max<hssize_t>(0, n)));
+    if (n > 0 && H5Dread(set, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
+      fail(obj + "/" + name, "unreadable dataset");
+    return v;
+  }
+};
+
+}  // namespace
+
+void write_spectra_h5(const Spectra& s, const std::string& path) {
+  const std::string tmp = path + ".tmp";
+  std::remove(tmp.c_str());
+  {
+    H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    if (!file.ok()) throw std::runtime_error("cannot create " + tmp);
+    attr_string(file, "format", "millpbm-dem-spectra");
+    attr_int(file, "version", 1);
+    attr_string(file, "mill_file", s.mill_file);
+    attr_string(file, "onset_convention", s.onset_convention);
+    attr_string(file, "partner_types", "ball,wall,feed");
+    attr_double(file, "window_s", s.window_s);
+    attr_double(file, "dt_s", s.dt_s);
+    attr_int(file, "steps", s.steps);
+    attr_int(file, "particles", s.particles);
+    attr_int(file, "feed_particles", s.feed_particles);
+    attr_int(file, "balls", s.balls);
+    write_vec(file, "energy_bin_edges_J_per_kg", s.bin_edges_J_per_kg);
+    {
+      H5Id g(H5Gcreate2(file, "power", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      attr_double(g, "drum_work_J", s.drum_work_J);
+      attr_double(g, "dissipated_J", s.dissipated_J);
+      attr_double(g, "mechanical_energy_change_J", s.mechanical_energy_change_J);
+      attr_double(g, "power_W", s.power_W());
+      attr_double(g, "dissipation_W", s.dissipation_W());
+      attr_double(g, "torque_N_m", s.torque_N_m());
+      attr_double(g, "drum_speed_rad_per_s", s.drum_speed_rad_per_s);
+      attr_double(g, "balance_relative", s.drum_work_J > 0 ? (s.drum_work_J - s.dissipated_J) / s.drum_work_J : 0.0);
+    }
+    H5Id cg(H5Gcreate2(file, "classes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+    const std::size_t nc = s.classes.size();
+    std::vector<double> up(nc), lo(nc), rep(nc), freq(nc * kPartnerTypes);
+    std::vector<std::int64_t> np(nc), imp(nc * kPartnerTypes);
+    for (std::size_t c = 0; c < nc; ++c) {
+      up[c] = s.classes[c].upper_m;
+      lo[c] = s.classes[c].lower_m;
+      rep[c] = s.classes[c].representative_m;
+      np[c] = s.classes[c].particles;
+      for (int t = 0; t < kPartnerTypes; ++t) {
+        imp[c * kPartnerTypes + t] = s.classes[c].impacts[t];
+        freq[c * kPartnerTypes + t] = s.classes[c].collision_freq_per_s(s.window_s, t);
+      }
+    }
+    write_vec(cg, "upper_m", up);
+    write_vec(cg, "lower_m", lo);
+    write_vec(cg, "representative_m", rep);
+    write_vec(cg, "particles", np);
+    write_array(cg, "impacts", imp.data(), {nc, kPartnerTypes});
+    write_array(cg, "collision_freq_per_s", freq.data(), {nc, kPartnerTypes});
+    const hsize_t nb = s.bin_edges_J_per_kg.size() - 1;
+    for (std::size_t c = 0; c < nc; ++c) {
+      const auto& cs = s.classes[c];
+      H5Id g(H5Gcreate2(cg, fmt::format("class_{}", c + 1).c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      write_vec(g, "onset_J_per_kg", cs.onset_J_per_kg);
+      write_vec(g, "contact_work_J_per_kg", cs.contact_work_J_per_kg);
+      write_vec(g, "diameter_m", cs.diameter_m);
+      write_vec(g, "partner_type", cs.partner_type);
+      write_vec(g, "complete", cs.complete);
+      write_array(g, "onset_histogram", cs.onset_histogram.data(), {kPartnerTypes, nb});
+      write_array(g, "work_histogram", cs.work_histogram.data(), {kPartnerTypes, nb});
+      write_array(g, "onset_underflow_overflow", std::vector<std::int64_t>{cs.onset_underflow[0], cs.onset_underflow[1], cs.onset_underflow[2], cs.onset_overflow[0], cs.onset_overflow[1], cs.onset_overflow[2]}.data(), {2, kPartnerTypes});
+      write_array(g, "work_underflow_overflow", std::vector<std::int64_t>{cs.work_underflow[0], cs.work_underflow[1], cs.work_underflow[2], cs.work_overflow[0], cs.work_overflow[1], cs.work_overflow[2]}.data(), {2, kPartnerTypes});
+    }
+    if (!s.raw_impacts.empty()) {
+      H5Id g(H5Gcreate2(file, "impacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      auto col = [&](const char* name, auto get) {
+        using T = decltype(get(s.raw_impacts[0]));
+        std::vector<T> v;
+        v.reserve(s.raw_impacts.size());
+        for (const auto& im : s.raw_impacts) v.push_back(get(im));
+        write_vec(g, name, v);
+      };
+      col("time_s", [](const Impact& m) { return m.time_s; });
+      col("particle", [](const Impact& m) { return m.particle; });
+      col("partner", [](const Impact& m) { return m.partner; });
+      col("partner_type", [](const Impact& m) { return m.partner_type; });
+      col("complete", [](const Impact& m) { return m.complete; });
+      col("size_class", [](const Impact& m) { return m.size_class + 1; });
+      col("diameter_m", [](const Impact& m) { return m.diameter_m; });
+      col("normal_speed_m_per_s", [](const Impact& m) { return m.normal_speed_m_per_s; });
+      col("tangential_speed_m_per_s", [](const Impact& m) { return m.tangential_speed_m_per_s; });
+      col("reduced_mass_kg", [](const Impact& m) { return m.reduced_mass_kg; });
+      col("onset_J_per_kg", [](const Impact& m) { return m.onset_J_per_kg; });
+      col("onset_pfm_J_per_kg", [](const Impact& m) { return m.onset_pfm_J_per_kg; });
+      col("onset_musen_J_per_kg", [](const Impact& m) { return m.onset_musen_J_per_kg; });
+      col("contact_work_J_per_kg", [](const Impact& m) { return m.contact_work_J_per_kg; });
+      col("dissipated_J", [](const Impact& m) { return m.dissipated_J; });
+      col("duration_s", [](const Impact& m) { return m.duration_s; });
+      col("peak_normal_force_N", [](const Impact& m) { return m.peak_normal_force_N; });
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path);
+  }
+}
+
+Spectra read_spectra_h5(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become InputError messages, not HDF5 dumps
+  Reader r{path};
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path + ": not an HDF5 file (expected spectra.h5 from millpbm dem)");
+  H5Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) throw InputError(path + ": cannot open");
+  Spectra s;
+  if (r.attr_string(file, "/", "format") != "millpbm-dem-spectra") r.fail("/@format", "expected \"millpbm-dem-spectra\"");
+  s.mill_file = r.attr_string(file, "/", "mill_file");
+  s.onset_convention = r.attr_string(file, "/", "onset_convention");
+  s.window_s = r.attr_double(file, "/", "window_s");
+  s.dt_s = r.attr_double(file, "/", "dt_s");
+  if (!(s.window_s > 0.0)) r.fail("/@window_s", "expected a positive recording window");
+  s.bin_edges_J_per_kg = r.vec<double>(file, "", "energy_bin_edges_J_per_kg");
+  if (H5Lexists(file, "classes", H5P_DEFAULT) <= 0) r.fail("/classes", "missing group");
+  H5Id cg(H5Gopen2(file, "classes", H5P_DEFAULT), H5Gclose);
+  const auto up = r.vec<double>(cg, "/classes", "upper_m");
+  const auto lo = r.vec<double>(cg, "/classes", "lower_m");
+  const auto rep = r.vec<double>(cg, "/classes", "representative_m");
+  const auto np = r.vec<std::int64_t>(cg, "/classes", "particles");
+  const auto imp = r.vec<std::int64_t>(cg, "/classes", "impacts");
+  const std::size_t nc = up.size();
+  if (lo.size() != nc || rep.size() != nc || np.size() != nc || imp.size() != nc * kPartnerTypes)
+    r.fail("/classes", "datasets of inconsistent length");
+  s.classes.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    auto& cs = s.classes[c];
+    cs.upper_m = up[c];
+    cs.lower_m = lo[c];
+    cs.representative_m = rep[c];
+    cs.particles = np[c];
+    for (int t = 0; t < kPartnerTypes; ++t) cs.impacts[t] = imp[c * kPartnerTypes + t];
+    const std::string name = fmt::format("class_{}", c + 1);
+    if (H5Lexists(cg, name.c_str(), H5P_DEFAULT) <= 0) r.fail("/classes/" + name, "missing group");
+    H5Id g(H5Gopen2(cg, name.c_str(), H5P_DEFAULT), H5Gclose);
+    const std::string obj = "/classes/" + name;
+    cs.onset_J_per_kg = r.vec<double>(g, obj, "onset_J_per_kg");
+    cs.contact_work_J_per_kg = r.vec<double>(g, obj, "contact_work_J_per_kg");
+    cs.diameter_m = r.vec<double>(g, obj, "diameter_m");
+    cs.partner_type = r.vec<std::int8_t>(g, obj, "partner_type");
+    cs.complete = r.vec<std::int8_t>(g, obj, "complete");
+    cs.onset_histogram = r.vec<std::int64_t>(g, obj, "onset_histogram");
+    cs.work_histogram = r.vec<std::int64_t>(g, obj, "work_histogram");
+    if (cs.contact_work_J_per_kg.size() != cs.onset_J_per_kg.size() || cs.diameter_m.size() != cs.onset_J_per_kg.size())
+      r.fail(obj, "raw impact datasets of inconsistent length");
+  }
+  if (H5Lexists(file, "power", H5P_DEFAULT) > 0) {
+    H5Id g(H5Gopen2(file, "power", H5P_DEFAULT), H5Gclose);
+    s.drum_work_J = r.attr_double(g, "/power", "drum_work_J");
+    s.dissipated_J = r.attr_double(g, "/power", "dissipated_J");
+    s.drum_speed_rad_per_s = r.attr_double(g, "/power", "drum_speed_rad_per_s");
+  }
+  return s;
+}
+
+}  // namespace millpbm::dem

@@ -1,0 +1,65 @@
+// Impact spectra per feed size class and partner type over the recording window (SCIENCE.md §5),
+// the drum power / dissipation balance, and their file form spectra.h5 (layout in dem/README.md).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/impact.h"
+#include "dem/mill_config.h"
+
+namespace millpbm::dem {
+
+class Simulation;
+
+struct ClassSpectrum {
+  double upper_m = 0.0, lower_m = 0.0, representative_m = 0.0;  // class edges and mean diameter
+  std::int64_t particles = 0;                                    // N_i
+  std::array<std::int64_t, kPartnerTypes> impacts{};             // by partner type: ball, wall, feed
+  // Raw energies of every impact on the class (needed by the rate models: the mean of (E - W_min)+
+  // cannot be recovered from a histogram), with the particle's own diameter and the partner type.
+  std::vector<double> onset_J_per_kg, contact_work_J_per_kg, diameter_m;
+  std::vector<std::int8_t> partner_type, complete;
+  // Histograms [partner][bin] of the two measures on the shared log bins; below/above the range in
+  // the under/overflow counters.
+  std::vector<std::int64_t> onset_histogram, work_histogram;
+  std::array<std::int64_t, kPartnerTypes> onset_underflow{}, onset_overflow{}, work_underflow{}, work_overflow{};
+
+  // nu_i = impacts / (N_i T) [1/s], for one partner type or all (partner = -1).
+  double collision_freq_per_s(double window_s, int partner = -1) const;
+};
+
+struct Spectra {
+  std::string mill_file;
+  std::string onset_convention = "reduced_mass";
+  double window_s = 0.0;
+  double dt_s = 0.0;
+  std::int64_t steps = 0;
+  std::int64_t particles = 0, feed_particles = 0, balls = 0;
+  std::vector<double> bin_edges_J_per_kg;
+  std::vector<ClassSpectrum> classes;  // coarsest first
+  // Energy balance over the window.
+  double drum_work_J = 0.0, dissipated_J = 0.0, mechanical_energy_change_J = 0.0;
+  double drum_speed_rad_per_s = 0.0;
+  double power_W() const { return window_s > 0 ? drum_work_J / window_s : 0.0; }
+  double dissipation_W() const { return window_s > 0 ? dissipated_J / window_s : 0.0; }
+  double torque_N_m() const { return drum_speed_rad_per_s > 0 ? power_W() / drum_speed_rad_per_s : 0.0; }
+  std::vector<Impact> raw_impacts;  // only when SpectraOptions::raw_impacts
+};
+
+// Class edges of the feed classes: geometric midpoints between neighbouring diameters, the top
+// and bottom edges a half class step beyond (a factor sqrt(2) for a single class).
+void feed_class_edges(const std::vector<SizeClass>& feed, std::vector<double>& upper_m, std::vector<double>& lower_m);
+
+// Builds the spectra from a simulation that has just stopped recording.
+Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mechanical_energy_change_J);
+
+// Writes spectra.h5 atomically (a temporary file in the same folder, then rename).
+void write_spectra_h5(const Spectra& s, const std::string& path);
+// Reads spectra.h5 (all but the raw impact table). Throws millpbm::InputError naming the file and
+// the missing or malformed object.
+Spectra read_spectra_h5(const std::string& path);
+
+}  // namespace millpbm::dem
