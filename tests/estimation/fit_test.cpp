@@ -1,0 +1,250 @@
+// The fit as a specification: exact Jacobians, recovery of known parameters, honest intervals and
+// flagged non-identifiable parameters.
+#include "estimation/fit.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/estimation/synthetic.h"
+
+namespace millpbm::estimation {
+namespace {
+
+using testing::geometric_edges;
+using testing::synthetic_psd;
+using testing::with_relative_noise;
+
+const std::vector<double> kTimesMin{0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 15.0};
+
+// Austin truth on a 20-class √2 series (datasets/cases/austin_20.toml's values).
+struct AustinCase {
+  ModelDefinition def;
+  std::vector<double> truth;
+  std::vector<double> feed;
+  AustinCase(double mu_um = 2500.0, std::size_t classes = 20) {
+    def.model = "austin";
+    def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), classes);
+    truth = {0.8, 1.2, mu_um, 3.0, 0.55, 0.85, 4.5, 0.0};
+    feed.assign(classes, 0.0);
+    feed[0] = 0.7;
+    feed[1] = 0.3;
+  }
+};
+
+FitOptions tight_options(const std::string& model) {
+  FitOptions o;
+  o.model = model;
+  o.integration.relative_tolerance = 1e-11;
+  o.integration.absolute_tolerance = 1e-15;
+  return o;
+}
+
+TEST(Sensitivities, AgreeWithCentralDifferencesForEveryAustinParameter) {
+  AustinCase c;
+  ParametrisedModel model(c.def);
+  MeasuredPsd data = synthetic_psd(model, c.truth, c.feed, kTimesMin);
+  FitOptions o = tight_options("austin");
+  o.freed = {"delta"};
+  o.integration.relative_tolerance = 1e-12;
+  o.integration.absolute_tolerance = 1e-16;
+  FitProblem problem(data, o);
+  // Away from the truth, so that no residual is zero, and δ ≠ 0 so that Φ_j varies.
+  std::vector<double> values{1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05};
+  const std::vector<double> x = problem.to_internal(values);
+  std::vector<double> r, jac;
+  ASSERT_TRUE(problem.evaluate(x, r, &jac));
+  const std::size_t nf = x.size(), nr = r.size();
+  for (std::size_t k = 0; k < nf; ++k) {
+    // h = 1e-4: truncation O(h²) ~ 1e-8, integration noise ~ rtol/h ~ 1e-8, both below 1e-5.
+    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
+    std::vector<double> xp = x, xm = x, rp, rm;
+    xp[k] += h;
+    xm[k] -= h;
+    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
+    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t o2 = 0; o2 < nr; ++o2) {
+      const double fd = (rp[o2] - rm[o2]) / (2.0 * h);
+      scale = std::max(scale, std::abs(jac[o2 * nf + k]));
+      diff = std::max(diff, std::abs(fd - jac[o2 * nf + k]));
+    }
+    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
+  }
+}
+
+TEST(Sensitivities, AgreeWithCentralDifferencesForNonFirstOrderKinetics) {
+  AustinCase c;
+  c.def.kinetics = KineticsForm::cushioning;
+  c.def.kinetics_reference_m = c.def.upper_edges_m[10];
+  c.truth.push_back(0.7);
+  ParametrisedModel model(c.def);
+  MeasuredPsd data = synthetic_psd(model, c.truth, c.feed, kTimesMin);
+  FitOptions o = tight_options("austin");
+  o.kinetics = KineticsForm::cushioning;
+  o.kinetics_reference_m = c.def.kinetics_reference_m;
+  o.integration.relative_tolerance = 1e-12;
+  o.integration.absolute_tolerance = 1e-16;
+  FitProblem problem(data, o);
+  std::vector<double> values{1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.0, 0.5};
+  const std::vector<double> x = problem.to_internal(values);
+  std::vector<double> r, jac;
+  ASSERT_TRUE(problem.evaluate(x, r, &jac));
+  const std::size_t nf = x.size(), nr = r.size();
+  for (std::size_t k = 0; k < nf; ++k) {
+    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
+    std::vector<double> xp = x, xm = x, rp, rm;
+    xp[k] += h;
+    xm[k] -= h;
+    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
+    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t o2 = 0; o2 < nr; ++o2) {
+      const double fd = (rp[o2] - rm[o2]) / (2.0 * h);
+      scale = std::max(scale, std::abs(jac[o2 * nf + k]));
+      diff = std::max(diff, std::abs(fd - jac[o2 * nf + k]));
+    }
+    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
+  }
+}
+
+TEST(Fit, NoiseFreeAustinDataGiveBackTheTrueParameters) {
+  AustinCase c;
+  ParametrisedModel model(c.def);
+  MeasuredPsd data = synthetic_psd(model, c.truth, c.feed, kTimesMin);
+  FitOptions o = tight_options("austin");
+  const FitResult res = fit(data, o);
+  for (std::size_t p = 0; p < c.truth.size(); ++p) {
+    if (res.parameters[p].fixed) continue;
+    EXPECT_NEAR(res.parameters[p].value, c.truth[p], 1e-6 * std::abs(c.truth[p])) << res.parameters[p].name;
+  }
+  EXPECT_TRUE(res.converged) << res.termination;
+}
+
+TEST(Fit, NoiseFreeFreeKDataGiveBackEveryRate) {
+  ModelDefinition def;
+  def.model = "free-k";
+  def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 12);
+  ParametrisedModel model(def);
+  std::vector<double> truth;
+  for (std::size_t i = 0; i + 1 < 12; ++i) truth.push_back(0.9 * std::pow(std::sqrt(2.0), -static_cast<double>(i) * 1.1));
+  for (double b : {0.55, 0.85, 4.5, 0.0}) truth.push_back(b);
+  std::vector<double> feed(12, 0.0);
+  feed[0] = 1.0;
+  MeasuredPsd data = synthetic_psd(model, truth, feed, kTimesMin);
+  const FitResult res = fit(data, tight_options("free-k"));
+  for (std::size_t p = 0; p < truth.size(); ++p) {
+    if (res.parameters[p].fixed) continue;
+    EXPECT_NEAR(res.parameters[p].value, truth[p], 1e-6 * std::abs(truth[p])) << res.parameters[p].name;
+  }
+}
+
+TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
+  // A synthetic DEM spectrum: exponential energies (mean 30 J/kg, as quantiles, so deterministic),
+  // 40 impacts/s on every class.
+  ModelDefinition def;
+  def.model = "vogel-peukert";
+  def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 16);
+  for (std::size_t i = 0; i + 1 < 16; ++i) {
+    def.spectrum.frequency_per_s.push_back(40.0);
+    std::vector<double> e;
+    for (int q = 0; q < 400; ++q) e.push_back(-30.0 * std::log(1.0 - (q + 0.5) / 400.0));
+    def.spectrum.energies_J_per_kg.push_back(e);
+  }
+  ParametrisedModel model(def);
+  const std::vector<double> truth{0.002, 0.02, 0.55, 0.85, 4.5, 0.0};  // f_Mat kg/(J m), xW_min J m/kg
+  std::vector<double> feed(16, 0.0);
+  feed[0] = 1.0;
+  MeasuredPsd data = synthetic_psd(model, truth, feed, kTimesMin);
+  FitOptions o = tight_options("vogel-peukert");
+  o.spectrum = def.spectrum;
+  o.start = {{"f_mat_kg_per_J_m", 0.005}, {"x_w_min_J_m_per_kg", 0.01}};
+  const FitResult res = fit(data, o);
+  for (std::size_t p = 0; p < truth.size(); ++p) {
+    if (res.parameters[p].fixed) continue;
+    EXPECT_NEAR(res.parameters[p].value, truth[p], 1e-6 * std::abs(truth[p])) << res.parameters[p].name;
+  }
+}
+
+TEST(Fit, NumericJacobianOptionReachesTheSameOptimum) {
+  AustinCase c;
+  ParametrisedModel model(c.def);
+  MeasuredPsd data = with_relative_noise(synthetic_psd(model, c.truth, c.feed, kTimesMin), 0.01, 7);
+  FitOptions o;
+  o.relative_error = 0.01;
+  const FitResult exact = fit(data, o);
+  o.jacobian = "numeric";
+  const FitResult numeric = fit(data, o);
+  for (std::size_t p = 0; p < c.truth.size(); ++p)
+    EXPECT_NEAR(numeric.parameters[p].value, exact.parameters[p].value, 1e-4 * std::abs(exact.parameters[p].value) + 1e-8)
+        << exact.parameters[p].name;
+}
+
+TEST(Uncertainty, NinetyFivePercentIntervalsCoverTheTruthOverFiftySeededReplicates) {
+  AustinCase c;
+  ParametrisedModel model(c.def);
+  const MeasuredPsd clean = synthetic_psd(model, c.truth, c.feed, kTimesMin);
+  std::size_t covered = 0, intervals = 0;
+  for (unsigned seed = 1; seed <= 50; ++seed) {
+    FitOptions o;
+    o.relative_error = 0.01;
+    const FitResult res = fit(with_relative_noise(clean, 0.01, seed), o);
+    for (std::size_t p = 0; p < c.truth.size(); ++p) {
+      const ParameterEstimate& e = res.parameters[p];
+      if (e.fixed) continue;
+      ASSERT_TRUE(e.identifiable) << e.name << " seed " << seed;
+      ++intervals;
+      if (e.ci95_low <= c.truth[p] && c.truth[p] <= e.ci95_high) ++covered;
+    }
+  }
+  const double coverage = static_cast<double>(covered) / static_cast<double>(intervals);
+  EXPECT_GE(coverage, 0.90);
+  EXPECT_LE(coverage, 0.99);
+  RecordProperty("coverage", std::to_string(coverage));
+}
+
+TEST(Identifiability, MuAndLambdaWithNoSizeAboveMuAreFlaggedByName) {
+  // μ = 200 mm on a grid topping at 4 mm: (x/μ)^Λ ≤ 1e-5, so k does not see μ or Λ.
+  AustinCase c(200000.0);
+  ParametrisedModel model(c.def);
+  MeasuredPsd data = with_relative_noise(synthetic_psd(model, c.truth, c.feed, kTimesMin), 0.01, 3);
+  FitOptions o;
+  o.relative_error = 0.01;
+  o.start = {{"mu_um", 100000.0}};
+  const FitResult res = fit(data, o);
+  ASSERT_FALSE(res.non_identifiable.empty());
+  std::string all;
+  for (const auto& s : res.non_identifiable) all += s + "\n";
+  EXPECT_NE(all.find("mu_um"), std::string::npos) << all;
+  EXPECT_NE(all.find("lambda"), std::string::npos) << all;
+  EXPECT_TRUE(std::isnan(res.parameters[2].std_error));
+  EXPECT_TRUE(std::isnan(res.parameters[3].std_error));
+  // The identifiable ones keep their error bars.
+  EXPECT_TRUE(res.parameters[1].identifiable);
+  EXPECT_TRUE(std::isfinite(res.parameters[1].std_error));
+}
+
+TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
+  // ∂b/∂θ is written out independently of src/breakage.cpp; a central difference of the library's
+  // b(i, j) checks both the formula and the index convention.
+  AustinCase c;
+  ParametrisedModel model(c.def);
+  std::vector<double> v{1.0, 1.0, 3000.0, 2.0, 0.5, 0.9, 4.0, 0.1};
+  const ModelInstance base = model.instantiate(v);
+  const std::size_t n = model.grid().size();
+  for (std::size_t q = 4; q < 8; ++q) {
+    std::vector<double> vp = v, vm = v;
+    const double h = 1e-6;
+    vp[q] += h;
+    vm[q] -= h;
+    const ModelInstance ip = model.instantiate(vp), im = model.instantiate(vm);
+    for (std::size_t j = 0; j + 1 < n; ++j)
+      for (std::size_t i = j + 1; i < n; ++i) {
+        const double fd = (ip.model->breakage().b(i, j) - im.model->breakage().b(i, j)) / (2 * h);
+        EXPECT_NEAR(base.dbreakage[q][i * n + j], fd, 1e-7) << q << " " << i << " " << j;
+      }
+  }
+}
+
+}  // namespace
+}  // namespace millpbm::estimation
