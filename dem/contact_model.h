@@ -7,6 +7,7 @@
 // damping coefficient below gives exactly the pair's restitution e at any impact speed.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 namespace millpbm::dem {
@@ -103,7 +104,9 @@ inline ContactForce hertz_mindlin(const PairConstants& c, double reduced_radius_
   const double kt = 8.0 * c.shear_star_Pa * a;
   double ftx = -kt * sx, fty = -kt * sy, ftz = -kt * sz;
   const double ft_spring = std::sqrt(ftx * ftx + fty * fty + ftz * ftz);
-  const double ft_max = c.friction * std::abs(fn);
+  // Coulomb limit on the compressive normal force only: near the end of a damped contact the
+  // normal force turns slightly attractive, and friction under tension would be unphysical.
+  const double ft_max = c.friction * std::max(fn, 0.0);
   if (ft_spring > ft_max) {
     // Gross sliding: the spring is cut back to the Coulomb limit and carries no damping.
     if (ft_spring > 0.0) {

@@ -161,29 +161,43 @@ bool Simulation::is_candidate_near_wall(std::size_t i) const {
 void Simulation::rebuild_neighbours() {
   ++rebuilds_;
   const std::size_t n = size();
-  // Cells cover the drum with a margin; escaped particles are clamped into the border cells
-  // (containment is tested separately, the list must stay correct regardless).
-  const double lo_xy = -radius_drum_m_ - cell_size_m_, lo_z = -cell_size_m_;
-  if (cells_x_ == 0) {
-    cells_x_ = cells_y_ = std::max(1, static_cast<int>((2.0 * radius_drum_m_ + 2.0 * cell_size_m_) / cell_size_m_));
-    cells_z_ = std::max(1, static_cast<int>((length_m_ + 2.0 * cell_size_m_) / cell_size_m_));
-    if (!walls_) {
-      // Free-space tests: a bounding box of the particles instead of the drum.
-      cells_x_ = cells_y_ = cells_z_ = 1;
-    }
+  // Cells cover the particles' bounding box (not the drum: a test may use a huge, locally flat
+  // drum), with at most about 2 cells per particle so that memory stays bounded.
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (std::size_t i = 0; i < n; ++i) {
+    lo[0] = std::min(lo[0], x_[i]);
+    hi[0] = std::max(hi[0], x_[i]);
+    lo[1] = std::min(lo[1], y_[i]);
+    hi[1] = std::max(hi[1], y_[i]);
+    lo[2] = std::min(lo[2], z_[i]);
+    hi[2] = std::max(hi[2], z_[i]);
   }
-  const double hx = (2.0 * radius_drum_m_ + 2.0 * cell_size_m_) / cells_x_;
-  const double hz = (length_m_ + 2.0 * cell_size_m_) / cells_z_;
-  auto cell_coord = [&](double v, double lo, double h, int nc) {
-    const int c = static_cast<int>(std::floor((v - lo) / h));
-    return std::clamp(c, 0, nc - 1);
+  if (n == 0) lo[0] = lo[1] = lo[2] = hi[0] = hi[1] = hi[2] = 0.0;
+  double h = cell_size_m_;
+  auto count_cells = [&](double hh, int* nc) {
+    double total = 1.0;
+    for (int d = 0; d < 3; ++d) {
+      nc[d] = std::max(1, static_cast<int>(std::floor((hi[d] - lo[d]) / hh)) + 1);
+      total *= nc[d];
+    }
+    return total;
+  };
+  int nc3[3];
+  while (count_cells(h, nc3) > 2.0 * static_cast<double>(n) + 64.0) h *= 1.25;
+  cells_x_ = nc3[0];
+  cells_y_ = nc3[1];
+  cells_z_ = nc3[2];
+  const double lo_xy = lo[0], lo_y = lo[1], lo_z = lo[2], hx = h, hz = h;
+  auto cell_coord = [&](double v, double l, double hh, int ncell_d) {
+    const int c = static_cast<int>(std::floor((v - l) / hh));
+    return std::clamp(c, 0, ncell_d - 1);
   };
   const std::size_t ncell = static_cast<std::size_t>(cells_x_) * cells_y_ * cells_z_;
   cell_start_.assign(ncell + 1, 0);
   cell_particles_.resize(n);
   std::vector<std::uint32_t> cell_of(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const int cx = cell_coord(x_[i], lo_xy, hx, cells_x_), cy = cell_coord(y_[i], lo_xy, hx, cells_y_),
+    const int cx = cell_coord(x_[i], lo_xy, hx, cells_x_), cy = cell_coord(y_[i], lo_y, hx, cells_y_),
               cz = cell_coord(z_[i], lo_z, hz, cells_z_);
     cell_of[i] = static_cast<std::uint32_t>((cz * cells_y_ + cy) * cells_x_ + cx);
     ++cell_start_[cell_of[i] + 1];

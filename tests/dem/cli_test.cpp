@@ -1,0 +1,99 @@
+// `millpbm dem` and `millpbm rates` on bad input: exit code 2, a one-line message naming the file
+// and the key, and nothing written. Runs the real executable.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <gtest/gtest.h>
+#include <regex>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int exit_code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(MILLPBM_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 512> buf{};
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = p ? pclose(p) : -1;
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream is(path);
+  return std::string(std::istreambuf_iterator<char>(is), {});
+}
+
+const std::string kLabMill = std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml";
+
+// Writes the lab mill with one textual substitution into a temp file.
+std::string mutated(const std::string& name, const std::string& from, const std::string& to) {
+  std::string text = read_file(kLabMill);
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_test";
+  fs::create_directories(dir);
+  const std::string path = (dir / (name + ".toml")).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+void expect_refused(const std::string& mill, const std::string& key_pattern) {
+  const fs::path out = fs::temp_directory_path() / "millpbm_dem_cli_test" / "out_never";
+  fs::remove_all(out);
+  const Result r = run("dem " + mill + " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(mill), std::string::npos) << "message must name the file: " << r.output;
+  EXPECT_TRUE(std::regex_search(r.output, std::regex(key_pattern))) << "expected key " << key_pattern << ": " << r.output;
+  EXPECT_FALSE(fs::exists(out)) << "nothing may be written on bad input";
+}
+
+TEST(DemCli, MissingKeyIsRefused) {
+  expect_refused(mutated("missing", "diameter_m = 0.10\n", ""), "drum\\.diameter_m");
+}
+TEST(DemCli, MisspeltKeyIsRefused) {
+  expect_refused(mutated("typo", "length_m = 0.05", "lenght_m = 0.05"), "drum\\.lenght_m.*unknown");
+}
+TEST(DemCli, UndefinedMaterialIsRefused) {
+  expect_refused(mutated("material", "material = \"steel\"\ndiameter_m = 0.006", "material = \"iron\"\ndiameter_m = 0.006"),
+                 "balls\\.material.*iron");
+}
+TEST(DemCli, UndefinedPairIsRefused) {
+  expect_refused(mutated("pair", "pair = [\"glass\", \"glass\"]", "pair = [\"steel\", \"steel\"]"),
+                 "interactions.*glass.*glass.*not defined");
+}
+TEST(DemCli, BallsThatCannotFitAreRefused) {
+  expect_refused(mutated("fit", "count = 625", "count = 2500"), "balls\\.count");
+}
+TEST(DemCli, FillingAbove100PercentIsRefused) {
+  expect_refused(mutated("filling", "count = 625", "filling_J = 1.2"), "balls\\.filling_J.*100");
+}
+TEST(DemCli, TimeStepAboveStableLimitIsRefusedWithTheNumbers) {
+  const std::string mill = mutated("dt", "dt_s = 1.5e-6", "dt_s = 5e-6");
+  expect_refused(mill, "run\\.dt_s.*5e-06.*stable dt 1\\.78");
+}
+
+TEST(RatesCli, MissingMaterialKeyIsRefused) {
+  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_test";
+  fs::create_directories(dir);
+  const std::string mat = (dir / "bad_material.toml").string();
+  std::ofstream(mat) << "f_mat_kg_per_J_m = 1.0\n";
+  const fs::path out = dir / "rates_never";
+  fs::remove_all(out);
+  // Any file serves as spectra: the spectra file is checked first and must be refused too.
+  Result r = run("rates " + mat + " " + mat + " --out " + out.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("not an HDF5 file"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace

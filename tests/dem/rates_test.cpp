@@ -1,0 +1,81 @@
+// Vogel–Peukert rates (SCIENCE.md §6): the closed-form oracle for an exponential spectrum, for
+// both forms, and the threshold bookkeeping.
+#include <cmath>
+#include <gtest/gtest.h>
+#include <vector>
+
+#include "src/vogel_peukert_rates.h"
+
+namespace millpbm {
+namespace {
+
+// Oracle numbers of SCIENCE.md §6: x = 1 mm, f_Mat = 1 kg/(J m), x W_min = 0.02 J m/kg (W_min =
+// 20 J/kg), theta = 10 J/kg, nu = 50 /s.
+constexpr double kX = 1e-3, kF = 1.0, kWmin = 20.0, kTheta = 10.0, kNu = 50.0;
+
+TEST(VogelPeukertOracle, ClosedFormsGiveTheDocumentedNumbers) {
+  EXPECT_NEAR(exponential_spectrum_rate_A_per_s(kX, kF, kWmin, kTheta, kNu), 0.06767, 5e-6);
+  EXPECT_NEAR(exponential_spectrum_rate_B_per_s(kX, kF, kWmin, kTheta, kNu), 0.06700, 5e-6);
+}
+
+// An exponential spectrum sampled at its exact quantiles (deterministic, no Monte Carlo noise):
+// E_k = -theta ln(1 - (k - 1/2)/n). The midpoint quantile rule's error on the mean of a smooth
+// function is O(1/n^2) away from the tail; 4e5 samples put it below 1e-4 relative.
+struct Sampled {
+  std::vector<double> energy, diameter;
+  ClassImpacts impacts;
+};
+Sampled exponential_spectrum(std::size_t n) {
+  Sampled s;
+  for (std::size_t k = 1; k <= n; ++k) {
+    s.energy.push_back(-kTheta * std::log(1.0 - (static_cast<double>(k) - 0.5) / static_cast<double>(n)));
+    s.diameter.push_back(kX);
+  }
+  // nu = n / (N T) = 50 /s with N = 100 particles: T = n / (50 * 100).
+  s.impacts.particles = 100;
+  s.impacts.window_s = static_cast<double>(n) / (kNu * 100.0);
+  s.impacts.representative_m = kX;
+  s.impacts.energy_J_per_kg = s.energy;
+  s.impacts.diameter_m = s.diameter;
+  return s;
+}
+
+TEST(VogelPeukertOracle, FormAFromAnExponentialSpectrumMatchesTheClosedForm) {
+  Sampled s = exponential_spectrum(400000);
+  const ClassRate r = vogel_peukert_rate(s.impacts, {kF, kWmin * kX}, {RateForm::kA, ImpactEnergy::kWork, true});
+  EXPECT_NEAR(r.collision_freq_per_s, kNu, 1e-9);
+  EXPECT_NEAR(r.rate_per_s / 0.0676676, 1.0, 2e-4);
+  // Share above threshold: exp(-W_min / theta).
+  EXPECT_NEAR(r.share_impacts_above, std::exp(-2.0), 1e-5);
+  EXPECT_NEAR(r.above_threshold_freq_per_s, kNu * std::exp(-2.0), 1e-3);
+}
+
+TEST(VogelPeukertOracle, FormBFromAnExponentialSpectrumMatchesTheClosedForm) {
+  Sampled s = exponential_spectrum(400000);
+  const ClassRate r = vogel_peukert_rate(s.impacts, {kF, kWmin * kX}, {RateForm::kB, ImpactEnergy::kWork, true});
+  EXPECT_NEAR(r.rate_per_s / exponential_spectrum_rate_B_per_s(kX, kF, kWmin, kTheta, kNu), 1.0, 2e-4);
+  EXPECT_NEAR(r.rate_per_s, 0.06700, 5e-5);
+}
+
+TEST(VogelPeukertOracle, NoThresholdCountsEveryImpact) {
+  Sampled s = exponential_spectrum(100000);
+  const ClassRate r = vogel_peukert_rate(s.impacts, {kF, kWmin * kX}, {RateForm::kA, ImpactEnergy::kWork, false});
+  EXPECT_NEAR(r.share_impacts_above, 1.0, 1e-12);
+  EXPECT_NEAR(r.rate_per_s / (kF * kX * kNu * kTheta), 1.0, 1e-3);  // f x nu <E>
+}
+
+// Each impact uses its own particle's diameter: a particle twice the size has half the threshold
+// and twice the f x factor.
+TEST(VogelPeukertRates, EachImpactUsesItsOwnParticleDiameter) {
+  std::vector<double> e{30.0, 30.0}, d{1e-3, 2e-3};
+  ClassImpacts in;
+  in.particles = 1;
+  in.window_s = 1.0;
+  in.energy_J_per_kg = e;
+  in.diameter_m = d;
+  const ClassRate r = vogel_peukert_rate(in, {1.0, 0.02}, {RateForm::kA, ImpactEnergy::kWork, true});
+  EXPECT_NEAR(r.rate_per_s, 1e-3 * (30 - 20) + 2e-3 * (30 - 10), 1e-12);
+}
+
+}  // namespace
+}  // namespace millpbm
