@@ -6,8 +6,9 @@ add_library(millpbm_estimation STATIC
   parametrised_model.cpp
   sensitivities.cpp
   fit.cpp
+  report.cpp
 )
 target_include_directories(millpbm_estimation PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_estimation
   PUBLIC millpbm_core
-  PRIVATE millpbm_warnings Ceres::ceres Boost::headers SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared fmt::fmt)
+  PRIVATE millpbm_warnings millpbm_hdf5 Ceres::ceres Boost::headers SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared fmt::fmt)

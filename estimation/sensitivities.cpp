@@ -17,7 +17,69 @@ struct Context {
   const ParameterDerivative* derivative = nullptr;
   void* cvode_memory = nullptr;
   std::vector<double> scratch;
+  // Augmented system: n classes, `parameters` sensitivity blocks after the state.
+  std::size_t n = 0, parameters = 0;
+  bool first_order = true;
 };
+
+// The augmented system y = [m, s_1, ..., s_P]: ṁ = f(m), ṡ_p = J(m) s_p + ∂f/∂θ_p(m).
+int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* ctx = static_cast<Context*>(user_data);
+  const std::size_t n = ctx->n;
+  double* yv = N_VGetArrayPointer(y);
+  double* dv = N_VGetArrayPointer(ydot);
+  std::span<const double> m{yv, n};
+  std::span<double> extra{ctx->scratch.data(), n};
+  try {
+    ctx->evaluator.rhs(t, m, {dv, n});
+    for (std::size_t p = 0; p < ctx->parameters; ++p) {
+      std::span<double> out{dv + n * (p + 1), n};
+      ctx->evaluator.jacobian_times(t, m, {yv + n * (p + 1), n}, out);
+      (*ctx->derivative)(p, t, m, extra);
+      for (std::size_t i = 0; i < n; ++i) out[i] += extra[i];
+    }
+  } catch (...) {
+    return -1;
+  }
+  return 0;
+}
+
+// Newton matrix of the augmented system, block lower triangular:
+//   [M 0; −γ A_p M], M = I − γJ, A_p = ∂A/∂θ_p,
+// solved block by block with the O(n) solve: x_0 = M⁻¹ b_0, x_p = M⁻¹ (b_p + γ A_p x_0). For
+// first-order kinetics ∂f/∂θ_p = A_p m is linear in m, so A_p x_0 is that same derivative at x_0 and
+// the matrix is exact; with κ(m) the coupling block is dropped (a Newton matrix that is not exact
+// slows the iteration, it does not change the converged step).
+int augmented_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
+  auto* ctx = static_cast<Context*>(ls->content);
+  sunrealtype tcur, gamma, rl1;
+  N_Vector ypred, yn, fn, zn1;
+  void* user_data;
+  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) != CV_SUCCESS)
+    return -1;
+  const std::size_t n = ctx->n;
+  const double* bv = N_VGetArrayPointer(b);
+  double* xv = N_VGetArrayPointer(x);
+  std::span<const double> m_lin{N_VGetArrayPointer(ypred), n};
+  std::span<double> extra{ctx->scratch.data(), n};
+  try {
+    ctx->evaluator.solve_newton(tcur, gamma, m_lin, {bv, n}, {xv, n});
+    for (std::size_t p = 0; p < ctx->parameters; ++p) {
+      double* xp = xv + n * (p + 1);
+      const double* bp = bv + n * (p + 1);
+      if (ctx->first_order) {
+        (*ctx->derivative)(p, tcur, {xv, n}, extra);
+        for (std::size_t i = 0; i < n; ++i) xp[i] = bp[i] + gamma * extra[i];
+      } else {
+        std::copy(bp, bp + n, xp);
+      }
+      ctx->evaluator.solve_newton(tcur, gamma, m_lin, {xp, n}, {xp, n});
+    }
+  } catch (...) {
+    return -1;
+  }
+  return 0;
+}
 
 int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* ctx = static_cast<Context*>(user_data);
@@ -75,9 +137,69 @@ void check(int flag, const char* call) {
 
 }  // namespace
 
+namespace {
+
+SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span<const double> initial,
+                                      std::span<const double> times_s, std::size_t parameters,
+                                      const ParameterDerivative& derivative, const SensitivityOptions& options) {
+  const std::size_t n = model.size(), total = n * (parameters + 1);
+  SensitivityTrajectory out;
+  SUNContext sun = nullptr;
+  if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
+  Context ctx{ModelEvaluator(model), &derivative, nullptr, std::vector<double>(n), n, parameters,
+              model.kinetics().first_order()};
+  N_Vector y = N_VNew_Serial(static_cast<sunindextype>(total), sun);
+  N_VConst(0.0, y);  // the feed does not depend on the parameters: s_p(0) = 0
+  std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
+  void* mem = CVodeCreate(CV_BDF, sun);
+  ctx.cvode_memory = mem;
+  SUNLinearSolver ls = SUNLinSolNewEmpty(sun);
+  ls->content = &ctx;
+  ls->ops->gettype = linear_solver_type;
+  ls->ops->solve = augmented_solve;
+  ls->ops->free = linear_solver_free;
+  auto release = [&] {
+    CVodeFree(&mem);
+    SUNLinSolFree(ls);
+    N_VDestroy(y);
+    SUNContext_Free(&sun);
+  };
+  try {
+    check(CVodeInit(mem, augmented_rhs, times_s[0], y), "CVodeInit");
+    check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
+    check(CVodeSStolerances(mem, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
+    check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
+    check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
+    for (double tout : times_s) {
+      if (tout > times_s[0]) {
+        sunrealtype t = 0.0;
+        check(CVode(mem, tout, y, &t, CV_NORMAL), "CVode");
+      }
+      const double* data = N_VGetArrayPointer(y);
+      out.mass_fraction.emplace_back(data, data + n);
+      std::vector<std::vector<double>> s(parameters);
+      for (std::size_t p = 0; p < parameters; ++p) s[p].assign(data + n * (p + 1), data + n * (p + 2));
+      out.sensitivity.push_back(std::move(s));
+    }
+    CVodeGetNumSteps(mem, &out.steps);
+    CVodeGetNumRhsEvals(mem, &out.rhs_evaluations);
+  } catch (...) {
+    release();
+    throw;
+  }
+  release();
+  return out;
+}
+
+}  // namespace
+
 SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, std::span<const double> initial,
                                                std::span<const double> times_s, std::size_t parameters,
                                                const ParameterDerivative& derivative, const SensitivityOptions& options) {
+  if (initial.size() != model.size()) throw std::invalid_argument("initial state has the wrong size");
+  if (times_s.empty()) return {};
+  if (parameters > 0 && options.method == SensitivityMethod::augmented)
+    return solve_augmented(model, initial, times_s, parameters, derivative, options);
   const std::size_t n = model.size();
   if (initial.size() != n) throw std::invalid_argument("initial state has the wrong size");
   SensitivityTrajectory out;
@@ -86,7 +208,7 @@ SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, 
 
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model), nullptr, nullptr, {}};
+  Context ctx{ModelEvaluator(model), nullptr, nullptr, {}, 0, 0, true};
   ctx.derivative = &derivative;
   ctx.scratch.assign(n, 0.0);
   N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);

@@ -14,7 +14,16 @@
 
 namespace millpbm::estimation {
 
+// How the sensitivity equations are integrated (both by CVODES BDF, both error-controlled):
+//  augmented  one ODE [m, s_1..s_P] whose Newton matrix, block lower triangular with I − γJ on the
+//             diagonal, is solved block by block in O(n) each; few long vectors, so SUNDIALS'
+//             per-vector overhead does not dominate for small grids (the default);
+//  cvodes     CVODES' sensitivity module (CVodeSensInit, staggered corrector) with the same O(n)
+//             solve serving every sensitivity system.
+enum class SensitivityMethod { augmented, cvodes };
+
 struct SensitivityOptions {
+  SensitivityMethod method = SensitivityMethod::augmented;
   // Local error tolerances; the sensitivities are error-controlled with the same ones (CVodeSetSensErrCon),
   // so that an exact Jacobian is exact to the integration accuracy, not just "a direction".
   double relative_tolerance = 1e-9;

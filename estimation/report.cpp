@@ -1,0 +1,306 @@
+#include "estimation/report.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "src/hdf5_writer.h"
+#include "src/input_error.h"
+
+namespace millpbm::estimation {
+namespace {
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+
+std::string html_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '<') out += "&lt;";
+    else if (c == '>') out += "&gt;";
+    else if (c == '&') out += "&amp;";
+    else out += c;
+  }
+  return out;
+}
+
+void write_text(const std::filesystem::path& target, const std::string& text) {
+  write_atomically(target, [&](const std::filesystem::path& tmp) {
+    std::FILE* f = std::fopen(tmp.c_str(), "wb");
+    if (!f) throw InputError(target.string() + ": cannot write");
+    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+    if (std::fclose(f) != 0 || !ok) throw InputError(target.string() + ": write failed (disk full?)");
+  });
+}
+
+std::string rates_csv(const FitResult& r) {
+  std::string out = "class,upper_um,lower_um,k_fit_per_min,k_fit_ci95_low_per_min,k_fit_ci95_high_per_min\n";
+  const std::size_t n = r.rate_per_min.size();
+  for (std::size_t i = 0; i + 1 < n; ++i)
+    out += fmt::format("{},{},{},{},{},{}\n", i + 1, num(r.model_upper_edges_m[i] * 1e6), num(r.model_upper_edges_m[i + 1] * 1e6),
+                       num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]), num(r.rate_ci95_high_per_min[i]));
+  return out;
+}
+
+// A log-x (and optionally log-y) SVG chart of several series; points and/or lines.
+struct Series {
+  std::string label, color;
+  std::vector<double> x, y;
+  bool line = true;
+};
+
+std::string svg_chart(const std::string& title, const std::string& xlabel, const std::string& ylabel,
+                      const std::vector<Series>& series, bool log_y) {
+  const double W = 560, H = 340, L = 64, R = 150, T = 28, B = 46;
+  double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  for (const auto& s : series)
+    for (std::size_t k = 0; k < s.x.size(); ++k) {
+      if (!(s.x[k] > 0.0) || !std::isfinite(s.y[k]) || (log_y && !(s.y[k] > 0.0))) continue;
+      x0 = std::min(x0, std::log10(s.x[k]));
+      x1 = std::max(x1, std::log10(s.x[k]));
+      const double y = log_y ? std::log10(s.y[k]) : s.y[k];
+      y0 = std::min(y0, y);
+      y1 = std::max(y1, y);
+    }
+  if (!std::isfinite(x0)) return "<p>(nothing to plot)</p>";
+  if (x1 - x0 < 1e-9) { x0 -= 0.5; x1 += 0.5; }
+  if (y1 - y0 < 1e-12) { y0 -= 0.5; y1 += 0.5; }
+  if (!log_y) { y0 = std::min(y0, 0.0); }
+  auto px = [&](double x) { return L + (std::log10(x) - x0) / (x1 - x0) * (W - L - R); };
+  auto py = [&](double y) { return H - B - ((log_y ? std::log10(y) : y) - y0) / (y1 - y0) * (H - T - B); };
+  std::string s = fmt::format("<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='11'>", W, H);
+  s += fmt::format("<text x='{}' y='16' font-size='13'>{}</text>", L, html_escape(title));
+  s += fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#444'/>", L, T, W - L - R, H - T - B);
+  for (int d = static_cast<int>(std::ceil(x0)); d <= static_cast<int>(std::floor(x1)); ++d) {
+    const double x = px(std::pow(10.0, d));
+    s += fmt::format("<line x1='{0}' x2='{0}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0}' y='{3}' text-anchor='middle'>1e{4}</text>", x, T,
+                     H - B, H - B + 14, d);
+  }
+  for (int q = 0; q <= 4; ++q) {
+    const double yv = y0 + (y1 - y0) * q / 4.0;
+    const double y = H - B - (yv - y0) / (y1 - y0) * (H - T - B);
+    s += fmt::format("<text x='{}' y='{}' text-anchor='end'>{}</text>", L - 4, y + 4,
+                     log_y ? fmt::format("{:.2g}", std::pow(10.0, yv)) : fmt::format("{:.3g}", yv));
+  }
+  s += fmt::format("<text x='{}' y='{}' text-anchor='middle'>{}</text>", L + (W - L - R) / 2, H - 8, html_escape(xlabel));
+  s += fmt::format("<text x='14' y='{}' transform='rotate(-90 14 {})' text-anchor='middle'>{}</text>", T + (H - T - B) / 2,
+                   T + (H - T - B) / 2, html_escape(ylabel));
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const Series& se = series[k];
+    std::string path;
+    for (std::size_t q = 0; q < se.x.size(); ++q) {
+      if (!(se.x[q] > 0.0) || !std::isfinite(se.y[q]) || (log_y && !(se.y[q] > 0.0))) continue;
+      if (se.line)
+        path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", px(se.x[q]), py(se.y[q]));
+      else
+        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='none' stroke='{}'/>", px(se.x[q]), py(se.y[q]), se.color);
+    }
+    if (se.line && !path.empty()) s += fmt::format("<path d='{}' fill='none' stroke='{}' stroke-width='1.4'/>", path, se.color);
+    s += fmt::format("<text x='{}' y='{}' fill='{}'>{}</text>", W - R + 8, T + 12 + 13.0 * static_cast<double>(k), se.color,
+                     html_escape(se.label));
+  }
+  return s + "</svg>";
+}
+
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
+
+}  // namespace
+
+std::string params_csv(const FitResult& r) {
+  std::string out = "name,value,std_error,ci95_low,ci95_high,unit\n";
+  for (const auto& p : r.parameters)
+    out += fmt::format("{},{},{},{},{},{}\n", p.name, num(p.value), num(p.std_error), num(p.ci95_low), num(p.ci95_high), p.unit);
+  return out;
+}
+
+std::string summary_text(const FitResult& r) {
+  std::string s = fmt::format("millpbm fit: model {}, {} observations, {} free parameters, Jacobian from {}\n", r.model,
+                              r.observations, r.free_index.size(), r.jacobian);
+  s += fmt::format("  cost {:.6g} (½ Σ weighted residual²), {} iterations, {}: {}\n", r.cost, r.iterations,
+                   r.converged ? "converged" : "NOT converged", r.termination);
+  s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.3f} s\n", r.rmse, r.r_squared,
+                   r.aic, r.bic, r.starts.size(), r.seconds);
+  for (const auto& p : r.parameters) {
+    if (p.fixed)
+      s += fmt::format("  {:<22} {:>14.6g} {}  (fixed)\n", p.name, p.value, p.unit);
+    else if (!p.identifiable)
+      s += fmt::format("  {:<22} {:>14.6g} {}  NOT IDENTIFIABLE\n", p.name, p.value, p.unit);
+    else
+      s += fmt::format("  {:<22} {:>14.6g} {}  ± {:.3g}  95 % [{:.6g}, {:.6g}]\n", p.name, p.value, p.unit, p.std_error, p.ci95_low,
+                       p.ci95_high);
+  }
+  for (const auto& w : r.non_identifiable) s += "  warning: " + w + "\n";
+  for (const auto& w : r.warnings) s += "  warning: " + w + "\n";
+  return s;
+}
+
+std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& r) {
+  std::string h = "<!DOCTYPE html><html><head><meta charset='utf-8'><title>millpbm fit</title><style>"
+                  "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}"
+                  "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}.warn{color:#b00}"
+                  "</style></head><body>";
+  h += fmt::format("<h1>millpbm fit: {}</h1><p>Data: <code>{}</code> ({}, {} classes, {} times). Model <b>{}</b>, "
+                   "Jacobian from {}, {} start(s).</p>",
+                   html_escape(r.model), html_escape(data.source.string()), html_escape(data.quantity), data.classes(),
+                   data.times_s.size(), html_escape(options.model), html_escape(r.jacobian), r.starts.size());
+  h += fmt::format("<p>Cost {:.6g}, {} iterations, {} ({}). RMSE {:.3g}, R² {:.6f}, AIC {:.2f}, BIC {:.2f}; residual variance "
+                   "{:.4g} on {} degrees of freedom.</p>",
+                   r.cost, r.iterations, r.converged ? "converged" : "<span class='warn'>not converged</span>",
+                   html_escape(r.termination), r.rmse, r.r_squared, r.aic, r.bic, r.residual_variance, r.degrees_of_freedom);
+  for (const auto& w : r.non_identifiable) h += "<p class='warn'>" + html_escape(w) + "</p>";
+  for (const auto& w : r.warnings) h += "<p class='warn'>" + html_escape(w) + "</p>";
+  h += "<h2>Parameters</h2><table><tr><th>name</th><th>value</th><th>std. error</th><th>95 % low</th><th>95 % high</th><th>unit</th></tr>";
+  for (const auto& p : r.parameters)
+    h += fmt::format("<tr><td style='text-align:left'>{}</td><td>{:.6g}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", p.name,
+                     p.value, p.fixed ? "fixed" : (p.identifiable ? fmt::format("{:.3g}", p.std_error) : "not identifiable"),
+                     std::isfinite(p.ci95_low) ? fmt::format("{:.6g}", p.ci95_low) : "", std::isfinite(p.ci95_high) ? fmt::format("{:.6g}", p.ci95_high) : "",
+                     html_escape(p.unit));
+  h += "</table>";
+  // Correlations of the fitted parameters.
+  const std::size_t nf = r.free_index.size();
+  if (nf <= 20) {
+    h += "<h3>Correlation matrix</h3><table><tr><th></th>";
+    for (std::size_t a : r.free_index) h += "<th>" + r.parameters[a].name + "</th>";
+    h += "</tr>";
+    for (std::size_t a = 0; a < nf; ++a) {
+      h += "<tr><th>" + r.parameters[r.free_index[a]].name + "</th>";
+      for (std::size_t b = 0; b < nf; ++b) h += fmt::format("<td>{:.3f}</td>", r.correlation[a * nf + b]);
+      h += "</tr>";
+    }
+    h += "</table>";
+  }
+  h += "<p>Singular values of the scaled Jacobian: ";
+  for (double s : r.singular_values) h += fmt::format("{:.3g} ", s);
+  h += "</p><h2>Measured (circles) and fitted (lines) size distributions</h2>";
+  std::vector<Series> psd;
+  for (std::size_t t = 0; t < r.times_s.size(); ++t) {
+    Series meas{fmt::format("{:g} min", r.times_s[t] / 60.0), kColors[t % 10], {}, {}, false};
+    Series fit{"", kColors[t % 10], {}, {}, true};
+    double pm = 0.0, pf = 0.0;
+    // Cumulative passing at each upper edge, summed from the pan up.
+    std::vector<double> cm(data.classes()), cf(data.classes());
+    for (std::size_t i = data.classes(); i-- > 0;) {
+      pm += std::isnan(r.measured[t][i]) ? 0.0 : r.measured[t][i];
+      pf += r.predicted[t][i];
+      cm[i] = pm;
+      cf[i] = pf;
+    }
+    for (std::size_t i = 0; i < data.classes(); ++i) {
+      meas.x.push_back(r.sieve_upper_edges_m[i] * 1e6);
+      meas.y.push_back(cm[i]);
+      fit.x.push_back(r.sieve_upper_edges_m[i] * 1e6);
+      fit.y.push_back(cf[i]);
+    }
+    psd.push_back(meas);
+    psd.push_back(fit);
+  }
+  h += svg_chart("Cumulative mass fraction passing", "size (um)", "passing fraction", psd, false);
+  h += "<h2>Weighted residuals</h2>";
+  std::vector<Series> res;
+  for (std::size_t t = 1; t < r.times_s.size(); ++t) {
+    Series s{fmt::format("{:g} min", r.times_s[t] / 60.0), kColors[t % 10], {}, {}, false};
+    for (std::size_t i = 0; i < data.classes(); ++i) {
+      const double up = r.sieve_upper_edges_m[i], lo = i + 1 < data.classes() ? r.sieve_upper_edges_m[i + 1] : up / 2.0;
+      s.x.push_back(std::sqrt(up * lo) * 1e6);
+      s.y.push_back(r.weighted_residual[t][i]);
+    }
+    res.push_back(s);
+  }
+  h += svg_chart("(measured − model) / sd per sieve class", "class size (um)", "weighted residual", res, false);
+  h += "<h2>Fitted breakage rates</h2>";
+  Series k{"k fitted", "#1f77b4", {}, {}, true}, klo{"95 % low", "#9ecae1", {}, {}, true}, khi{"95 % high", "#9ecae1", {}, {}, true};
+  for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
+    const double x = std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]) * 1e6;
+    k.x.push_back(x);
+    k.y.push_back(r.rate_per_min[i]);
+    klo.x.push_back(x);
+    klo.y.push_back(r.rate_ci95_low_per_min[i]);
+    khi.x.push_back(x);
+    khi.y.push_back(r.rate_ci95_high_per_min[i]);
+  }
+  h += svg_chart("Specific breakage rate k_i (log axes); DEM-predicted rates appear here when --spectra is given", "class size (um)",
+                 "k (1/min)", {k, klo, khi}, true);
+  h += "<p>Synthetic or measured: see the data file's header and datasets/psd/README.md.</p></body></html>\n";
+  return h;
+}
+
+void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& r) {
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  if (ec || !std::filesystem::is_directory(out_dir))
+    throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
+  try {
+    write_text(out_dir / "params.csv", params_csv(r));
+    write_text(out_dir / "rates.csv", rates_csv(r));
+    write_text(out_dir / "report.html", report_html(data, options, r));
+    write_atomically(out_dir / "fit.h5", [&](const std::filesystem::path& tmp) {
+      Hdf5File h5(tmp);
+      h5.attribute("/", "format", "millpbm fit 1");
+      h5.attribute("/", "data_file", data.source.string());
+      h5.attribute("/", "model", r.model);
+      h5.create_group("/data");
+      const std::size_t nt = r.times_s.size(), n = data.classes();
+      auto flat = [&](const std::vector<std::vector<double>>& m) {
+        std::vector<double> f;
+        for (const auto& row : m) f.insert(f.end(), row.begin(), row.end());
+        return f;
+      };
+      h5.write("/data/times_s", r.times_s, "s");
+      h5.write("/data/upper_edges_m", r.sieve_upper_edges_m, "m");
+      h5.write("/data/mass_fraction", flat(r.measured), "1", nt, n);
+      h5.write("/data/std_dev", flat(r.std_dev), "1", nt, n);
+      h5.create_group("/model");
+      h5.write("/model/mass_fraction", flat(r.predicted), "1", nt, n);
+      h5.write("/model/weighted_residual", flat(r.weighted_residual), "1", nt, n);
+      h5.write("/model/upper_edges_m", r.model_upper_edges_m, "m");
+      h5.write("/model/rate_per_min", r.rate_per_min, "1/min");
+      h5.write("/model/rate_ci95_low_per_min", r.rate_ci95_low_per_min, "1/min");
+      h5.write("/model/rate_ci95_high_per_min", r.rate_ci95_high_per_min, "1/min");
+      h5.create_group("/parameters");
+      std::vector<std::string> names;
+      std::vector<double> value, se, lo, hi;
+      for (const auto& p : r.parameters) {
+        names.push_back(p.name);
+        value.push_back(p.value);
+        se.push_back(p.std_error);
+        lo.push_back(p.ci95_low);
+        hi.push_back(p.ci95_high);
+      }
+      h5.write_strings("/parameters/name", names);
+      h5.write("/parameters/value", value);
+      h5.write("/parameters/std_error", se);
+      h5.write("/parameters/ci95_low", lo);
+      h5.write("/parameters/ci95_high", hi);
+      std::vector<std::string> free_names;
+      for (std::size_t a : r.free_index) free_names.push_back(r.parameters[a].name);
+      const std::size_t nf = free_names.size();
+      h5.write_strings("/parameters/free", free_names);
+      h5.write("/parameters/covariance", r.covariance, "", nf, nf);
+      h5.write("/parameters/correlation", r.correlation, "1", nf, nf);
+      h5.write("/parameters/singular_values", r.singular_values);
+      if (!r.non_identifiable.empty()) h5.write_strings("/parameters/non_identifiable", r.non_identifiable);
+      h5.create_group("/solver");
+      h5.attribute("/solver", "jacobian", r.jacobian);
+      h5.attribute("/solver", "termination", r.termination);
+      h5.attribute("/solver", "converged", r.converged ? 1.0 : 0.0);
+      h5.attribute("/solver", "iterations", static_cast<double>(r.iterations));
+      h5.attribute("/solver", "cost", r.cost);
+      h5.attribute("/solver", "rmse", r.rmse);
+      h5.attribute("/solver", "r_squared", r.r_squared);
+      h5.attribute("/solver", "aic", r.aic);
+      h5.attribute("/solver", "bic", r.bic);
+      h5.attribute("/solver", "starts", static_cast<double>(r.starts.size()));
+      h5.attribute("/solver", "seconds", r.seconds);
+      h5.attribute("/solver", "relative_tolerance", options.integration.relative_tolerance);
+      h5.attribute("/solver", "absolute_tolerance", options.integration.absolute_tolerance);
+      if (!r.warnings.empty()) h5.write_strings("/solver/warnings", r.warnings);
+    });
+  } catch (const std::runtime_error& e) {
+    if (dynamic_cast<const InputError*>(&e)) throw;
+    throw InputError(out_dir.string() + ": " + e.what());
+  }
+}
+
+}  // namespace millpbm::estimation

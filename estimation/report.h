@@ -1,0 +1,24 @@
+// Writing a fit: DIR/params.csv, DIR/rates.csv, DIR/fit.h5, DIR/report.html (self-contained, with
+// inline SVG) and the stdout summary. Layouts are in estimation/README.md.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "estimation/fit.h"
+#include "estimation/psd_data.h"
+
+namespace millpbm::estimation {
+
+// Creates `out_dir` if needed and writes the four files, each atomically. Throws InputError when
+// the folder cannot be created or written.
+void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& result);
+
+// The text of params.csv (exactly name,value,std_error,ci95_low,ci95_high,unit).
+std::string params_csv(const FitResult& result);
+// The self-contained HTML report.
+std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& result);
+// The summary printed on stdout: cost, iterations, why it stopped, warnings.
+std::string summary_text(const FitResult& result);
+
+}  // namespace millpbm::estimation

@@ -1,0 +1,131 @@
+// `millpbm fit`: a thin shell over estimation/ (read the data, fit, write the results).
+#include <fmt/format.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "estimation/fit.h"
+#include "estimation/psd_data.h"
+#include "estimation/report.h"
+#include "src/cli/commands.h"
+#include "src/input_error.h"
+
+namespace millpbm::cli {
+namespace {
+
+struct FitArguments {
+  std::string data_file, out_dir, model = "austin", spectra, jacobian = "sensitivities", loss = "none";
+  std::string kinetics = "first-order";
+  std::vector<std::string> fix, start, bound, free;
+  double loss_scale = 1.0, relative_error = 0.0, absolute_error = 0.0, kinetics_reference_um = 0.0;
+  double rtol = 1e-8, atol = 1e-12;
+  std::size_t starts = 0, refine = 1;
+  unsigned seed = 1;
+  bool normalize = false, quiet = false;
+};
+
+std::pair<std::string, std::string> split_assignment(const std::string& s, const char* option) {
+  const std::size_t eq = s.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == s.size())
+    throw InputError(fmt::format("command line: {} {}: expected name=value", option, s));
+  return {s.substr(0, eq), s.substr(eq + 1)};
+}
+
+double to_number(const std::string& s, const std::string& context) {
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(s, &used);
+    if (used != s.size() || !std::isfinite(v)) throw std::invalid_argument(s);
+    return v;
+  } catch (const std::exception&) {
+    throw InputError(fmt::format("command line: {}: '{}' is not a number", context, s));
+  }
+}
+
+void run_fit(const FitArguments& a) {
+  // Everything is read and checked, and the fit done, before the output folder is touched.
+  estimation::MeasuredPsd data = estimation::read_psd_file(a.data_file, {a.normalize});
+  estimation::FitOptions o;
+  o.model = a.model;
+  for (const auto& f : a.fix) {
+    auto [name, value] = split_assignment(f, "--fix");
+    o.fixed[name] = to_number(value, "--fix " + f);
+  }
+  for (const auto& f : a.start) {
+    auto [name, value] = split_assignment(f, "--start");
+    o.start[name] = to_number(value, "--start " + f);
+  }
+  for (const auto& f : a.bound) {
+    auto [name, value] = split_assignment(f, "--bound");
+    const std::size_t colon = value.find(':');
+    if (colon == std::string::npos) throw InputError("command line: --bound " + f + ": expected name=lower:upper");
+    o.bounds[name] = {to_number(value.substr(0, colon), "--bound " + f), to_number(value.substr(colon + 1), "--bound " + f)};
+  }
+  o.freed = a.free;
+  o.refine = a.refine;
+  o.jacobian = a.jacobian;
+  o.loss = a.loss;
+  o.loss_scale = a.loss_scale;
+  o.relative_error = a.relative_error;
+  o.absolute_error = a.absolute_error;
+  o.latin_hypercube_starts = a.starts;
+  o.seed = a.seed;
+  o.integration.relative_tolerance = a.rtol;
+  o.integration.absolute_tolerance = a.atol;
+  if (a.kinetics == "cushioning") o.kinetics = estimation::KineticsForm::cushioning;
+  if (a.kinetics == "power") o.kinetics = estimation::KineticsForm::power;
+  o.kinetics_reference_m = a.kinetics_reference_um * 1e-6;
+  if (a.model == "vogel-peukert" && a.spectra.empty())
+    throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");
+  if (!a.spectra.empty())
+    throw InputError(fmt::format("{}: reading DEM spectra needs the rates module (src/rates.cmake), which this build "
+                                 "does not have yet",
+                                 a.spectra));
+  const estimation::FitResult result = estimation::fit(data, o);
+  estimation::write_fit(a.out_dir, data, o, result);
+  if (a.quiet) return;
+  fmt::print("{}", estimation::summary_text(result));
+  fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
+}
+
+}  // namespace
+
+void register_fit_command(CLI::App& app) {
+  auto args = std::make_shared<FitArguments>();
+  CLI::App* cmd = app.add_subcommand("fit", "Fit the PBM to measured size distributions over grinding time (Ceres)");
+  cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")->required();
+  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, fit.h5, report.html")->required();
+  cmd->add_option("--model", args->model, "austin (default), free-k or vogel-peukert")
+      ->check(CLI::IsMember({"austin", "free-k", "vogel-peukert"}));
+  cmd->add_option("--spectra", args->spectra, "DEM impact spectra (spectra.h5) for vogel-peukert and the DEM comparison");
+  cmd->add_option("--fix", args->fix, "Hold a parameter: name=value (repeatable), e.g. --fix alpha=1.0");
+  cmd->add_option("--free", args->free, "Fit a parameter that is fixed by default (delta)");
+  cmd->add_option("--start", args->start, "Starting value: name=value (repeatable)");
+  cmd->add_option("--bound", args->bound, "Bounds: name=lower:upper (repeatable)");
+  cmd->add_option("--refine", args->refine, "Model classes per sieve class (default 1)")->check(CLI::PositiveNumber);
+  cmd->add_option("--jacobian", args->jacobian, "sensitivities (default, exact) or numeric (central differences, for checking)")
+      ->check(CLI::IsMember({"sensitivities", "numeric"}));
+  cmd->add_option("--loss", args->loss, "Robust loss: none (default), huber, cauchy, soft_l1")
+      ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}));
+  cmd->add_option("--loss-scale", args->loss_scale, "Scale of the robust loss, in weighted-residual units (default 1)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--relative-error", args->relative_error, "Error model without sd columns: relative sd (e.g. 0.01)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--absolute-error", args->absolute_error, "Error model without sd columns: absolute sd in mass fraction")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--kinetics", args->kinetics, "first-order (default), cushioning or power: adds the parameter kinetics_c")
+      ->check(CLI::IsMember({"first-order", "cushioning", "power"}));
+  cmd->add_option("--kinetics-reference-um", args->kinetics_reference_um,
+                  "Size below which mass counts as fines in the non-first-order factor (default: the pan's upper edge)");
+  cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0)");
+  cmd->add_option("--seed", args->seed, "Seed of the Latin hypercube (default 1)");
+  cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")->check(CLI::PositiveNumber);
+  cmd->add_option("--atol", args->atol, "Absolute tolerance of the integration (default 1e-12)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
+  cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
+  cmd->callback([args] { run_fit(*args); });
+}
+
+}  // namespace millpbm::cli
