@@ -4,3 +4,9 @@ target_link_libraries(estimation_tests PRIVATE millpbm_estimation GTest::gtest_m
 # Fast ones (a few seconds) are rerun under ASan/UBSan; the replicate study is not.
 gtest_discover_tests(estimation_tests TEST_FILTER "-Uncertainty.*:Fit.*" PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(estimation_tests TEST_FILTER "Uncertainty.*:Fit.*" TEST_PREFIX "slow." DISCOVERY_TIMEOUT 60)
+
+# `millpbm fit` end to end (shipped dataset, exact params.csv header, bad input -> exit 2, nothing written).
+add_test(NAME estimation.fit_cli
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fit_cli_test.sh $<TARGET_FILE:millpbm> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/fit_cli)
+set_tests_properties(estimation.fit_cli PROPERTIES LABELS sanitize)

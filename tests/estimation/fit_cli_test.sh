@@ -1,0 +1,35 @@
+#!/bin/bash
+# End-to-end checks of `millpbm fit`: the shipped synthetic dataset fits and writes the four files
+# with the exact params.csv header; bad input exits with code 2, names file:line:column and writes
+# nothing. Usage: fit_cli_test.sh MILLPBM REPO_ROOT WORK_DIR
+set -u
+millpbm=$1; root=$2; work=$3
+rm -rf "$work"; mkdir -p "$work"
+fail() { echo "FAIL: $*"; exit 1; }
+
+"$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --out "$work/good" > "$work/good.log" || fail "fit of the shipped dataset"
+for f in params.csv rates.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
+[ "$(head -1 "$work/good/params.csv")" = "name,value,std_error,ci95_low,ci95_high,unit" ] || fail "params.csv header"
+grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
+grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
+grep -qE "src=|href=\"http" "$work/good/report.html" && fail "report.html refers to external assets"
+grep -q "converged" "$work/good.log" || fail "summary on stdout"
+
+expect_input_error() {  # name, expected text, command...
+  local name=$1 text=$2; shift 2
+  "$@" > "$work/$name.log" 2>&1; local rc=$?
+  [ $rc -eq 2 ] || fail "$name: exit code $rc, expected 2"
+  grep -qF -- "$text" "$work/$name.log" || fail "$name: message lacks '$text': $(cat "$work/$name.log")"
+  [ ! -e "$work/out_$name" ] || fail "$name: wrote output"
+}
+sed 's/^4000,2828.43,7.000000e-01,4.220899e-01/4000,2828.43,7.000000e-01,-4.220899e-01/' \
+  "$root/datasets/psd/austin_30_synthetic.csv" > "$work/negative.csv"
+grep -q -- "-4.220899e-01" "$work/negative.csv" || fail "could not make the negative-value file"
+expect_input_error negative "negative.csv:6:4 (column t_0.5_min): negative amount" \
+  "$millpbm" fit "$work/negative.csv" --out "$work/out_negative"
+expect_input_error unknown_parameter "--fix alpah: model austin has no such parameter" \
+  "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --fix alpah=1 --out "$work/out_unknown_parameter"
+expect_input_error missing_file "cannot open" "$millpbm" fit "$work/nope.csv" --out "$work/out_missing_file"
+expect_input_error vp_without_spectra "needs --spectra" \
+  "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --model vogel-peukert --out "$work/out_vp_without_spectra"
+echo "fit CLI: all checks passed"
