@@ -93,7 +93,7 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const auto t1 = std::chrono::steady_clock::now();
   sim.stop_recording();
   const EnergyState e = sim.energy();
-  const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J + e.elastic_J - sim.window_start_energy_J());
+  const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J());
   write_spectra_h5(spectra, (out / "spectra.h5").string());
   sim.save_checkpoint((out / "checkpoint.bin").string());
 

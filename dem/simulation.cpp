@@ -135,6 +135,7 @@ Simulation::Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleI
   skin_m_ = n > 0 ? 0.5 * dmin : 1e-3;
   cell_size_m_ = dmax + skin_m_;
   wall_shear_.assign(12 * n, 0.0);
+  wall_fprev_.assign(24 * n, 0.0);
   wall_event_.assign(4 * n, -1);
   wall_contact_.assign(4 * n, 0);
   scratch_.resize(static_cast<std::size_t>(nthreads_));
@@ -240,7 +241,7 @@ void Simulation::rebuild_neighbours() {
   }
   // Carry the contact history over: both rows are sorted, so a merge finds the surviving pairs.
   const std::size_t np = new_j.size();
-  std::vector<double> new_shear(3 * np, 0.0);
+  std::vector<double> new_shear(3 * np, 0.0), new_fprev(6 * np, 0.0);
   std::vector<std::int32_t> new_event(np, -1);
   std::vector<std::uint8_t> new_contact(np, 0);
   if (!pair_start_.empty()) {
@@ -255,6 +256,7 @@ void Simulation::rebuild_neighbours() {
           new_shear[3 * b] = pair_shear_[3 * a];
           new_shear[3 * b + 1] = pair_shear_[3 * a + 1];
           new_shear[3 * b + 2] = pair_shear_[3 * a + 2];
+          for (int q = 0; q < 6; ++q) new_fprev[6 * b + q] = pair_fprev_[6 * a + q];
           new_event[b] = pair_event_[a];
           new_contact[b] = pair_contact_[a];
           ++a;
@@ -266,6 +268,7 @@ void Simulation::rebuild_neighbours() {
   pair_start_.swap(new_start);
   pair_j_.swap(new_j);
   pair_shear_.swap(new_shear);
+  pair_fprev_.swap(new_fprev);
   pair_event_.swap(new_event);
   pair_contact_.swap(new_contact);
   // Rows per thread, balanced by pair count (plus one unit per row for the row overhead).
@@ -313,6 +316,19 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, double* fbu
       const double d2 = dx * dx + dy * dy + dz * dz;
       if (d2 >= rsum * rsum) {
         if (pair_contact_[p]) {
+          // Close the trapezoid of the last step in contact: half the previous force over this
+          // step's relative displacement (the force is zero now).
+          const double d = std::sqrt(d2), rj = rad[j];
+          const double nx = dx / d, ny = dy / d, nz = dz / d;
+          const double ax = ri * wx_[i] + rj * wx_[j], ay = ri * wy_[i] + rj * wy_[j], az = ri * wz_[i] + rj * wz_[j];
+          const double vrx = vx_[i] - vx_[j] - (ay * nz - az * ny);
+          const double vry = vy_[i] - vy_[j] - (az * nx - ax * nz);
+          const double vrz = vz_[i] - vz_[j] - (ax * ny - ay * nx);
+          double* fp = &pair_fprev_[6 * p];
+          dissipated -= 0.5 * dt *
+                        (fp[0] * vrx + fp[1] * vry + fp[2] * vrz + fp[3] * (wx_[i] - wx_[j]) +
+                         fp[4] * (wy_[i] - wy_[j]) + fp[5] * (wz_[i] - wz_[j]));
+          fp[0] = fp[1] = fp[2] = fp[3] = fp[4] = fp[5] = 0.0;
           pair_contact_[p] = 0;
           pair_shear_[3 * p] = pair_shear_[3 * p + 1] = pair_shear_[3 * p + 2] = 0.0;
           if (pair_event_[p] >= 0) {
@@ -355,9 +371,20 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, double* fbu
       f.tx[j] += -rj * cx - cf.mx;
       f.ty[j] += -rj * cy - cf.my;
       f.tz[j] += -rj * cz - cf.mz;
-      const double power_lost =
-          -(cf.fx * vrx + cf.fy * vry + cf.fz * vrz + cf.mx * wrx + cf.my * wry + cf.mz * wrz);
-      dissipated += power_lost * dt;
+      // Energy lost over the step: minus the work of the contact on the relative motion, by the
+      // trapezoid rule in the force (velocity Verlet's own energy identity, so that the power
+      // balance closes exactly; the rectangle rule overstates the loss by O(dt / t_c)).
+      double* fp = &pair_fprev_[6 * p];
+      const double lost_J = -0.5 * dt *
+                            ((fp[0] + cf.fx) * vrx + (fp[1] + cf.fy) * vry + (fp[2] + cf.fz) * vrz +
+                             (fp[3] + cf.mx) * wrx + (fp[4] + cf.my) * wry + (fp[5] + cf.mz) * wrz);
+      fp[0] = cf.fx;
+      fp[1] = cf.fy;
+      fp[2] = cf.fz;
+      fp[3] = cf.mx;
+      fp[4] = cf.my;
+      fp[5] = cf.mz;
+      dissipated += lost_J;
       if (!pair_contact_[p]) {
         pair_contact_[p] = 1;
         if (recording_ && (feed_[i] || feed_[j])) {
@@ -367,7 +394,7 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, double* fbu
                                std::sqrt(std::max(0.0, vr2 - vn * vn)), delta, cf.normal_N, vr2, -1, 0});
         }
       } else if (pair_event_[p] >= 0) {
-        update_event(events_[pair_event_[p]], delta, cf.normal_N, power_lost * dt);
+        update_event(events_[pair_event_[p]], delta, cf.normal_N, lost_J);
       }
     }
   }
@@ -414,11 +441,20 @@ void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, dou
   f.tx[i] += -ri * tcx + cf.mx;
   f.ty[i] += -ri * tcy + cf.my;
   f.tz[i] += -ri * tcz + cf.mz;
-  const double power_lost = -(cf.fx * vrx + cf.fy * vry + cf.fz * vrz + cf.mx * wrx + cf.my * wry + cf.mz * wrz);
-  s.dissipated += power_lost * dt_s_;
+  double* fp = &wall_fprev_[6 * k];
+  const double h = 0.5 * dt_s_;
+  const double lost_J = -h * ((fp[0] + cf.fx) * vrx + (fp[1] + cf.fy) * vry + (fp[2] + cf.fz) * vrz +
+                              (fp[3] + cf.mx) * wrx + (fp[4] + cf.my) * wry + (fp[5] + cf.mz) * wrz);
+  s.dissipated += lost_J;
   // The motor keeps omega constant, so it supplies the work of F on the wall velocity and of the
-  // rolling torque on the wall's spin.
-  s.drum_work += (cf.fx * vwx + cf.fy * vwy + cf.mz * omega_drum_) * dt_s_;
+  // rolling torque on the wall's spin (trapezoid rule, as for the loss).
+  s.drum_work += h * ((fp[0] + cf.fx) * vwx + (fp[1] + cf.fy) * vwy + (fp[5] + cf.mz) * omega_drum_);
+  fp[0] = cf.fx;
+  fp[1] = cf.fy;
+  fp[2] = cf.fz;
+  fp[3] = cf.mx;
+  fp[4] = cf.my;
+  fp[5] = cf.mz;
   if (!wall_contact_[k]) {
     wall_contact_[k] = 1;
     if (recording_ && feed_[i]) {
@@ -428,7 +464,7 @@ void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, dou
                            std::sqrt(std::max(0.0, vr2 - vn * vn)), overlap, cf.normal_N, vr2, -1, 0});
     }
   } else if (wall_event_[k] >= 0) {
-    update_event(events_[wall_event_[k]], overlap, cf.normal_N, power_lost * dt_s_);
+    update_event(events_[wall_event_[k]], overlap, cf.normal_N, lost_J);
   }
 }
 
@@ -507,6 +543,15 @@ void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, double* fbu
     for (int slot = 0; slot < 4; ++slot) {
       const std::size_t k = 4 * i + static_cast<std::size_t>(slot);
       if (!touched[slot] && wall_contact_[k]) {
+        // Close the trapezoid with the previous force; the wall velocity is taken at the
+        // particle centre and the lever arm is dropped: the force is nearly zero at contact end.
+        double* fp = &wall_fprev_[6 * k];
+        const double vwx = -omega_drum_ * yi, vwy = omega_drum_ * xi;
+        s.dissipated -= 0.5 * dt_s_ *
+                        (fp[0] * (vx_[i] - vwx) + fp[1] * (vy_[i] - vwy) + fp[2] * vz_[i] + fp[3] * wx_[i] +
+                         fp[4] * wy_[i] + fp[5] * (wz_[i] - omega_drum_));
+        s.drum_work += 0.5 * dt_s_ * (fp[0] * vwx + fp[1] * vwy + fp[5] * omega_drum_);
+        fp[0] = fp[1] = fp[2] = fp[3] = fp[4] = fp[5] = 0.0;
         wall_contact_[k] = 0;
         wall_shear_[3 * k] = wall_shear_[3 * k + 1] = wall_shear_[3 * k + 2] = 0.0;
         if (wall_event_[k] >= 0) {
@@ -691,7 +736,7 @@ void Simulation::start_recording() {
   drum_work_J_ = dissipated_J_ = 0.0;
   window_steps_ = 0;
   const EnergyState e = energy();
-  window_start_energy_J_ = e.kinetic_J + e.potential_J + e.elastic_J;
+  window_start_energy_J_ = e.kinetic_J + e.potential_J;
   recording_ = true;
 }
 
@@ -763,7 +808,7 @@ std::size_t Simulation::memory_bytes() const {
   std::size_t total = 0;
   for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_, &radius_,
                         &mass_, &inv_mass_, &inv_inertia_, &x0_, &y0_, &z0_, &accumulated_energy_, &pair_shear_,
-                        &wall_shear_})
+                        &wall_shear_, &pair_fprev_, &wall_fprev_})
     total += b(*v);
   total += b(material_) + b(size_class_) + b(feed_) + b(pair_start_) + b(pair_j_) + b(pair_event_) +
            b(pair_contact_) + b(wall_event_) + b(wall_contact_) + b(wall_candidates_) + b(cell_start_) +
@@ -822,7 +867,7 @@ void Simulation::save_checkpoint(const std::string& path) const {
     put(os, free_event_);
     for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_,
                           &radius_, &mass_, &inv_mass_, &inv_inertia_, &x0_, &y0_, &z0_, &accumulated_energy_,
-                          &pair_shear_, &wall_shear_})
+                          &pair_shear_, &wall_shear_, &pair_fprev_, &wall_fprev_})
       put_vec(os, *v);
     put_vec(os, material_);
     put_vec(os, size_class_);
@@ -875,7 +920,7 @@ void Simulation::load_checkpoint(const std::string& path) {
   get(is, free_event_);
   for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_, &radius_,
                   &mass_, &inv_mass_, &inv_inertia_, &x0_, &y0_, &z0_, &accumulated_energy_, &pair_shear_,
-                  &wall_shear_})
+                  &wall_shear_, &pair_fprev_, &wall_fprev_})
     get_vec(is, *v);
   get_vec(is, material_);
   get_vec(is, size_class_);

@@ -83,9 +83,11 @@ class Simulation {
   // Work done by the drum (shell, end walls, lifters) on the charge in the window [J].
   double drum_work_J() const { return drum_work_J_; }
   // Energy dissipated in all contacts in the window [J]: minus the work of the contact forces on
-  // the relative motion (normal, tangential, rolling), so that elastic energy returned does not count.
+  // the relative motion (normal, tangential, rolling), so that elastic energy returned does not
+  // count. It includes the (bounded, tiny) change of the energy stored in open contacts, so that
+  // drum work = dissipated + change of kinetic + potential energy holds to round-off.
   double dissipated_J() const { return dissipated_J_; }
-  // Mechanical energy (kinetic + potential + elastic) when the window started [J].
+  // Kinetic + potential energy when the window started [J].
   double window_start_energy_J() const { return window_start_energy_J_; }
   EnergyState energy() const;
   // Largest distance of any particle surface beyond the drum (0 when all are inside) [m].
@@ -154,11 +156,12 @@ class Simulation {
   // Half neighbour list (j > i) in CSR form, each row sorted, with the contact history per pair.
   std::vector<std::uint32_t> pair_start_, pair_j_;
   std::vector<double> pair_shear_;  // 3 per pair
+  std::vector<double> pair_fprev_;  // 6 per pair: last step's force and rolling torque on i (power balance)
   std::vector<std::int32_t> pair_event_;
   std::vector<std::uint8_t> pair_contact_;
   std::vector<std::size_t> thread_i_begin_;  // row ranges per thread, balanced by pair count
   // Wall contacts: 4 slots per particle (shell, low cap, high cap, lifter).
-  std::vector<double> wall_shear_;
+  std::vector<double> wall_shear_, wall_fprev_;
   std::vector<std::int32_t> wall_event_;
   std::vector<std::uint8_t> wall_contact_;
   std::vector<std::uint32_t> wall_candidates_;

@@ -190,7 +190,7 @@ struct Reader {
     H5Id a(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
     H5Id t(H5Aget_type(a), H5Tclose);
     if (H5Tget_class(t) != H5T_STRING) fail(obj + "@" + name, "expected a string");
-    const std::size_t n = H5Tget_size(t);
+    const std::size_t n = H5Tget_size(t) + 1;  // room for a terminator the file may not store
     std::string s(n, '\0');
     H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mt, n);

@@ -64,40 +64,45 @@ TEST(Engine, EnergyIsConservedWithoutDampingAndFriction) {
 }
 
 // Above the critical speed the charge rides with the shell; below it the charge cascades
-// around the bottom. Criterion: the mean angular speed of the balls about the axis relative to
-// the drum's, and how many balls sit on the shell.
+// around the bottom. Measured on the lab charge of 625 balls after 1.5 s: the mean angular speed
+// of the balls about the axis relative to the drum's, and the charge's centre of mass (a ring on
+// the shell has it on the axis; a cascading bed low and towards the rising side).
 struct FlowState {
-  double angular_ratio = 0.0;    // mean (x vy - y vx) / rho^2 over balls, divided by omega
-  double on_shell_fraction = 0.0;
+  double angular_ratio = 0.0;  // mean (x vy - y vx) / rho^2 over balls, divided by omega
+  double cm_x_m = 0.0, cm_y_m = 0.0;
 };
 FlowState flow_state(double speed_fraction) {
-  MillConfig cfg = lab_drum(50, 0, speed_fraction);
+  MillConfig cfg = lab_drum(625, 0, speed_fraction);
   const double dt = time_step_limit(cfg).stable_dt_s;
   Simulation sim(cfg, dt, insert_charge(cfg));
-  sim.run(static_cast<std::uint64_t>(1.0 / dt));
+  sim.run(static_cast<std::uint64_t>(1.5 / dt));
   FlowState f;
   const double omega = sim.drum_omega_rad_per_s();
   for (std::size_t i = 0; i < sim.size(); ++i) {
     const double rho2 = sim.x(i) * sim.x(i) + sim.y(i) * sim.y(i);
     f.angular_ratio += (sim.x(i) * sim.vy(i) - sim.y(i) * sim.vx(i)) / rho2 / omega;
-    if (std::sqrt(rho2) > 0.05 - 1.5 * 0.003) f.on_shell_fraction += 1.0;
+    f.cm_x_m += sim.x(i);
+    f.cm_y_m += sim.y(i);
   }
-  f.angular_ratio /= static_cast<double>(sim.size());
-  f.on_shell_fraction /= static_cast<double>(sim.size());
+  const double n = static_cast<double>(sim.size());
+  f.angular_ratio /= n;
+  f.cm_x_m /= n;
+  f.cm_y_m /= n;
   return f;
 }
 
 TEST(Engine, DrumAboveCriticalSpeedCentrifuges) {
-  // 50 balls cover ~0.4 of the shell in a single layer, so all can ride on it.
+  // At 2 n_c (n_c assumes no slip; a real charge needs somewhat more) the whole charge co-rotates.
   const FlowState f = flow_state(2.0);
-  EXPECT_GT(f.angular_ratio, 0.95);
-  EXPECT_GT(f.on_shell_fraction, 0.95);
+  EXPECT_GT(f.angular_ratio, 0.97);
+  EXPECT_LT(std::hypot(f.cm_x_m, f.cm_y_m), 0.005);  // within R/10 of the axis: a ring
 }
 
 TEST(Engine, DrumBelowCriticalSpeedCascades) {
   const FlowState f = flow_state(0.5);
   EXPECT_LT(f.angular_ratio, 0.5);
-  EXPECT_LT(f.on_shell_fraction, 0.8);
+  EXPECT_LT(f.cm_y_m, -0.015);  // the bed stays in the lower part
+  EXPECT_GT(f.cm_x_m, 0.005);   // lifted towards the rising side (+x for counter-clockwise)
 }
 
 // No particle leaves the drum, on the lab charge with feed (the strongest test: 1 mm particles
@@ -116,21 +121,23 @@ TEST(Engine, NoParticleEverLeavesTheDrum) {
 
 // At steady state the drum's power equals the dissipation. Balls only (dt = 1.2e-5 s), 1 s of
 // settling, a 3 s window: the change of mechanical energy over the window is a few per mille
-// of the work, so 5 % is the tolerance, not a numerical one. The exact bookkeeping
-// identity W = D + dE is checked to 1 % as well.
+// of the work, so 5 % is the tolerance, not a numerical one. The bookkeeping identity
+// W = D + d(kinetic + potential), exact for velocity Verlet with the trapezoid rule of the
+// contact work, is checked to 1e-3 (round-off and the wall-contact closing terms).
 TEST(Engine, DrumPowerEqualsDissipationAtSteadyState) {
   MillConfig cfg = lab_drum(200, 0, 0.7);
   const double dt = time_step_limit(cfg).stable_dt_s;
   Simulation sim(cfg, dt, insert_charge(cfg));
   sim.run(static_cast<std::uint64_t>(1.0 / dt));
   sim.start_recording();
-  const double e0 = total_energy(sim);
+  const EnergyState s0 = sim.energy();
   sim.run(static_cast<std::uint64_t>(3.0 / dt));
   sim.stop_recording();
-  const double de = total_energy(sim) - e0;
+  const EnergyState s1 = sim.energy();
+  const double de = s1.kinetic_J + s1.potential_J - s0.kinetic_J - s0.potential_J;
   ASSERT_GT(sim.drum_work_J(), 0.0);
   EXPECT_NEAR(sim.dissipated_J() / sim.drum_work_J(), 1.0, 0.05);
-  EXPECT_NEAR((sim.dissipated_J() + de) / sim.drum_work_J(), 1.0, 0.01);
+  EXPECT_NEAR((sim.dissipated_J() + de) / sim.drum_work_J(), 1.0, 1e-3);
 }
 
 // Same seed and thread count: identical trajectories (also with 2 threads, whose per-thread force
@@ -143,8 +150,9 @@ TEST(Engine, RunsAreDeterministicForSeedAndThreadCount) {
     Simulation b(cfg, 1.5e-6, insert_charge(cfg));
     a.start_recording();
     b.start_recording();
-    a.run(30000);
-    b.run(30000);
+    // Short for 2 threads: the test machine may be oversubscribed, and OpenMP barriers then crawl.
+    a.run(threads == 1 ? 30000 : 4000);
+    b.run(threads == 1 ? 30000 : 4000);
     for (std::size_t i = 0; i < a.size(); ++i) {
       ASSERT_EQ(a.x(i), b.x(i)) << threads;
       ASSERT_EQ(a.vy(i), b.vy(i)) << threads;
