@@ -121,6 +121,21 @@ double BreakageDistribution::b(std::size_t i, std::size_t j) const {
   return 0.0;
 }
 
+void BreakageDistribution::column(std::size_t j, std::span<double> out) const {
+  std::fill(out.begin(), out.end(), 0.0);
+  if (!structured()) {
+    for (std::size_t i = j + 1; i < n_; ++i) out[i] = b(i, j);
+    return;
+  }
+  for (const PowerTerm& t : terms_) {
+    double ratio = t.weight[j];  // w_t(j) Π_{l=j+1}^{i-1} decay_t(l), built up as i grows
+    for (std::size_t i = j + 1; i < n_; ++i) {
+      out[i] += ratio * t.one_minus_decay[i];
+      ratio *= t.decay[i];
+    }
+  }
+}
+
 void BreakageDistribution::birth(std::span<const double> v, std::span<double> out) const {
   if (!structured()) {
     for (std::size_t i = 0; i < n_; ++i) {

@@ -41,6 +41,8 @@ class BreakageDistribution {
 
   // b_ij for one entry (O(i − j) for the structured form; for tests, output and assembly).
   double b(std::size_t i, std::size_t j) const;
+  // Column j of b (b_ij for every i; zero for i <= j) in O(n): for assembling a matrix.
+  void column(std::size_t j, std::span<double> out) const;
   // Cumulative B_ij = Σ_{l>=i} b_lj.
   double cumulative(std::size_t i, std::size_t j) const;
 

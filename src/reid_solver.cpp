@@ -59,10 +59,21 @@ class ReidSolver final : public ForwardSolver {
         A(j, j) = -k[j];
         for (std::size_t i = j + 1; i < n; ++i) A(i, j) = model.breakage().b(i, j) * k[j];
       }
-      const Eigen::Map<const Eigen::VectorXd> m0(initial.data(), n);
+      // Step from output to output, m(t_{k+1}) = exp(A Δt) m(t_k): one exponential per distinct Δt
+      // (evenly spaced outputs need only one), not one per output time.
+      Eigen::VectorXd m = Eigen::Map<const Eigen::VectorXd>(initial.data(), n);
+      double previous_t = t0, cached_dt = -1.0;
+      Eigen::MatrixXd E;
       for (double t : times_s) {
-        const Eigen::MatrixXd E = (A * (t - t0)).exp();
-        const Eigen::VectorXd m = E * m0;
+        const double dt = t - previous_t;
+        if (dt > 0.0) {
+          if (std::abs(dt - cached_dt) > 1e-12 * std::abs(dt)) {
+            E = (A * dt).exp();
+            cached_dt = dt;
+          }
+          m = E * m;
+        }
+        previous_t = t;
         out.times_s.push_back(t);
         out.mass_fraction.emplace_back(m.data(), m.data() + n);
       }

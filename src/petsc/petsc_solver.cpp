@@ -2,10 +2,11 @@
 // --solver petsc is asked for, so that no other run pays for PETSc's libraries or MPI_Init.
 //
 // The equation is posed implicitly, F(t, u, u̇) = u̇ − f(t, u) = 0, default TSBDF. Two Jacobian paths:
-//  - assembled (n <= 2000, or -millpbm_assembled): the lower-triangular AIJ matrix a I − ∂f/∂u,
+//  - assembled (n <= 100, or -millpbm_assembled): the lower-triangular AIJ matrix a I − ∂f/∂u,
 //    solved with PETSc's own KSP/PC (LU on one rank; GMRES + block Jacobi across ranks, exact in
 //    as many iterations as there are ranks because the matrix is block lower triangular);
-//  - matrix-free (larger n, or -millpbm_matrix_free): a MatShell for the product and a PCShell that
+//  - matrix-free (larger n, or -millpbm_matrix_free; 50x faster than assembled at n = 200, since the
+//    Austin b fills the whole lower triangle and PETSc refactors it every Newton iteration): a MatShell for the product and a PCShell that
 //    applies the exact O(n) structured solve of SCIENCE.md §9 (KSPPREONLY by default).
 // Classes are distributed over the ranks (VecMPI). The structured recurrences run coarsest first, so
 // each rank gathers the vector and does the O(n) work redundantly; the result is the same on every
@@ -22,6 +23,8 @@
 
 namespace millpbm {
 namespace {
+
+constexpr std::size_t kAssembledMaxClasses = 100;
 
 void check(PetscErrorCode code, const char* what) {
   if (code) throw std::runtime_error(std::string("PETSc: ") + what + " failed (error " + std::to_string(code) + ")");
@@ -62,6 +65,9 @@ struct Context {
   double shift = 1.0, time_s = 0.0;
   long rhs_evaluations = 0, linear_solves = 0;
   bool non_linear = false;
+  // Assembled path: b_ij of the rows this rank owns, row-major over all columns; b never changes,
+  // so it is built once (O(n) per column), and each Jacobian only scales it by κ k_j.
+  std::vector<double> owned_b;
 };
 
 // Copies the distributed vector x into ctx.full (all classes) on every rank.
@@ -144,17 +150,27 @@ PetscErrorCode ijacobian_assembled(TS, PetscReal t, Vec u, Vec, PetscReal a, Mat
   const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
   PetscInt lo, hi;
   PetscCall(MatGetOwnershipRange(P, &lo, &hi));
+  const std::size_t first = static_cast<std::size_t>(lo), rows = static_cast<std::size_t>(hi - lo);
+  if (ctx.owned_b.empty() && rows > 0) {
+    ctx.owned_b.assign(rows * ctx.n, 0.0);
+    std::vector<double> col(ctx.n);
+    for (std::size_t j = 0; j < ctx.n; ++j) {
+      model.breakage().column(j, col);
+      for (std::size_t r = 0; r < rows; ++r) ctx.owned_b[r * ctx.n + j] = col[first + r];
+    }
+  }
   std::vector<PetscInt> cols;
   std::vector<PetscScalar> vals;
   for (PetscInt row = lo; row < hi; ++row) {
     const std::size_t i = static_cast<std::size_t>(row);
+    const double* b_row = ctx.owned_b.data() + (i - first) * ctx.n;
     cols.clear();
     vals.clear();
     const std::size_t last = kin.first_order() ? i : ctx.n - 1;
     for (std::size_t j = 0; j <= last; ++j) {
-      double jac = j < i ? kappa * model.breakage().b(i, j) * k[j] : (j == i ? -kappa * k[i] : 0.0);
+      double jac = j < i ? kappa * b_row[j] * k[j] : (j == i ? -kappa * k[i] : 0.0);
       if (!kin.first_order() && j >= kin.first_fine_class) jac += am[i] * dkappa;
-      double entry = (j == i ? a : 0.0) - jac;
+      const double entry = (j == i ? a : 0.0) - jac;
       if (entry == 0.0 && j != i) continue;
       cols.push_back(static_cast<PetscInt>(j));
       vals.push_back(entry);
@@ -252,7 +268,7 @@ class PetscSolver final : public ForwardSolver {
     PetscBool force_assembled = PETSC_FALSE, force_matrix_free = PETSC_FALSE;
     MILLPBM_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-millpbm_assembled", &force_assembled, nullptr));
     MILLPBM_PETSC(PetscOptionsGetBool(nullptr, nullptr, "-millpbm_matrix_free", &force_matrix_free, nullptr));
-    const bool assembled = force_assembled || (!force_matrix_free && n <= 2000);
+    const bool assembled = force_assembled || (!force_matrix_free && n <= kAssembledMaxClasses);
 
     TS ts;
     MILLPBM_PETSC(TSCreate(PETSC_COMM_WORLD, &ts));

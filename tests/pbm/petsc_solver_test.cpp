@@ -61,7 +61,7 @@ TEST_P(PetscAgainstReid, AustinCaseAgreesTo1e7AbsoluteAndConservesMass) {
 INSTANTIATE_TEST_SUITE_P(
     Sizes, PetscAgainstReid,
     ::testing::Values(Case{20, 2.0, ""}, Case{60, 4.0, ""}, Case{200, 12.0, ""}, Case{20, 2.0, "-millpbm_matrix_free"},
-                      Case{60, 4.0, "-millpbm_matrix_free"}, Case{200, 12.0, "-millpbm_matrix_free"}));
+                      Case{60, 4.0, "-millpbm_matrix_free"}, Case{200, 12.0, "-millpbm_assembled"}));
 
 TEST(PetscSolver, NonFirstOrderCaseAgreesWithCvodeOnBothJacobianPaths) {
   SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 16);
