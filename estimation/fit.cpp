@@ -65,7 +65,7 @@ struct FitProblem::Impl {
     const std::size_t nf = free.size(), n = model->grid().size();
     std::vector<double> chain(nf);
     for (std::size_t k = 0; k < nf; ++k) chain[k] = parameters[free[k]].log_scale ? values[free[k]] : 1.0;
-    std::vector<double> scratch(2 * n);
+    std::vector<double> scratch(6 * n);
     ParameterDerivative derivative = [&](std::size_t k, double, std::span<const double> m, std::span<double> out) {
       ParametrisedModel::rhs_parameter_derivative(instance, free[k], m, out, scratch);
       for (double& v : out) v *= chain[k];

@@ -87,7 +87,6 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   ModelInstance out;
   out.rate_per_s.assign(n, 0.0);
   out.drate_per_s.assign(np, std::vector<double>(n, 0.0));
-  out.dbreakage.assign(np, {});
   std::shared_ptr<const SelectionFunction> selection;
   const std::string& m = definition_.model;
   if (m == "austin") {
@@ -141,35 +140,18 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   const std::size_t b0 = breakage_first_;
   AustinBreakageParams bp{v[b0], v[b0 + 1], v[b0 + 2], v[b0 + 3]};
   BreakageDistribution breakage = BreakageDistribution::austin(grid_, bp);
-  // Dense ∂b/∂θ for θ = Φ, γ, β, δ from B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β, ρ = x_i / x_{j+1},
-  // Φ_j = Φ (x̄_j/x0)^(−δ), b_ij = B_ij − B_{i+1,j} (SCIENCE.md §4). O(n²), built once per evaluation.
-  for (std::size_t q = 0; q < 4; ++q) out.dbreakage[b0 + q].assign(n * n, 0.0);
+  out.breakage_first = b0;
+  out.gamma = bp.gamma;
+  out.beta = bp.beta;
+  out.phi_j.assign(n, 0.0);
+  out.dphi_j_dphi.assign(n, 0.0);
+  out.dphi_j_ddelta.assign(n, 0.0);
   for (std::size_t j = 0; j + 1 < n; ++j) {
-    const double scale_j = std::pow(grid_.representative_m(j) / kAustinReferenceSize_m, -bp.delta);
-    const double phi_j = bp.delta == 0.0 ? bp.phi : bp.phi * scale_j;
-    const double dphi_j_dphi = bp.delta == 0.0 ? 1.0 : scale_j;
-    const double dphi_j_ddelta = -phi_j * std::log(grid_.representative_m(j) / kAustinReferenceSize_m);
-    auto dcum = [&](std::size_t i, double out4[4]) {
-      // ∂B_ij/∂(Φ, γ, β, δ); B_{n+1, j} = 0 beyond the pan.
-      if (i >= n) {
-        out4[0] = out4[1] = out4[2] = out4[3] = 0.0;
-        return;
-      }
-      const double rho = grid_.upper_m(i) / grid_.upper_m(j + 1);
-      const double lr = std::log(rho);
-      const double rg = std::pow(rho, bp.gamma), rb = std::pow(rho, bp.beta);
-      out4[0] = (rg - rb) * dphi_j_dphi;
-      out4[1] = phi_j * rg * lr;
-      out4[2] = (1.0 - phi_j) * rb * lr;
-      out4[3] = (rg - rb) * dphi_j_ddelta;
-    };
-    double hi[4], lo[4];
-    dcum(j + 1, hi);
-    for (std::size_t i = j + 1; i < n; ++i) {
-      dcum(i + 1, lo);
-      for (std::size_t q = 0; q < 4; ++q) out.dbreakage[b0 + q][i * n + j] = hi[q] - lo[q];
-      for (std::size_t q = 0; q < 4; ++q) hi[q] = lo[q];
-    }
+    // Φ_j = Φ (x̄_j/x0)^(−δ), SCIENCE.md §4.
+    const double scale_j = bp.delta == 0.0 ? 1.0 : std::pow(grid_.representative_m(j) / kAustinReferenceSize_m, -bp.delta);
+    out.phi_j[j] = bp.phi * scale_j;
+    out.dphi_j_dphi[j] = scale_j;
+    out.dphi_j_ddelta[j] = -out.phi_j[j] * std::log(grid_.representative_m(j) / kAustinReferenceSize_m);
   }
 
   PopulationKinetics kinetics;
@@ -183,6 +165,54 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   }
   out.model = std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), std::move(kinetics));
   return out;
+}
+
+namespace {
+
+// Q(i) = Σ_{j<i} w_j (x_i/x_{j+1})^e v_j and L(i) = Σ_{j<i} w_j (x_i/x_{j+1})^e ln(x_i/x_{j+1}) v_j,
+// by Q(i+1) = ρ_i^e Q(i) + w_i v_i, L(i+1) = ρ_i^e (L(i) + ln ρ_i Q(i)), ρ_i = x_{i+1}/x_i: no power
+// of a ratio larger than 1 is ever formed, so nothing overflows (SCIENCE.md §9).
+void running_sums(const SizeGrid& grid, double e, std::span<const double> w, std::span<const double> v, std::span<double> q,
+                  std::span<double> l) {
+  const std::size_t n = grid.size();
+  q[0] = l[0] = 0.0;
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double rho = grid.upper_m(i + 1) / grid.upper_m(i);
+    const double decay = std::pow(rho, e);
+    l[i + 1] = decay * (l[i] + std::log(rho) * q[i]);
+    q[i + 1] = decay * q[i] + w[i] * v[i];
+  }
+}
+
+}  // namespace
+
+void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const SizeGrid& grid, std::size_t p,
+                                                  std::span<const double> v, std::span<double> out, std::span<double> scratch) {
+  const std::size_t n = grid.size();
+  std::fill(out.begin(), out.end(), 0.0);
+  if (p < in.breakage_first || p >= in.breakage_first + 4) return;
+  const std::size_t which = p - in.breakage_first;  // 0 Φ, 1 γ, 2 β, 3 δ
+  std::span<double> q1 = scratch.subspan(0, n), l1 = scratch.subspan(n, n), q2 = scratch.subspan(2 * n, n),
+                    l2 = scratch.subspan(3 * n, n);
+  // dB(i) = Σ_j ∂B_ij/∂θ v_j from B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β:
+  //   Φ, δ: Σ_j (∂Φ_j/∂θ)(ρ^γ − ρ^β) v_j;  γ: Σ_j Φ_j ρ^γ ln ρ v_j;  β: Σ_j (1 − Φ_j) ρ^β ln ρ v_j.
+  std::vector<double> one_minus(n);
+  for (std::size_t j = 0; j < n; ++j) one_minus[j] = 1.0 - in.phi_j[j];
+  std::span<double> dB = out;  // built in place, then differenced
+  if (which == 0 || which == 3) {
+    const auto& w = which == 0 ? in.dphi_j_dphi : in.dphi_j_ddelta;
+    running_sums(grid, in.gamma, w, v, q1, l1);
+    running_sums(grid, in.beta, w, v, q2, l2);
+    for (std::size_t i = 0; i < n; ++i) dB[i] = q1[i] - q2[i];
+  } else if (which == 1) {
+    running_sums(grid, in.gamma, in.phi_j, v, q1, l1);
+    for (std::size_t i = 0; i < n; ++i) dB[i] = l1[i];
+  } else {
+    running_sums(grid, in.beta, one_minus, v, q1, l1);
+    for (std::size_t i = 0; i < n; ++i) dB[i] = l1[i];
+  }
+  // b_ij = B_ij − B_{i+1,j}; the pan keeps B_nj.
+  for (std::size_t i = 0; i + 1 < n; ++i) dB[i] -= dB[i + 1];
 }
 
 void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::size_t p, std::span<const double> m,
@@ -204,15 +234,10 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
     model.breakage().birth(v, birth);
     for (std::size_t i = 0; i < n; ++i) out[i] += kappa * (birth[i] - v[i]);
   }
-  if (!in.dbreakage[p].empty()) {
-    const auto& db = in.dbreakage[p];
+  if (p >= in.breakage_first && p < in.breakage_first + 4) {
     for (std::size_t j = 0; j < n; ++j) v[j] = in.rate_per_s[j] * m[j];
-    for (std::size_t i = 1; i < n; ++i) {
-      double s = 0.0;
-      const double* row = db.data() + i * n;
-      for (std::size_t j = 0; j < i; ++j) s += row[j] * v[j];
-      out[i] += kappa * s;
-    }
+    apply_breakage_derivative(in, model.grid(), p, v, birth, scratch.subspan(2 * n, 4 * n));
+    for (std::size_t i = 0; i < n; ++i) out[i] += kappa * birth[i];
   }
   if (p == in.kinetics_parameter) {
     // Which form: recover it from the factor's name, set by src/kinetics.cpp.

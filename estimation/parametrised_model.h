@@ -52,7 +52,10 @@ struct ModelInstance {
   std::shared_ptr<const BatchGrindingModel> model;
   std::vector<double> rate_per_s;                     // k_i
   std::vector<std::vector<double>> drate_per_s;       // [p][i]: ∂k_i/∂p_p (zero rows for B and c)
-  std::vector<std::vector<double>> dbreakage;         // [p]: ∂b/∂p_p, dense n×n row-major, empty if 0
+  // The Austin B's parameters and per-class Φ_j with its derivatives, for ∂b/∂(Φ, γ, β, δ).
+  std::size_t breakage_first = 0;                     // index of phi
+  double gamma = 1.0, beta = 4.0;
+  std::vector<double> phi_j, dphi_j_dphi, dphi_j_ddelta;
   double kinetics_c = 0.0;
   std::size_t kinetics_parameter = static_cast<std::size_t>(-1);  // index of kinetics_c, if present
 };
@@ -72,9 +75,14 @@ class ParametrisedModel {
   // they give no valid model (Φ_j outside [0, 1], ...).
   ModelInstance instantiate(std::span<const double> values) const;
 
+  // out_i = Σ_j (∂b_ij/∂p_p) v_j for a breakage parameter p (zero otherwise), in O(n) with the
+  // scaled running sums of SCIENCE.md §9 extended by their logarithmic companions. `scratch`: 4n.
+  static void apply_breakage_derivative(const ModelInstance& instance, const SizeGrid& grid, std::size_t p,
+                                        std::span<const double> v, std::span<double> out, std::span<double> scratch);
+
   // ∂f/∂p_p at (t, m): the inhomogeneous term of the sensitivity equation of parameter p,
   //   ∂f/∂p = κ (B − I)(∂k/∂p ∘ m) + κ (∂B/∂p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m).
-  // `scratch` needs 2n entries.
+  // `scratch` needs 6n entries.
   static void rhs_parameter_derivative(const ModelInstance& instance, std::size_t p, std::span<const double> m,
                                        std::span<double> out, std::span<double> scratch);
 

@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "src/cvode_vector_ops.h"
+
 namespace millpbm::estimation {
 namespace {
 
@@ -20,7 +22,12 @@ struct Context {
   // Augmented system: n classes, `parameters` sensitivity blocks after the state.
   std::size_t n = 0, parameters = 0;
   bool first_order = true;
+  ErrorWeightTolerances tolerances{};
 };
+
+int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
+  return error_weights(y, ewt, &static_cast<Context*>(user_data)->tolerances);
+}
 
 // The augmented system y = [m, s_1, ..., s_P]: ṁ = f(m), ṡ_p = J(m) s_p + ∂f/∂θ_p(m).
 int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
@@ -147,8 +154,10 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
   Context ctx{ModelEvaluator(model), &derivative, nullptr, std::vector<double>(n), n, parameters,
-              model.kinetics().first_order()};
+              model.kinetics().first_order(), {}};
   N_Vector y = N_VNew_Serial(static_cast<sunindextype>(total), sun);
+  // src/'s vectorised kernels: with O(n) solves the integrator's own vector work dominates.
+  install_fast_vector_ops(y);
   N_VConst(0.0, y);  // the feed does not depend on the parameters: s_p(0) = 0
   std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
   void* mem = CVodeCreate(CV_BDF, sun);
@@ -167,7 +176,8 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   try {
     check(CVodeInit(mem, augmented_rhs, times_s[0], y), "CVodeInit");
     check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
-    check(CVodeSStolerances(mem, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
+    ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
+    check(CVodeWFtolerances(mem, ewt_callback), "CVodeWFtolerances");
     check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
     check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
     for (double tout : times_s) {

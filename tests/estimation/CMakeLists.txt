@@ -2,8 +2,8 @@
 add_executable(estimation_tests fit_test.cpp psd_data_test.cpp)
 target_link_libraries(estimation_tests PRIVATE millpbm_estimation GTest::gtest_main millpbm_warnings)
 # Fast ones (a few seconds) are rerun under ASan/UBSan; the replicate study is not.
-gtest_discover_tests(estimation_tests TEST_FILTER "-Uncertainty.*:Fit.*" PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
-gtest_discover_tests(estimation_tests TEST_FILTER "Uncertainty.*:Fit.*" TEST_PREFIX "slow." DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(estimation_tests TEST_FILTER "-Uncertainty.*:Fit.*:Identifiability.*" PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(estimation_tests TEST_FILTER "Uncertainty.*:Fit.*:Identifiability.*" TEST_PREFIX "slow." DISCOVERY_TIMEOUT 60)
 
 # `millpbm fit` end to end (shipped dataset, exact params.csv header, bad input -> exit 2, nothing written).
 add_test(NAME estimation.fit_cli

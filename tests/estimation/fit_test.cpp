@@ -238,11 +238,17 @@ TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
     vp[q] += h;
     vm[q] -= h;
     const ModelInstance ip = model.instantiate(vp), im = model.instantiate(vm);
-    for (std::size_t j = 0; j + 1 < n; ++j)
-      for (std::size_t i = j + 1; i < n; ++i) {
-        const double fd = (ip.model->breakage().b(i, j) - im.model->breakage().b(i, j)) / (2 * h);
-        EXPECT_NEAR(base.dbreakage[q][i * n + j], fd, 1e-7) << q << " " << i << " " << j;
+    std::vector<double> unit(n), column(n), scratch(4 * n);
+    for (std::size_t j = 0; j + 1 < n; ++j) {
+      std::fill(unit.begin(), unit.end(), 0.0);
+      unit[j] = 1.0;
+      ParametrisedModel::apply_breakage_derivative(base, model.grid(), q, unit, column, scratch);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double fd = i > j ? (ip.model->breakage().b(i, j) - im.model->breakage().b(i, j)) / (2 * h) : 0.0;
+        // h = 1e-6 on O(1) entries: truncation ~1e-12, rounding ~1e-16/h = 1e-10.
+        EXPECT_NEAR(column[i], fd, 1e-8) << q << " " << i << " " << j;
       }
+    }
   }
 }
 
