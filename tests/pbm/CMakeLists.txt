@@ -12,3 +12,11 @@ if(MILLPBM_WITH_PETSC)
   set_tests_properties(pbm_petsc_serial pbm_petsc_mpi2 PROPERTIES
     ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 endif()
+
+add_executable(pbm_cli_tests predict_cli_test.cpp)
+target_link_libraries(pbm_cli_tests PRIVATE GTest::gtest_main millpbm_warnings)
+target_compile_definitions(pbm_cli_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>"
+                           MILLPBM_TEST_PETSC=$<BOOL:${MILLPBM_WITH_PETSC}>)
+add_dependencies(pbm_cli_tests millpbm)
+gtest_discover_tests(pbm_cli_tests PROPERTIES LABELS sanitize
+  ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

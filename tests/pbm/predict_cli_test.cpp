@@ -1,0 +1,228 @@
+// End-to-end tests of `millpbm predict`: the case file of issue 2 as written, the tabulated case,
+// and bad input (exit code 2, a one-line message naming the file and the key, no output written).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kAustinCase = R"([grid]
+top_um = 4000                  # upper edge of class 1
+ratio = 1.4142135623730951     # x_i / x_{i+1}
+classes = 20                   # including the pan
+[selection]
+model = "austin"
+a_per_min = 0.8
+alpha = 1.2
+mu_um = 2500
+lambda = 3.0
+[breakage]
+model = "austin"
+phi = 0.55
+gamma = 0.85
+beta = 4.5
+delta = 0.0
+[feed]
+mass_fraction = [0.7, 0.3]     # classes 1 and 2; the rest are 0
+[output]
+times_min = [0.0, 0.5, 2.0, 10.0]
+)";
+
+const std::string kTableCase = R"([grid]
+upper_um = [4000, 2000, 1000]
+[selection]
+model = "table"
+rate_per_min = [0.5, 0.3, 0.0]
+[breakage]
+model = "table"
+b = [[0, 0, 0], [0.6, 0, 0], [0.4, 1, 0]]
+[feed]
+mass_fraction = [1.0]
+[output]
+times_min = [0, 1, 2, 5]
+)";
+
+struct RunResult {
+  int exit_code;
+  std::string output;
+};
+
+class PredictCli : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("millpbm_cli_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  fs::path write_case(const std::string& text, const std::string& name = "case.toml") {
+    const fs::path p = dir_ / name;
+    std::ofstream(p) << text;
+    return p;
+  }
+  RunResult run(const std::string& args) {
+    const std::string cmd = std::string(MILLPBM_EXECUTABLE) + " " + args + " 2>&1";
+    FILE* pipe = popen(cmd.c_str(), "r");
+    std::string out;
+    char buf[4096];
+    while (size_t got = fread(buf, 1, sizeof buf, pipe)) out.append(buf, got);
+    const int status = pclose(pipe);
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  }
+  // Runs predict on a modified Austin case and expects a clean refusal mentioning `key`.
+  void expect_refused(const std::string& text, const std::string& key, const std::string& extra = "") {
+    const fs::path c = write_case(text);
+    const fs::path out = dir_ / "out";
+    const RunResult r = run("predict " + c.string() + " --out " + out.string() + " " + extra);
+    EXPECT_EQ(r.exit_code, 2) << r.output;
+    EXPECT_NE(r.output.find(c.string()), std::string::npos) << "message names the file: " << r.output;
+    EXPECT_NE(r.output.find(key), std::string::npos) << "message names '" << key << "': " << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << "one line: " << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "nothing written";
+  }
+  static std::string replace(std::string text, const std::string& from, const std::string& to) {
+    const auto pos = text.find(from);
+    if (pos == std::string::npos) throw std::logic_error("test bug: '" + from + "' not in case");
+    return text.replace(pos, from.size(), to);
+  }
+  fs::path dir_;
+};
+
+std::vector<std::vector<double>> read_psd(const fs::path& csv, std::string* header) {
+  std::ifstream in(csv);
+  std::getline(in, *header);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::stringstream s(line);
+    std::string cell;
+    while (std::getline(s, cell, ',')) row.push_back(std::stod(cell));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_F(PredictCli, IssueCaseFileRunsAsWrittenAndWritesPsdCsvWithExactColumns) {
+  const fs::path c = write_case(kAustinCase);
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "out").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string header;
+  const auto rows = read_psd(dir_ / "out" / "psd.csv", &header);
+  EXPECT_EQ(header, "time_s,class,upper_m,lower_m,mass_fraction");
+  ASSERT_EQ(rows.size(), 4u * 20u);
+  EXPECT_EQ(rows[0][1], 1.0);             // class counts from 1 at the coarsest
+  EXPECT_NEAR(rows[0][2], 4e-3, 1e-15);   // upper_m of class 1
+  EXPECT_EQ(rows[19][3], 0.0);            // the pan's lower_m
+  EXPECT_NEAR(rows[0][4], 0.7, 1e-15);
+  EXPECT_NEAR(rows[79][0], 600.0, 1e-12);  // 10 min in seconds
+  double mass = 0.0;
+  for (std::size_t i = 60; i < 80; ++i) mass += rows[i][4];
+  EXPECT_NEAR(mass, 1.0, 1e-12);
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "psd.h5"));
+}
+
+TEST_F(PredictCli, TabulatedCaseReproducesReidOracleWithEverySolver) {
+  const fs::path c = write_case(kTableCase);
+  std::vector<std::string> solvers = {"cvode", "reid"};
+  if (MILLPBM_TEST_PETSC) solvers.push_back("petsc");
+  for (const std::string& solver : solvers) {
+    const RunResult r = run("predict " + c.string() + " --out " + (dir_ / solver).string() + " --solver " + solver);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    std::string header;
+    const auto rows = read_psd(dir_ / solver / "psd.csv", &header);
+    ASSERT_EQ(rows.size(), 12u);
+    EXPECT_NEAR(rows[9][4], 0.082085, 1e-6) << solver;
+    EXPECT_NEAR(rows[10][4], 0.211568, 1e-6) << solver;
+    EXPECT_NEAR(rows[11][4], 0.706347, 1e-6) << solver;
+  }
+}
+
+TEST_F(PredictCli, EveryCommandHasHelp) {
+  const RunResult top = run("--help");
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.output.find("predict"), std::string::npos);
+  const RunResult sub = run("predict --help");
+  EXPECT_EQ(sub.exit_code, 0);
+  EXPECT_NE(sub.output.find("--solver"), std::string::npos);
+}
+
+TEST_F(PredictCli, RunsAreDeterministic) {
+  const fs::path c = write_case(kAustinCase);
+  ASSERT_EQ(run("predict " + c.string() + " --out " + (dir_ / "a").string()).exit_code, 0);
+  ASSERT_EQ(run("predict " + c.string() + " --out " + (dir_ / "b").string()).exit_code, 0);
+  std::ifstream a(dir_ / "a" / "psd.csv"), b(dir_ / "b" / "psd.csv");
+  std::stringstream sa, sb;
+  sa << a.rdbuf();
+  sb << b.rdbuf();
+  EXPECT_EQ(sa.str(), sb.str());
+}
+
+TEST_F(PredictCli, MissingKeyIsRefused) { expect_refused(replace(kAustinCase, "classes = 20", ""), "grid.classes"); }
+TEST_F(PredictCli, WrongTypeIsRefused) { expect_refused(replace(kAustinCase, "alpha = 1.2", "alpha = \"1.2\""), "selection.alpha"); }
+TEST_F(PredictCli, NegativeSizeIsRefused) {
+  expect_refused(replace(kTableCase, "upper_um = [4000, 2000, 1000]", "upper_um = [4000, -2000, 1000]"), "grid.upper_um");
+}
+TEST_F(PredictCli, NonMonotoneSizesAreRefused) {
+  expect_refused(replace(kTableCase, "upper_um = [4000, 2000, 1000]", "upper_um = [4000, 1000, 2000]"), "grid.upper_um");
+}
+TEST_F(PredictCli, FeedNotSummingToOneIsRefusedUnlessNormalised) {
+  const std::string text = replace(kAustinCase, "[0.7, 0.3]", "[0.7, 0.2]");
+  expect_refused(text, "feed.mass_fraction");
+  const fs::path c = write_case(text);
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "n").string() + " --normalize-feed");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  std::string header;
+  const auto rows = read_psd(dir_ / "n" / "psd.csv", &header);
+  EXPECT_NEAR(rows[0][4], 0.7 / 0.9, 1e-15);
+}
+TEST_F(PredictCli, BreakageColumnNotSummingToOneIsRefused) {
+  expect_refused(replace(kTableCase, "[0.4, 1, 0]]", "[0.3, 1, 0]]"), "breakage.b");
+}
+TEST_F(PredictCli, NanAndInfinityAreRefused) {
+  expect_refused(replace(kAustinCase, "alpha = 1.2", "alpha = nan"), "selection.alpha");
+  expect_refused(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = inf"), "selection.a_per_min");
+  expect_refused(replace(kAustinCase, "[0.7, 0.3]", "[0.7, nan]"), "feed.mass_fraction");
+}
+TEST_F(PredictCli, UnknownModelNameIsRefused) {
+  expect_refused(replace(kAustinCase, "model = \"austin\"", "model = \"austen\""), "selection.model");
+}
+TEST_F(PredictCli, MisspeltKeyIsRefused) { expect_refused(replace(kAustinCase, "lambda = 3.0", "lamda = 3.0"), "selection.lamda"); }
+TEST_F(PredictCli, OutputTimesNotIncreasingAreRefused) {
+  expect_refused(replace(kAustinCase, "[0.0, 0.5, 2.0, 10.0]", "[0.0, 2.0, 0.5]"), "output.times_min");
+}
+TEST_F(PredictCli, NonMonotoneAustinBreakageIsRefused) {
+  expect_refused(replace(kAustinCase, "phi = 0.55", "phi = 1.4"), "breakage");
+}
+TEST_F(PredictCli, UnreadableCaseFileIsRefused) {
+  const RunResult r = run("predict " + (dir_ / "missing.toml").string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("missing.toml"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+TEST_F(PredictCli, UnwritableOutputFolderIsRefused) {
+  const fs::path c = write_case(kAustinCase);
+  std::ofstream(dir_ / "a_file") << "x";
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "a_file" / "out").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("a_file"), std::string::npos);
+}
+TEST_F(PredictCli, ReidRefusesNonLinearKinetics) {
+  const fs::path c = write_case(kAustinCase + "[kinetics]\nmodel = \"cushioning\"\nc = 1.0\nreference_um = 500\n");
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "out").string() + " --solver reid");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  EXPECT_EQ(run("predict " + c.string() + " --out " + (dir_ / "out").string()).exit_code, 0);
+}
