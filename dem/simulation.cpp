@@ -24,9 +24,6 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 // bit-for-bit across standard libraries; insertion must not depend on that).
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
 
-struct ForceView {
-  double *fx, *fy, *fz, *tx, *ty, *tz;
-};
 
 
 }  // namespace
@@ -136,6 +133,11 @@ Simulation::Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleI
   cell_size_m_ = dmax + skin_m_;
   wall_shear_.assign(12 * n, 0.0);
   wall_fprev_.assign(24 * n, 0.0);
+  facet_of_.assign(n, -1);
+  for (int k = 0; k < facets_; ++k) {
+    facet_cos_.push_back(std::cos((k + 0.5) * kTwoPi / facets_));
+    facet_sin_.push_back(std::sin((k + 0.5) * kTwoPi / facets_));
+  }
   wall_event_.assign(4 * n, -1);
   wall_contact_.assign(4 * n, 0);
   scratch_.resize(static_cast<std::size_t>(nthreads_));
@@ -297,9 +299,7 @@ void Simulation::rebuild_neighbours() {
   max_disp2_ = 0.0;
 }
 
-void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, double* fbuf, ThreadScratch& s) {
-  const std::size_t n = size();
-  ForceView f{fbuf, fbuf + n, fbuf + 2 * n, fbuf + 3 * n, fbuf + 4 * n, fbuf + 5 * n};
+void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const ForceView& f, ThreadScratch& s) {
   const double* __restrict px = x_.data();
   const double* __restrict py = y_.data();
   const double* __restrict pz = z_.data();
@@ -417,10 +417,8 @@ void Simulation::update_event(ActiveEvent& ev, double delta, double fn, double d
 }
 
 void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, double nx, double ny, double nz,
-                              double overlap, double cx, double cy, double cz, double* fbuf, ThreadScratch& s) {
+                              double overlap, double cx, double cy, double cz, const ForceView& f, ThreadScratch& s) {
   (void)cz;
-  const std::size_t n = size();
-  ForceView f{fbuf, fbuf + n, fbuf + 2 * n, fbuf + 3 * n, fbuf + 4 * n, fbuf + 5 * n};
   const double ri = radius_[i];
   // Wall surface velocity at the contact point: the drum turns about +z.
   const double vwx = -omega_drum_ * cy, vwy = omega_drum_ * cx;
@@ -468,11 +466,12 @@ void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, dou
   }
 }
 
-void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, double* fbuf, ThreadScratch& s) {
+void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, const ForceView& fbuf, ThreadScratch& s) {
   const double theta = drum_angle_rad();
   const int nl = cfg_.drum.lifters.count;
   const double lifter_step = nl > 0 ? kTwoPi / nl : 0.0;
   const double facet_step = facets_ > 0 ? kTwoPi / facets_ : 0.0;
+  const double ct = std::cos(theta), st = std::sin(theta);
   for (std::size_t c = c_begin; c < c_end; ++c) {
     const std::size_t i = wall_candidates_[c];
     const double xi = x_[i], yi = y_[i], zi = z_[i], r = radius_[i];
@@ -482,12 +481,35 @@ void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, double* fbu
     const double rho = std::sqrt(rho2);
     if (rho + r > facet_plane_m_ && rho > 0.0) {
       if (facets_ > 0) {
-        double phi = std::atan2(yi, xi) - theta;
-        phi -= kTwoPi * std::floor(phi / kTwoPi);
-        const double k = std::floor(phi / facet_step);
-        const double phic = theta + (k + 0.5) * facet_step;
-        const double cphi = std::cos(phic), sphi = std::sin(phic);
-        const double dist = facet_plane_m_ - (xi * cphi + yi * sphi);
+        // Facet under the centre = the one with the largest projection of the position on its
+        // normal (regular polygon). Found by hill-climbing from the particle's last facet: one
+        // or two dot products per step instead of an atan2 and a sincos.
+        const double xd = xi * ct + yi * st, yd = -xi * st + yi * ct;  // drum frame
+        int k = facet_of_[i];
+        if (k < 0) {
+          double phi = std::atan2(yd, xd);
+          phi -= kTwoPi * std::floor(phi / kTwoPi);
+          k = static_cast<int>(phi / facet_step) % facets_;
+        }
+        auto proj = [&](int q) { return xd * facet_cos_[q] + yd * facet_sin_[q]; };
+        double pk = proj(k);
+        for (;;) {
+          const int kn = k + 1 == facets_ ? 0 : k + 1;
+          const double pn = proj(kn);
+          if (pn <= pk) break;
+          k = kn;
+          pk = pn;
+        }
+        for (;;) {
+          const int kp = k == 0 ? facets_ - 1 : k - 1;
+          const double pp = proj(kp);
+          if (pp <= pk) break;
+          k = kp;
+          pk = pp;
+        }
+        facet_of_[i] = k;
+        const double cphi = facet_cos_[k] * ct - facet_sin_[k] * st, sphi = facet_cos_[k] * st + facet_sin_[k] * ct;
+        const double dist = facet_plane_m_ - pk;
         const double overlap = r - dist;
         if (overlap > 0.0) {
           touched[0] = true;
@@ -648,13 +670,13 @@ void Simulation::compute_forces() {
   }
   // Every thread (the serial path too) accumulates into its own 6N buffer; the buffers are added
   // to the gravity-initialised arrays below, in thread order.
-  if (scratch_[0].f.size() != 6 * n) scratch_[0].f.assign(6 * n, 0.0);
+  // Thread 0 (and the serial path) accumulates straight into the gravity-initialised arrays; the
+  // other threads into their own buffers, added below in thread order.
+  const ForceView main_view{fx_.data(), fy_.data(), fz_.data(), tx_.data(), ty_.data(), tz_.data()};
   if (nthreads_ == 1) {
     ThreadScratch& s = scratch_[0];
-    double* f = s.f.data();
-    std::memset(f, 0, 6 * n * sizeof(double));
-    pair_forces(0, n, f, s);
-    wall_forces(0, wall_candidates_.size(), f, s);
+    pair_forces(0, n, main_view, s);
+    wall_forces(0, wall_candidates_.size(), main_view, s);
   } else {
 #pragma omp parallel num_threads(nthreads_)
     {
@@ -664,17 +686,23 @@ void Simulation::compute_forces() {
       const int t = 0;
 #endif
       ThreadScratch& s = scratch_[static_cast<std::size_t>(t)];
-      double* f = s.f.data();
-      std::memset(f, 0, 6 * n * sizeof(double));
-      pair_forces(thread_i_begin_[t], thread_i_begin_[t + 1], f, s);
+      ForceView view = main_view;
+      if (t > 0) {
+        double* f = s.f.data();
+        std::memset(f, 0, 6 * n * sizeof(double));
+        view = {f, f + n, f + 2 * n, f + 3 * n, f + 4 * n, f + 5 * n};
+      }
+      // Only thread 0 writes the main arrays and the others only their buffers, so no barrier is
+      // needed before the reduction after the parallel region.
+      pair_forces(thread_i_begin_[t], thread_i_begin_[t + 1], view, s);
       const std::size_t nc = wall_candidates_.size();
-      wall_forces(nc * t / nthreads_, nc * (t + 1) / nthreads_, f, s);
+      wall_forces(nc * t / nthreads_, nc * (t + 1) / nthreads_, view, s);
     }
   }
   // Reduce the per-thread buffers in thread order: the sum order depends only on the thread count.
   for (int t = 0; t < nthreads_; ++t) {
     const double* f = scratch_[t].f.data();
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; t > 0 && i < n; ++i) {
       fx_[i] += f[i];
       fy_[i] += f[n + i];
       fz_[i] += f[2 * n + i];
@@ -695,32 +723,54 @@ void Simulation::run(std::uint64_t steps) {
   const std::size_t n = size();
   const double dt = dt_s_, half = 0.5 * dt_s_;
   const double trigger2 = 0.25 * skin_m_ * skin_m_;  // rebuild when a particle moved skin/2
+  double* __restrict px = x_.data();
+  double* __restrict py = y_.data();
+  double* __restrict pz = z_.data();
+  double* __restrict vx = vx_.data();
+  double* __restrict vy = vy_.data();
+  double* __restrict vz = vz_.data();
+  double* __restrict wx = wx_.data();
+  double* __restrict wy = wy_.data();
+  double* __restrict wz = wz_.data();
+  const double* __restrict fx = fx_.data();
+  const double* __restrict fy = fy_.data();
+  const double* __restrict fz = fz_.data();
+  const double* __restrict tx = tx_.data();
+  const double* __restrict ty = ty_.data();
+  const double* __restrict tz = tz_.data();
+  const double* __restrict im = inv_mass_.data();
+  const double* __restrict ii = inv_inertia_.data();
+  const double* __restrict x0 = x0_.data();
+  const double* __restrict y0 = y0_.data();
+  const double* __restrict z0 = z0_.data();
   for (std::uint64_t s = 0; s < steps; ++s) {
     double maxd2 = max_disp2_;
+#pragma omp simd reduction(max : maxd2)
     for (std::size_t i = 0; i < n; ++i) {
-      vx_[i] += half * fx_[i] * inv_mass_[i];
-      vy_[i] += half * fy_[i] * inv_mass_[i];
-      vz_[i] += half * fz_[i] * inv_mass_[i];
-      wx_[i] += half * tx_[i] * inv_inertia_[i];
-      wy_[i] += half * ty_[i] * inv_inertia_[i];
-      wz_[i] += half * tz_[i] * inv_inertia_[i];
-      x_[i] += dt * vx_[i];
-      y_[i] += dt * vy_[i];
-      z_[i] += dt * vz_[i];
-      const double dx = x_[i] - x0_[i], dy = y_[i] - y0_[i], dz = z_[i] - z0_[i];
+      vx[i] += half * fx[i] * im[i];
+      vy[i] += half * fy[i] * im[i];
+      vz[i] += half * fz[i] * im[i];
+      wx[i] += half * tx[i] * ii[i];
+      wy[i] += half * ty[i] * ii[i];
+      wz[i] += half * tz[i] * ii[i];
+      px[i] += dt * vx[i];
+      py[i] += dt * vy[i];
+      pz[i] += dt * vz[i];
+      const double dx = px[i] - x0[i], dy = py[i] - y0[i], dz = pz[i] - z0[i];
       maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
     }
     max_disp2_ = maxd2;
     ++step_;
     if (max_disp2_ > trigger2) rebuild_neighbours();
     compute_forces();
+#pragma omp simd
     for (std::size_t i = 0; i < n; ++i) {
-      vx_[i] += half * fx_[i] * inv_mass_[i];
-      vy_[i] += half * fy_[i] * inv_mass_[i];
-      vz_[i] += half * fz_[i] * inv_mass_[i];
-      wx_[i] += half * tx_[i] * inv_inertia_[i];
-      wy_[i] += half * ty_[i] * inv_inertia_[i];
-      wz_[i] += half * tz_[i] * inv_inertia_[i];
+      vx[i] += half * fx[i] * im[i];
+      vy[i] += half * fy[i] * im[i];
+      vz[i] += half * fz[i] * im[i];
+      wx[i] += half * tx[i] * ii[i];
+      wy[i] += half * ty[i] * ii[i];
+      wz[i] += half * tz[i] * ii[i];
     }
     if (recording_) ++window_steps_;
   }
@@ -811,7 +861,7 @@ std::size_t Simulation::memory_bytes() const {
                         &wall_shear_, &pair_fprev_, &wall_fprev_})
     total += b(*v);
   total += b(material_) + b(size_class_) + b(feed_) + b(pair_start_) + b(pair_j_) + b(pair_event_) +
-           b(pair_contact_) + b(wall_event_) + b(wall_contact_) + b(wall_candidates_) + b(cell_start_) +
+           b(pair_contact_) + b(wall_event_) + b(wall_contact_) + b(wall_candidates_) + b(facet_of_) + b(cell_start_) +
            b(cell_particles_) + b(events_);
   for (const auto& s : scratch_) total += b(s.f) + b(s.pending);
   return total;
@@ -879,6 +929,7 @@ void Simulation::save_checkpoint(const std::string& path) const {
     put_vec(os, wall_event_);
     put_vec(os, wall_contact_);
     put_vec(os, wall_candidates_);
+    put_vec(os, facet_of_);
     put_vec(os, thread_i_begin_);
     put_vec(os, events_);
     put_vec(os, impacts_);
@@ -932,6 +983,7 @@ void Simulation::load_checkpoint(const std::string& path) {
   get_vec(is, wall_event_);
   get_vec(is, wall_contact_);
   get_vec(is, wall_candidates_);
+  get_vec(is, facet_of_);
   get_vec(is, thread_i_begin_);
   get_vec(is, events_);
   get_vec(is, impacts_);

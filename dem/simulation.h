@@ -118,6 +118,9 @@ class Simulation {
     std::int32_t event;  // for ends
     std::uint8_t is_end;
   };
+  struct ForceView {
+    double *fx, *fy, *fz, *tx, *ty, *tz;
+  };
   struct ThreadScratch {
     std::vector<double> f;  // 6 N: fx fy fz tx ty tz
     std::vector<Pending> pending;
@@ -126,10 +129,10 @@ class Simulation {
 
   void compute_forces();
   void rebuild_neighbours();
-  void pair_forces(std::size_t i_begin, std::size_t i_end, double* f, ThreadScratch& s);
-  void wall_forces(std::size_t c_begin, std::size_t c_end, double* f, ThreadScratch& s);
+  void pair_forces(std::size_t i_begin, std::size_t i_end, const ForceView& f, ThreadScratch& s);
+  void wall_forces(std::size_t c_begin, std::size_t c_end, const ForceView& f, ThreadScratch& s);
   void wall_contact(std::size_t i, int slot, std::int32_t wall_id, double nx, double ny, double nz, double overlap,
-                    double cx, double cy, double cz, double* f, ThreadScratch& s);
+                    double cx, double cy, double cz, const ForceView& f, ThreadScratch& s);
   void process_pending(ThreadScratch& s);
   std::int32_t new_event();
   void update_event(ActiveEvent& ev, double delta, double fn, double dissipated);
@@ -165,6 +168,8 @@ class Simulation {
   std::vector<std::int32_t> wall_event_;
   std::vector<std::uint8_t> wall_contact_;
   std::vector<std::uint32_t> wall_candidates_;
+  std::vector<std::int32_t> facet_of_;            // last facet under each particle (search start)
+  std::vector<double> facet_cos_, facet_sin_;     // facet normals in the drum frame
   // Linked cells (rebuilt with the list).
   std::vector<std::uint32_t> cell_start_, cell_particles_;
   int cells_x_ = 0, cells_y_ = 0, cells_z_ = 0;
