@@ -25,10 +25,9 @@ class TableReader {
 
   [[noreturn]] void fail(const std::string& key, const std::string& what) const {
     std::string where = file_;
-    if (const toml::node* node = table_ ? table_->get(key) : nullptr)
-      where += ":" + std::to_string(node->source().begin.line);
-    else if (table_)
-      where += ":" + std::to_string(table_->source().begin.line);
+    const toml::node* node = table_ ? table_->get(key) : nullptr;
+    const auto line = node ? node->source().begin.line : (table_ ? table_->source().begin.line : 0);
+    if (line > 0) where += ":" + std::to_string(line);  // 0: the value came from --params
     throw InputError(where + ": key '" + full(key) + "': " + what);
   }
 
@@ -157,6 +156,65 @@ SizeGrid read_grid(TableReader& t) {
   }
 }
 
+// The parameter key an invalid_argument from a model constructor is about (its message starts with
+// the parameter's name), so that the error names the key the user must change.
+std::string key_of_message(const std::string& message, std::initializer_list<std::pair<const char*, const char*>> names,
+                           const std::string& fallback) {
+  for (const auto& [prefix, key] : names)
+    if (message.rfind(prefix, 0) == 0) return key;
+  return fallback;
+}
+
+// Writes fitted parameter values into the parsed case before it is read, so every check that
+// applies to the case file applies to them too.
+void apply_overrides(toml::table& root, const CaseReadOptions& options, const std::string& file) {
+  if (options.parameter_overrides.empty()) return;
+  static const std::set<std::string> selection_keys = {"a_per_min", "alpha", "mu_um", "lambda", "f_mat_kg_per_J_m",
+                                                       "x_w_min_J_m_per_kg"};
+  static const std::set<std::string> breakage_keys = {"phi", "gamma", "beta", "delta", "q"};
+  const std::string source = options.overrides_source.empty() ? "parameter overrides" : options.overrides_source;
+  auto table_of = [&](const char* name) -> toml::table& {
+    if (!root.contains(name)) root.insert(name, toml::table{});
+    toml::table* t = root[name].as_table();
+    if (!t) throw InputError(file + ": [" + std::string(name) + "] is not a table");
+    return *t;
+  };
+  std::vector<std::pair<std::size_t, double>> rates;
+  for (const auto& [name, value] : options.parameter_overrides) {
+    if (!std::isfinite(value)) throw InputError(source + ": parameter '" + name + "' is not finite");
+    if (selection_keys.count(name)) {
+      table_of("selection").insert_or_assign(name, value);
+    } else if (breakage_keys.count(name)) {
+      table_of("breakage").insert_or_assign(name, value);
+    } else if (name == "kinetics_c") {
+      table_of("kinetics").insert_or_assign("c", value);
+    } else if (name.rfind("k_", 0) == 0 && name.size() > 9 && name.substr(name.size() - 8) == "_per_min") {
+      const std::string index = name.substr(2, name.size() - 10);
+      if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) == 0)
+        throw InputError(source + ": parameter '" + name + "': expected k_<class>_per_min with class counted from 1");
+      rates.emplace_back(std::stoul(index) - 1, value);
+    } else {
+      throw InputError(source + ": unknown parameter '" + name +
+                       "'; expected a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min or kinetics_c");
+    }
+  }
+  if (!rates.empty()) {
+    std::size_t count = 0;
+    for (const auto& [i, v] : rates) count = std::max(count, i + 1);
+    std::vector<double> k(count, std::nan(""));
+    for (const auto& [i, v] : rates) k[i] = v;
+    toml::array arr;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (std::isnan(k[i])) throw InputError(source + ": k_" + std::to_string(i + 1) + "_per_min is missing");
+      arr.push_back(k[i]);
+    }
+    toml::table& sel = table_of("selection");
+    sel.clear();
+    sel.insert("model", "table");
+    sel.insert("rate_per_min", std::move(arr));
+  }
+}
+
 }  // namespace
 
 GrindingCase parse_case(const std::string& text, const std::filesystem::path& path, const CaseReadOptions& options) {
@@ -167,6 +225,7 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
   } catch (const toml::parse_error& e) {
     throw InputError(file + ":" + std::to_string(e.source().begin.line) + ": not valid TOML: " + std::string(e.description()));
   }
+  apply_overrides(root, options, file);
   GrindingCase out;
   out.source = path;
   out.source_text = text;
@@ -219,7 +278,10 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
       sel.fail("model", "unknown selection model '" + sel_model + "'; expected austin, power-law, table or time-table");
     }
   } catch (const std::invalid_argument& e) {
-    sel.fail(sel_model == "table" || sel_model == "time-table" ? "rate_per_min" : "model", e.what());
+    sel.fail(sel_model == "table" || sel_model == "time-table"
+                 ? "rate_per_min"
+                 : key_of_message(e.what(), {{"alpha", "alpha"}, {"a ", "a_per_min"}, {"lambda", "lambda"}, {"mu", "mu_um"}}, "model"),
+             e.what());
   }
   sel.finish();
 
@@ -245,7 +307,11 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
       brk.fail("model", "unknown breakage model '" + brk_model + "'; expected austin, vogel or table");
     }
   } catch (const std::invalid_argument& e) {
-    brk.fail(brk_model == "table" ? "b" : "model", e.what());
+    brk.fail(brk_model == "table"
+                 ? "b"
+                 : key_of_message(e.what(), {{"Phi", "phi"}, {"phi", "phi"}, {"gamma", "gamma"}, {"beta", "beta"},
+                                             {"delta", "delta"}, {"q ", "q"}}, "model"),
+             e.what());
   }
   brk.finish();
 

@@ -15,6 +15,12 @@ namespace millpbm {
 struct CaseReadOptions {
   // Rescale a feed that does not sum to 1 instead of refusing it.
   bool normalize_feed = false;
+  // Parameter values that replace the case file's (names as in params.csv of `millpbm fit`:
+  // a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min, kinetics_c, and the
+  // keys of the selection table such as f_mat_kg_per_J_m). k_<i>_per_min turn the selection into a
+  // rate table. `overrides_source` names their file in messages.
+  std::vector<std::pair<std::string, double>> parameter_overrides;
+  std::string overrides_source;
 };
 
 struct GrindingCase {

@@ -7,11 +7,15 @@
 namespace millpbm {
 namespace {
 
+// AVX2 clones where the processor has it, chosen at load time (GCC function multiversioning), so
+// the binary stays portable.
+#define MILLPBM_VECTOR_KERNEL __attribute__((target_clones("avx2", "default")))
+
 inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
 inline sunindextype length(N_Vector v) { return NV_LENGTH_S(v); }
 
 // Four independent partial sums break the add latency chain and let the compiler vectorise.
-sunrealtype weighted_square_sum(N_Vector x, N_Vector w) {
+MILLPBM_VECTOR_KERNEL sunrealtype weighted_square_sum(N_Vector x, N_Vector w) {
   const sunrealtype* __restrict a = data(x);
   const sunrealtype* __restrict b = data(w);
   const sunindextype n = length(x);
@@ -32,7 +36,7 @@ sunrealtype wrms_norm(N_Vector x, N_Vector w) {
   return std::sqrt(weighted_square_sum(x, w) / static_cast<sunrealtype>(length(x)));
 }
 
-void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+MILLPBM_VECTOR_KERNEL void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
@@ -40,21 +44,21 @@ void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z
   for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
 }
 
-void scale(sunrealtype c, N_Vector x, N_Vector z) {
+MILLPBM_VECTOR_KERNEL void scale(sunrealtype c, N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
   const sunindextype n = length(x);
   for (sunindextype i = 0; i < n; ++i) zd[i] = c * xd[i];
 }
 
-void constant(sunrealtype c, N_Vector z) {
+MILLPBM_VECTOR_KERNEL void constant(sunrealtype c, N_Vector z) {
   sunrealtype* zd = data(z);
   const sunindextype n = length(z);
   for (sunindextype i = 0; i < n; ++i) zd[i] = c;
 }
 
 // z = Σ_k c_k V_k, in blocks so that z stays in cache while the V_k stream through.
-int linear_combination(int nvec, sunrealtype* c, N_Vector* V, N_Vector z) {
+MILLPBM_VECTOR_KERNEL int linear_combination(int nvec, sunrealtype* c, N_Vector* V, N_Vector z) {
   sunrealtype* zd = data(z);
   const sunindextype n = length(z);
   constexpr sunindextype block = 512;
@@ -73,7 +77,7 @@ int linear_combination(int nvec, sunrealtype* c, N_Vector* V, N_Vector z) {
 }
 
 // Z_k = a_k x + Y_k.
-int scale_add_multi(int nvec, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+MILLPBM_VECTOR_KERNEL int scale_add_multi(int nvec, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
   const sunrealtype* xd = data(x);
   const sunindextype n = length(x);
   for (int k = 0; k < nvec; ++k) {
@@ -85,21 +89,21 @@ int scale_add_multi(int nvec, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector*
   return 0;
 }
 
-void abs_value(N_Vector x, N_Vector z) {
+MILLPBM_VECTOR_KERNEL void abs_value(N_Vector x, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
   const sunindextype n = length(x);
   for (sunindextype i = 0; i < n; ++i) zd[i] = std::abs(xd[i]);
 }
 
-void add_constant(N_Vector x, sunrealtype b, N_Vector z) {
+MILLPBM_VECTOR_KERNEL void add_constant(N_Vector x, sunrealtype b, N_Vector z) {
   const sunrealtype* xd = data(x);
   sunrealtype* zd = data(z);
   const sunindextype n = length(x);
   for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + b;
 }
 
-void product(N_Vector x, N_Vector y, N_Vector z) {
+MILLPBM_VECTOR_KERNEL void product(N_Vector x, N_Vector y, N_Vector z) {
   const sunrealtype* xd = data(x);
   const sunrealtype* yd = data(y);
   sunrealtype* zd = data(z);
@@ -109,7 +113,7 @@ void product(N_Vector x, N_Vector y, N_Vector z) {
 
 }  // namespace
 
-int error_weights(N_Vector y, N_Vector ewt, void* tolerances) {
+MILLPBM_VECTOR_KERNEL int error_weights(N_Vector y, N_Vector ewt, void* tolerances) {
   const auto* tol = static_cast<const ErrorWeightTolerances*>(tolerances);
   const sunrealtype* yd = data(y);
   sunrealtype* wd = data(ewt);

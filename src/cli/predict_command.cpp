@@ -1,6 +1,8 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 
 #include "src/case_file.h"
 #include "src/cli/commands.h"
@@ -18,13 +20,43 @@ struct PredictArguments {
   std::string solver = "cvode";
   double rtol = 1e-8;
   double atol = 1e-12;
+  std::string params_file;
   bool normalize_feed = false;
   bool quiet = false;
 };
 
+// name,value,... rows of a params.csv written by `millpbm fit` (the first two columns are used).
+std::vector<std::pair<std::string, double>> read_params_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the parameter file for reading");
+  std::string line;
+  std::getline(in, line);
+  if (line.rfind("name,value", 0) != 0) throw InputError(path + ":1: expected the header name,value,std_error,...");
+  std::vector<std::pair<std::string, double>> out;
+  for (int number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    const auto comma = line.find(',');
+    const auto next = line.find(',', comma + 1);
+    if (comma == std::string::npos) throw InputError(path + ":" + std::to_string(number) + ": expected name,value");
+    const std::string value_text = line.substr(comma + 1, next == std::string::npos ? std::string::npos : next - comma - 1);
+    char* end = nullptr;
+    const double value = std::strtod(value_text.c_str(), &end);
+    if (value_text.empty() || *end != '\0' || !std::isfinite(value))
+      throw InputError(path + ":" + std::to_string(number) + ": column value: expected a finite number, found '" + value_text + "'");
+    out.emplace_back(line.substr(0, comma), value);
+  }
+  return out;
+}
+
 void run_predict(const PredictArguments& a) {
   // Everything is read and checked before the output folder is touched.
-  GrindingCase grinding_case = read_case_file(a.case_file, {a.normalize_feed});
+  CaseReadOptions read_options;
+  read_options.normalize_feed = a.normalize_feed;
+  if (!a.params_file.empty()) {
+    read_options.parameter_overrides = read_params_csv(a.params_file);
+    read_options.overrides_source = a.params_file;
+  }
+  GrindingCase grinding_case = read_case_file(a.case_file, read_options);
   SolverOptions options;
   options.relative_tolerance = a.rtol;
   options.absolute_tolerance = a.atol;
@@ -68,6 +100,8 @@ void register_predict_command(CLI::App& app) {
       ->check(CLI::IsMember({"cvode", "petsc", "reid"}));
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integrator (default 1e-8)")->check(CLI::PositiveNumber);
   cmd->add_option("--atol", args->atol, "Absolute tolerance on mass fractions (default 1e-12)")->check(CLI::PositiveNumber);
+  cmd->add_option("--params", args->params_file,
+                  "params.csv of `millpbm fit`: its values replace the case file's (k_<i>_per_min make a rate table)");
   cmd->add_flag("--normalize-feed", args->normalize_feed, "Rescale a feed that does not sum to 1 instead of refusing it");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
   cmd->footer("PETSc options (-ts_type bdf, -ts_monitor, -pc_type ...) pass through to --solver petsc.");

@@ -226,3 +226,24 @@ TEST_F(PredictCli, ReidRefusesNonLinearKinetics) {
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   EXPECT_EQ(run("predict " + c.string() + " --out " + (dir_ / "out").string()).exit_code, 0);
 }
+
+TEST_F(PredictCli, ParamsFileOfAFitReplacesCaseParameters) {
+  const fs::path c = write_case(kAustinCase);
+  std::ofstream(dir_ / "params.csv") << "name,value,std_error,ci95_low,ci95_high,unit\n"
+                                     << "a_per_min,1.6,0.01,1.58,1.62,1/min\nlambda,0,0,0,0,1\n";
+  // The same case with the values written into the file must give the identical result.
+  std::string edited = replace(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = 1.6"), "lambda = 3.0", "lambda = 0");
+  const fs::path c2 = write_case(edited, "edited.toml");
+  ASSERT_EQ(run("predict " + c.string() + " --params " + (dir_ / "params.csv").string() + " --out " + (dir_ / "p").string()).exit_code, 0);
+  ASSERT_EQ(run("predict " + c2.string() + " --out " + (dir_ / "e").string()).exit_code, 0);
+  std::string h1, h2;
+  const auto a = read_psd(dir_ / "p" / "psd.csv", &h1);
+  const auto b = read_psd(dir_ / "e" / "psd.csv", &h2);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i][4], b[i][4]);
+  std::ofstream(dir_ / "bad.csv") << "name,value\nalpha,abc\n";
+  const RunResult r = run("predict " + c.string() + " --params " + (dir_ / "bad.csv").string() + " --out " + (dir_ / "x").string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.output.find("bad.csv:2"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "x"));
+}
