@@ -122,6 +122,18 @@ class Reader {
 
 double sphere_volume_m3(double d) { return std::numbers::pi / 6.0 * d * d * d; }
 
+void read_box(Reader& r, const std::string& file, InsertionBox& box) {
+  const char* keys[3] = {"insert_x_m", "insert_y_m", "insert_z_m"};
+  for (int d = 0; d < 3; ++d) {
+    if (!r.has(keys[d])) continue;
+    const std::vector<double> v = r.numbers(keys[d]);
+    if (v.size() != 2 || !(v[0] < v[1])) fail(file, r.key(keys[d]), "expected [lo, hi] with lo < hi");
+    box.lo_m[d] = v[0];
+    box.hi_m[d] = v[1];
+  }
+  if (r.has("insert_max_radius_m")) box.max_radius_m = r.positive("insert_max_radius_m");
+}
+
 }  // namespace
 
 int MillConfig::material_index(const std::string& name) const {
@@ -263,6 +275,7 @@ MillConfig load_mill_config(const std::string& path) {
       if (j > 1.0) fail(path, r.key("filling_J"), fmt::format("filling above 100 %: J = {} (expected 0 < J <= 1)", j));
       cfg.balls.count = static_cast<std::size_t>(std::llround(j * drum_volume_m3 * (1.0 - kBedPorosity) / vball));
     }
+    read_box(r, path, cfg.ball_box);
     ball_bulk_fraction_J = static_cast<double>(cfg.balls.count) * vball / ((1.0 - kBedPorosity) * drum_volume_m3);
     if (ball_bulk_fraction_J > 1.0)
       fail(path, r.key("count"),
@@ -288,6 +301,7 @@ MillConfig load_mill_config(const std::string& path) {
   if (const toml::table* f = top.subtable("feed")) {
     Reader r(path, *f, "feed");
     cfg.feed_material = material_of(r, "material", std::nullopt);
+    read_box(r, path, cfg.feed_box);
     std::vector<double> d = r.numbers("diameter_m");
     std::vector<double> w = r.has("mass_fraction") ? r.numbers("mass_fraction") : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
     if (w.size() != d.size())

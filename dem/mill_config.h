@@ -44,6 +44,13 @@ struct DrumConfig {
   LifterConfig lifters;
 };
 
+// An axis-aligned box that insertion intersects with the drum interior (default: no limit).
+struct InsertionBox {
+  double lo_m[3] = {-1e300, -1e300, -1e300};
+  double hi_m[3] = {1e300, 1e300, 1e300};
+  double max_radius_m = 1e300;  // distance of the sphere's outermost point from the axis
+};
+
 // One size class of monosized spheres.
 struct SizeClass {
   double diameter_m = 0.0;
@@ -85,6 +92,10 @@ struct MillConfig {
   std::vector<std::vector<bool>> pair_defined;
   int ball_material = 0;
   SizeClass balls;            // one ball size; count 0 = no balls
+  // Optional insertion boxes ([balls]/[feed] insert_x_m, insert_y_m, insert_z_m = [lo, hi],
+  // insert_max_radius_m), e.g.
+  // to reproduce the LIGGGHTS case's disjoint insertion regions.
+  InsertionBox ball_box, feed_box;
   int feed_material = 0;
   std::vector<SizeClass> feed;  // coarsest first
   double gravity_m_s2 = 9.81;   // along -y

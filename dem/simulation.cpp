@@ -37,15 +37,20 @@ std::vector<ParticleInit> insert_charge(const MillConfig& cfg) {
   if (cfg.drum.lifters.count > 0) rfree = rdrum - cfg.drum.lifters.height_m;
   // Brute-force overlap test against a coarse grid would be faster, but insertion is done once and
   // takes milliseconds for thousands of particles.
-  auto place = [&](double d, int material, bool feed, int cls, std::size_t count, const char* key) {
+  auto place = [&](double d, int material, bool feed, int cls, std::size_t count, const char* key,
+                   const InsertionBox& box) {
     const double r = 0.5 * d;
     for (std::size_t k = 0; k < count; ++k) {
       bool placed = false;
-      for (int attempt = 0; attempt < 20000 && !placed; ++attempt) {
-        const double rho = (rfree - r - 1e-6) * std::sqrt(uniform01(rng));
+      for (int attempt = 0; attempt < 100000 && !placed; ++attempt) {
+        const double rho = (std::min(rfree, box.max_radius_m) - r - 1e-6) * std::sqrt(uniform01(rng));
         const double phi = kTwoPi * uniform01(rng);
         const double zz = r + 1e-6 + (cfg.drum.length_m - d - 2e-6) * uniform01(rng);
         const double xx = rho * std::cos(phi), yy = rho * std::sin(phi);
+        // The whole sphere inside the insertion box.
+        if (xx - r < box.lo_m[0] || xx + r > box.hi_m[0] || yy - r < box.lo_m[1] || yy + r > box.hi_m[1] ||
+            zz - r < box.lo_m[2] || zz + r > box.hi_m[2])
+          continue;
         bool ok = true;
         for (const auto& p : out) {
           const double dx = p.x_m - xx, dy = p.y_m - yy, dz = p.z_m - zz, rs = 0.5 * p.diameter_m + r;
@@ -69,13 +74,13 @@ std::vector<ParticleInit> insert_charge(const MillConfig& cfg) {
       }
       if (!placed)
         throw InputError(fmt::format("{}: key '{}': could not insert particle {} of {} (diameter {} m) without "
-                                     "overlap after 20000 attempts: the charge does not fit in the drum",
+                                     "overlap after 100000 attempts: the charge does not fit in the drum",
                                      cfg.source_path, key, k + 1, count, d));
     }
   };
-  if (cfg.balls.count > 0) place(cfg.balls.diameter_m, cfg.ball_material, false, -1, cfg.balls.count, "balls.count");
+  if (cfg.balls.count > 0) place(cfg.balls.diameter_m, cfg.ball_material, false, -1, cfg.balls.count, "balls.count", cfg.ball_box);
   for (std::size_t c = 0; c < cfg.feed.size(); ++c)
-    place(cfg.feed[c].diameter_m, cfg.feed_material, true, static_cast<int>(c), cfg.feed[c].count, "feed");
+    place(cfg.feed[c].diameter_m, cfg.feed_material, true, static_cast<int>(c), cfg.feed[c].count, "feed", cfg.feed_box);
   return out;
 }
 
