@@ -1,2 +1,3 @@
 add_subdirectory(pbm)
 add_subdirectory(dem)
+add_subdirectory(estimation)
