@@ -53,8 +53,31 @@ struct FitProblem::Impl {
   std::vector<double> feed;                                       // on the model grid
   std::vector<Observation> observations;
   bool mono_size_feed = false;
+  // The last evaluation: Ceres evaluates the cost at a candidate and, once it is accepted, the
+  // Jacobian at the same point; the covariance and the report evaluate the optimum again. With
+  // `always_sensitivities` the first of these computes the Jacobian too and the others reuse it.
+  mutable std::vector<double> cached_x, cached_r, cached_jac;
+  mutable bool cached_ok = false, cached_has_jac = false;
+  bool always_sensitivities = false;
 
   bool evaluate(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac) const {
+    if (!cached_x.empty() && internal == cached_x && (cached_has_jac || !jac)) {
+      r = cached_r;
+      if (jac) *jac = cached_jac;
+      return cached_ok;
+    }
+    std::vector<double> own_jac;
+    std::vector<double>* j = jac ? jac : (always_sensitivities ? &own_jac : nullptr);
+    const bool ok = evaluate_uncached(internal, r, j);
+    cached_x = internal;
+    cached_ok = ok;
+    cached_r = r;
+    cached_has_jac = j != nullptr;
+    if (j) cached_jac = *j;
+    return ok;
+  }
+
+  bool evaluate_uncached(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac) const {
     const std::vector<double> values = to_values(internal);
     ModelInstance instance;
     try {
@@ -72,7 +95,13 @@ struct FitProblem::Impl {
     };
     SensitivityTrajectory traj;
     try {
-      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative, options.integration);
+      std::vector<double> fused_scratch(6 * n);
+      SensitivityRhs fused = [&](std::size_t k, double, std::span<const double> m, std::span<const double> sk,
+                                 std::span<double> out) {
+        ParametrisedModel::sensitivity_rhs(instance, free[k], chain[k], m, sk, out, fused_scratch);
+      };
+      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative, options.integration,
+                                      fused);
     } catch (const std::runtime_error&) {
       return false;
     }
@@ -263,6 +292,8 @@ bool FitProblem::evaluate(const std::vector<double>& internal, std::vector<doubl
   return impl_->evaluate(internal, residuals, jacobian);
 }
 
+void FitProblem::reuse_jacobians(bool on) { impl_->always_sensitivities = on; }
+
 std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values) const {
   const Impl& d = *impl_;
   ModelInstance instance = d.model->instantiate(all_values);
@@ -358,6 +389,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     throw InputError(fmt::format("--jacobian {}: expected sensitivities or numeric", options.jacobian));
   make_loss(options) == nullptr ? void() : void();  // validates the name before any work
   FitProblem fp(data, options);
+  fp.reuse_jacobians(options.jacobian == "sensitivities");
   const auto& params = fp.parameters();
   const auto& free = fp.free_index();
   const std::size_t nf = free.size();

@@ -49,9 +49,9 @@ struct FitOptions {
   bool austin_luckie_start = true;
   SensitivityOptions integration;
   int max_iterations = 200;
-  double function_tolerance = 1e-14;
-  double gradient_tolerance = 1e-14;
-  double parameter_tolerance = 1e-12;
+  double function_tolerance = 1e-12;
+  double gradient_tolerance = 1e-12;
+  double parameter_tolerance = 1e-10;
   // A direction of the scaled Jacobian whose singular value is below this fraction of the largest
   // is numerically undeterminable even with perfect data.
   double singular_value_floor = 1e-7;
@@ -122,6 +122,9 @@ class FitProblem {
   // Residuals (measured − model)/sd and, when jacobian is not null, ∂r/∂internal (row-major,
   // residuals × free) from the sensitivities. Returns false if the model cannot be evaluated there.
   bool evaluate(const std::vector<double>& internal, std::vector<double>& residuals, std::vector<double>* jacobian) const;
+  // Compute the Jacobian at every evaluation and keep the last one, so that the Jacobian Ceres asks
+  // for at an accepted point costs nothing (fit() turns it on with the sensitivity Jacobian).
+  void reuse_jacobians(bool on);
   // Model mass fractions on the sieve grid at the data times.
   std::vector<std::vector<double>> predict(const std::vector<double>& all_values) const;
 

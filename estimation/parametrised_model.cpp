@@ -146,10 +146,21 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   out.phi_j.assign(n, 0.0);
   out.dphi_j_dphi.assign(n, 0.0);
   out.dphi_j_ddelta.assign(n, 0.0);
+  out.one_minus_phi_j.assign(n, 0.0);
+  out.decay_gamma.assign(n, 0.0);
+  out.decay_beta.assign(n, 0.0);
+  out.log_rho.assign(n, 0.0);
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    const double rho = grid_.upper_m(i + 1) / grid_.upper_m(i);
+    out.decay_gamma[i] = std::pow(rho, bp.gamma);
+    out.decay_beta[i] = std::pow(rho, bp.beta);
+    out.log_rho[i] = std::log(rho);
+  }
   for (std::size_t j = 0; j + 1 < n; ++j) {
     // Φ_j = Φ (x̄_j/x0)^(−δ), SCIENCE.md §4.
     const double scale_j = bp.delta == 0.0 ? 1.0 : std::pow(grid_.representative_m(j) / kAustinReferenceSize_m, -bp.delta);
     out.phi_j[j] = bp.phi * scale_j;
+    out.one_minus_phi_j[j] = 1.0 - out.phi_j[j];
     out.dphi_j_dphi[j] = scale_j;
     out.dphi_j_ddelta[j] = -out.phi_j[j] * std::log(grid_.representative_m(j) / kAustinReferenceSize_m);
   }
@@ -172,15 +183,13 @@ namespace {
 // Q(i) = Σ_{j<i} w_j (x_i/x_{j+1})^e v_j and L(i) = Σ_{j<i} w_j (x_i/x_{j+1})^e ln(x_i/x_{j+1}) v_j,
 // by Q(i+1) = ρ_i^e Q(i) + w_i v_i, L(i+1) = ρ_i^e (L(i) + ln ρ_i Q(i)), ρ_i = x_{i+1}/x_i: no power
 // of a ratio larger than 1 is ever formed, so nothing overflows (SCIENCE.md §9).
-void running_sums(const SizeGrid& grid, double e, std::span<const double> w, std::span<const double> v, std::span<double> q,
-                  std::span<double> l) {
-  const std::size_t n = grid.size();
+void running_sums(std::span<const double> decay, std::span<const double> log_rho, std::span<const double> w,
+                  std::span<const double> v, std::span<double> q, std::span<double> l) {
+  const std::size_t n = v.size();
   q[0] = l[0] = 0.0;
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    const double rho = grid.upper_m(i + 1) / grid.upper_m(i);
-    const double decay = std::pow(rho, e);
-    l[i + 1] = decay * (l[i] + std::log(rho) * q[i]);
-    q[i + 1] = decay * q[i] + w[i] * v[i];
+    l[i + 1] = decay[i] * (l[i] + log_rho[i] * q[i]);
+    q[i + 1] = decay[i] * q[i] + w[i] * v[i];
   }
 }
 
@@ -196,23 +205,38 @@ void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const
                     l2 = scratch.subspan(3 * n, n);
   // dB(i) = Σ_j ∂B_ij/∂θ v_j from B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β:
   //   Φ, δ: Σ_j (∂Φ_j/∂θ)(ρ^γ − ρ^β) v_j;  γ: Σ_j Φ_j ρ^γ ln ρ v_j;  β: Σ_j (1 − Φ_j) ρ^β ln ρ v_j.
-  std::vector<double> one_minus(n);
-  for (std::size_t j = 0; j < n; ++j) one_minus[j] = 1.0 - in.phi_j[j];
   std::span<double> dB = out;  // built in place, then differenced
   if (which == 0 || which == 3) {
     const auto& w = which == 0 ? in.dphi_j_dphi : in.dphi_j_ddelta;
-    running_sums(grid, in.gamma, w, v, q1, l1);
-    running_sums(grid, in.beta, w, v, q2, l2);
+    running_sums(in.decay_gamma, in.log_rho, w, v, q1, l1);
+    running_sums(in.decay_beta, in.log_rho, w, v, q2, l2);
     for (std::size_t i = 0; i < n; ++i) dB[i] = q1[i] - q2[i];
   } else if (which == 1) {
-    running_sums(grid, in.gamma, in.phi_j, v, q1, l1);
+    running_sums(in.decay_gamma, in.log_rho, in.phi_j, v, q1, l1);
     for (std::size_t i = 0; i < n; ++i) dB[i] = l1[i];
   } else {
-    running_sums(grid, in.beta, one_minus, v, q1, l1);
+    running_sums(in.decay_beta, in.log_rho, in.one_minus_phi_j, v, q1, l1);
     for (std::size_t i = 0; i < n; ++i) dB[i] = l1[i];
   }
   // b_ij = B_ij − B_{i+1,j}; the pan keeps B_nj.
   for (std::size_t i = 0; i + 1 < n; ++i) dB[i] -= dB[i + 1];
+}
+
+void ParametrisedModel::sensitivity_rhs(const ModelInstance& in, std::size_t p, double scale, std::span<const double> m,
+                                        std::span<const double> s, std::span<double> out, std::span<double> scratch) {
+  const std::size_t n = m.size();
+  const BatchGrindingModel& model = *in.model;
+  std::span<double> v = scratch.subspan(0, n), extra = scratch.subspan(n, n);
+  const auto& dk = in.drate_per_s[p];
+  const auto& k = in.rate_per_s;
+  for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * s[i] + scale * dk[i] * m[i];
+  model.breakage().birth(v, out);
+  for (std::size_t i = 0; i < n; ++i) out[i] -= v[i];
+  if (p >= in.breakage_first && p < in.breakage_first + 4) {
+    for (std::size_t j = 0; j < n; ++j) v[j] = k[j] * m[j];
+    apply_breakage_derivative(in, model.grid(), p, v, extra, scratch.subspan(2 * n, 4 * n));
+    for (std::size_t i = 0; i < n; ++i) out[i] += scale * extra[i];
+  }
 }
 
 void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::size_t p, std::span<const double> m,

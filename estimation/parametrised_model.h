@@ -55,7 +55,9 @@ struct ModelInstance {
   // The Austin B's parameters and per-class Φ_j with its derivatives, for ∂b/∂(Φ, γ, β, δ).
   std::size_t breakage_first = 0;                     // index of phi
   double gamma = 1.0, beta = 4.0;
-  std::vector<double> phi_j, dphi_j_dphi, dphi_j_ddelta;
+  std::vector<double> phi_j, one_minus_phi_j, dphi_j_dphi, dphi_j_ddelta;
+  // ρ_i^γ, ρ_i^β and ln ρ_i with ρ_i = x_{i+1}/x_i, computed once per instance (the sums run per step).
+  std::vector<double> decay_gamma, decay_beta, log_rho;
   double kinetics_c = 0.0;
   std::size_t kinetics_parameter = static_cast<std::size_t>(-1);  // index of kinetics_c, if present
 };
@@ -79,6 +81,11 @@ class ParametrisedModel {
   // scaled running sums of SCIENCE.md §9 extended by their logarithmic companions. `scratch`: 4n.
   static void apply_breakage_derivative(const ModelInstance& instance, const SizeGrid& grid, std::size_t p,
                                         std::span<const double> v, std::span<double> out, std::span<double> scratch);
+
+  // First-order kinetics only: out = J s + scale·∂f/∂p_p = (B − I)(k∘s + scale·∂k/∂p∘m) + scale·(∂B/∂p)(k∘m),
+  // one birth term instead of two. `scratch` needs 6n entries.
+  static void sensitivity_rhs(const ModelInstance& instance, std::size_t p, double scale, std::span<const double> m,
+                              std::span<const double> s, std::span<double> out, std::span<double> scratch);
 
   // ∂f/∂p_p at (t, m): the inhomogeneous term of the sensitivity equation of parameter p,
   //   ∂f/∂p = κ (B − I)(∂k/∂p ∘ m) + κ (∂B/∂p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m).

@@ -17,6 +17,7 @@ namespace {
 struct Context {
   ModelEvaluator evaluator;
   const ParameterDerivative* derivative = nullptr;
+  const SensitivityRhs* fused = nullptr;
   void* cvode_memory = nullptr;
   std::vector<double> scratch;
   // Augmented system: n classes, `parameters` sensitivity blocks after the state.
@@ -41,6 +42,10 @@ int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
     ctx->evaluator.rhs(t, m, {dv, n});
     for (std::size_t p = 0; p < ctx->parameters; ++p) {
       std::span<double> out{dv + n * (p + 1), n};
+      if (ctx->fused && *ctx->fused) {
+        (*ctx->fused)(p, t, m, {yv + n * (p + 1), n}, out);
+        continue;
+      }
       ctx->evaluator.jacobian_times(t, m, {yv + n * (p + 1), n}, out);
       (*ctx->derivative)(p, t, m, extra);
       for (std::size_t i = 0; i < n; ++i) out[i] += extra[i];
@@ -148,13 +153,15 @@ namespace {
 
 SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span<const double> initial,
                                       std::span<const double> times_s, std::size_t parameters,
-                                      const ParameterDerivative& derivative, const SensitivityOptions& options) {
+                                      const ParameterDerivative& derivative, const SensitivityOptions& options,
+                                      const SensitivityRhs& fused) {
   const std::size_t n = model.size(), total = n * (parameters + 1);
   SensitivityTrajectory out;
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model), &derivative, nullptr, std::vector<double>(n), n, parameters,
+  Context ctx{ModelEvaluator(model), &derivative, nullptr, nullptr, std::vector<double>(n), n, parameters,
               model.kinetics().first_order(), {}};
+  if (fused && model.kinetics().first_order()) ctx.fused = &fused;
   N_Vector y = N_VNew_Serial(static_cast<sunindextype>(total), sun);
   // src/'s vectorised kernels: with O(n) solves the integrator's own vector work dominates.
   install_fast_vector_ops(y);
@@ -205,11 +212,12 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
 
 SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, std::span<const double> initial,
                                                std::span<const double> times_s, std::size_t parameters,
-                                               const ParameterDerivative& derivative, const SensitivityOptions& options) {
+                                               const ParameterDerivative& derivative, const SensitivityOptions& options,
+                                               const SensitivityRhs& fused) {
   if (initial.size() != model.size()) throw std::invalid_argument("initial state has the wrong size");
   if (times_s.empty()) return {};
   if (parameters > 0 && options.method == SensitivityMethod::augmented)
-    return solve_augmented(model, initial, times_s, parameters, derivative, options);
+    return solve_augmented(model, initial, times_s, parameters, derivative, options, fused);
   const std::size_t n = model.size();
   if (initial.size() != n) throw std::invalid_argument("initial state has the wrong size");
   SensitivityTrajectory out;
@@ -218,7 +226,7 @@ SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, 
 
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model), nullptr, nullptr, {}, 0, 0, true};
+  Context ctx{ModelEvaluator(model), nullptr, nullptr, nullptr, {}, 0, 0, true, {}};
   ctx.derivative = &derivative;
   ctx.scratch.assign(n, 0.0);
   N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);

@@ -1,12 +1,13 @@
 // Timing of the estimation benchmarks of bench/RESULTS.md (## Estimation):
 //   austin  7-parameter Austin fit (a, α, μ, Λ, Φ, γ, β) to 30 sieve classes × 7 measured times;
-//   free-k  free k_i fit (99 rates + Φ, γ, β) to 100 classes × 7 measured times.
+//   free-k  free k_i fit (99 rates + Φ, γ, β) to 100 classes (12 per octave) × 7 measured times.
 // Data: the forward PBM with 1 % seeded relative noise (synthetic). Prints one line per case.
 #include <fmt/format.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 #include <string>
 
@@ -50,8 +51,12 @@ void report(const char* name, const MeasuredPsd& data, const FitOptions& o, int 
   const auto t0 = std::chrono::steady_clock::now();
   for (int r = 0; r < repeats; ++r) res = fit(data, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats;
-  fmt::print("{}: {} classes x {} times, {} free parameters, {} iterations, cost {:.6g}, {:.4f} s per fit\n", name,
-             data.classes(), data.times_s.size() - 1, res.free_index.size(), res.iterations, res.cost, s);
+  fmt::print("{}: {} classes x {} times, {} free parameters, {} iterations, cost {:.6g}, {:.4f} s per fit; {} "
+             "non-identifiable directions, {} warnings\n",
+             name, data.classes(), data.times_s.size() - 1, res.free_index.size(), res.iterations, res.cost, s,
+             res.non_identifiable.size(), res.warnings.size());
+  if (std::getenv("BENCH_VERBOSE"))
+    for (const auto& w : res.warnings) fmt::print("  {}\n", w);
 }
 
 }  // namespace
@@ -77,10 +82,10 @@ int main(int argc, char** argv) {
   if (which == "all" || which == "free-k") {
     ModelDefinition def;
     def.model = "free-k";
-    def.upper_edges_m = edges(4e-3, std::pow(2.0, 0.25), 100);
+    def.upper_edges_m = edges(4e-3, std::pow(2.0, 1.0 / 12.0), 100);  // 12 classes per octave, 4 mm to 13 um
     ParametrisedModel model(def);
     std::vector<double> v;
-    for (std::size_t i = 0; i + 1 < 100; ++i) v.push_back(0.8 * std::pow(def.upper_edges_m[i] / 1e-3, 1.2));
+    for (std::size_t i = 0; i + 1 < 100; ++i) v.push_back(0.8 * std::pow(def.upper_edges_m[i] / 1e-3, 0.7));
     for (double b : {0.55, 0.85, 4.5, 0.0}) v.push_back(b);
     std::vector<double> feed(100, 0.0);
     feed[0] = 1.0;
@@ -90,7 +95,7 @@ int main(int argc, char** argv) {
     o.relative_error = 0.01;
     o.integration.relative_tolerance = 1e-6;
     o.integration.absolute_tolerance = 1e-10;
-    report("free-k", data, o, 3);
+    report("free-k", data, o, 1);
   }
   return 0;
 }
