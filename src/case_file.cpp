@@ -361,6 +361,17 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
       output.fail("times_min", "times must increase strictly; element " + std::to_string(i + 1) + " is not above element " + std::to_string(i));
   }
   for (double& t : times) t *= kMinute;
+  if (output.has("sieve_upper_um")) {
+    std::vector<double> sieve = output.numbers("sieve_upper_um");
+    for (double& x : sieve) x *= kMicrometre;
+    try {
+      SizeGrid sieve_grid = SizeGrid::from_upper_edges(std::move(sieve));
+      grid.aggregation_map(sieve_grid);  // every sieve edge must be a model edge
+      out.sieve_grid = std::move(sieve_grid);
+    } catch (const std::invalid_argument& e) {
+      output.fail("sieve_upper_um", e.what());
+    }
+  }
   output.finish();
   if (times[0] != 0.0) times.insert(times.begin(), 0.0);  // the feed is the state at t = 0
 

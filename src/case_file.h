@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,8 @@ struct GrindingCase {
   std::shared_ptr<const BatchGrindingModel> model;
   std::vector<double> feed_mass_fraction;       // one per class, sums to 1
   std::vector<double> times_s;                  // output times, the first is the start
+  // Optional sieve grid ([output] sieve_upper_um) that the prediction is also aggregated onto.
+  std::optional<SizeGrid> sieve_grid;
   // Parameters as the user gave them (name, value, unit), for the results file.
   std::vector<std::tuple<std::string, double, std::string>> parameters;
   std::string selection_model, breakage_model, kinetics_model;

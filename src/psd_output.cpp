@@ -19,18 +19,25 @@ void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& 
   const SizeGrid& grid = grinding_case.model->grid();
   const std::size_t n = grid.size();
 
-  try {
-    write_atomically(out_dir / "psd.csv", [&](const std::filesystem::path& tmp) {
+  // fmt's {} is the shortest representation that reads back exactly, so a CSV round trip is exact.
+  auto write_csv = [&](const std::string& name, const SizeGrid& g, const std::vector<std::vector<double>>& mass) {
+    write_atomically(out_dir / name, [&](const std::filesystem::path& tmp) {
       std::FILE* f = std::fopen(tmp.c_str(), "wb");
       if (!f) throw InputError(out_dir.string() + ": cannot write into the output folder");
-      // %.17g keeps every digit, so a CSV round trip is exact.
       fmt::print(f, "time_s,class,upper_m,lower_m,mass_fraction\n");
       for (std::size_t t = 0; t < trajectory.times_s.size(); ++t)
-        for (std::size_t i = 0; i < n; ++i)
-          fmt::print(f, "{},{},{},{},{}\n", trajectory.times_s[t], i + 1, grid.upper_m(i), grid.lower_m(i),
-                     trajectory.mass_fraction[t][i]);
-      if (std::fclose(f) != 0) throw InputError(out_dir.string() + "/psd.csv: write failed (disk full?)");
+        for (std::size_t i = 0; i < g.size(); ++i)
+          fmt::print(f, "{},{},{},{},{}\n", trajectory.times_s[t], i + 1, g.upper_m(i), g.lower_m(i), mass[t][i]);
+      if (std::fclose(f) != 0) throw InputError(out_dir.string() + "/" + name + ": write failed (disk full?)");
     });
+  };
+  try {
+    write_csv("psd.csv", grid, trajectory.mass_fraction);
+    if (grinding_case.sieve_grid) {
+      std::vector<std::vector<double>> sieve_mass;
+      for (const auto& m : trajectory.mass_fraction) sieve_mass.push_back(grid.aggregate(m, *grinding_case.sieve_grid));
+      write_csv("psd_sieve.csv", *grinding_case.sieve_grid, sieve_mass);
+    }
 
     write_atomically(out_dir / "psd.h5", [&](const std::filesystem::path& tmp) {
       Hdf5File h5(tmp);

@@ -2,9 +2,20 @@
 
 #include <cmath>
 #include <stdexcept>
+#include <sstream>
 #include <string>
 
 namespace millpbm {
+namespace {
+
+std::string metres(double x) {
+  std::ostringstream s;
+  s.precision(10);
+  s << x << " m";
+  return s.str();
+}
+
+}  // namespace
 
 SizeGrid::SizeGrid(std::vector<double> upper_m) : upper_m_(std::move(upper_m)) {
   const std::size_t n = upper_m_.size();
@@ -44,20 +55,18 @@ std::vector<std::size_t> SizeGrid::aggregation_map(const SizeGrid& coarse) const
   constexpr double tol = 1e-9;
   auto same = [](double a, double b) { return std::abs(a - b) <= tol * std::max(a, b); };
   if (!same(upper_m_[0], coarse.upper_m(0)))
-    throw std::invalid_argument("the model grid's top edge " + std::to_string(upper_m_[0]) +
-                                " m differs from the sieve grid's " + std::to_string(coarse.upper_m(0)) + " m");
+    throw std::invalid_argument("the model grid's top edge " + metres(upper_m_[0]) +
+                                " differs from the sieve grid's " + metres(coarse.upper_m(0)));
   std::vector<std::size_t> map(size());
   std::size_t c = 0;
   for (std::size_t i = 0; i < size(); ++i) {
     if (c + 1 < coarse.size() && same(upper_m_[i], coarse.upper_m(c + 1))) ++c;
     else if (c + 1 < coarse.size() && upper_m_[i] < coarse.upper_m(c + 1))
-      throw std::invalid_argument("sieve edge " + std::to_string(coarse.upper_m(c + 1)) +
-                                  " m is not an edge of the model grid");
+      throw std::invalid_argument("sieve edge " + metres(coarse.upper_m(c + 1)) + " is not an edge of the model grid");
     map[i] = c;
   }
   if (c + 1 != coarse.size())
-    throw std::invalid_argument("the model grid ends above the sieve grid's edge " +
-                                std::to_string(coarse.upper_m(c + 1)) + " m");
+    throw std::invalid_argument("the model grid ends above the sieve grid's edge " + metres(coarse.upper_m(c + 1)));
   return map;
 }
 

@@ -86,7 +86,7 @@ void run_predict(const PredictArguments& a) {
                result.stats.rhs_evaluations, result.stats.linear_solves, result.stats.error_test_failures);
   fmt::print("  solve time {:.3g} s; mass at the end {:.15f} (change {:.1e}); smallest mass fraction {:.1e}\n",
              result.stats.solve_seconds, mass, mass - 1.0, lowest);
-  fmt::print("  wrote {}/psd.csv and {}/psd.h5\n", a.out_dir, a.out_dir);
+  fmt::print("  wrote {0}/psd.csv{1} and {0}/psd.h5\n", a.out_dir, grinding_case.sieve_grid ? ", " + a.out_dir + "/psd_sieve.csv" : "");
 }
 
 }  // namespace

@@ -247,3 +247,24 @@ TEST_F(PredictCli, ParamsFileOfAFitReplacesCaseParameters) {
   EXPECT_NE(r.output.find("bad.csv:2"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir_ / "x"));
 }
+
+TEST_F(PredictCli, FineModelGridIsAggregatedOntoSieveGrid) {
+  std::string text = replace(kAustinCase, "ratio = 1.4142135623730951", "classes_per_octave = 4");
+  text = replace(text, "classes = 20", "classes = 40");
+  text = replace(text, "times_min = [0.0, 0.5, 2.0, 10.0]",
+                 "times_min = [0.0, 0.5, 2.0, 10.0]\nsieve_upper_um = [4000, 2000, 1000, 500, 250, 125, 62.5, 31.25, 15.625, 7.8125]");
+  const fs::path c = write_case(text);
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "s").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::string h1, h2;
+  const auto fine = read_psd(dir_ / "s" / "psd.csv", &h1);
+  const auto sieve = read_psd(dir_ / "s" / "psd_sieve.csv", &h2);
+  EXPECT_EQ(h2, "time_s,class,upper_m,lower_m,mass_fraction");
+  ASSERT_EQ(sieve.size(), 4u * 10u);
+  // sieve class 2 = fine classes 5..8 (4 per octave); the sieve pan collects fine classes 37..40
+  for (std::size_t t = 0; t < 4; ++t) {
+    EXPECT_NEAR(sieve[t * 10 + 1][4], fine[t * 40 + 4][4] + fine[t * 40 + 5][4] + fine[t * 40 + 6][4] + fine[t * 40 + 7][4], 1e-15);
+    EXPECT_NEAR(sieve[t * 10 + 9][4], fine[t * 40 + 36][4] + fine[t * 40 + 37][4] + fine[t * 40 + 38][4] + fine[t * 40 + 39][4], 1e-15);
+  }
+  expect_refused(replace(text, "62.5,", "60,"), "output.sieve_upper_um");
+}
