@@ -7,8 +7,9 @@ add_library(millpbm_estimation STATIC
   sensitivities.cpp
   fit.cpp
   report.cpp
+  dem_spectra.cpp
 )
 target_include_directories(millpbm_estimation PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_estimation
-  PUBLIC millpbm_core
+  PUBLIC millpbm_core millpbm_rates
   PRIVATE millpbm_warnings millpbm_hdf5 Ceres::ceres Boost::headers SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared fmt::fmt)

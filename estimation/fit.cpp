@@ -134,6 +134,10 @@ struct FitProblem::Impl {
   double to_internal(std::size_t p, double value) const { return parameters[p].log_scale ? std::log(value) : value; }
 };
 
+std::vector<double> model_grid_edges(const MeasuredPsd& data, std::size_t refine) {
+  return refine_edges(data.upper_edges_m, std::max<std::size_t>(refine, 1));
+}
+
 FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.data = data;

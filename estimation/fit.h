@@ -134,6 +134,9 @@ class FitProblem {
   std::unique_ptr<Impl> impl_;
 };
 
+// The model grid's upper edges for data on a sieve grid with `refine` model classes per sieve class.
+std::vector<double> model_grid_edges(const MeasuredPsd& data, std::size_t refine);
+
 // Fits, then computes the uncertainty and goodness of fit. Throws InputError for bad options and
 // std::runtime_error when no start gives a usable solution.
 FitResult fit(const MeasuredPsd& data, const FitOptions& options);

@@ -118,19 +118,25 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
     // Vogel–Peukert form A (SCIENCE.md §6): k_i = f_Mat x̄_i ν_i ⟨(E − W_min,i)⁺⟩, W_min,i = xW_min / x̄_i.
     const double f_mat = v[0], xw = v[1];
     std::vector<double> k(n, 0.0);
+    // With each impact's own diameter x_p: k_i = f_Mat ν_i ⟨(x_p E − xW_min)⁺⟩, so
+    // ∂k/∂f_Mat = k/f_Mat and ∂k/∂(xW_min) = −f_Mat ν_i P(x_p E > xW_min).
+    const auto& sp = definition_.spectrum;
     for (std::size_t i = 0; i + 1 < n; ++i) {
-      const double x = grid_.representative_m(i), w_min = xw / x;
-      const auto& e = definition_.spectrum.energies_J_per_kg[i];
+      const auto& e = sp.energies_J_per_kg[i];
+      const bool own = i < sp.diameters_m.size() && sp.diameters_m[i].size() == e.size();
       double excess = 0.0, above = 0.0;
-      for (double energy : e)
-        if (energy > w_min) {
-          excess += energy - w_min;
+      for (std::size_t q = 0; q < e.size(); ++q) {
+        const double x = own ? sp.diameters_m[i][q] : grid_.representative_m(i);
+        const double ex = x * e[q] - xw;
+        if (ex > 0.0) {
+          excess += ex;
           above += 1.0;
         }
+      }
       const double count = e.empty() ? 1.0 : static_cast<double>(e.size());
-      const double nu = definition_.spectrum.frequency_per_s[i];
-      k[i] = f_mat * x * nu * excess / count;
-      out.drate_per_s[0][i] = x * nu * excess / count;
+      const double nu = sp.frequency_per_s[i];
+      k[i] = f_mat * nu * excess / count;
+      out.drate_per_s[0][i] = nu * excess / count;
       out.drate_per_s[1][i] = -f_mat * nu * above / count;
     }
     out.rate_per_s = k;

@@ -37,6 +37,9 @@ enum class KineticsForm { first_order, cushioning, power };
 struct ImpactSpectrum {
   std::vector<double> frequency_per_s;               // ν_i, one per class (the pan's ignored)
   std::vector<std::vector<double>> energies_J_per_kg;  // the impact energies of class i
+  // The impacted particle's own diameter per impact (SCIENCE.md §6: "use each particle's own
+  // diameter for x"); empty: x̄_i for every impact of class i.
+  std::vector<std::vector<double>> diameters_m;
 };
 
 struct ModelDefinition {

@@ -35,15 +35,6 @@ void write_text(const std::filesystem::path& target, const std::string& text) {
   });
 }
 
-std::string rates_csv(const FitResult& r) {
-  std::string out = "class,upper_um,lower_um,k_fit_per_min,k_fit_ci95_low_per_min,k_fit_ci95_high_per_min\n";
-  const std::size_t n = r.rate_per_min.size();
-  for (std::size_t i = 0; i + 1 < n; ++i)
-    out += fmt::format("{},{},{},{},{},{}\n", i + 1, num(r.model_upper_edges_m[i] * 1e6), num(r.model_upper_edges_m[i + 1] * 1e6),
-                       num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]), num(r.rate_ci95_high_per_min[i]));
-  return out;
-}
-
 // A log-x (and optionally log-y) SVG chart of several series; points and/or lines.
 struct Series {
   std::string label, color;
@@ -108,6 +99,22 @@ const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", 
 
 }  // namespace
 
+std::string rates_csv(const FitResult& r, const DemRates* dem) {
+  std::string out = "class,upper_um,lower_um,k_fit_per_min,k_fit_ci95_low_per_min,k_fit_ci95_high_per_min";
+  if (dem) out += ",k_dem_per_min,k_dem_no_threshold_per_min,ratio_fit_to_dem,ratio_fit_to_dem_no_threshold";
+  out += "\n";
+  const std::size_t n = r.rate_per_min.size();
+  for (std::size_t i = 0; i + 1 < n; ++i) {
+    out += fmt::format("{},{},{},{},{},{}", i + 1, num(r.model_upper_edges_m[i] * 1e6), num(r.model_upper_edges_m[i + 1] * 1e6),
+                       num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]), num(r.rate_ci95_high_per_min[i]));
+    if (dem)
+      out += fmt::format(",{},{},{},{}", num(dem->rate_per_min[i]), num(dem->rate_no_threshold_per_min[i]),
+                         num(r.rate_per_min[i] / dem->rate_per_min[i]), num(r.rate_per_min[i] / dem->rate_no_threshold_per_min[i]));
+    out += "\n";
+  }
+  return out;
+}
+
 std::string params_csv(const FitResult& r) {
   std::string out = "name,value,std_error,ci95_low,ci95_high,unit\n";
   for (const auto& p : r.parameters)
@@ -120,7 +127,7 @@ std::string summary_text(const FitResult& r) {
                               r.observations, r.free_index.size(), r.jacobian);
   s += fmt::format("  cost {:.6g} (½ Σ weighted residual²), {} iterations, {}: {}\n", r.cost, r.iterations,
                    r.converged ? "converged" : "NOT converged", r.termination);
-  s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.3f} s\n", r.rmse, r.r_squared,
+  s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.4g} s\n", r.rmse, r.r_squared,
                    r.aic, r.bic, r.starts.size(), r.seconds);
   for (const auto& p : r.parameters) {
     if (p.fixed)
@@ -136,7 +143,7 @@ std::string summary_text(const FitResult& r) {
   return s;
 }
 
-std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& r) {
+std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& r, const DemRates* dem) {
   std::string h = "<!DOCTYPE html><html><head><meta charset='utf-8'><title>millpbm fit</title><style>"
                   "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}"
                   "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}.warn{color:#b00}"
@@ -220,21 +227,38 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
     khi.x.push_back(x);
     khi.y.push_back(r.rate_ci95_high_per_min[i]);
   }
-  h += svg_chart("Specific breakage rate k_i (log axes); DEM-predicted rates appear here when --spectra is given", "class size (um)",
-                 "k (1/min)", {k, klo, khi}, true);
+  std::vector<Series> rate_series{k, klo, khi};
+  if (dem) {
+    Series d{"DEM (threshold)", "#d62728", {}, {}, false}, d0{"DEM, no threshold", "#ff7f0e", {}, {}, false};
+    for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
+      const double x = std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]) * 1e6;
+      d.x.push_back(x);
+      d.y.push_back(dem->rate_per_min[i]);
+      d0.x.push_back(x);
+      d0.y.push_back(dem->rate_no_threshold_per_min[i]);
+    }
+    rate_series.push_back(d);
+    rate_series.push_back(d0);
+    h += fmt::format("<p>DEM-predicted rates: src/vogel_peukert_rates form A with f_Mat = {:.4g} kg/(J m), x W_min = {:.4g} J m/kg; "
+                     "ratios in rates.csv.</p>",
+                     dem->f_mat_kg_per_J_m, dem->x_w_min_J_m_per_kg);
+  }
+  h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)" : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
+                 "class size (um)", "k (1/min)", rate_series, true);
   h += "<p>Synthetic or measured: see the data file's header and datasets/psd/README.md.</p></body></html>\n";
   return h;
 }
 
-void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& r) {
+void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& r,
+               const DemRates* dem) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec || !std::filesystem::is_directory(out_dir))
     throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
   try {
     write_text(out_dir / "params.csv", params_csv(r));
-    write_text(out_dir / "rates.csv", rates_csv(r));
-    write_text(out_dir / "report.html", report_html(data, options, r));
+    write_text(out_dir / "rates.csv", rates_csv(r, dem));
+    write_text(out_dir / "report.html", report_html(data, options, r, dem));
     write_atomically(out_dir / "fit.h5", [&](const std::filesystem::path& tmp) {
       Hdf5File h5(tmp);
       h5.attribute("/", "format", "millpbm fit 1");
@@ -258,6 +282,10 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.write("/model/rate_per_min", r.rate_per_min, "1/min");
       h5.write("/model/rate_ci95_low_per_min", r.rate_ci95_low_per_min, "1/min");
       h5.write("/model/rate_ci95_high_per_min", r.rate_ci95_high_per_min, "1/min");
+      if (dem) {
+        h5.write("/model/dem_rate_per_min", dem->rate_per_min, "1/min");
+        h5.write("/model/dem_rate_no_threshold_per_min", dem->rate_no_threshold_per_min, "1/min");
+      }
       h5.create_group("/parameters");
       std::vector<std::string> names;
       std::vector<double> value, se, lo, hi;

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 
+#include "estimation/dem_spectra.h"
 #include "estimation/fit.h"
 #include "estimation/psd_data.h"
 
@@ -12,12 +13,17 @@ namespace millpbm::estimation {
 
 // Creates `out_dir` if needed and writes the four files, each atomically. Throws InputError when
 // the folder cannot be created or written.
-void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& result);
+// `dem` (may be null) adds the DEM-predicted k_i to rates.csv and the report.
+void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& result,
+               const DemRates* dem = nullptr);
 
 // The text of params.csv (exactly name,value,std_error,ci95_low,ci95_high,unit).
 std::string params_csv(const FitResult& result);
 // The self-contained HTML report.
-std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& result);
+std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& result,
+                        const DemRates* dem = nullptr);
+// The text of rates.csv.
+std::string rates_csv(const FitResult& result, const DemRates* dem = nullptr);
 // The summary printed on stdout: cost, iterations, why it stopped, warnings.
 std::string summary_text(const FitResult& result);
 

@@ -3,20 +3,24 @@
 
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "estimation/dem_spectra.h"
 #include "estimation/fit.h"
 #include "estimation/psd_data.h"
 #include "estimation/report.h"
 #include "src/cli/commands.h"
 #include "src/input_error.h"
+#include "src/vogel_peukert_rates.h"
 
 namespace millpbm::cli {
 namespace {
 
 struct FitArguments {
-  std::string data_file, out_dir, model = "austin", spectra, jacobian = "sensitivities", loss = "none";
+  std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work", jacobian = "sensitivities",
+      loss = "none";
   std::string kinetics = "first-order";
   std::vector<std::string> fix, start, bound, free;
   double loss_scale = 1.0, relative_error = 0.0, absolute_error = 0.0, kinetics_reference_um = 0.0;
@@ -79,12 +83,26 @@ void run_fit(const FitArguments& a) {
   o.kinetics_reference_m = a.kinetics_reference_um * 1e-6;
   if (a.model == "vogel-peukert" && a.spectra.empty())
     throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");
-  if (!a.spectra.empty())
-    throw InputError(fmt::format("{}: reading DEM spectra needs the rates module (src/rates.cmake), which this build "
-                                 "does not have yet",
-                                 a.spectra));
+  if (!a.material.empty() && a.spectra.empty()) throw InputError("command line: --material needs --spectra");
+  const auto energy = a.spectrum_energy == "onset" ? estimation::SpectrumEnergy::onset : estimation::SpectrumEnergy::contact_work;
+  const SizeGrid model_grid = SizeGrid::from_upper_edges(estimation::model_grid_edges(data, a.refine));
+  if (a.model == "vogel-peukert") o.spectrum = estimation::read_impact_spectrum(a.spectra, model_grid, energy);
+  if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
+    throw InputError("command line: comparing a " + a.model + " fit with DEM rates needs --material MATERIAL.toml "
+                     "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
+  VogelPeukertMaterial material;
+  if (!a.material.empty()) material = load_vogel_peukert_material(a.material);
   const estimation::FitResult result = estimation::fit(data, o);
-  estimation::write_fit(a.out_dir, data, o, result);
+  std::optional<estimation::DemRates> dem;
+  if (!a.spectra.empty()) {
+    if (a.model == "vogel-peukert" && a.material.empty())
+      for (const auto& p : result.parameters) {
+        if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
+        if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
+      }
+    dem = estimation::dem_rates(a.spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy);
+  }
+  estimation::write_fit(a.out_dir, data, o, result, dem ? &*dem : nullptr);
   if (a.quiet) return;
   fmt::print("{}", estimation::summary_text(result));
   fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
@@ -100,6 +118,10 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--model", args->model, "austin (default), free-k or vogel-peukert")
       ->check(CLI::IsMember({"austin", "free-k", "vogel-peukert"}));
   cmd->add_option("--spectra", args->spectra, "DEM impact spectra (spectra.h5) for vogel-peukert and the DEM comparison");
+  cmd->add_option("--material", args->material,
+                  "MATERIAL.toml (f_mat_kg_per_J_m, x_w_min_J_m_per_kg) for the DEM-predicted rates of a non-vogel-peukert fit");
+  cmd->add_option("--spectrum-energy", args->spectrum_energy, "Impact energy from the spectra: work (default) or onset")
+      ->check(CLI::IsMember({"work", "onset"}));
   cmd->add_option("--fix", args->fix, "Hold a parameter: name=value (repeatable), e.g. --fix alpha=1.0");
   cmd->add_option("--free", args->free, "Fit a parameter that is fixed by default (delta)");
   cmd->add_option("--start", args->start, "Starting value: name=value (repeatable)");
