@@ -13,6 +13,7 @@ add_library(millpbm_core SHARED
   cvode_solver.cpp
   cvode_vector_ops.cpp
   case_file.cpp
+  dem_selection.cpp
   hdf5_writer.cpp
   psd_output.cpp
 )
@@ -21,9 +22,9 @@ target_link_libraries(millpbm_core
   PUBLIC Eigen3::Eigen millpbm_hdf5
   PRIVATE millpbm_warnings SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared tomlplusplus::tomlplusplus fmt::fmt ${CMAKE_DL_LIBS})
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/rates.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/rates.cmake)
-endif()
+# DEM spectra -> Vogel–Peukert rates (millpbm_rates); predict offers them as a selection function.
+include(${CMAKE_CURRENT_SOURCE_DIR}/rates.cmake)
+target_link_libraries(millpbm_core PUBLIC millpbm_rates)
 
 if(MILLPBM_WITH_PETSC)
   add_subdirectory(petsc)

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "src/dem_selection.h"
 #include "src/input_error.h"
 
 namespace millpbm {
@@ -61,6 +62,22 @@ class TableReader {
     std::optional<std::string> v = node->value_exact<std::string>();
     if (!v) fail(key, "expected a string, found " + type_name(*node));
     return *v;
+  }
+  bool flag(const std::string& key) {
+    const toml::node* node = require(key);
+    std::optional<bool> v = node->value_exact<bool>();
+    if (!v) fail(key, "expected true or false, found " + type_name(*node));
+    return *v;
+  }
+  std::string choice(const std::string& key, std::initializer_list<const char*> allowed, const char* fallback) {
+    if (!has(key)) return fallback;
+    const std::string v = text(key);
+    std::string list;
+    for (const char* a : allowed) {
+      if (v == a) return v;
+      list += std::string(list.empty() ? "" : ", ") + a;
+    }
+    fail(key, "expected one of " + list + ", found '" + v + "'");
   }
   std::vector<double> numbers(const std::string& key) {
     const toml::node* node = require(key);
@@ -215,6 +232,34 @@ void apply_overrides(toml::table& root, const CaseReadOptions& options, const st
   }
 }
 
+// [selection] model = "vogel-peukert": DEM spectra (a path relative to the case file) and the two
+// material constants give k_i for every class (src/dem_selection.h).
+std::shared_ptr<const SelectionFunction> read_vogel_peukert_selection(
+    TableReader& sel, const SizeGrid& grid, const std::filesystem::path& case_path,
+    std::vector<std::tuple<std::string, double, std::string>>& params) {
+  VogelPeukertMaterial material;
+  material.f_mat_kg_per_J_m = sel.positive("f_mat_kg_per_J_m");
+  material.x_w_min_J_m_per_kg = sel.non_negative("x_w_min_J_m_per_kg");
+  RateOptions options;
+  options.form = sel.choice("form", {"A", "B"}, "A") == "A" ? RateForm::kA : RateForm::kB;
+  options.energy = sel.choice("energy", {"work", "onset"}, "work") == "work" ? ImpactEnergy::kWork : ImpactEnergy::kOnset;
+  options.threshold = sel.has("threshold") ? sel.flag("threshold") : true;
+  const std::string outside = sel.choice("outside", {"nearest", "zero", "error"}, "nearest");
+  std::filesystem::path spectra_path = sel.text("spectra");
+  if (spectra_path.is_relative()) spectra_path = case_path.parent_path() / spectra_path;
+  const dem::Spectra spectra = dem::read_spectra_h5(spectra_path.string());
+  params.insert(params.end(), {{"f_mat_kg_per_J_m", material.f_mat_kg_per_J_m, "kg/(J m)"},
+                               {"x_w_min_J_m_per_kg", material.x_w_min_J_m_per_kg, "J m/kg"}});
+  try {
+    return make_vogel_peukert_selection(grid, spectra, material, options,
+                                        outside == "nearest" ? OutsideSpectrum::kNearest
+                                        : outside == "zero"  ? OutsideSpectrum::kZero
+                                                             : OutsideSpectrum::kError);
+  } catch (const std::invalid_argument& e) {
+    sel.fail("spectra", e.what());
+  }
+}
+
 }  // namespace
 
 GrindingCase parse_case(const std::string& text, const std::filesystem::path& path, const CaseReadOptions& options) {
@@ -274,8 +319,11 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
       for (auto& row : rows)
         for (double& v : row) v /= kMinute;
       selection = make_time_table_selection(grid, std::move(times), std::move(rows));
+    } else if (sel_model == "vogel-peukert") {
+      selection = read_vogel_peukert_selection(sel, grid, path, params);
     } else {
-      sel.fail("model", "unknown selection model '" + sel_model + "'; expected austin, power-law, table or time-table");
+      sel.fail("model", "unknown selection model '" + sel_model +
+                            "'; expected austin, power-law, table, time-table or vogel-peukert");
     }
   } catch (const std::invalid_argument& e) {
     sel.fail(sel_model == "table" || sel_model == "time-table"
