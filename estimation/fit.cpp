@@ -53,27 +53,35 @@ struct FitProblem::Impl {
   std::vector<double> feed;                                       // on the model grid
   std::vector<Observation> observations;
   bool mono_size_feed = false;
-  // The last evaluation: Ceres evaluates the cost at a candidate and, once it is accepted, the
-  // Jacobian at the same point; the covariance and the report evaluate the optimum again. With
-  // `always_sensitivities` the first of these computes the Jacobian too and the others reuse it.
-  mutable std::vector<double> cached_x, cached_r, cached_jac;
-  mutable bool cached_ok = false, cached_has_jac = false;
+  // The last two evaluations: Ceres evaluates the cost at a candidate and, once it is accepted,
+  // the Jacobian at the same point; the covariance and the report evaluate the optimum again, which
+  // may be the point before a last rejected candidate. With `always_sensitivities` the first
+  // evaluation computes the Jacobian too and the others reuse it.
+  struct CacheEntry {
+    std::vector<double> x, r, jac;
+    bool ok = false, has_jac = false;
+  };
+  mutable CacheEntry cache[2];
+  mutable std::size_t cache_next = 0;
   bool always_sensitivities = false;
 
   bool evaluate(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac) const {
-    if (!cached_x.empty() && internal == cached_x && (cached_has_jac || !jac)) {
-      r = cached_r;
-      if (jac) *jac = cached_jac;
-      return cached_ok;
-    }
+    for (const CacheEntry& c : cache)
+      if (!c.x.empty() && internal == c.x && (c.has_jac || !jac)) {
+        r = c.r;
+        if (jac) *jac = c.jac;
+        return c.ok;
+      }
     std::vector<double> own_jac;
     std::vector<double>* j = jac ? jac : (always_sensitivities ? &own_jac : nullptr);
     const bool ok = evaluate_uncached(internal, r, j);
-    cached_x = internal;
-    cached_ok = ok;
-    cached_r = r;
-    cached_has_jac = j != nullptr;
-    if (j) cached_jac = *j;
+    CacheEntry& c = cache[cache_next];
+    cache_next = 1 - cache_next;
+    c.x = internal;
+    c.ok = ok;
+    c.r = r;
+    c.has_jac = j != nullptr;
+    if (j) c.jac = *j;
     return ok;
   }
 

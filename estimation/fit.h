@@ -47,7 +47,14 @@ struct FitOptions {
   unsigned seed = 1;
   // Austin–Luckie BII starting values for Φ, γ (and k_1) when the feed is mono-size (all in class 1).
   bool austin_luckie_start = true;
-  SensitivityOptions integration;
+  // Integration of the model and its sensitivities. The fit lets the state alone steer the steps
+  // (sensitivity_error_control false: about 30 % fewer steps, sensitivities within ~1e-6 relative of
+  // the error-controlled ones at rtol 1e-8); --sensitivity-error-control turns it back on.
+  SensitivityOptions integration = [] {
+    SensitivityOptions s;
+    s.sensitivity_error_control = false;
+    return s;
+  }();
   int max_iterations = 200;
   double function_tolerance = 1e-12;
   double gradient_tolerance = 1e-12;

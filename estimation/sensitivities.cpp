@@ -24,10 +24,18 @@ struct Context {
   std::size_t n = 0, parameters = 0;
   bool first_order = true;
   ErrorWeightTolerances tolerances{};
+  bool sensitivity_error_control = true;
 };
 
 int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
-  return error_weights(y, ewt, &static_cast<Context*>(user_data)->tolerances);
+  auto* ctx = static_cast<Context*>(user_data);
+  const int flag = error_weights(y, ewt, &ctx->tolerances);
+  if (flag == 0 && !ctx->sensitivity_error_control && ctx->parameters > 0) {
+    // Only the state steers the step size; the sensitivities follow its steps (see the header).
+    double* w = N_VGetArrayPointer(ewt);
+    std::fill(w + ctx->n, w + ctx->n * (ctx->parameters + 1), 0.0);
+  }
+  return flag;
 }
 
 // The augmented system y = [m, s_1, ..., s_P]: ṁ = f(m), ṡ_p = J(m) s_p + ∂f/∂θ_p(m).
@@ -160,8 +168,11 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
   Context ctx{ModelEvaluator(model), &derivative, nullptr, nullptr, std::vector<double>(n), n, parameters,
-              model.kinetics().first_order(), {}};
+              model.kinetics().first_order(), {}, true};
   if (fused && model.kinetics().first_order()) ctx.fused = &fused;
+  // Without error control the sensitivity blocks must converge with the state's Newton iteration,
+  // which holds when the Newton matrix is exact: first-order kinetics only.
+  ctx.sensitivity_error_control = options.sensitivity_error_control || !model.kinetics().first_order();
   N_Vector y = N_VNew_Serial(static_cast<sunindextype>(total), sun);
   // src/'s vectorised kernels: with O(n) solves the integrator's own vector work dominates.
   install_fast_vector_ops(y);
@@ -226,7 +237,7 @@ SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, 
 
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model), nullptr, nullptr, nullptr, {}, 0, 0, true, {}};
+  Context ctx{ModelEvaluator(model), nullptr, nullptr, nullptr, {}, 0, 0, true, {}, true};
   ctx.derivative = &derivative;
   ctx.scratch.assign(n, 0.0);
   N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);

@@ -26,6 +26,12 @@ struct SensitivityOptions {
   SensitivityMethod method = SensitivityMethod::augmented;
   // Local error tolerances; the sensitivities are error-controlled with the same ones (CVodeSetSensErrCon),
   // so that an exact Jacobian is exact to the integration accuracy, not just "a direction".
+  // augmented only: when false (and kinetics are first order) the local error test and the Newton
+  // convergence test see the state alone and the sensitivities follow the state's steps (like
+  // CVodeSetSensErrCon(false)). The system is linear and its Newton matrix exact, so the
+  // sensitivity blocks converge with the state; their accuracy is then that of the state's steps,
+  // not separately controlled. The fit uses this; the checks against central differences use both.
+  bool sensitivity_error_control = true;
   double relative_tolerance = 1e-9;
   double absolute_tolerance = 1e-13;
 };

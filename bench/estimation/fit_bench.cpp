@@ -75,9 +75,11 @@ int main(int argc, char** argv) {
     const MeasuredPsd data = make_data(model, {0.8, 1.2, 2500.0, 3.0, 0.55, 0.85, 4.5, 0.0}, feed, times, 1);
     FitOptions o;
     o.relative_error = 0.01;
-    o.integration.relative_tolerance = 1e-6;
-    o.integration.absolute_tolerance = 1e-10;
+    o.integration.relative_tolerance = 1e-8;
+    o.integration.absolute_tolerance = 1e-12;
     report("austin", data, o, 20);
+    o.integration.sensitivity_error_control = true;
+    report("austin (sensitivities error-controlled)", data, o, 5);
   }
   if (which == "all" || which == "free-k") {
     ModelDefinition def;
@@ -93,9 +95,11 @@ int main(int argc, char** argv) {
     FitOptions o;
     o.model = "free-k";
     o.relative_error = 0.01;
-    o.integration.relative_tolerance = 1e-6;
-    o.integration.absolute_tolerance = 1e-10;
-    report("free-k", data, o, 1);
+    o.integration.relative_tolerance = 1e-8;
+    o.integration.absolute_tolerance = 1e-12;
+    report("free-k", data, o, 3);
+    o.integration.sensitivity_error_control = true;
+    report("free-k (sensitivities error-controlled)", data, o, 1);
   }
   return 0;
 }

@@ -27,7 +27,7 @@ struct FitArguments {
   double rtol = 1e-8, atol = 1e-12;
   std::size_t starts = 0, refine = 1;
   unsigned seed = 1;
-  bool normalize = false, quiet = false;
+  bool normalize = false, quiet = false, sensitivity_error_control = false;
 };
 
 std::pair<std::string, std::string> split_assignment(const std::string& s, const char* option) {
@@ -78,6 +78,7 @@ void run_fit(const FitArguments& a) {
   o.seed = a.seed;
   o.integration.relative_tolerance = a.rtol;
   o.integration.absolute_tolerance = a.atol;
+  o.integration.sensitivity_error_control = a.sensitivity_error_control;
   if (a.kinetics == "cushioning") o.kinetics = estimation::KineticsForm::cushioning;
   if (a.kinetics == "power") o.kinetics = estimation::KineticsForm::power;
   o.kinetics_reference_m = a.kinetics_reference_um * 1e-6;
@@ -145,6 +146,8 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--seed", args->seed, "Seed of the Latin hypercube (default 1)");
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")->check(CLI::PositiveNumber);
   cmd->add_option("--atol", args->atol, "Absolute tolerance of the integration (default 1e-12)")->check(CLI::PositiveNumber);
+  cmd->add_flag("--sensitivity-error-control", args->sensitivity_error_control,
+                "Error-control the sensitivities too (more steps; by default only the state steers the steps)");
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args] { run_fit(*args); });
