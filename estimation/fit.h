@@ -56,9 +56,9 @@ struct FitOptions {
     return s;
   }();
   int max_iterations = 200;
-  double function_tolerance = 1e-12;
-  double gradient_tolerance = 1e-12;
-  double parameter_tolerance = 1e-10;
+  double function_tolerance = 1e-10;
+  double gradient_tolerance = 1e-10;
+  double parameter_tolerance = 1e-8;
   // A direction of the scaled Jacobian whose singular value is below this fraction of the largest
   // is numerically undeterminable even with perfect data.
   double singular_value_floor = 1e-7;

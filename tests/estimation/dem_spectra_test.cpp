@@ -71,6 +71,9 @@ TEST(DemSpectra, VogelPeukertFitFromASpectraFileRecoversTheMaterialAndMatchesThe
   o.spectrum = def.spectrum;
   o.integration.relative_tolerance = 1e-11;
   o.integration.absolute_tolerance = 1e-15;
+  o.function_tolerance = 1e-15;
+  o.gradient_tolerance = 1e-15;
+  o.parameter_tolerance = 1e-12;
   o.start = {{"f_mat_kg_per_J_m", 0.005}, {"x_w_min_J_m_per_kg", 0.01}};
   const FitResult res = fit(data, o);
   EXPECT_NEAR(res.parameters[0].value, truth[0], 1e-6 * truth[0]);

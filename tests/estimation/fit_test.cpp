@@ -37,6 +37,10 @@ FitOptions tight_options(const std::string& model) {
   o.model = model;
   o.integration.relative_tolerance = 1e-11;
   o.integration.absolute_tolerance = 1e-15;
+  // Recovery to 1e-6 needs convergence far below the defaults, which are set for noisy data.
+  o.function_tolerance = 1e-15;
+  o.gradient_tolerance = 1e-15;
+  o.parameter_tolerance = 1e-12;
   return o;
 }
 
