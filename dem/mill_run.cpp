@@ -95,7 +95,7 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const EnergyState e = sim.energy();
   const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J());
   write_spectra_h5(spectra, (out / "spectra.h5").string());
-  sim.save_checkpoint((out / "checkpoint.bin").string());
+  sim.save_checkpoint((out / "checkpoint_final.bin").string());
 
   sum.particles = sim.size();
   sum.feed_particles = sim.feed_count();
@@ -115,10 +115,16 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   for (const auto& c : spectra.classes) nu += c.collision_freq_per_s(spectra.window_s) * static_cast<double>(c.particles);
   say(fmt::format("  window {:.4g} s: {} impacts on feed particles, {:.1f} impacts per feed particle per s", spectra.window_s,
                   sum.impacts, sum.feed_particles ? nu / static_cast<double>(sum.feed_particles) : 0.0));
-  say(fmt::format("  drum power {:.5g} W (torque {:.4g} N m), dissipation {:.5g} W, balance (P - D)/P = {:+.2f} % "
-                  "(mechanical energy change {:.3g} J)",
+  const double closure = spectra.drum_work_J > 0 ? (spectra.drum_work_J - spectra.dissipated_J -
+                                                    spectra.mechanical_energy_change_J) / spectra.drum_work_J
+                                                 : 0.0;
+  say(fmt::format("  drum power {:.5g} W (torque {:.4g} N m), dissipation {:.5g} W, (P - D)/P = {:+.2f} %; the charge "
+                  "gained {:.3g} J of kinetic + potential energy ({}), closure {:+.1e}",
                   sum.power_W, sum.torque_N_m, sum.dissipation_W, 100.0 * sum.balance_relative,
-                  spectra.mechanical_energy_change_J));
+                  spectra.mechanical_energy_change_J,
+                  std::abs(spectra.mechanical_energy_change_J) < 0.02 * spectra.drum_work_J ? "steady"
+                                                                                            : "not yet steady: settle longer",
+                  closure));
   say(fmt::format("  memory {:.0f} bytes per particle; largest escape beyond the drum {:.3g} m; wrote {}",
                   sum.memory_bytes_per_particle, sum.max_escape_m, (out / "spectra.h5").string()));
   return sum;

@@ -90,7 +90,7 @@ void register_dem_commands(CLI::App& app) {
   auto d = std::make_shared<DemArguments>();
   CLI::App* dem = app.add_subcommand("dem", "DEM of a ball mill: impact spectra per feed size class (spectra.h5)");
   dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")->required();
-  dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin and vtk/")->required();
+  dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin, checkpoint_final.bin and vtk/")->required();
   dem->add_option("--restart", d->restart_file, "Continue from a checkpoint.bin of the same mill file");
   dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(CLI::PositiveNumber);
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");

@@ -61,7 +61,9 @@ TEST(DemCli, MissingKeyIsRefused) {
   expect_refused(mutated("missing", "diameter_m = 0.10\n", ""), "drum\\.diameter_m");
 }
 TEST(DemCli, MisspeltKeyIsRefused) {
-  expect_refused(mutated("typo", "length_m = 0.05", "lenght_m = 0.05"), "drum\\.lenght_m.*unknown");
+  // The loader reports the now-missing key first (an unknown key is reported when nothing is missing).
+  expect_refused(mutated("typo", "length_m = 0.05", "lenght_m = 0.05"), "drum\\.length_m.*missing");
+  expect_refused(mutated("typo2", "facets = 64", "facets = 64\nfacet = 64"), "drum\\.facet'.*unknown");
 }
 TEST(DemCli, UndefinedMaterialIsRefused) {
   expect_refused(mutated("material", "material = \"steel\"\ndiameter_m = 0.006", "material = \"iron\"\ndiameter_m = 0.006"),
@@ -94,6 +96,54 @@ TEST(RatesCli, MissingMaterialKeyIsRefused) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("not an HDF5 file"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+}  // namespace
+
+namespace {
+
+// A tiny mill end to end: `millpbm dem` writes spectra.h5 (and nothing half-written: no .tmp
+// files left), `millpbm rates` writes rates.csv with exactly the issue's columns, class 1 first.
+TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
+  std::string text = read_file(kLabMill);
+  auto sub = [&](const std::string& from, const std::string& to) {
+    const auto pos = text.find(from);
+    ASSERT_NE(pos, std::string::npos) << from;
+    text.replace(pos, from.size(), to);
+  };
+  sub("count = 625", "count = 40");
+  sub("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
+      "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
+  sub("settle_s = 0.5", "settle_s = 0.03");
+  sub("record_s = 1.0", "record_s = 0.02");
+  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_test";
+  fs::create_directories(dir);
+  const std::string mill = (dir / "tiny.toml").string();
+  std::ofstream(mill) << text;
+  const fs::path out = dir / "tiny_out";
+  fs::remove_all(out);
+  Result r = run("dem " + mill + " --out " + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("summary:"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "spectra.h5"));
+  for (const auto& e : fs::directory_iterator(out)) EXPECT_NE(e.path().extension(), ".tmp") << e.path();
+  const std::string mat = std::string(MILLPBM_SOURCE_DIR) + "/datasets/materials/lab_mill_illustrative.toml";
+  r = run("rates " + (out / "spectra.h5").string() + " " + mat + " --out " + out.string() + " --form B --energy onset");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string csv = read_file((out / "rates.csv").string());
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_s");
+  EXPECT_NE(csv.find("\n1,"), std::string::npos);
+  EXPECT_NE(csv.find("\n2,"), std::string::npos);
+  // A bad material key after a good spectra file: exit 2, rates.csv untouched.
+  const std::string bad = (dir / "bad_material2.toml").string();
+  std::ofstream(bad) << "f_mat_kg_per_J_m = 1.0\nx_wmin = 2\n";
+  const fs::path out2 = dir / "rates_never2";
+  fs::remove_all(out2);
+  r = run("rates " + (out / "spectra.h5").string() + " " + bad + " --out " + out2.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("x_w_min_J_m_per_kg"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out2));
 }
 
 }  // namespace
