@@ -400,6 +400,37 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   if (options.jacobian != "sensitivities" && options.jacobian != "numeric")
     throw InputError(fmt::format("--jacobian {}: expected sensitivities or numeric", options.jacobian));
   make_loss(options) == nullptr ? void() : void();  // validates the name before any work
+  if (options.model == "free-k" && options.austin_start_for_free_k) {
+    FitOptions inner = options, outer = options;
+    inner.model = "austin";
+    inner.latin_hypercube_starts = 0;
+    inner.start.clear();
+    inner.bounds.clear();
+    inner.fixed.clear();
+    // The power law (Λ = 0; μ then plays no part): five parameters, no flat μ–Λ valley to crawl along.
+    inner.fixed["lambda"] = 0.0;
+    inner.fixed["mu_um"] = data.upper_edges_m[0] * 1e6;
+    for (const char* name : {"phi", "gamma", "beta", "delta"})
+      if (auto it = options.fixed.find(name); it != options.fixed.end()) inner.fixed[name] = it->second;
+    outer.austin_start_for_free_k = false;
+    try {
+      const FitResult first = fit(data, inner);
+      const FitProblem probe(data, outer);
+      for (const auto& p : first.parameters)
+        if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") && !outer.start.count(p.name))
+          outer.start[p.name] = p.value;
+      for (std::size_t i = 0; i + 1 < first.rate_per_min.size(); ++i) {
+        const std::string name = fmt::format("k_{}_per_min", i + 1);
+        const Parameter& q = probe.parameters()[probe.model().index_of(name)];
+        if (!outer.start.count(name)) outer.start[name] = std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
+      }
+    } catch (const std::runtime_error&) {
+      // No usable austin fit: keep the one-class default start.
+    }
+    FitResult res = fit(data, outer);
+    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+    return res;
+  }
   FitProblem fp(data, options);
   fp.reuse_jacobians(options.jacobian == "sensitivities");
   const auto& params = fp.parameters();

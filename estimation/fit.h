@@ -50,6 +50,9 @@ struct FitOptions {
   // Integration of the model and its sensitivities. The fit lets the state alone steer the steps
   // (sensitivity_error_control false: about 30 % fewer steps, sensitivities within ~1e-6 relative of
   // the error-controlled ones at rtol 1e-8); --sensitivity-error-control turns it back on.
+  // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose k_i and B are a far better
+  // start for the many-parameter fit than the one-class estimate; falls back to that if it fails.
+  bool austin_start_for_free_k = true;
   SensitivityOptions integration = [] {
     SensitivityOptions s;
     s.sensitivity_error_control = false;

@@ -18,9 +18,12 @@ constexpr double kSecondsPerMinute = 60.0;
 // Default bounds are wide on purpose: they keep the Latin-hypercube starts and the optimiser in the
 // region where the model is defined (Φ in [0, 1], positive exponents), not where we expect the answer.
 std::vector<Parameter> breakage_parameters() {
+  // γ and β are kept apart (γ ≤ 2.5 ≤ β): B is unchanged by swapping (Φ, γ) with (1 − Φ, β), so
+  // with overlapping ranges a fit can land on the mirror image, or stall against a bound on its way
+  // there. SCIENCE.md §4's typical ranges (γ 0.5–1.5, β 2.5–5) sit on either side.
   return {{"phi", "1", 0.5, 0.0, 1.0, false},
-          {"gamma", "1", 1.0, 0.05, 3.0, false},
-          {"beta", "1", 4.0, 0.5, 12.0, false},
+          {"gamma", "1", 1.0, 0.05, 2.5, false},
+          {"beta", "1", 4.0, 2.5, 12.0, false},
           {"delta", "1", 0.0, -1.0, 1.0, false, true}};  // δ = 0 (normalisable B) unless freed
 }
 

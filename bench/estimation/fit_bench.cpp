@@ -98,6 +98,9 @@ int main(int argc, char** argv) {
     o.integration.relative_tolerance = 1e-8;
     o.integration.absolute_tolerance = 1e-12;
     report("free-k", data, o, 3);
+    o.austin_start_for_free_k = false;
+    report("free-k (one-class start)", data, o, 1);
+    o.austin_start_for_free_k = true;
     o.integration.sensitivity_error_control = true;
     report("free-k (sensitivities error-controlled)", data, o, 1);
   }
