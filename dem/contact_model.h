@@ -47,9 +47,9 @@ inline double hertz_contact_time_s(double reduced_mass_kg, double reduced_radius
 // delta_max = (15 m* v^2 / (16 Y* sqrt(R*)))^(2/5), F_max = 4/3 Y* sqrt(R*) delta_max^(3/2).
 inline double hertz_peak_force_N(double reduced_mass_kg, double reduced_radius_m, double youngs_star_Pa,
                                  double speed_m_per_s) {
-  const double dmax = std::pow(15.0 * reduced_mass_kg * speed_m_per_s * speed_m_per_s /
-                                   (16.0 * youngs_star_Pa * std::sqrt(reduced_radius_m)),
-                               0.4);
+  const double dmax = std::pow(
+      15.0 * reduced_mass_kg * speed_m_per_s * speed_m_per_s / (16.0 * youngs_star_Pa * std::sqrt(reduced_radius_m)),
+      0.4);
   return 4.0 / 3.0 * youngs_star_Pa * std::sqrt(reduced_radius_m) * dmax * std::sqrt(dmax);
 }
 

@@ -21,7 +21,7 @@ struct Impact {
   std::int32_t particle = 0;
   std::int32_t partner = 0;  // particle id or one of the kWall* ids
   std::int8_t partner_type = 0;
-  std::int8_t complete = 0;  // 1 once the contact has ended inside the recording window
+  std::int8_t complete = 0;     // 1 once the contact has ended inside the recording window
   std::int32_t size_class = 0;  // 0-based feed class of `particle`, coarsest first
   double diameter_m = 0.0;
   double normal_speed_m_per_s = 0.0;      // approach speed at the first step in contact
@@ -35,8 +35,8 @@ struct Impact {
   // Normal work of the loading phase (integral of F_n d(delta) until the overlap first stops
   // growing) divided by the particle's mass.
   double contact_work_J_per_kg = 0.0;
-  double dissipated_J = 0.0;        // energy the contact dissipated over its whole duration
-  double duration_s = 0.0;          // first to last step in contact
+  double dissipated_J = 0.0;  // energy the contact dissipated over its whole duration
+  double duration_s = 0.0;    // first to last step in contact
   double peak_normal_force_N = 0.0;
 };
 

@@ -1,10 +1,11 @@
 #include "dem/mill_config.h"
 
-#include <cmath>
 #include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <cmath>
 #include <numbers>
 #include <set>
-#include <toml++/toml.h>
 
 #include "src/input_error.h"
 
@@ -236,8 +237,8 @@ MillConfig load_mill_config(const std::string& path) {
     if (cfg.drum.facets != 0 && cfg.drum.facets < 8)
       fail(path, r.key("facets"), fmt::format("expected 0 (exact cylinder) or >= 8, got {}", cfg.drum.facets));
     const int steel = cfg.material_index("steel");
-    cfg.drum.material = material_of(r, "material", steel >= 0 ? std::optional<std::string>("steel")
-                                                                : std::optional<std::string>());
+    cfg.drum.material =
+        material_of(r, "material", steel >= 0 ? std::optional<std::string>("steel") : std::optional<std::string>());
     if (const toml::table* lt = r.subtable("lifters")) {
       Reader lr(path, *lt, "drum.lifters");
       cfg.drum.lifters.count = static_cast<int>(lr.integer("count"));
@@ -303,18 +304,23 @@ MillConfig load_mill_config(const std::string& path) {
     cfg.feed_material = material_of(r, "material", std::nullopt);
     read_box(r, path, cfg.feed_box);
     std::vector<double> d = r.numbers("diameter_m");
-    std::vector<double> w = r.has("mass_fraction") ? r.numbers("mass_fraction") : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
+    std::vector<double> w = r.has("mass_fraction") ? r.numbers("mass_fraction")
+                                                   : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
     if (w.size() != d.size())
-      fail(path, r.key("mass_fraction"), fmt::format("expected {} values (one per diameter_m), got {}", d.size(), w.size()));
+      fail(path, r.key("mass_fraction"),
+           fmt::format("expected {} values (one per diameter_m), got {}", d.size(), w.size()));
     double wsum = 0.0;
     for (std::size_t i = 0; i < d.size(); ++i) {
       if (!(d[i] > 0.0)) fail(path, r.key("diameter_m"), "expected positive diameters");
-      if (i > 0 && !(d[i] < d[i - 1])) fail(path, r.key("diameter_m"), "expected strictly decreasing diameters (coarsest first)");
+      if (i > 0 && !(d[i] < d[i - 1]))
+        fail(path, r.key("diameter_m"), "expected strictly decreasing diameters (coarsest first)");
       if (w[i] < 0.0) fail(path, r.key("mass_fraction"), "expected mass fractions >= 0");
       wsum += w[i];
     }
-    if (std::abs(wsum - 1.0) > 1e-6) fail(path, r.key("mass_fraction"), fmt::format("expected fractions summing to 1, got {}", wsum));
-    if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m)) fail(path, r.key("diameter_m"), "a feed particle does not fit in the drum");
+    if (std::abs(wsum - 1.0) > 1e-6)
+      fail(path, r.key("mass_fraction"), fmt::format("expected fractions summing to 1, got {}", wsum));
+    if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
+      fail(path, r.key("diameter_m"), "a feed particle does not fit in the drum");
     const double rho = cfg.materials[cfg.feed_material].density_kg_m3;
     const int nspec = int(r.has("count")) + int(r.has("mass_kg")) + int(r.has("powder_filling_U"));
     if (nspec != 1) fail(path, "feed", "expected exactly one of count, mass_kg or powder_filling_U");
@@ -330,8 +336,10 @@ MillConfig load_mill_config(const std::string& path) {
       total_mass = r.positive("mass_kg");
     } else {
       const double u = r.positive("powder_filling_U");
-      if (u > 1.0) fail(path, r.key("powder_filling_U"), fmt::format("filling above 100 %: U = {} (expected 0 < U <= 1)", u));
-      if (ball_bulk_fraction_J <= 0.0) fail(path, r.key("powder_filling_U"), "U needs balls (it is a fraction of the ball-bed voids)");
+      if (u > 1.0)
+        fail(path, r.key("powder_filling_U"), fmt::format("filling above 100 %: U = {} (expected 0 < U <= 1)", u));
+      if (ball_bulk_fraction_J <= 0.0)
+        fail(path, r.key("powder_filling_U"), "U needs balls (it is a fraction of the ball-bed voids)");
       total_mass = u * kBedPorosity * ball_bulk_fraction_J * drum_volume_m3 * (1.0 - kBedPorosity) * rho;
     }
     for (std::size_t i = 0; i < d.size(); ++i) {

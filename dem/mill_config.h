@@ -77,8 +77,8 @@ struct RunConfig {
   // Largest impact speed the time-step rule must resolve; 0 = estimate as wall speed + free fall
   // over the drum diameter.
   double max_impact_speed_m_per_s = 0.0;
-  int threads = 1;              // OpenMP threads; results are deterministic per (seed, threads)
-  double vtk_interval_s = 0.0;  // 0 = no VTK output
+  int threads = 1;                     // OpenMP threads; results are deterministic per (seed, threads)
+  double vtk_interval_s = 0.0;         // 0 = no VTK output
   double checkpoint_interval_s = 0.0;  // 0 = a checkpoint only at the end
   double progress_interval_s = 2.0;    // wall-clock seconds between progress lines
 };
@@ -91,7 +91,7 @@ struct MillConfig {
   std::vector<std::vector<Interaction>> pair_table;
   std::vector<std::vector<bool>> pair_defined;
   int ball_material = 0;
-  SizeClass balls;            // one ball size; count 0 = no balls
+  SizeClass balls;  // one ball size; count 0 = no balls
   // Optional insertion boxes ([balls]/[feed] insert_x_m, insert_y_m, insert_z_m = [lo, hi],
   // insert_max_radius_m), e.g.
   // to reproduce the LIGGGHTS case's disjoint insertion regions.

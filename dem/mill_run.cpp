@@ -1,10 +1,11 @@
 #include "dem/mill_run.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fmt/format.h>
 
 #include "dem/simulation.h"
 #include "dem/spectra.h"
@@ -39,7 +40,8 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const fs::path out(options.out_dir);
   fs::create_directories(out);
 
-  say(fmt::format("millpbm dem: {} ({} balls, {} feed particles in {} classes), drum {:.4g} m x {:.4g} m, "
+  say(
+      fmt::format("millpbm dem: {} ({} balls, {} feed particles in {} classes), drum {:.4g} m x {:.4g} m, "
                   "{:.4g} rev/s = {:.3f} n_c, {}",
                   cfg.source_path, cfg.balls.count, sim.feed_count(), cfg.feed.size(), cfg.drum.diameter_m,
                   cfg.drum.length_m, cfg.drum.speed_rev_per_s, cfg.drum.speed_fraction_critical,
@@ -47,7 +49,8 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   say(fmt::format("  time step {:.4g} s ({}); {}", run.dt_s, cfg.run.dt_s ? "given" : "auto", run.limit.describe()));
   for (const auto& m : cfg.materials)
     if (m.youngs_modulus_Pa < 1e9)
-      say(fmt::format("  note: Young's modulus of {} is {:.3g} Pa, a reduced ('soft') value; contact times scale "
+      say(
+          fmt::format("  note: Young's modulus of {} is {:.3g} Pa, a reduced ('soft') value; contact times scale "
                       "as Y^-2/5 and overlaps as Y^-2/5, impact speeds are barely affected",
                       m.name, m.youngs_modulus_Pa));
 
@@ -57,8 +60,9 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const std::uint64_t vtk_every =
       cfg.run.vtk_interval_s > 0 ? std::max<std::uint64_t>(1, std::llround(cfg.run.vtk_interval_s / run.dt_s)) : 0;
   const std::uint64_t ckpt_every =
-      cfg.run.checkpoint_interval_s > 0 ? std::max<std::uint64_t>(1, std::llround(cfg.run.checkpoint_interval_s / run.dt_s))
-                                        : 0;
+      cfg.run.checkpoint_interval_s > 0
+          ? std::max<std::uint64_t>(1, std::llround(cfg.run.checkpoint_interval_s / run.dt_s))
+          : 0;
   if (vtk_every) fs::create_directories(out / "vtk");
   const std::uint64_t first_step = sim.step_count();
   const auto t0 = std::chrono::steady_clock::now();
@@ -106,25 +110,29 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   sum.power_W = spectra.power_W();
   sum.dissipation_W = spectra.dissipation_W();
   sum.torque_N_m = spectra.torque_N_m();
-  sum.balance_relative = spectra.drum_work_J > 0 ? (spectra.drum_work_J - spectra.dissipated_J) / spectra.drum_work_J : 0.0;
+  sum.balance_relative =
+      spectra.drum_work_J > 0 ? (spectra.drum_work_J - spectra.dissipated_J) / spectra.drum_work_J : 0.0;
   sum.memory_bytes_per_particle = static_cast<double>(sim.memory_bytes()) / static_cast<double>(sim.size());
   sum.max_escape_m = sim.max_escape_m();
-  say(fmt::format("summary: {} particles ({} feed), {} steps in {:.1f} s, {:.3e} particle-steps/s, {} threads", sum.particles,
-                  sum.feed_particles, sum.steps, sum.wall_s, sum.particle_steps_per_s, cfg.run.threads));
+  say(fmt::format("summary: {} particles ({} feed), {} steps in {:.1f} s, {:.3e} particle-steps/s, {} threads",
+                  sum.particles, sum.feed_particles, sum.steps, sum.wall_s, sum.particle_steps_per_s, cfg.run.threads));
   double nu = 0.0;
-  for (const auto& c : spectra.classes) nu += c.collision_freq_per_s(spectra.window_s) * static_cast<double>(c.particles);
-  say(fmt::format("  window {:.4g} s: {} impacts on feed particles, {:.1f} impacts per feed particle per s", spectra.window_s,
-                  sum.impacts, sum.feed_particles ? nu / static_cast<double>(sum.feed_particles) : 0.0));
-  const double closure = spectra.drum_work_J > 0 ? (spectra.drum_work_J - spectra.dissipated_J -
-                                                    spectra.mechanical_energy_change_J) / spectra.drum_work_J
-                                                 : 0.0;
-  say(fmt::format("  drum power {:.5g} W (torque {:.4g} N m), dissipation {:.5g} W, (P - D)/P = {:+.2f} %; the charge "
-                  "gained {:.3g} J of kinetic + potential energy ({}), closure {:+.1e}",
-                  sum.power_W, sum.torque_N_m, sum.dissipation_W, 100.0 * sum.balance_relative,
-                  spectra.mechanical_energy_change_J,
-                  std::abs(spectra.mechanical_energy_change_J) < 0.02 * spectra.drum_work_J ? "steady"
-                                                                                            : "not yet steady: settle longer",
-                  closure));
+  for (const auto& c : spectra.classes)
+    nu += c.collision_freq_per_s(spectra.window_s) * static_cast<double>(c.particles);
+  say(fmt::format("  window {:.4g} s: {} impacts on feed particles, {:.1f} impacts per feed particle per s",
+                  spectra.window_s, sum.impacts,
+                  sum.feed_particles ? nu / static_cast<double>(sum.feed_particles) : 0.0));
+  const double closure =
+      spectra.drum_work_J > 0
+          ? (spectra.drum_work_J - spectra.dissipated_J - spectra.mechanical_energy_change_J) / spectra.drum_work_J
+          : 0.0;
+  say(fmt::format(
+      "  drum power {:.5g} W (torque {:.4g} N m), dissipation {:.5g} W, (P - D)/P = {:+.2f} %; the charge "
+      "gained {:.3g} J of kinetic + potential energy ({}), closure {:+.1e}",
+      sum.power_W, sum.torque_N_m, sum.dissipation_W, 100.0 * sum.balance_relative, spectra.mechanical_energy_change_J,
+      std::abs(spectra.mechanical_energy_change_J) < 0.02 * spectra.drum_work_J ? "steady"
+                                                                                : "not yet steady: settle longer",
+      closure));
   say(fmt::format("  memory {:.0f} bytes per particle; largest escape beyond the drum {:.3g} m; wrote {}",
                   sum.memory_bytes_per_particle, sum.max_escape_m, (out / "spectra.h5").string()));
   return sum;

@@ -1,9 +1,10 @@
 #include "dem/simulation.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <fmt/format.h>
 #include <fstream>
 #include <numbers>
 #include <random>
@@ -23,8 +24,6 @@ constexpr double kTwoPi = 2.0 * std::numbers::pi;
 // Portable uniform [0, 1) from a 64-bit engine (std::uniform_real_distribution is not specified
 // bit-for-bit across standard libraries; insertion must not depend on that).
 double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
-
-
 
 }  // namespace
 
@@ -73,14 +72,17 @@ std::vector<ParticleInit> insert_charge(const MillConfig& cfg) {
         }
       }
       if (!placed)
-        throw InputError(fmt::format("{}: key '{}': could not insert particle {} of {} (diameter {} m) without "
-                                     "overlap after 100000 attempts: the charge does not fit in the drum",
-                                     cfg.source_path, key, k + 1, count, d));
+        throw InputError(
+            fmt::format("{}: key '{}': could not insert particle {} of {} (diameter {} m) without "
+                        "overlap after 100000 attempts: the charge does not fit in the drum",
+                        cfg.source_path, key, k + 1, count, d));
     }
   };
-  if (cfg.balls.count > 0) place(cfg.balls.diameter_m, cfg.ball_material, false, -1, cfg.balls.count, "balls.count", cfg.ball_box);
+  if (cfg.balls.count > 0)
+    place(cfg.balls.diameter_m, cfg.ball_material, false, -1, cfg.balls.count, "balls.count", cfg.ball_box);
   for (std::size_t c = 0; c < cfg.feed.size(); ++c)
-    place(cfg.feed[c].diameter_m, cfg.feed_material, true, static_cast<int>(c), cfg.feed[c].count, "feed", cfg.feed_box);
+    place(cfg.feed[c].diameter_m, cfg.feed_material, true, static_cast<int>(c), cfg.feed[c].count, "feed",
+          cfg.feed_box);
   return out;
 }
 
@@ -123,8 +125,8 @@ Simulation::Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleI
     wy_[i] = p.wy;
     wz_[i] = p.wz;
     radius_[i] = 0.5 * p.diameter_m;
-    mass_[i] = cfg.materials[p.material].density_kg_m3 * std::numbers::pi / 6.0 * p.diameter_m * p.diameter_m *
-               p.diameter_m;
+    mass_[i] =
+        cfg.materials[p.material].density_kg_m3 * std::numbers::pi / 6.0 * p.diameter_m * p.diameter_m * p.diameter_m;
     inv_mass_[i] = 1.0 / mass_[i];
     inv_inertia_[i] = 1.0 / (0.4 * mass_[i] * radius_[i] * radius_[i]);
     material_[i] = p.material;
@@ -337,8 +339,8 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
           pair_contact_[p] = 0;
           pair_shear_[3 * p] = pair_shear_[3 * p + 1] = pair_shear_[3 * p + 2] = 0.0;
           if (pair_event_[p] >= 0) {
-            s.pending.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), p, 0, 0, 0, 0, 0,
-                                 pair_event_[p], 1});
+            s.pending.push_back(
+                {static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), p, 0, 0, 0, 0, 0, pair_event_[p], 1});
             pair_event_[p] = -1;
           }
         }
@@ -526,8 +528,8 @@ void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, const Force
         if (overlap > 0.0) {
           touched[0] = true;
           const double ux = xi / rho, uy = yi / rho;
-          wall_contact(i, 0, kWallCylinder, -ux, -uy, 0.0, overlap, radius_drum_m_ * ux, radius_drum_m_ * uy, zi,
-                       fbuf, s);
+          wall_contact(i, 0, kWallCylinder, -ux, -uy, 0.0, overlap, radius_drum_m_ * ux, radius_drum_m_ * uy, zi, fbuf,
+                       s);
         }
       }
     }
@@ -582,8 +584,8 @@ void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, const Force
         wall_contact_[k] = 0;
         wall_shear_[3 * k] = wall_shear_[3 * k + 1] = wall_shear_[3 * k + 2] = 0.0;
         if (wall_event_[k] >= 0) {
-          s.pending.push_back({static_cast<std::int32_t>(i), 0, static_cast<std::int64_t>(k), 0, 0, 0, 0, 0,
-                               wall_event_[k], 1});
+          s.pending.push_back(
+              {static_cast<std::int32_t>(i), 0, static_cast<std::int64_t>(k), 0, 0, 0, 0, 0, wall_event_[k], 1});
           wall_event_[k] = -1;
         }
       }
@@ -638,8 +640,8 @@ void Simulation::process_pending(ThreadScratch& s) {
       im.time_s = time_s();
       im.particle = p;
       im.partner = q;
-      im.partner_type = static_cast<std::int8_t>(wall ? PartnerType::kWall
-                                                      : (feed_[q] ? PartnerType::kFeed : PartnerType::kBall));
+      im.partner_type =
+          static_cast<std::int8_t>(wall ? PartnerType::kWall : (feed_[q] ? PartnerType::kFeed : PartnerType::kBall));
       im.size_class = size_class_[p];
       im.diameter_m = 2.0 * radius_[p];
       im.normal_speed_m_per_s = approach;
@@ -825,7 +827,8 @@ EnergyState Simulation::energy() const {
       const double delta = radius_[i] + radius_[j] - std::sqrt(dx * dx + dy * dy + dz * dz);
       if (delta <= 0.0) continue;
       const PairConstants& c = pair_constants_[material_[i] * n_materials_ + material_[j]];
-      e.elastic_J += hertz_elastic_energy_J(radius_[i] * radius_[j] / (radius_[i] + radius_[j]), c.youngs_star_Pa, delta);
+      e.elastic_J +=
+          hertz_elastic_energy_J(radius_[i] * radius_[j] / (radius_[i] + radius_[j]), c.youngs_star_Pa, delta);
     }
   if (walls_) {
     for (std::size_t i = 0; i < n; ++i) {
@@ -861,12 +864,36 @@ std::size_t Simulation::active_contacts() const {
 std::size_t Simulation::memory_bytes() const {
   auto b = [](const auto& v) { return v.capacity() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
   std::size_t total = 0;
-  for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_, &radius_,
-                        &mass_, &inv_mass_, &inv_inertia_, &x0_, &y0_, &z0_, &accumulated_energy_, &pair_shear_,
-                        &wall_shear_, &pair_fprev_, &wall_fprev_})
+  for (const auto* v : {&x_,
+                        &y_,
+                        &z_,
+                        &vx_,
+                        &vy_,
+                        &vz_,
+                        &wx_,
+                        &wy_,
+                        &wz_,
+                        &fx_,
+                        &fy_,
+                        &fz_,
+                        &tx_,
+                        &ty_,
+                        &tz_,
+                        &radius_,
+                        &mass_,
+                        &inv_mass_,
+                        &inv_inertia_,
+                        &x0_,
+                        &y0_,
+                        &z0_,
+                        &accumulated_energy_,
+                        &pair_shear_,
+                        &wall_shear_,
+                        &pair_fprev_,
+                        &wall_fprev_})
     total += b(*v);
-  total += b(material_) + b(size_class_) + b(feed_) + b(pair_start_) + b(pair_j_) + b(pair_event_) +
-           b(pair_contact_) + b(wall_event_) + b(wall_contact_) + b(wall_candidates_) + b(facet_of_) + b(cell_start_) +
+  total += b(material_) + b(size_class_) + b(feed_) + b(pair_start_) + b(pair_j_) + b(pair_event_) + b(pair_contact_) +
+           b(wall_event_) + b(wall_contact_) + b(wall_candidates_) + b(facet_of_) + b(cell_start_) +
            b(cell_particles_) + b(events_);
   for (const auto& s : scratch_) total += b(s.f) + b(s.pending);
   return total;
@@ -920,9 +947,33 @@ void Simulation::save_checkpoint(const std::string& path) const {
     put(os, window_start_energy_J_);
     put(os, max_disp2_);
     put(os, free_event_);
-    for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_,
-                          &radius_, &mass_, &inv_mass_, &inv_inertia_, &x0_, &y0_, &z0_, &accumulated_energy_,
-                          &pair_shear_, &wall_shear_, &pair_fprev_, &wall_fprev_})
+    for (const auto* v : {&x_,
+                          &y_,
+                          &z_,
+                          &vx_,
+                          &vy_,
+                          &vz_,
+                          &wx_,
+                          &wy_,
+                          &wz_,
+                          &fx_,
+                          &fy_,
+                          &fz_,
+                          &tx_,
+                          &ty_,
+                          &tz_,
+                          &radius_,
+                          &mass_,
+                          &inv_mass_,
+                          &inv_inertia_,
+                          &x0_,
+                          &y0_,
+                          &z0_,
+                          &accumulated_energy_,
+                          &pair_shear_,
+                          &wall_shear_,
+                          &pair_fprev_,
+                          &wall_fprev_})
       put_vec(os, *v);
     put_vec(os, material_);
     put_vec(os, size_class_);
@@ -960,9 +1011,10 @@ void Simulation::load_checkpoint(const std::string& path) {
     throw InputError(fmt::format("{}: checkpoint has {} particles, the mill file gives {}", path, n, size()));
   if (dt != dt_s_) throw InputError(fmt::format("{}: checkpoint dt {} s differs from the run's {} s", path, dt, dt_s_));
   if (threads != nthreads_)
-    throw InputError(fmt::format("{}: checkpoint was written with {} threads, this run uses {} (results would "
-                                 "not continue bit-identically)",
-                                 path, threads, nthreads_));
+    throw InputError(
+        fmt::format("{}: checkpoint was written with {} threads, this run uses {} (results would "
+                    "not continue bit-identically)",
+                    path, threads, nthreads_));
   get(is, step_);
   get(is, window_steps_);
   get(is, rebuilds_);
@@ -974,9 +1026,33 @@ void Simulation::load_checkpoint(const std::string& path) {
   get(is, window_start_energy_J_);
   get(is, max_disp2_);
   get(is, free_event_);
-  for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_, &ty_, &tz_, &radius_,
-                  &mass_, &inv_mass_, &inv_inertia_, &x0_, &y0_, &z0_, &accumulated_energy_, &pair_shear_,
-                  &wall_shear_, &pair_fprev_, &wall_fprev_})
+  for (auto* v : {&x_,
+                  &y_,
+                  &z_,
+                  &vx_,
+                  &vy_,
+                  &vz_,
+                  &wx_,
+                  &wy_,
+                  &wz_,
+                  &fx_,
+                  &fy_,
+                  &fz_,
+                  &tx_,
+                  &ty_,
+                  &tz_,
+                  &radius_,
+                  &mass_,
+                  &inv_mass_,
+                  &inv_inertia_,
+                  &x0_,
+                  &y0_,
+                  &z0_,
+                  &accumulated_energy_,
+                  &pair_shear_,
+                  &wall_shear_,
+                  &pair_fprev_,
+                  &wall_fprev_})
     get_vec(is, *v);
   get_vec(is, material_);
   get_vec(is, size_class_);

@@ -111,7 +111,7 @@ class Simulation {
     std::int32_t loading = 1;
     std::int32_t next_free = -1;
   };
-  struct Pending {  // a contact onset or end found in the (parallel) force loop
+  struct Pending {            // a contact onset or end found in the (parallel) force loop
     std::int32_t i, partner;  // partner: particle id or wall id
     std::int64_t slot;        // pair index, or 4 * i + wall slot
     double vn, vt, delta, fn, vrel2;
@@ -168,8 +168,8 @@ class Simulation {
   std::vector<std::int32_t> wall_event_;
   std::vector<std::uint8_t> wall_contact_;
   std::vector<std::uint32_t> wall_candidates_;
-  std::vector<std::int32_t> facet_of_;            // last facet under each particle (search start)
-  std::vector<double> facet_cos_, facet_sin_;     // facet normals in the drum frame
+  std::vector<std::int32_t> facet_of_;         // last facet under each particle (search start)
+  std::vector<double> facet_cos_, facet_sin_;  // facet normals in the drum frame
   // Linked cells (rebuilt with the list).
   std::vector<std::uint32_t> cell_start_, cell_particles_;
   int cells_x_ = 0, cells_y_ = 0, cells_z_ = 0;

@@ -1,10 +1,11 @@
 #include "dem/spectra.h"
 
+#include <fmt/format.h>
+#include <hdf5.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fmt/format.h>
-#include <hdf5.h>
 #include <stdexcept>
 
 #include "dem/simulation.h"
@@ -72,8 +73,8 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
     dsum[c] += 2.0 * sim.radius_m(i);
   }
   for (std::size_t c = 0; c < s.classes.size(); ++c)
-    s.classes[c].representative_m = s.classes[c].particles > 0 ? dsum[c] / static_cast<double>(s.classes[c].particles)
-                                                               : cfg.feed[c].diameter_m;
+    s.classes[c].representative_m =
+        s.classes[c].particles > 0 ? dsum[c] / static_cast<double>(s.classes[c].particles) : cfg.feed[c].diameter_m;
   auto bin_of = [&](double e) { return static_cast<int>(std::floor((std::log10(e) - lmin) / lstep)); };
   auto add = [&](std::vector<std::int64_t>& h, std::array<std::int64_t, kPartnerTypes>& under,
                  std::array<std::int64_t, kPartnerTypes>& over, int partner, double e) {
@@ -132,13 +133,21 @@ void check(herr_t e, const std::string& what) {
 template <class T>
 hid_t native_type();
 template <>
-hid_t native_type<double>() { return H5T_NATIVE_DOUBLE; }
+hid_t native_type<double>() {
+  return H5T_NATIVE_DOUBLE;
+}
 template <>
-hid_t native_type<std::int64_t>() { return H5T_NATIVE_INT64; }
+hid_t native_type<std::int64_t>() {
+  return H5T_NATIVE_INT64;
+}
 template <>
-hid_t native_type<std::int32_t>() { return H5T_NATIVE_INT32; }
+hid_t native_type<std::int32_t>() {
+  return H5T_NATIVE_INT32;
+}
 template <>
-hid_t native_type<std::int8_t>() { return H5T_NATIVE_INT8; }
+hid_t native_type<std::int8_t>() {
+  return H5T_NATIVE_INT8;
+}
 
 template <class T>
 void write_array(hid_t loc, const std::string& name, const T* data, std::vector<hsize_t> dims) {
@@ -273,8 +282,16 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
       write_vec(g, "complete", cs.complete);
       write_array(g, "onset_histogram", cs.onset_histogram.data(), {kPartnerTypes, nb});
       write_array(g, "work_histogram", cs.work_histogram.data(), {kPartnerTypes, nb});
-      write_array(g, "onset_underflow_overflow", std::vector<std::int64_t>{cs.onset_underflow[0], cs.onset_underflow[1], cs.onset_underflow[2], cs.onset_overflow[0], cs.onset_overflow[1], cs.onset_overflow[2]}.data(), {2, kPartnerTypes});
-      write_array(g, "work_underflow_overflow", std::vector<std::int64_t>{cs.work_underflow[0], cs.work_underflow[1], cs.work_underflow[2], cs.work_overflow[0], cs.work_overflow[1], cs.work_overflow[2]}.data(), {2, kPartnerTypes});
+      write_array(g, "onset_underflow_overflow",
+                  std::vector<std::int64_t>{cs.onset_underflow[0], cs.onset_underflow[1], cs.onset_underflow[2],
+                                            cs.onset_overflow[0], cs.onset_overflow[1], cs.onset_overflow[2]}
+                      .data(),
+                  {2, kPartnerTypes});
+      write_array(g, "work_underflow_overflow",
+                  std::vector<std::int64_t>{cs.work_underflow[0], cs.work_underflow[1], cs.work_underflow[2],
+                                            cs.work_overflow[0], cs.work_overflow[1], cs.work_overflow[2]}
+                      .data(),
+                  {2, kPartnerTypes});
     }
     if (!s.raw_impacts.empty()) {
       H5Id g(H5Gcreate2(file, "impacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
@@ -313,11 +330,13 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
 Spectra read_spectra_h5(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become InputError messages, not HDF5 dumps
   Reader r{path};
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path + ": not an HDF5 file (expected spectra.h5 from millpbm dem)");
+  if (H5Fis_hdf5(path.c_str()) <= 0)
+    throw InputError(path + ": not an HDF5 file (expected spectra.h5 from millpbm dem)");
   H5Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.ok()) throw InputError(path + ": cannot open");
   Spectra s;
-  if (r.attr_string(file, "/", "format") != "millpbm-dem-spectra") r.fail("/@format", "expected \"millpbm-dem-spectra\"");
+  if (r.attr_string(file, "/", "format") != "millpbm-dem-spectra")
+    r.fail("/@format", "expected \"millpbm-dem-spectra\"");
   s.mill_file = r.attr_string(file, "/", "mill_file");
   s.onset_convention = r.attr_string(file, "/", "onset_convention");
   s.window_s = r.attr_double(file, "/", "window_s");

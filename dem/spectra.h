@@ -16,8 +16,8 @@ class Simulation;
 
 struct ClassSpectrum {
   double upper_m = 0.0, lower_m = 0.0, representative_m = 0.0;  // class edges and mean diameter
-  std::int64_t particles = 0;                                    // N_i
-  std::array<std::int64_t, kPartnerTypes> impacts{};             // by partner type: ball, wall, feed
+  std::int64_t particles = 0;                                   // N_i
+  std::array<std::int64_t, kPartnerTypes> impacts{};            // by partner type: ball, wall, feed
   // Raw energies of every impact on the class (needed by the rate models: the mean of (E - W_min)+
   // cannot be recovered from a histogram), with the particle's own diameter and the partner type.
   std::vector<double> onset_J_per_kg, contact_work_J_per_kg, diameter_m;

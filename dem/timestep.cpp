@@ -1,7 +1,8 @@
 #include "dem/timestep.h"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 #include <numbers>
 
 #include "dem/contact_model.h"
@@ -47,8 +48,8 @@ TimeStepLimit time_step_limit(const MillConfig& cfg) {
     const auto& ma = cfg.materials[kinds[a].material];
     // Rayleigh time of a sphere: pi R sqrt(rho/G) / (0.1631 nu + 0.8766).
     const double g = ma.youngs_modulus_Pa / (2.0 * (1.0 + ma.poisson_ratio));
-    const double tr = std::numbers::pi * kinds[a].radius_m * std::sqrt(ma.density_kg_m3 / g) /
-                      (0.1631 * ma.poisson_ratio + 0.8766);
+    const double tr =
+        std::numbers::pi * kinds[a].radius_m * std::sqrt(ma.density_kg_m3 / g) / (0.1631 * ma.poisson_ratio + 0.8766);
     if (tr < lim.min_rayleigh_time_s) {
       lim.min_rayleigh_time_s = tr;
       lim.rayleigh_particle = kinds[a].name;

@@ -19,8 +19,8 @@ struct TimeStepLimit {
   std::string describe() const;
 };
 
-inline constexpr double kContactResolution = 20.0;   // steps per contact, SCIENCE.md §7
-inline constexpr double kRayleighFraction = 0.2;     // of the Rayleigh time
+inline constexpr double kContactResolution = 20.0;  // steps per contact, SCIENCE.md §7
+inline constexpr double kRayleighFraction = 0.2;    // of the Rayleigh time
 
 // Estimated largest impact speed: shell speed plus a free fall over the drum diameter.
 double expected_max_impact_speed_m_per_s(const MillConfig& cfg);

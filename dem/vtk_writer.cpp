@@ -1,9 +1,10 @@
 #include "dem/vtk_writer.h"
 
+#include <fmt/format.h>
+
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <fmt/format.h>
 #include <fstream>
 #include <numbers>
 #include <stdexcept>

@@ -1,11 +1,12 @@
 #include "src/vogel_peukert_rates.h"
 
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
 #include <cmath>
 #include <cstdio>
-#include <fmt/format.h>
 #include <fstream>
 #include <stdexcept>
-#include <toml++/toml.h>
 
 #include "src/input_error.h"
 
@@ -24,7 +25,8 @@ VogelPeukertMaterial load_vogel_peukert_material(const std::string& path) {
     auto v = n->value<double>();
     if (!v || !std::isfinite(*v)) throw InputError(fmt::format("{}: key '{}': expected a number", path, key));
     if (positive ? !(*v > 0.0) : *v < 0.0)
-      throw InputError(fmt::format("{}: key '{}': expected a number {} 0, got {}", path, key, positive ? ">" : ">=", *v));
+      throw InputError(
+          fmt::format("{}: key '{}': expected a number {} 0, got {}", path, key, positive ? ">" : ">=", *v));
     return *v;
   };
   VogelPeukertMaterial m;
@@ -33,7 +35,8 @@ VogelPeukertMaterial load_vogel_peukert_material(const std::string& path) {
   for (const auto& [k, v] : t) {
     const std::string key(k.str());
     if (key != "f_mat_kg_per_J_m" && key != "x_w_min_J_m_per_kg" && key != "name" && key != "source")
-      throw InputError(fmt::format("{}: key '{}': unknown key (expected f_mat_kg_per_J_m, x_w_min_J_m_per_kg)", path, key));
+      throw InputError(
+          fmt::format("{}: key '{}': unknown key (expected f_mat_kg_per_J_m, x_w_min_J_m_per_kg)", path, key));
   }
   return m;
 }
@@ -103,7 +106,8 @@ void write_rates_csv(const std::vector<ClassRate>& rates, const std::string& pat
   {
     std::ofstream os(tmp, std::ios::trunc);
     if (!os) throw std::runtime_error("cannot write " + tmp);
-    os << "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_s\n";
+    os << "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_"
+          "s\n";
     for (std::size_t i = 0; i < rates.size(); ++i) {
       const auto& r = rates[i];
       os << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.9g}\n", i + 1, r.upper_m, r.lower_m,

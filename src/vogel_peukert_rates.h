@@ -17,8 +17,8 @@
 namespace millpbm {
 
 struct VogelPeukertMaterial {
-  double f_mat_kg_per_J_m = 0.0;     // f_Mat [kg/(J m)]
-  double x_w_min_J_m_per_kg = 0.0;   // x W_min [J m / kg]
+  double f_mat_kg_per_J_m = 0.0;    // f_Mat [kg/(J m)]
+  double x_w_min_J_m_per_kg = 0.0;  // x W_min [J m / kg]
 };
 
 // Reads MATERIAL.toml with keys f_mat_kg_per_J_m and x_w_min_J_m_per_kg (InputError on bad input).

@@ -1,7 +1,8 @@
 // `millpbm dem MILL.toml --out DIR` and `millpbm rates SPECTRA.h5 MATERIAL.toml --out DIR`: thin
 // shells over dem/mill_run.h and src/vogel_peukert_rates.h.
-#include <filesystem>
 #include <fmt/format.h>
+
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -76,10 +77,11 @@ void run_rates(const RatesArguments& a) {
              material.f_mat_kg_per_J_m, opt.threshold ? material.x_w_min_J_m_per_kg : 0.0);
   for (std::size_t i = 0; i < rates.size(); ++i) {
     const auto& r = rates[i];
-    fmt::print("  class {} ({:.4g} mm): nu {:.4g} /s, above threshold {:.4g} /s ({:.2f} % of impacts, {:.2f} % of "
-               "impact energy), k = {:.5g} /s\n",
-               i + 1, r.representative_m * 1e3, r.collision_freq_per_s, r.above_threshold_freq_per_s,
-               100.0 * r.share_impacts_above, 100.0 * r.share_energy_above, r.rate_per_s);
+    fmt::print(
+        "  class {} ({:.4g} mm): nu {:.4g} /s, above threshold {:.4g} /s ({:.2f} % of impacts, {:.2f} % of "
+        "impact energy), k = {:.5g} /s\n",
+        i + 1, r.representative_m * 1e3, r.collision_freq_per_s, r.above_threshold_freq_per_s,
+        100.0 * r.share_impacts_above, 100.0 * r.share_energy_above, r.rate_per_s);
   }
   fmt::print("wrote {}\n", path);
 }
@@ -89,8 +91,10 @@ void run_rates(const RatesArguments& a) {
 void register_dem_commands(CLI::App& app) {
   auto d = std::make_shared<DemArguments>();
   CLI::App* dem = app.add_subcommand("dem", "DEM of a ball mill: impact spectra per feed size class (spectra.h5)");
-  dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")->required();
-  dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin, checkpoint_final.bin and vtk/")->required();
+  dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")
+      ->required();
+  dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin, checkpoint_final.bin and vtk/")
+      ->required();
   dem->add_option("--restart", d->restart_file, "Continue from a checkpoint.bin of the same mill file");
   dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(CLI::PositiveNumber);
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
@@ -99,9 +103,11 @@ void register_dem_commands(CLI::App& app) {
   auto r = std::make_shared<RatesArguments>();
   CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (rates.csv)");
   rates->add_option("spectra", r->spectra_file, "spectra.h5 written by millpbm dem")->required();
-  rates->add_option("material", r->material_file, "Material file (TOML): f_mat_kg_per_J_m, x_w_min_J_m_per_kg")->required();
+  rates->add_option("material", r->material_file, "Material file (TOML): f_mat_kg_per_J_m, x_w_min_J_m_per_kg")
+      ->required();
   rates->add_option("--out", r->out_dir, "Output folder for rates.csv")->required();
-  rates->add_option("--form", r->form, "A (damage accumulates, default) or B (memory-less)")->check(CLI::IsMember({"A", "B"}));
+  rates->add_option("--form", r->form, "A (damage accumulates, default) or B (memory-less)")
+      ->check(CLI::IsMember({"A", "B"}));
   rates->add_option("--energy", r->energy, "work (contact work of the loading phase, default) or onset")
       ->check(CLI::IsMember({"onset", "work"}));
   rates->add_flag("--no-threshold", r->no_threshold, "Set x W_min = 0 (the no-threshold analysis)");

@@ -1,10 +1,11 @@
 // `millpbm dem` and `millpbm rates` on bad input: exit code 2, a one-line message naming the file
 // and the key, and nothing written. Runs the real executable.
+#include <gtest/gtest.h>
+
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <gtest/gtest.h>
 #include <regex>
 #include <string>
 
@@ -53,7 +54,8 @@ void expect_refused(const std::string& mill, const std::string& key_pattern) {
   const Result r = run("dem " + mill + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find(mill), std::string::npos) << "message must name the file: " << r.output;
-  EXPECT_TRUE(std::regex_search(r.output, std::regex(key_pattern))) << "expected key " << key_pattern << ": " << r.output;
+  EXPECT_TRUE(std::regex_search(r.output, std::regex(key_pattern)))
+      << "expected key " << key_pattern << ": " << r.output;
   EXPECT_FALSE(fs::exists(out)) << "nothing may be written on bad input";
 }
 
@@ -66,8 +68,9 @@ TEST(DemCli, MisspeltKeyIsRefused) {
   expect_refused(mutated("typo2", "facets = 64", "facets = 64\nfacet = 64"), "drum\\.facet'.*unknown");
 }
 TEST(DemCli, UndefinedMaterialIsRefused) {
-  expect_refused(mutated("material", "material = \"steel\"\ndiameter_m = 0.006", "material = \"iron\"\ndiameter_m = 0.006"),
-                 "balls\\.material.*iron");
+  expect_refused(
+      mutated("material", "material = \"steel\"\ndiameter_m = 0.006", "material = \"iron\"\ndiameter_m = 0.006"),
+      "balls\\.material.*iron");
 }
 TEST(DemCli, UndefinedPairIsRefused) {
   expect_refused(mutated("pair", "pair = [\"glass\", \"glass\"]", "pair = [\"steel\", \"steel\"]"),
@@ -131,8 +134,9 @@ TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
   r = run("rates " + (out / "spectra.h5").string() + " " + mat + " --out " + out.string() + " --form B --energy onset");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string csv = read_file((out / "rates.csv").string());
-  EXPECT_EQ(csv.substr(0, csv.find('\n')),
-            "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_s");
+  EXPECT_EQ(
+      csv.substr(0, csv.find('\n')),
+      "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_s");
   EXPECT_NE(csv.find("\n1,"), std::string::npos);
   EXPECT_NE(csv.find("\n2,"), std::string::npos);
   // A bad material key after a good spectra file: exit 2, rates.csv untouched.

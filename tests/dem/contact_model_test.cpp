@@ -1,10 +1,12 @@
 // Chung & Ooi (2011) benchmark tests 1–4 of the contact law, run through the full engine (neighbour
 // list, wall contacts, impact records), against Hertz theory and rigid-body impact theory.
-#include <cmath>
+#include "dem/contact_model.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <numbers>
 
-#include "dem/contact_model.h"
 #include "dem/simulation.h"
 #include "dem_test_util.h"
 
@@ -41,9 +43,10 @@ TEST(ChungOoi, Test1SphereSphereElasticPeakForceAndContactTimeMatchHertz) {
     const double tc = hertz_contact_time_s(mstar, rstar, ystar, 2.0 * v);
     const double fmax = hertz_peak_force_N(mstar, rstar, ystar, 2.0 * v);
     const double dt = tc / 2000.0;
-    Simulation sim(cfg, dt,
-                   {feed_particle(0.0, 0.0, -r - 1e-5, 0, 0, v, 2 * r), feed_particle(0.0, 0.0, r + 1e-5, 0, 0, -v, 2 * r)},
-                   false);
+    Simulation sim(
+        cfg, dt,
+        {feed_particle(0.0, 0.0, -r - 1e-5, 0, 0, v, 2 * r), feed_particle(0.0, 0.0, r + 1e-5, 0, 0, -v, 2 * r)},
+        false);
     const Impact im = run_single_impact(sim, 20000);
     EXPECT_NEAR(im.duration_s / tc, 1.0, 0.01) << "E " << youngs;
     EXPECT_NEAR(im.peak_normal_force_N / fmax, 1.0, 0.01) << "E " << youngs;

@@ -1,10 +1,11 @@
 // Whole-engine properties: energy conservation without dissipation, the flow regime on either
 // side of the critical speed, containment, the drum power / dissipation balance, determinism and
 // bit-identical restart.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <gtest/gtest.h>
 #include <numbers>
 
 #include "dem/simulation.h"

@@ -1,7 +1,8 @@
 // Vogel–Peukert rates (SCIENCE.md §6): the closed-form oracle for an exponential spectrum, for
 // both forms, and the threshold bookkeeping.
-#include <cmath>
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <vector>
 
 #include "src/vogel_peukert_rates.h"

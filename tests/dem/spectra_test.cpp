@@ -1,11 +1,13 @@
 // spectra.h5 round trip and the histogram / frequency bookkeeping on a short lab-mill run, then
 // rates from the file agree with rates from memory.
-#include <filesystem>
+#include "dem/spectra.h"
+
 #include <gtest/gtest.h>
+
+#include <filesystem>
 #include <numeric>
 
 #include "dem/simulation.h"
-#include "dem/spectra.h"
 #include "src/vogel_peukert_rates.h"
 
 namespace millpbm::dem {
