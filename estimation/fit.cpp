@@ -192,7 +192,7 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   d.mono_size_feed = feed[0] >= 0.999;
   const SizeGrid& grid = d.model->grid();
   if (std::isfinite(k1_per_min)) {
-    if (options.model == "austin") {
+    if (options.model == "austin" || options.model == "free-b") {
       Parameter& a = d.parameters[0];
       const double x = grid.representative_m(0) / 1e-3;
       const double corr = 1.0 / (1.0 + std::pow(grid.representative_m(0) / (d.parameters[2].value * 1e-6), d.parameters[3].value));
@@ -211,6 +211,18 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
       return s;
     };
     const double den = std::log((1.0 - passing(0, 1)) / (1.0 - passing(1, 1)));
+    if (options.model == "free-b" && options.refine == 1) {
+      // The BII values themselves start the nonparametric B, made non-increasing and positive.
+      double previous = 1.0;
+      for (std::size_t i = 2; i < ns; ++i) {
+        double b = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i))) / den;
+        if (!std::isfinite(b) || b <= 0.0) b = 1e-6 * previous;
+        b = std::min(b, previous * (1.0 - 1e-9));
+        Parameter& q = d.parameters[d.model->index_of(fmt::format("B_{}_1", i + 1))];
+        q.value = std::clamp(b, q.lower * 1.0001, q.upper * 0.9999);
+        previous = q.value;
+      }
+    }
     std::vector<double> lx, lb;
     for (std::size_t i = 2; i < ns; ++i) {
       const double rho = data.upper_edges_m[i] / data.upper_edges_m[1];
@@ -232,7 +244,7 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
       }
       const double gamma = sxb / sxx, phi = std::exp(mb - gamma * mx);
       const std::size_t pg = d.model->index_of("gamma"), pp = d.model->index_of("phi");
-      if (std::isfinite(gamma) && std::isfinite(phi)) {
+      if (std::isfinite(gamma) && std::isfinite(phi) && pg < d.parameters.size() && pp < d.parameters.size()) {
         d.parameters[pg].value = std::clamp(gamma, 0.2, 2.5);
         d.parameters[pp].value = std::clamp(phi, 0.05, 0.95);
       }

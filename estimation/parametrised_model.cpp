@@ -63,11 +63,36 @@ ParametrisedModel::ParametrisedModel(ModelDefinition definition)
       throw InputError("model vogel-peukert: the DEM spectrum must cover every breaking class (--spectra)");
     defaults_ = {{"f_mat_kg_per_J_m", "kg/(J m)", 1.0, 1e-4, 1e4, true},
                  {"x_w_min_J_m_per_kg", "J m/kg", 0.01, 1e-8, 10.0, true}};
+  } else if (m == "free-b") {
+    const double top_um = grid_.upper_m(0) * 1e6;
+    defaults_ = {{"a_per_min", "1/min", 1.0, 1e-4, 1e3, true},
+                 {"alpha", "1", 1.0, 0.0, 3.0, false},
+                 {"mu_um", "um", 0.5 * top_um, 1e-3 * top_um, 1e3 * top_um, true},
+                 {"lambda", "1", 2.0, 0.0, 10.0, false}};
+    // b_ij = b_{i−j+1,1} needs the same ratio between every pair of edges (the pan excluded).
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      const double r0 = grid_.upper_m(0) / grid_.upper_m(1), ri = grid_.upper_m(i) / grid_.upper_m(i + 1);
+      if (std::abs(ri / r0 - 1.0) > 1e-6)
+        throw InputError(fmt::format("model free-b assumes a normalisable B (b_ij = b_(i-j+1),1), which needs a geometric "
+                                     "grid; class {} has edge ratio {:.6g}, class 1 {:.6g}",
+                                     i + 1, ri, r0));
+    }
   } else {
-    throw InputError(fmt::format("unknown model '{}'; expected austin, free-k or vogel-peukert", m));
+    throw InputError(fmt::format("unknown model '{}'; expected austin, free-k, vogel-peukert or free-b", m));
   }
   breakage_first_ = defaults_.size();
-  for (auto& p : breakage_parameters()) defaults_.push_back(p);
+  if (m == "free-b") {
+    // Cumulative B_i1, i = 3..n, fitted as logarithms (positive); B_21 = 1 by the convention of
+    // SCIENCE.md §4. Start: the Austin B with the default Φ, γ, β; the fit may replace it by the
+    // Austin–Luckie BII estimate. Monotonicity (b_ij >= 0) is enforced by the model, which refuses
+    // an increasing B, so the optimiser never steps there.
+    for (std::size_t i = 2; i < n; ++i) {
+      const double rho = grid_.upper_m(i) / grid_.upper_m(1);
+      defaults_.push_back({fmt::format("B_{}_1", i + 1), "1", 0.5 * std::pow(rho, 1.0) + 0.5 * std::pow(rho, 4.0), 1e-12, 1.0, true});
+    }
+  } else {
+    for (auto& p : breakage_parameters()) defaults_.push_back(p);
+  }
   if (definition_.kinetics != KineticsForm::first_order) {
     if (definition_.kinetics == KineticsForm::cushioning)
       defaults_.push_back({"kinetics_c", "1", 0.1, 0.0, 50.0, false});
@@ -92,7 +117,7 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   out.drate_per_s.assign(np, std::vector<double>(n, 0.0));
   std::shared_ptr<const SelectionFunction> selection;
   const std::string& m = definition_.model;
-  if (m == "austin") {
+  if (m == "austin" || m == "free-b") {
     const double a_per_min = v[0], alpha = v[1], mu_um = v[2], lambda = v[3];
     AustinSelectionParams sp{a_per_min / kSecondsPerMinute, alpha, mu_um * 1e-6, lambda};
     selection = make_austin_selection(grid_, sp);
@@ -147,9 +172,27 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   }
 
   const std::size_t b0 = breakage_first_;
+  out.breakage_first = b0;
+  if (m == "free-b") {
+    // b_ij = B(i−j) − B(i−j+1) (distance d = i − j, B(1) = 1), the pan b_nj = B(n−j).
+    out.free_b = true;
+    out.breakage_count = n - 2;
+    auto cum = [&](std::size_t d) { return d == 1 ? 1.0 : (d < n ? v[b0 + d - 2] : 0.0); };
+    std::vector<std::vector<double>> b(n, std::vector<double>(n, 0.0));
+    for (std::size_t j = 0; j + 1 < n; ++j)
+      for (std::size_t i = j + 1; i < n; ++i) b[i][j] = i + 1 < n ? cum(i - j) - cum(i - j + 1) : cum(i - j);
+    for (std::size_t j = 0; j + 1 < n; ++j)
+      for (std::size_t i = j + 1; i < n; ++i)
+        if (b[i][j] < 0.0)
+          throw std::invalid_argument(fmt::format("B_{}_1 > B_{}_1: B must not increase", i - j + 2, i - j + 1));
+    BreakageDistribution breakage = BreakageDistribution::tabulated(grid_, b);
+    out.model = std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), PopulationKinetics{});
+    if (definition_.kinetics != KineticsForm::first_order)
+      throw InputError("model free-b: non-first-order kinetics are not supported with a free B");
+    return out;
+  }
   AustinBreakageParams bp{v[b0], v[b0 + 1], v[b0 + 2], v[b0 + 3]};
   BreakageDistribution breakage = BreakageDistribution::austin(grid_, bp);
-  out.breakage_first = b0;
   out.gamma = bp.gamma;
   out.beta = bp.beta;
   out.phi_j.assign(n, 0.0);
@@ -208,7 +251,20 @@ void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const
                                                   std::span<const double> v, std::span<double> out, std::span<double> scratch) {
   const std::size_t n = grid.size();
   std::fill(out.begin(), out.end(), 0.0);
-  if (p < in.breakage_first || p >= in.breakage_first + 4) return;
+  if (p < in.breakage_first || p >= in.breakage_first + in.breakage_count) return;
+  if (in.free_b) {
+    // ∂b_ij/∂B(d) = [i − j = d] − [i − j + 1 = d] (i < n), [n − j = d] for the pan.
+    const std::size_t d = p - in.breakage_first + 2;
+    for (std::size_t i = d - 1; i < n; ++i) {
+      if (i + 1 < n) {
+        if (i >= d) out[i] += v[i - d];
+        out[i] -= v[i - d + 1];
+      } else if (i >= d) {
+        out[i] += v[i - d];
+      }
+    }
+    return;
+  }
   const std::size_t which = p - in.breakage_first;  // 0 Φ, 1 γ, 2 β, 3 δ
   std::span<double> q1 = scratch.subspan(0, n), l1 = scratch.subspan(n, n), q2 = scratch.subspan(2 * n, n),
                     l2 = scratch.subspan(3 * n, n);
@@ -241,7 +297,7 @@ void ParametrisedModel::sensitivity_rhs(const ModelInstance& in, std::size_t p, 
   for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * s[i] + scale * dk[i] * m[i];
   model.breakage().birth(v, out);
   for (std::size_t i = 0; i < n; ++i) out[i] -= v[i];
-  if (p >= in.breakage_first && p < in.breakage_first + 4) {
+  if (p >= in.breakage_first && p < in.breakage_first + in.breakage_count) {
     for (std::size_t j = 0; j < n; ++j) v[j] = k[j] * m[j];
     apply_breakage_derivative(in, model.grid(), p, v, extra, scratch.subspan(2 * n, 4 * n));
     for (std::size_t i = 0; i < n; ++i) out[i] += scale * extra[i];
@@ -267,7 +323,7 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
     model.breakage().birth(v, birth);
     for (std::size_t i = 0; i < n; ++i) out[i] += kappa * (birth[i] - v[i]);
   }
-  if (p >= in.breakage_first && p < in.breakage_first + 4) {
+  if (p >= in.breakage_first && p < in.breakage_first + in.breakage_count) {
     for (std::size_t j = 0; j < n; ++j) v[j] = in.rate_per_s[j] * m[j];
     apply_breakage_derivative(in, model.grid(), p, v, birth, scratch.subspan(2 * n, 4 * n));
     for (std::size_t i = 0; i < n; ++i) out[i] += kappa * birth[i];

@@ -4,6 +4,8 @@
 //   austin         a_per_min, alpha, mu_um, lambda        + Austin B (phi, gamma, beta, delta)
 //   free-k         k_<i>_per_min, one per breaking class   + Austin B
 //   vogel-peukert  f_mat_kg_per_J_m, x_w_min_J_m_per_kg    + Austin B, the mill side from DEM spectra
+//   free-b         a_per_min, alpha, mu_um, lambda         + B_<i>_1 free (i = 3..n, B_21 = 1), for a
+//                  mono-size feed: a nonparametric B, normalisable (b_ij = b_{i−j+1,1}, geometric grid)
 // and optionally the non-first-order factor κ(F; c) of src/kinetics.h as parameter kinetics_c.
 #pragma once
 
@@ -43,7 +45,7 @@ struct ImpactSpectrum {
 };
 
 struct ModelDefinition {
-  std::string model = "austin";                 // austin, free-k, vogel-peukert
+  std::string model = "austin";                 // austin, free-k, vogel-peukert, free-b
   std::vector<double> upper_edges_m;            // the model grid
   KineticsForm kinetics = KineticsForm::first_order;
   double kinetics_reference_m = 0.0;            // F counts classes at or below this size
@@ -56,7 +58,9 @@ struct ModelInstance {
   std::vector<double> rate_per_s;                     // k_i
   std::vector<std::vector<double>> drate_per_s;       // [p][i]: ∂k_i/∂p_p (zero rows for B and c)
   // The Austin B's parameters and per-class Φ_j with its derivatives, for ∂b/∂(Φ, γ, β, δ).
-  std::size_t breakage_first = 0;                     // index of phi
+  std::size_t breakage_first = 0;                     // index of phi (or of B_3_1 for free-b)
+  std::size_t breakage_count = 4;                     // Φ, γ, β, δ; n − 2 free B_i1 for free-b
+  bool free_b = false;
   double gamma = 1.0, beta = 4.0;
   std::vector<double> phi_j, one_minus_phi_j, dphi_j_dphi, dphi_j_ddelta;
   // ρ_i^γ, ρ_i^β and ln ρ_i with ρ_i = x_{i+1}/x_i, computed once per instance (the sums run per step).

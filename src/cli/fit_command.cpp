@@ -116,8 +116,8 @@ void register_fit_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", "Fit the PBM to measured size distributions over grinding time (Ceres)");
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")->required();
   cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, fit.h5, report.html")->required();
-  cmd->add_option("--model", args->model, "austin (default), free-k or vogel-peukert")
-      ->check(CLI::IsMember({"austin", "free-k", "vogel-peukert"}));
+  cmd->add_option("--model", args->model, "austin (default), free-k, vogel-peukert or free-b (mono-size feed)")
+      ->check(CLI::IsMember({"austin", "free-k", "vogel-peukert", "free-b"}));
   cmd->add_option("--spectra", args->spectra, "DEM impact spectra (spectra.h5) for vogel-peukert and the DEM comparison");
   cmd->add_option("--material", args->material,
                   "MATERIAL.toml (f_mat_kg_per_J_m, x_w_min_J_m_per_kg) for the DEM-predicted rates of a non-vogel-peukert fit");

@@ -258,3 +258,60 @@ TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
 
 }  // namespace
 }  // namespace millpbm::estimation
+
+namespace millpbm::estimation {
+namespace {
+
+TEST(FreeB, NoiseFreeMonoSizeDataGiveBackTheAustinCumulativeBreakageFunction) {
+  // Data from the Austin B (δ = 0 is normalisable on a geometric grid); the free B_i1 must come
+  // back as Φ ρ^γ + (1 − Φ) ρ^β, ρ = x_i / x_2, and the selection parameters as the truth.
+  AustinCase c(2500.0, 14);
+  c.feed.assign(14, 0.0);
+  c.feed[0] = 1.0;
+  ParametrisedModel austin(c.def);
+  MeasuredPsd data = synthetic_psd(austin, c.truth, c.feed, kTimesMin);
+  FitOptions o = tight_options("free-b");
+  const FitResult res = fit(data, o);
+  for (std::size_t p = 0; p < 4; ++p)
+    EXPECT_NEAR(res.parameters[p].value, c.truth[p], 1e-6 * std::abs(c.truth[p])) << res.parameters[p].name;
+  for (std::size_t i = 2; i < 14; ++i) {
+    const double rho = c.def.upper_edges_m[i] / c.def.upper_edges_m[1];
+    const double expected = 0.55 * std::pow(rho, 0.85) + 0.45 * std::pow(rho, 4.5);
+    EXPECT_NEAR(res.parameters[4 + i - 2].value, expected, 1e-6 * expected) << res.parameters[4 + i - 2].name;
+  }
+}
+
+TEST(FreeB, SensitivitiesOfTheFreeBreakageValuesAgreeWithCentralDifferences) {
+  AustinCase c(2500.0, 12);
+  c.feed.assign(12, 0.0);
+  c.feed[0] = 1.0;
+  ParametrisedModel austin(c.def);
+  MeasuredPsd data = synthetic_psd(austin, c.truth, c.feed, kTimesMin);
+  FitOptions o = tight_options("free-b");
+  o.integration.relative_tolerance = 1e-12;
+  o.integration.absolute_tolerance = 1e-16;
+  FitProblem problem(data, o);
+  std::vector<double> values;
+  for (const auto& p : problem.parameters()) values.push_back(p.value * 1.05);
+  const std::vector<double> x = problem.to_internal(values);
+  std::vector<double> r, jac;
+  ASSERT_TRUE(problem.evaluate(x, r, &jac));
+  const std::size_t nf = x.size(), nr = r.size();
+  for (std::size_t k = 0; k < nf; ++k) {
+    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
+    std::vector<double> xp = x, xm = x, rp, rm;
+    xp[k] += h;
+    xm[k] -= h;
+    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
+    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t q = 0; q < nr; ++q) {
+      scale = std::max(scale, std::abs(jac[q * nf + k]));
+      diff = std::max(diff, std::abs((rp[q] - rm[q]) / (2.0 * h) - jac[q * nf + k]));
+    }
+    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
+  }
+}
+
+}  // namespace
+}  // namespace millpbm::estimation
