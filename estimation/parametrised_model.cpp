@@ -72,7 +72,8 @@ ParametrisedModel::ParametrisedModel(ModelDefinition definition)
     // b_ij = b_{i−j+1,1} needs the same ratio between every pair of edges (the pan excluded).
     for (std::size_t i = 1; i + 1 < n; ++i) {
       const double r0 = grid_.upper_m(0) / grid_.upper_m(1), ri = grid_.upper_m(i) / grid_.upper_m(i + 1);
-      if (std::abs(ri / r0 - 1.0) > 1e-6)
+      // 1e-4: edges written with six digits in a data file still count as one ratio.
+      if (std::abs(ri / r0 - 1.0) > 1e-4)
         throw InputError(fmt::format("model free-b assumes a normalisable B (b_ij = b_(i-j+1),1), which needs a geometric "
                                      "grid; class {} has edge ratio {:.6g}, class 1 {:.6g}",
                                      i + 1, ri, r0));
