@@ -10,6 +10,8 @@
 #include <optional>
 #include <sstream>
 
+#include <hdf5.h>
+
 #include "src/input_error.h"
 
 namespace millpbm::estimation {
@@ -323,9 +325,105 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   return out;
 }
 
+namespace {
+
+// Reads a 1-D or 2-D double dataset; empty optional if absent.
+std::optional<std::vector<double>> read_dataset(hid_t file, const std::string& name, std::vector<hsize_t>& dims) {
+  if (H5Lexists(file, name.c_str(), H5P_DEFAULT) <= 0) return std::nullopt;
+  const hid_t set = H5Dopen2(file, name.c_str(), H5P_DEFAULT);
+  if (set < 0) return std::nullopt;
+  const hid_t space = H5Dget_space(set);
+  const int rank = H5Sget_simple_extent_ndims(space);
+  dims.assign(static_cast<std::size_t>(std::max(rank, 0)), 0);
+  if (rank > 0) H5Sget_simple_extent_dims(space, dims.data(), nullptr);
+  hsize_t count = 1;
+  for (hsize_t d : dims) count *= d;
+  std::vector<double> v(count);
+  const herr_t status = count > 0 ? H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) : 0;
+  H5Sclose(space);
+  H5Dclose(set);
+  if (status < 0) return std::nullopt;
+  return v;
+}
+
+// The HDF5 layout is turned into the class-table text with every digit kept, so that it passes the
+// same checks; messages then name the dataset and the index instead of a line.
+MeasuredPsd read_psd_hdf5(const std::filesystem::path& path, const PsdReadOptions& options) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become InputErrors below, not HDF5 noise
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file < 0) throw InputError(path.string() + ": cannot open the HDF5 file");
+  std::vector<hsize_t> dt, de, dm, ds;
+  auto times = read_dataset(file, "times_s", dt);
+  double time_scale = 1.0 / 60.0;
+  if (!times) {
+    times = read_dataset(file, "times_min", dt);
+    time_scale = 1.0;
+  }
+  auto edges = read_dataset(file, "upper_edges_m", de);
+  if (!edges) edges = read_dataset(file, "grid/upper_m", de);
+  const auto mass = read_dataset(file, "mass_fraction", dm);
+  const auto sd = read_dataset(file, "std_dev", ds);
+  H5Fclose(file);
+  const std::string f = path.string();
+  if (!times) throw InputError(f + ": no dataset times_s (or times_min)");
+  if (!edges) throw InputError(f + ": no dataset upper_edges_m (or grid/upper_m)");
+  if (!mass) throw InputError(f + ": no dataset mass_fraction");
+  const std::size_t nt = times->size(), n = edges->size();
+  if (dm.size() != 2 || dm[0] != nt || dm[1] != n)
+    throw InputError(fmt::format("{}: dataset mass_fraction must be {} times x {} classes", f, nt, n));
+  if (sd && (ds.size() != 2 || ds[0] != nt || ds[1] != n))
+    throw InputError(fmt::format("{}: dataset std_dev must have the shape of mass_fraction ({} x {})", f, nt, n));
+  std::string text = "# quantity: retained_fraction\nupper_um,lower_um";
+  for (std::size_t t = 0; t < nt; ++t) text += fmt::format(",t_{}_min", (*times)[t] * time_scale);
+  if (sd)
+    for (std::size_t t = 0; t < nt; ++t) text += fmt::format(",sd_t_{}_min", (*times)[t] * time_scale);
+  text += "\n";
+  for (std::size_t i = 0; i < n; ++i) {
+    text += fmt::format("{},{}", (*edges)[i] * 1e6, i + 1 < n ? (*edges)[i + 1] * 1e6 : 0.0);
+    for (std::size_t t = 0; t < nt; ++t) {
+      const double v = (*mass)[t * n + i];
+      text += std::isnan(v) ? std::string(",") : fmt::format(",{}", v);
+    }
+    if (sd)
+      for (std::size_t t = 0; t < nt; ++t) text += fmt::format(",{}", (*sd)[t * n + i]);
+    text += "\n";
+  }
+  try {
+    MeasuredPsd out = parse_psd_text(text, path, options);
+    out.quantity = "mass_fraction (HDF5)";
+    return out;
+  } catch (const InputError& e) {
+    // "file:LINE:COL (column t_X_min)": line L is class L−2, the column names the time.
+    std::string msg = e.what();
+    const std::string prefix = f + ":";
+    if (msg.rfind(prefix, 0) == 0) {
+      std::size_t pos = prefix.size(), end = pos;
+      while (end < msg.size() && std::isdigit(static_cast<unsigned char>(msg[end]))) ++end;
+      if (end > pos) {
+        const long line = std::stol(msg.substr(pos, end - pos));
+        std::string rest = msg.substr(end);
+        if (!rest.empty() && rest[0] == ':') {
+          std::size_t colon = rest.find(' ');
+          rest = colon == std::string::npos ? rest : rest.substr(colon);
+        }
+        msg = line >= 3 ? fmt::format("{}: dataset mass_fraction, class {}{}", f, line - 2, rest)
+                        : fmt::format("{}: datasets times/upper edges{}", f, rest);
+      }
+    }
+    throw InputError(msg);
+  }
+}
+
+}  // namespace
+
 MeasuredPsd read_psd_file(const std::filesystem::path& path, const PsdReadOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open the file");
+  char signature[8] = {};
+  in.read(signature, 8);
+  if (in.gcount() == 8 && std::string(signature, 8) == std::string("\x89HDF\r\n\x1a\n", 8)) return read_psd_hdf5(path, options);
+  in.clear();
+  in.seekg(0);
   std::ostringstream buffer;
   buffer << in.rdbuf();
   return parse_psd_text(buffer.str(), path, options);

@@ -3,7 +3,10 @@
 //  - class table:  `# quantity: ...` then `upper_um,lower_um,t_<x>_min,...[,sd_t_<x>_min,...]`;
 //  - sieve table:  `# quantity: ...`, `# top_size_um: ...` then `aperture_um,t_<x>_min,...`, one row
 //    per sieve (the mass retained on it), the pan as aperture 0.
-// Every error is an InputError naming the file, the line and the column.
+//  - HDF5: `times_s` (or `times_min`), `upper_edges_m` (or `grid/upper_m`, as `millpbm predict`
+//    writes it) and `mass_fraction` [time][class], optionally `std_dev`; so a prediction's psd.h5
+//    can be fitted directly.
+// Every error is an InputError naming the file and the line and column (or the dataset and index).
 #pragma once
 
 #include <cstddef>
@@ -37,7 +40,7 @@ struct MeasuredPsd {
   SizeGrid grid() const { return SizeGrid::from_upper_edges(upper_edges_m); }
 };
 
-// Reads either layout, told apart by the first column name (upper_um or aperture_um).
+// Reads any layout: HDF5 by its signature, text by the first column name (upper_um or aperture_um).
 MeasuredPsd read_psd_file(const std::filesystem::path& path, const PsdReadOptions& options = {});
 // The same from text in memory; `path` is used in messages only.
 MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path& path, const PsdReadOptions& options = {});

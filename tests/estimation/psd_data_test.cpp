@@ -116,3 +116,45 @@ TEST(PsdImportErrors, HeaderProblems) {
 
 }  // namespace
 }  // namespace millpbm::estimation
+
+#include <filesystem>
+
+#include "src/hdf5_writer.h"
+
+namespace millpbm::estimation {
+namespace {
+
+std::filesystem::path write_h5(const std::string& name, const std::vector<double>& mass) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  Hdf5File h5(path);
+  h5.create_group("/grid");
+  h5.write("/grid/upper_m", {2e-3, 1.414e-3, 1e-3}, "m");  // the layout `millpbm predict` writes
+  h5.write("/times_s", {0.0, 30.0, 60.0}, "s");
+  h5.write("/mass_fraction", mass, "1", 3, 3);
+  return path;
+}
+
+TEST(PsdImport, ReadsThePredictionLayoutOfHdf5) {
+  const auto path = write_h5("millpbm_psd_ok.h5", {1.0, 0.0, 0.0, 0.78, 0.12, 0.10, 0.61, 0.2, 0.19});
+  const MeasuredPsd p = read_psd_file(path);
+  ASSERT_EQ(p.classes(), 3u);
+  EXPECT_DOUBLE_EQ(p.upper_edges_m[1], 1.414e-3);
+  EXPECT_DOUBLE_EQ(p.times_s[2], 60.0);
+  EXPECT_DOUBLE_EQ(p.mass_fraction[1][2], 0.10);
+  std::filesystem::remove(path);
+}
+
+TEST(PsdImportErrors, Hdf5ErrorsNameTheDatasetAndTheClass) {
+  const auto path = write_h5("millpbm_psd_bad.h5", {1.0, 0.0, 0.0, 0.78, -0.12, 0.10, 0.61, 0.2, 0.19});
+  try {
+    read_psd_file(path);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("dataset mass_fraction, class 2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("negative amount"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace millpbm::estimation
