@@ -704,19 +704,24 @@ void Simulation::compute_forces() {
       pair_forces(thread_i_begin_[t], thread_i_begin_[t + 1], view, s);
       const std::size_t nc = wall_candidates_.size();
       wall_forces(nc * t / nthreads_, nc * (t + 1) / nthreads_, view, s);
+#pragma omp barrier
+      // Reduce the buffers of threads 1.. into the main arrays, each thread a slice of particles,
+      // adding the buffers in thread order: the sum order depends only on the thread count.
+      const std::size_t ib = n * t / nthreads_, ie = n * (t + 1) / nthreads_;
+      for (int q = 1; q < nthreads_; ++q) {
+        const double* f = scratch_[q].f.data();
+        for (std::size_t i = ib; i < ie; ++i) {
+          fx_[i] += f[i];
+          fy_[i] += f[n + i];
+          fz_[i] += f[2 * n + i];
+          tx_[i] += f[3 * n + i];
+          ty_[i] += f[4 * n + i];
+          tz_[i] += f[5 * n + i];
+        }
+      }
     }
   }
-  // Reduce the per-thread buffers in thread order: the sum order depends only on the thread count.
   for (int t = 0; t < nthreads_; ++t) {
-    const double* f = scratch_[t].f.data();
-    for (std::size_t i = 0; t > 0 && i < n; ++i) {
-      fx_[i] += f[i];
-      fy_[i] += f[n + i];
-      fz_[i] += f[2 * n + i];
-      tx_[i] += f[3 * n + i];
-      ty_[i] += f[4 * n + i];
-      tz_[i] += f[5 * n + i];
-    }
     if (recording_) {
       drum_work_J_ += scratch_[t].drum_work;
       dissipated_J_ += scratch_[t].dissipated;
