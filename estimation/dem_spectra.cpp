@@ -26,7 +26,8 @@ dem::Spectra load(const std::filesystem::path& path) {
 
 std::optional<std::size_t> match(const dem::Spectra& s, double upper_m, double lower_m) {
   for (std::size_t c = 0; c < s.classes.size(); ++c)
-    if (std::abs(s.classes[c].upper_m - upper_m) <= 1e-6 * upper_m && std::abs(s.classes[c].lower_m - lower_m) <= 1e-6 * upper_m)
+    if (std::abs(s.classes[c].upper_m - upper_m) <= 1e-6 * upper_m &&
+        std::abs(s.classes[c].lower_m - lower_m) <= 1e-6 * upper_m)
       return c;
   return std::nullopt;
 }
@@ -52,13 +53,15 @@ ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const Siz
     out.diameters_m.push_back(cs.diameter_m.size() == e.size() ? cs.diameter_m : std::vector<double>{});
   }
   if (!missing.empty())
-    throw InputError(fmt::format("{}: the spectra have no impacts for model class(es) {}; the vogel-peukert model "
-                                 "needs every breaking class of the data's grid",
-                                 path.string(), fmt::join(missing, ", ")));
+    throw InputError(
+        fmt::format("{}: the spectra have no impacts for model class(es) {}; the vogel-peukert model "
+                    "needs every breaking class of the data's grid",
+                    path.string(), fmt::join(missing, ", ")));
   return out;
 }
 
-DemRates dem_rates(const std::filesystem::path& path, const SizeGrid& grid, double f_mat, double xw, SpectrumEnergy energy) {
+DemRates dem_rates(const std::filesystem::path& path, const SizeGrid& grid, double f_mat, double xw,
+                   SpectrumEnergy energy) {
   const dem::Spectra s = load(path);
   DemRates out;
   out.f_mat_kg_per_J_m = f_mat;

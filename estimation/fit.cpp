@@ -50,7 +50,7 @@ struct FitProblem::Impl {
   std::vector<Parameter> parameters;
   std::vector<std::size_t> free;
   std::vector<std::pair<std::size_t, std::size_t>> sieve_range;  // model classes [first, last) per sieve class
-  std::vector<double> feed;                                       // on the model grid
+  std::vector<double> feed;                                      // on the model grid
   std::vector<Observation> observations;
   bool mono_size_feed = false;
   // The last two evaluations: Ceres evaluates the cost at a candidate and, once it is accepted,
@@ -108,8 +108,8 @@ struct FitProblem::Impl {
                                  std::span<double> out) {
         ParametrisedModel::sensitivity_rhs(instance, free[k], chain[k], m, sk, out, fused_scratch);
       };
-      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative, options.integration,
-                                      fused);
+      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative,
+                                      options.integration, fused);
     } catch (const std::runtime_error&) {
       return false;
     }
@@ -155,8 +155,8 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   def.model = options.model;
   def.upper_edges_m = refine_edges(data.upper_edges_m, options.refine);
   def.kinetics = options.kinetics;
-  def.kinetics_reference_m = options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m
-                                                                 : data.upper_edges_m[data.classes() - 1];
+  def.kinetics_reference_m =
+      options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m : data.upper_edges_m[data.classes() - 1];
   def.spectrum = options.spectrum;
   d.model = std::make_unique<ParametrisedModel>(def);
   d.parameters = d.model->default_parameters();
@@ -175,7 +175,8 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   for (const auto& name : options.freed) lookup(name, "--free").fixed = false;
   for (const auto& [name, range] : options.bounds) {
     Parameter& p = lookup(name, "--bound");
-    if (!(range.first < range.second)) throw InputError(fmt::format("--bound {}: the lower bound must be below the upper", name));
+    if (!(range.first < range.second))
+      throw InputError(fmt::format("--bound {}: the lower bound must be below the upper", name));
     if (p.log_scale && range.first <= 0.0)
       throw InputError(fmt::format("--bound {}: a log-scaled parameter needs a positive lower bound", name));
     p.lower = range.first;
@@ -195,8 +196,10 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
     if (options.model == "austin" || options.model == "free-b") {
       Parameter& a = d.parameters[0];
       const double x = grid.representative_m(0) / 1e-3;
-      const double corr = 1.0 / (1.0 + std::pow(grid.representative_m(0) / (d.parameters[2].value * 1e-6), d.parameters[3].value));
-      a.value = std::clamp(k1_per_min / (std::pow(x, d.parameters[1].value) * corr), a.lower * 1.0001, a.upper * 0.9999);
+      const double corr =
+          1.0 / (1.0 + std::pow(grid.representative_m(0) / (d.parameters[2].value * 1e-6), d.parameters[3].value));
+      a.value =
+          std::clamp(k1_per_min / (std::pow(x, d.parameters[1].value) * corr), a.lower * 1.0001, a.upper * 0.9999);
     } else if (options.model == "free-k") {
       for (std::size_t i = 0; i + 1 < n; ++i)
         d.parameters[i].value = std::clamp(k1_per_min * grid.representative_m(i) / grid.representative_m(0),
@@ -262,7 +265,8 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
       throw InputError(fmt::format("parameter {}: invalid value {}", q.name, q.value));
     if (!q.fixed) {
       if (q.value < q.lower || q.value > q.upper)
-        throw InputError(fmt::format("parameter {}: start {} outside its bounds [{}, {}]", q.name, q.value, q.lower, q.upper));
+        throw InputError(
+            fmt::format("parameter {}: start {} outside its bounds [{}, {}]", q.name, q.value, q.lower, q.upper));
       d.free.push_back(p);
     }
   }
@@ -309,7 +313,9 @@ std::vector<double> FitProblem::to_internal(const std::vector<double>& all_value
   for (std::size_t p : impl_->free) out.push_back(impl_->to_internal(p, all_values[p]));
   return out;
 }
-std::vector<double> FitProblem::to_values(const std::vector<double>& internal) const { return impl_->to_values(internal); }
+std::vector<double> FitProblem::to_values(const std::vector<double>& internal) const {
+  return impl_->to_values(internal);
+}
 
 bool FitProblem::evaluate(const std::vector<double>& internal, std::vector<double>& residuals,
                           std::vector<double>* jacobian) const {
@@ -321,7 +327,8 @@ void FitProblem::reuse_jacobians(bool on) { impl_->always_sensitivities = on; }
 std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values) const {
   const Impl& d = *impl_;
   ModelInstance instance = d.model->instantiate(all_values);
-  SensitivityTrajectory traj = solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
+  SensitivityTrajectory traj =
+      solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
   std::vector<std::vector<double>> out;
   for (const auto& m : traj.mass_fraction) {
     std::vector<double> row(d.data.classes(), 0.0);
@@ -429,12 +436,14 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
       const FitResult first = fit(data, inner);
       const FitProblem probe(data, outer);
       for (const auto& p : first.parameters)
-        if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") && !outer.start.count(p.name))
+        if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") &&
+            !outer.start.count(p.name))
           outer.start[p.name] = p.value;
       for (std::size_t i = 0; i + 1 < first.rate_per_min.size(); ++i) {
         const std::string name = fmt::format("k_{}_per_min", i + 1);
         const Parameter& q = probe.parameters()[probe.model().index_of(name)];
-        if (!outer.start.count(name)) outer.start[name] = std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
+        if (!outer.start.count(name))
+          outer.start[name] = std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
       }
     } catch (const std::runtime_error&) {
       // No usable austin fit: keep the one-class default start.
@@ -525,12 +534,14 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   res.cost = 0.5 * ss_res;
   res.residual_variance = ss_res / static_cast<double>(res.degrees_of_freedom);
   const double s = std::sqrt(res.residual_variance);
-  const double t95 = boost::math::quantile(boost::math::complement(boost::math::students_t(static_cast<double>(res.degrees_of_freedom)), 0.025));
+  const double t95 = boost::math::quantile(
+      boost::math::complement(boost::math::students_t(static_cast<double>(res.degrees_of_freedom)), 0.025));
 
   // Covariance of the internal coordinates, (JᵀJ)⁻¹ from Ceres scaled by s². DENSE_SVD with a
   // pseudo-inverse (null_space_rank −1) survives a rank-deficient Jacobian; the directions it drops
   // are reported below as non-identifiable.
-  Eigen::MatrixXd cov_int = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(nf), kNaN);
+  Eigen::MatrixXd cov_int =
+      Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(nf), kNaN);
   {
     std::vector<double> x = best;
     ceres::Problem problem;
@@ -586,11 +597,12 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
                                 ? fmt::format("singular value {:.2e} of {:.2e}", sv(q), sv_max)
                                 : fmt::format("a 95 % change along it of {:.3g} (relative)", half_width);
     if (names.size() == 1)
-      res.non_identifiable.push_back(fmt::format("{} is not determined by the data ({}); fix it or measure sizes where it acts",
-                                                 names[0], why));
+      res.non_identifiable.push_back(
+          fmt::format("{} is not determined by the data ({}); fix it or measure sizes where it acts", names[0], why));
     else
-      res.non_identifiable.push_back(fmt::format("the combination {} of {} is not determined by the data ({}); fix one of them",
-                                                 fmt::join(terms, " "), fmt::join(names, ", "), why));
+      res.non_identifiable.push_back(
+          fmt::format("the combination {} of {} is not determined by the data ({}); fix one of them",
+                      fmt::join(terms, " "), fmt::join(names, ", "), why));
   }
 
   // Parameter table in file units (delta method for the log-scaled ones).
@@ -635,8 +647,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   for (std::size_t k = 0; k < nf; ++k)
     if (res.parameters[free[k]].value <= params[free[k]].lower * (1 + 1e-9) + 1e-300 ||
         res.parameters[free[k]].value >= params[free[k]].upper * (1 - 1e-9))
-      res.warnings.push_back(fmt::format("{} = {:g} is at a bound: its interval assumes it is not", params[free[k]].name,
-                                         res.parameters[free[k]].value));
+      res.warnings.push_back(fmt::format("{} = {:g} is at a bound: its interval assumes it is not",
+                                         params[free[k]].name, res.parameters[free[k]].value));
 
   // Data, model and residuals on the sieve grid.
   const auto predicted = fp.predict(values);

@@ -50,8 +50,8 @@ struct FitOptions {
   // Integration of the model and its sensitivities. The fit lets the state alone steer the steps
   // (sensitivity_error_control false: about 30 % fewer steps, sensitivities within ~1e-6 relative of
   // the error-controlled ones at rtol 1e-8); --sensitivity-error-control turns it back on.
-  // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose k_i and B are a far better
-  // start for the many-parameter fit than the one-class estimate; falls back to that if it fails.
+  // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose k_i and B are a far
+  // better start for the many-parameter fit than the one-class estimate; falls back to that if it fails.
   bool austin_start_for_free_k = true;
   SensitivityOptions integration = [] {
     SensitivityOptions s;
@@ -81,19 +81,19 @@ struct StartSummary {
   std::vector<double> start;  // free parameters, file units
   double final_cost = 0.0;
   int iterations = 0;
-  bool usable = false;        // Ceres reported a usable solution
+  bool usable = false;  // Ceres reported a usable solution
   std::string message;
 };
 
 struct FitResult {
   std::string model;
-  std::vector<ParameterEstimate> parameters;   // all, fixed ones included, in model order
-  std::vector<std::size_t> free_index;         // indices of the fitted ones
+  std::vector<ParameterEstimate> parameters;  // all, fixed ones included, in model order
+  std::vector<std::size_t> free_index;        // indices of the fitted ones
   // Covariance and correlation of the fitted parameters (file units, delta method for log-scaled
   // ones), row-major free × free; NaN rows for non-identifiable parameters.
   std::vector<double> covariance, correlation;
-  std::vector<double> singular_values;         // of the column-scaled weighted Jacobian, descending
-  std::vector<std::string> non_identifiable;   // sentences naming parameters or combinations
+  std::vector<double> singular_values;        // of the column-scaled weighted Jacobian, descending
+  std::vector<std::string> non_identifiable;  // sentences naming parameters or combinations
   std::vector<std::string> warnings;
   // Data and model on the sieve grid: [time][class]; residual = (measured − model)/sd (NaN if no data).
   std::vector<double> times_s;
@@ -102,12 +102,12 @@ struct FitResult {
   // Fitted rates per model class with 95 % intervals (delta method on ln k).
   std::vector<double> model_upper_edges_m, rate_per_min, rate_ci95_low_per_min, rate_ci95_high_per_min;
   std::size_t observations = 0, degrees_of_freedom = 0;
-  double cost = 0.0;              // ½ Σ r² (weighted), Ceres' convention
-  double residual_variance = 0.0; // Σ r² / dof
-  double rmse = 0.0;              // of the unweighted residuals, mass fraction
+  double cost = 0.0;               // ½ Σ r² (weighted), Ceres' convention
+  double residual_variance = 0.0;  // Σ r² / dof
+  double rmse = 0.0;               // of the unweighted residuals, mass fraction
   double r_squared = 0.0, aic = 0.0, bic = 0.0;
   int iterations = 0;
-  std::string termination;        // why Ceres stopped, in words
+  std::string termination;  // why Ceres stopped, in words
   bool converged = false;
   std::vector<StartSummary> starts;
   double seconds = 0.0;
@@ -131,7 +131,8 @@ class FitProblem {
   std::vector<double> to_values(const std::vector<double>& internal) const;  // all parameters
   // Residuals (measured − model)/sd and, when jacobian is not null, ∂r/∂internal (row-major,
   // residuals × free) from the sensitivities. Returns false if the model cannot be evaluated there.
-  bool evaluate(const std::vector<double>& internal, std::vector<double>& residuals, std::vector<double>* jacobian) const;
+  bool evaluate(const std::vector<double>& internal, std::vector<double>& residuals,
+                std::vector<double>* jacobian) const;
   // Compute the Jacobian at every evaluation and keep the last one, so that the Jacobian Ceres asks
   // for at an accepted point costs nothing (fit() turns it on with the sensitivity Jacobian).
   void reuse_jacobians(bool on);

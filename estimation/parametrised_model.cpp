@@ -31,17 +31,23 @@ std::vector<Parameter> breakage_parameters() {
 
 double kinetics_value(KineticsForm form, double c, double f) {
   switch (form) {
-    case KineticsForm::cushioning: return 1.0 / (1.0 + c * f);
-    case KineticsForm::power: return std::pow(1.0 - f, c);
-    default: return 1.0;
+    case KineticsForm::cushioning:
+      return 1.0 / (1.0 + c * f);
+    case KineticsForm::power:
+      return std::pow(1.0 - f, c);
+    default:
+      return 1.0;
   }
 }
 
 double kinetics_dc(KineticsForm form, double c, double f) {
   switch (form) {
-    case KineticsForm::cushioning: return -f / ((1.0 + c * f) * (1.0 + c * f));
-    case KineticsForm::power: return f < 1.0 ? std::log(1.0 - f) * std::pow(1.0 - f, c) : 0.0;
-    default: return 0.0;
+    case KineticsForm::cushioning:
+      return -f / ((1.0 + c * f) * (1.0 + c * f));
+    case KineticsForm::power:
+      return f < 1.0 ? std::log(1.0 - f) * std::pow(1.0 - f, c) : 0.0;
+    default:
+      return 0.0;
   }
 }
 
@@ -74,9 +80,10 @@ ParametrisedModel::ParametrisedModel(ModelDefinition definition)
       const double r0 = grid_.upper_m(0) / grid_.upper_m(1), ri = grid_.upper_m(i) / grid_.upper_m(i + 1);
       // 1e-4: edges written with six digits in a data file still count as one ratio.
       if (std::abs(ri / r0 - 1.0) > 1e-4)
-        throw InputError(fmt::format("model free-b assumes a normalisable B (b_ij = b_(i-j+1),1), which needs a geometric "
-                                     "grid; class {} has edge ratio {:.6g}, class 1 {:.6g}",
-                                     i + 1, ri, r0));
+        throw InputError(
+            fmt::format("model free-b assumes a normalisable B (b_ij = b_(i-j+1),1), which needs a geometric "
+                        "grid; class {} has edge ratio {:.6g}, class 1 {:.6g}",
+                        i + 1, ri, r0));
     }
   } else {
     throw InputError(fmt::format("unknown model '{}'; expected austin, free-k, vogel-peukert or free-b", m));
@@ -89,7 +96,8 @@ ParametrisedModel::ParametrisedModel(ModelDefinition definition)
     // an increasing B, so the optimiser never steps there.
     for (std::size_t i = 2; i < n; ++i) {
       const double rho = grid_.upper_m(i) / grid_.upper_m(1);
-      defaults_.push_back({fmt::format("B_{}_1", i + 1), "1", 0.5 * std::pow(rho, 1.0) + 0.5 * std::pow(rho, 4.0), 1e-12, 1.0, true});
+      defaults_.push_back(
+          {fmt::format("B_{}_1", i + 1), "1", 0.5 * std::pow(rho, 1.0) + 0.5 * std::pow(rho, 4.0), 1e-12, 1.0, true});
     }
   } else {
     for (auto& p : breakage_parameters()) defaults_.push_back(p);
@@ -187,7 +195,8 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
         if (b[i][j] < 0.0)
           throw std::invalid_argument(fmt::format("B_{}_1 > B_{}_1: B must not increase", i - j + 2, i - j + 1));
     BreakageDistribution breakage = BreakageDistribution::tabulated(grid_, b);
-    out.model = std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), PopulationKinetics{});
+    out.model =
+        std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), PopulationKinetics{});
     if (definition_.kinetics != KineticsForm::first_order)
       throw InputError("model free-b: non-first-order kinetics are not supported with a free B");
     return out;
@@ -211,7 +220,8 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   }
   for (std::size_t j = 0; j + 1 < n; ++j) {
     // Φ_j = Φ (x̄_j/x0)^(−δ), SCIENCE.md §4.
-    const double scale_j = bp.delta == 0.0 ? 1.0 : std::pow(grid_.representative_m(j) / kAustinReferenceSize_m, -bp.delta);
+    const double scale_j =
+        bp.delta == 0.0 ? 1.0 : std::pow(grid_.representative_m(j) / kAustinReferenceSize_m, -bp.delta);
     out.phi_j[j] = bp.phi * scale_j;
     out.one_minus_phi_j[j] = 1.0 - out.phi_j[j];
     out.dphi_j_dphi[j] = scale_j;
@@ -222,12 +232,14 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   if (definition_.kinetics != KineticsForm::first_order) {
     out.kinetics_parameter = b0 + 4;
     out.kinetics_c = v[b0 + 4];
-    std::shared_ptr<const EffectivenessFactor> factor = definition_.kinetics == KineticsForm::cushioning
-                                                            ? std::shared_ptr<const EffectivenessFactor>(make_cushioning_factor(out.kinetics_c))
-                                                            : std::shared_ptr<const EffectivenessFactor>(make_power_factor(out.kinetics_c));
+    std::shared_ptr<const EffectivenessFactor> factor =
+        definition_.kinetics == KineticsForm::cushioning
+            ? std::shared_ptr<const EffectivenessFactor>(make_cushioning_factor(out.kinetics_c))
+            : std::shared_ptr<const EffectivenessFactor>(make_power_factor(out.kinetics_c));
     kinetics = make_population_kinetics(grid_, std::move(factor), definition_.kinetics_reference_m);
   }
-  out.model = std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), std::move(kinetics));
+  out.model =
+      std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), std::move(kinetics));
   return out;
 }
 
@@ -249,7 +261,8 @@ void running_sums(std::span<const double> decay, std::span<const double> log_rho
 }  // namespace
 
 void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const SizeGrid& grid, std::size_t p,
-                                                  std::span<const double> v, std::span<double> out, std::span<double> scratch) {
+                                                  std::span<const double> v, std::span<double> out,
+                                                  std::span<double> scratch) {
   const std::size_t n = grid.size();
   std::fill(out.begin(), out.end(), 0.0);
   if (p < in.breakage_first || p >= in.breakage_first + in.breakage_count) return;
@@ -331,7 +344,8 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
   }
   if (p == in.kinetics_parameter) {
     // Which form: recover it from the factor's name, set by src/kinetics.cpp.
-    const KineticsForm form = kin.factor->name().find("cushion") != std::string::npos ? KineticsForm::cushioning : KineticsForm::power;
+    const KineticsForm form =
+        kin.factor->name().find("cushion") != std::string::npos ? KineticsForm::cushioning : KineticsForm::power;
     const double dk_dc = kinetics_dc(form, in.kinetics_c, f);
     for (std::size_t j = 0; j < n; ++j) v[j] = in.rate_per_s[j] * m[j];
     model.breakage().birth(v, birth);

@@ -25,7 +25,7 @@ struct Parameter {
   std::string name;
   std::string unit;
   double value = 0.0;
-  double lower = 0.0;      // bounds, in the same unit; used by the fit and by the Latin-hypercube starts
+  double lower = 0.0;  // bounds, in the same unit; used by the fit and by the Latin-hypercube starts
   double upper = 0.0;
   bool log_scale = false;  // fitted as ln(value): keeps a positive parameter positive
   bool fixed = false;
@@ -37,7 +37,7 @@ enum class KineticsForm { first_order, cushioning, power };
 // The mill side of the Vogel–Peukert rate (SCIENCE.md §6, form A) per model class: the collision
 // frequency and the impact energies the class receives. Filled from DEM spectra.
 struct ImpactSpectrum {
-  std::vector<double> frequency_per_s;               // ν_i, one per class (the pan's ignored)
+  std::vector<double> frequency_per_s;                 // ν_i, one per class (the pan's ignored)
   std::vector<std::vector<double>> energies_J_per_kg;  // the impact energies of class i
   // The impacted particle's own diameter per impact (SCIENCE.md §6: "use each particle's own
   // diameter for x"); empty: x̄_i for every impact of class i.
@@ -45,21 +45,21 @@ struct ImpactSpectrum {
 };
 
 struct ModelDefinition {
-  std::string model = "austin";                 // austin, free-k, vogel-peukert, free-b
-  std::vector<double> upper_edges_m;            // the model grid
+  std::string model = "austin";       // austin, free-k, vogel-peukert, free-b
+  std::vector<double> upper_edges_m;  // the model grid
   KineticsForm kinetics = KineticsForm::first_order;
-  double kinetics_reference_m = 0.0;            // F counts classes at or below this size
-  ImpactSpectrum spectrum;                      // vogel-peukert only
+  double kinetics_reference_m = 0.0;  // F counts classes at or below this size
+  ImpactSpectrum spectrum;            // vogel-peukert only
 };
 
 // The value of the model and its derivatives at one set of parameter values.
 struct ModelInstance {
   std::shared_ptr<const BatchGrindingModel> model;
-  std::vector<double> rate_per_s;                     // k_i
-  std::vector<std::vector<double>> drate_per_s;       // [p][i]: ∂k_i/∂p_p (zero rows for B and c)
+  std::vector<double> rate_per_s;                // k_i
+  std::vector<std::vector<double>> drate_per_s;  // [p][i]: ∂k_i/∂p_p (zero rows for B and c)
   // The Austin B's parameters and per-class Φ_j with its derivatives, for ∂b/∂(Φ, γ, β, δ).
-  std::size_t breakage_first = 0;                     // index of phi (or of B_3_1 for free-b)
-  std::size_t breakage_count = 4;                     // Φ, γ, β, δ; n − 2 free B_i1 for free-b
+  std::size_t breakage_first = 0;  // index of phi (or of B_3_1 for free-b)
+  std::size_t breakage_count = 4;  // Φ, γ, β, δ; n − 2 free B_i1 for free-b
   bool free_b = false;
   double gamma = 1.0, beta = 4.0;
   std::vector<double> phi_j, one_minus_phi_j, dphi_j_dphi, dphi_j_ddelta;

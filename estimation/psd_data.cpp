@@ -1,6 +1,7 @@
 #include "estimation/psd_data.h"
 
 #include <fmt/format.h>
+#include <hdf5.h>
 
 #include <algorithm>
 #include <charconv>
@@ -9,8 +10,6 @@
 #include <limits>
 #include <optional>
 #include <sstream>
-
-#include <hdf5.h>
 
 #include "src/input_error.h"
 
@@ -36,7 +35,8 @@ std::vector<std::string> split_fields(const std::string& line) {
   std::size_t start = 0;
   while (true) {
     const std::size_t comma = line.find(',', start);
-    out.push_back(trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
+    out.push_back(
+        trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -104,12 +104,13 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
       const std::string key = trim(std::string_view(body).substr(0, colon));
       std::string value = trim(std::string_view(body).substr(colon + 1));
       // A comment after the value ("retained_fraction   (or ...)") is not part of it.
-      if (const std::size_t space = value.find_first_of(" \t"); space != std::string::npos) value = value.substr(0, space);
+      if (const std::size_t space = value.find_first_of(" \t"); space != std::string::npos)
+        value = value.substr(0, space);
       if (key == "quantity") {
         const auto q = psd_quantities();
         if (std::find(q.begin(), q.end(), value) == q.end())
-          throw InputError(fmt::format("{}: unknown quantity '{}'; expected one of {}", loc.at(line_no), value,
-                                       fmt::join(q, ", ")));
+          throw InputError(
+              fmt::format("{}: unknown quantity '{}'; expected one of {}", loc.at(line_no), value, fmt::join(q, ", ")));
         out.quantity = value;
         quantity_line = line_no;
       } else if (key == "top_size_um") {
@@ -136,9 +137,10 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   const bool sieve_table = header[0] == "aperture_um";
   const std::size_t first_value_column = sieve_table ? 1 : 2;
   if (!sieve_table && (header[0] != "upper_um" || header.size() < 2 || header[1] != "lower_um"))
-    throw InputError(fmt::format("{}: the first columns must be 'upper_um,lower_um' (class table) or 'aperture_um' "
-                                 "(sieve table), got '{}'",
-                                 loc.at(header_line, 1, header[0]), header[0]));
+    throw InputError(
+        fmt::format("{}: the first columns must be 'upper_um,lower_um' (class table) or 'aperture_um' "
+                    "(sieve table), got '{}'",
+                    loc.at(header_line, 1, header[0]), header[0]));
   if (sieve_table && !top_size_um)
     throw InputError(fmt::format("{}: a sieve table needs a '# top_size_um: ...' header line", loc.file));
   std::vector<std::size_t> value_columns;  // file column of each time
@@ -146,8 +148,7 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   std::vector<double> times_min;
   for (std::size_t c = first_value_column; c < header.size(); ++c) {
     if (auto t = time_of_column(header[c], "t_")) {
-      if (t && *t < 0.0)
-        throw InputError(fmt::format("{}: negative time", loc.at(header_line, c + 1, header[c])));
+      if (t && *t < 0.0) throw InputError(fmt::format("{}: negative time", loc.at(header_line, c + 1, header[c])));
       if (!times_min.empty() && *t <= times_min.back())
         throw InputError(fmt::format("{}: times must increase from column to column ({} min after {} min)",
                                      loc.at(header_line, c + 1, header[c]), *t, times_min.back()));
@@ -183,10 +184,12 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   for (std::size_t i = 0; i < n; ++i) {
     const Row& row = rows[i];
     if (row.fields.size() != header.size())
-      throw InputError(fmt::format("{}: {} fields, the header has {}", loc.at(row.line), row.fields.size(), header.size()));
+      throw InputError(
+          fmt::format("{}: {} fields, the header has {}", loc.at(row.line), row.fields.size(), header.size()));
     auto number = [&](std::size_t c) {
       const auto v = parse_number(row.fields[c]);
-      if (!v) throw InputError(fmt::format("{}: not a number: '{}'", loc.at(row.line, c + 1, header[c]), row.fields[c]));
+      if (!v)
+        throw InputError(fmt::format("{}: not a number: '{}'", loc.at(row.line, c + 1, header[c]), row.fields[c]));
       return *v;
     };
     if (sieve_table) {
@@ -194,16 +197,17 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
       upper_um[i] = i == 0 ? *top_size_um : lower_um[i - 1];
       if (lower_um[i] < 0.0) throw InputError(fmt::format("{}: negative aperture", loc.at(row.line, 1, header[0])));
       if (lower_um[i] >= upper_um[i])
-        throw InputError(fmt::format("{}: apertures must decrease down the table (coarsest first) and stay below the "
-                                     "top size; {} um follows {} um",
-                                     loc.at(row.line, 1, header[0]), lower_um[i], upper_um[i]));
+        throw InputError(
+            fmt::format("{}: apertures must decrease down the table (coarsest first) and stay below the "
+                        "top size; {} um follows {} um",
+                        loc.at(row.line, 1, header[0]), lower_um[i], upper_um[i]));
     } else {
       upper_um[i] = number(0);
       lower_um[i] = number(1);
       if (lower_um[i] < 0.0) throw InputError(fmt::format("{}: negative size", loc.at(row.line, 2, header[1])));
       if (upper_um[i] <= lower_um[i])
-        throw InputError(fmt::format("{}: upper edge {} um is not above the lower edge {} um", loc.at(row.line, 1, header[0]),
-                                     upper_um[i], lower_um[i]));
+        throw InputError(fmt::format("{}: upper edge {} um is not above the lower edge {} um",
+                                     loc.at(row.line, 1, header[0]), upper_um[i], lower_um[i]));
       if (i > 0) {
         const double previous_lower = lower_um[i - 1];
         if (upper_um[i] >= upper_um[i - 1])
@@ -211,11 +215,13 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
                                        loc.at(row.line, 1, header[0]), upper_um[i], upper_um[i - 1]));
         const double tol = kEdgeTolerance * upper_um[i - 1];
         if (upper_um[i] > previous_lower + tol)
-          throw InputError(fmt::format("{}: class overlaps the one above it (upper edge {} um > lower edge {} um there)",
-                                       loc.at(row.line, 1, header[0]), upper_um[i], previous_lower));
+          throw InputError(
+              fmt::format("{}: class overlaps the one above it (upper edge {} um > lower edge {} um there)",
+                          loc.at(row.line, 1, header[0]), upper_um[i], previous_lower));
         if (upper_um[i] < previous_lower - tol)
-          throw InputError(fmt::format("{}: gap between this class and the one above it ({} um to {} um is not covered)",
-                                       loc.at(row.line, 1, header[0]), upper_um[i], previous_lower));
+          throw InputError(
+              fmt::format("{}: gap between this class and the one above it ({} um to {} um is not covered)",
+                          loc.at(row.line, 1, header[0]), upper_um[i], previous_lower));
         upper_um[i] = previous_lower;
       }
     }
@@ -229,7 +235,8 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
         const std::size_t sc = *sd_columns[t];
         const double s = number(sc);
         if (s <= 0.0)
-          throw InputError(fmt::format("{}: a standard deviation must be positive, got {}", loc.at(row.line, sc + 1, header[sc]), s));
+          throw InputError(fmt::format("{}: a standard deviation must be positive, got {}",
+                                       loc.at(row.line, sc + 1, header[sc]), s));
         sd[t][i] = s;
       } else if (any_sd) {
         throw InputError(fmt::format("{}: standard deviations are given for some times but not for t_{}_min",
@@ -246,16 +253,18 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   for (std::size_t i = 0; i < n; ++i) {
     bool any = false;
     for (std::size_t t = 0; t < nt; ++t) any = any || !std::isnan(value[t][i]);
-    if (!any) throw InputError(fmt::format("{}: class {} ({} to {} um) has no data at any time", loc.at(rows[i].line), i + 1,
-                                           lower_um[i], upper_um[i]));
+    if (!any)
+      throw InputError(fmt::format("{}: class {} ({} to {} um) has no data at any time", loc.at(rows[i].line), i + 1,
+                                   lower_um[i], upper_um[i]));
   }
   const bool retained = out.quantity.rfind("retained", 0) == 0;
   const bool fraction_like = out.quantity != "retained_g";
   const double scale = out.quantity.find("percent") != std::string::npos ? 0.01 : 1.0;
   if (!retained && any_sd)
-    throw InputError(fmt::format("{}: standard deviations are supported for retained quantities only (a cumulative "
-                                 "passing value's error is not one class's error)",
-                                 loc.at(header_line)));
+    throw InputError(
+        fmt::format("{}: standard deviations are supported for retained quantities only (a cumulative "
+                    "passing value's error is not one class's error)",
+                    loc.at(header_line)));
   out.mass_fraction.assign(nt, std::vector<double>(n, kNaN));
   if (any_sd) out.std_dev.assign(nt, std::vector<double>(n, kNaN));
   for (std::size_t t = 0; t < nt; ++t) {
@@ -273,10 +282,10 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
     if (missing == n)
       throw InputError(fmt::format("{}: time {} min has no data", loc.at(header_line, c + 1, header[c]), times_min[t]));
     if (missing > 0 && (t == 0 || !retained || !fraction_like))
-      throw InputError(fmt::format("{}: {} of {} values missing; only measured times of a retained_fraction or "
-                                   "retained_percent table may leave values empty{}",
-                                   loc.at(header_line, c + 1, header[c]), missing, n,
-                                   t == 0 ? " (the feed at t = 0 must be complete)" : ""));
+      throw InputError(fmt::format(
+          "{}: {} of {} values missing; only measured times of a retained_fraction or "
+          "retained_percent table may leave values empty{}",
+          loc.at(header_line, c + 1, header[c]), missing, n, t == 0 ? " (the feed at t = 0 must be complete)" : ""));
     std::vector<double> m(n), s(n, kNaN);
     if (retained) {
       double factor = scale;
@@ -285,9 +294,10 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
         factor = 1.0 / sum;
       } else if (missing == 0 && std::abs(sum * scale - 1.0) > kSumTolerance) {
         if (!options.normalize)
-          throw InputError(fmt::format("{}: values sum to {:.4g} {}, off by more than 2 %; check the data or pass "
-                                       "--normalize to rescale",
-                                       loc.at(header_line, c + 1, header[c]), sum, scale == 1.0 ? "" : "%"));
+          throw InputError(
+              fmt::format("{}: values sum to {:.4g} {}, off by more than 2 %; check the data or pass "
+                          "--normalize to rescale",
+                          loc.at(header_line, c + 1, header[c]), sum, scale == 1.0 ? "" : "%"));
         factor = 1.0 / sum;
       } else if (options.normalize && missing == 0) {
         factor = 1.0 / sum;
@@ -305,15 +315,16 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
         throw InputError(fmt::format("{}: the pan's cumulative passing must be 0, got {}",
                                      loc.at(rows.back().line, c + 1, header[c]), value[t].back()));
       if (passing[0] > 1.0 + kSumTolerance && !options.normalize)
-        throw InputError(fmt::format("{}: cumulative passing {} exceeds 100 % by more than 2 %", loc.at(rows[0].line, c + 1, header[c]),
-                                     value[t][0]));
+        throw InputError(fmt::format("{}: cumulative passing {} exceeds 100 % by more than 2 %",
+                                     loc.at(rows[0].line, c + 1, header[c]), value[t][0]));
       const double top = options.normalize || passing[0] > 1.0 ? std::max(passing[0], 1.0) : 1.0;
       for (std::size_t i = 0; i < n; ++i) {
         const double above = i == 0 ? top : passing[i - 1];
         m[i] = (above - passing[i]) / top;
         if (m[i] < 0.0)
-          throw InputError(fmt::format("{}: cumulative passing rises from {} to {} towards finer sizes (a negative amount)",
-                                       loc.at(rows[i].line, c + 1, header[c]), value[t][i - 1], value[t][i]));
+          throw InputError(
+              fmt::format("{}: cumulative passing rises from {} to {} towards finer sizes (a negative amount)",
+                          loc.at(rows[i].line, c + 1, header[c]), value[t][i - 1], value[t][i]));
       }
     }
     out.mass_fraction[t] = m;
@@ -421,7 +432,8 @@ MeasuredPsd read_psd_file(const std::filesystem::path& path, const PsdReadOption
   if (!in) throw InputError(path.string() + ": cannot open the file");
   char signature[8] = {};
   in.read(signature, 8);
-  if (in.gcount() == 8 && std::string(signature, 8) == std::string("\x89HDF\r\n\x1a\n", 8)) return read_psd_hdf5(path, options);
+  if (in.gcount() == 8 && std::string(signature, 8) == std::string("\x89HDF\r\n\x1a\n", 8))
+    return read_psd_hdf5(path, options);
   in.clear();
   in.seekg(0);
   std::ostringstream buffer;

@@ -27,10 +27,10 @@ struct PsdReadOptions {
 // time is 0 (the feed). Values that were left empty in the file are NaN and give no residual.
 struct MeasuredPsd {
   std::filesystem::path source;
-  std::string quantity;                           // as declared in the file, e.g. "retained_fraction"
-  std::vector<double> upper_edges_m;              // one per class; the pan's lower edge is 0
-  std::vector<double> times_s;                    // strictly increasing, times_s[0] == 0
-  std::vector<std::vector<double>> mass_fraction; // [time][class], each time sums to 1
+  std::string quantity;                            // as declared in the file, e.g. "retained_fraction"
+  std::vector<double> upper_edges_m;               // one per class; the pan's lower edge is 0
+  std::vector<double> times_s;                     // strictly increasing, times_s[0] == 0
+  std::vector<std::vector<double>> mass_fraction;  // [time][class], each time sums to 1
   // Standard deviations in mass fraction, [time][class]; empty when the file gives none.
   std::vector<std::vector<double>> std_dev;
   // Sum of each time's values before conversion, in the file's quantity (for the report).
@@ -43,7 +43,8 @@ struct MeasuredPsd {
 // Reads any layout: HDF5 by its signature, text by the first column name (upper_um or aperture_um).
 MeasuredPsd read_psd_file(const std::filesystem::path& path, const PsdReadOptions& options = {});
 // The same from text in memory; `path` is used in messages only.
-MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path& path, const PsdReadOptions& options = {});
+MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path& path,
+                           const PsdReadOptions& options = {});
 
 // The quantities a file may declare.
 std::vector<std::string> psd_quantities();

@@ -18,10 +18,14 @@ std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) 
 std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -56,18 +60,30 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
       y1 = std::max(y1, y);
     }
   if (!std::isfinite(x0)) return "<p>(nothing to plot)</p>";
-  if (x1 - x0 < 1e-9) { x0 -= 0.5; x1 += 0.5; }
-  if (y1 - y0 < 1e-12) { y0 -= 0.5; y1 += 0.5; }
-  if (!log_y) { y0 = std::min(y0, 0.0); }
+  if (x1 - x0 < 1e-9) {
+    x0 -= 0.5;
+    x1 += 0.5;
+  }
+  if (y1 - y0 < 1e-12) {
+    y0 -= 0.5;
+    y1 += 0.5;
+  }
+  if (!log_y) {
+    y0 = std::min(y0, 0.0);
+  }
   auto px = [&](double x) { return L + (std::log10(x) - x0) / (x1 - x0) * (W - L - R); };
   auto py = [&](double y) { return H - B - ((log_y ? std::log10(y) : y) - y0) / (y1 - y0) * (H - T - B); };
-  std::string s = fmt::format("<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='11'>", W, H);
+  std::string s = fmt::format(
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='11'>", W, H);
   s += fmt::format("<text x='{}' y='16' font-size='13'>{}</text>", L, html_escape(title));
-  s += fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#444'/>", L, T, W - L - R, H - T - B);
+  s +=
+      fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#444'/>", L, T, W - L - R, H - T - B);
   for (int d = static_cast<int>(std::ceil(x0)); d <= static_cast<int>(std::floor(x1)); ++d) {
     const double x = px(std::pow(10.0, d));
-    s += fmt::format("<line x1='{0}' x2='{0}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0}' y='{3}' text-anchor='middle'>1e{4}</text>", x, T,
-                     H - B, H - B + 14, d);
+    s += fmt::format(
+        "<line x1='{0}' x2='{0}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0}' y='{3}' "
+        "text-anchor='middle'>1e{4}</text>",
+        x, T, H - B, H - B + 14, d);
   }
   for (int q = 0; q <= 4; ++q) {
     const double yv = y0 + (y1 - y0) * q / 4.0;
@@ -75,9 +91,10 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
     s += fmt::format("<text x='{}' y='{}' text-anchor='end'>{}</text>", L - 4, y + 4,
                      log_y ? fmt::format("{:.2g}", std::pow(10.0, yv)) : fmt::format("{:.3g}", yv));
   }
-  s += fmt::format("<text x='{}' y='{}' text-anchor='middle'>{}</text>", L + (W - L - R) / 2, H - 8, html_escape(xlabel));
-  s += fmt::format("<text x='14' y='{}' transform='rotate(-90 14 {})' text-anchor='middle'>{}</text>", T + (H - T - B) / 2,
-                   T + (H - T - B) / 2, html_escape(ylabel));
+  s += fmt::format("<text x='{}' y='{}' text-anchor='middle'>{}</text>", L + (W - L - R) / 2, H - 8,
+                   html_escape(xlabel));
+  s += fmt::format("<text x='14' y='{}' transform='rotate(-90 14 {})' text-anchor='middle'>{}</text>",
+                   T + (H - T - B) / 2, T + (H - T - B) / 2, html_escape(ylabel));
   for (std::size_t k = 0; k < series.size(); ++k) {
     const Series& se = series[k];
     std::string path;
@@ -86,16 +103,19 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
       if (se.line)
         path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", px(se.x[q]), py(se.y[q]));
       else
-        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='none' stroke='{}'/>", px(se.x[q]), py(se.y[q]), se.color);
+        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='none' stroke='{}'/>", px(se.x[q]), py(se.y[q]),
+                         se.color);
     }
-    if (se.line && !path.empty()) s += fmt::format("<path d='{}' fill='none' stroke='{}' stroke-width='1.4'/>", path, se.color);
-    s += fmt::format("<text x='{}' y='{}' fill='{}'>{}</text>", W - R + 8, T + 12 + 13.0 * static_cast<double>(k), se.color,
-                     html_escape(se.label));
+    if (se.line && !path.empty())
+      s += fmt::format("<path d='{}' fill='none' stroke='{}' stroke-width='1.4'/>", path, se.color);
+    s += fmt::format("<text x='{}' y='{}' fill='{}'>{}</text>", W - R + 8, T + 12 + 13.0 * static_cast<double>(k),
+                     se.color, html_escape(se.label));
   }
   return s + "</svg>";
 }
 
-const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
+const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
+                         "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
 
 }  // namespace
 
@@ -105,11 +125,13 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
   out += "\n";
   const std::size_t n = r.rate_per_min.size();
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    out += fmt::format("{},{},{},{},{},{}", i + 1, num(r.model_upper_edges_m[i] * 1e6), num(r.model_upper_edges_m[i + 1] * 1e6),
-                       num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]), num(r.rate_ci95_high_per_min[i]));
+    out += fmt::format("{},{},{},{},{},{}", i + 1, num(r.model_upper_edges_m[i] * 1e6),
+                       num(r.model_upper_edges_m[i + 1] * 1e6), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
+                       num(r.rate_ci95_high_per_min[i]));
     if (dem)
       out += fmt::format(",{},{},{},{}", num(dem->rate_per_min[i]), num(dem->rate_no_threshold_per_min[i]),
-                         num(r.rate_per_min[i] / dem->rate_per_min[i]), num(r.rate_per_min[i] / dem->rate_no_threshold_per_min[i]));
+                         num(r.rate_per_min[i] / dem->rate_per_min[i]),
+                         num(r.rate_per_min[i] / dem->rate_no_threshold_per_min[i]));
     out += "\n";
   }
   return out;
@@ -118,7 +140,8 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
 std::string params_csv(const FitResult& r) {
   std::string out = "name,value,std_error,ci95_low,ci95_high,unit\n";
   for (const auto& p : r.parameters)
-    out += fmt::format("{},{},{},{},{},{}\n", p.name, num(p.value), num(p.std_error), num(p.ci95_low), num(p.ci95_high), p.unit);
+    out += fmt::format("{},{},{},{},{},{}\n", p.name, num(p.value), num(p.std_error), num(p.ci95_low), num(p.ci95_high),
+                       p.unit);
   return out;
 }
 
@@ -127,16 +150,16 @@ std::string summary_text(const FitResult& r) {
                               r.observations, r.free_index.size(), r.jacobian);
   s += fmt::format("  cost {:.6g} (½ Σ weighted residual²), {} iterations, {}: {}\n", r.cost, r.iterations,
                    r.converged ? "converged" : "NOT converged", r.termination);
-  s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.4g} s\n", r.rmse, r.r_squared,
-                   r.aic, r.bic, r.starts.size(), r.seconds);
+  s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.4g} s\n", r.rmse,
+                   r.r_squared, r.aic, r.bic, r.starts.size(), r.seconds);
   for (const auto& p : r.parameters) {
     if (p.fixed)
       s += fmt::format("  {:<22} {:>14.6g} {}  (fixed)\n", p.name, p.value, p.unit);
     else if (!p.identifiable)
       s += fmt::format("  {:<22} {:>14.6g} {}  NOT IDENTIFIABLE\n", p.name, p.value, p.unit);
     else
-      s += fmt::format("  {:<22} {:>14.6g} {}  ± {:.3g}  95 % [{:.6g}, {:.6g}]\n", p.name, p.value, p.unit, p.std_error, p.ci95_low,
-                       p.ci95_high);
+      s += fmt::format("  {:<22} {:>14.6g} {}  ± {:.3g}  95 % [{:.6g}, {:.6g}]\n", p.name, p.value, p.unit, p.std_error,
+                       p.ci95_low, p.ci95_high);
   }
   for (const auto& w : r.non_identifiable) s += "  warning: " + w + "\n";
   for (const auto& w : r.warnings) s += "  warning: " + w + "\n";
@@ -144,26 +167,31 @@ std::string summary_text(const FitResult& r) {
 }
 
 std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& r, const DemRates* dem) {
-  std::string h = "<!DOCTYPE html><html><head><meta charset='utf-8'><title>millpbm fit</title><style>"
-                  "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}"
-                  "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}.warn{color:#b00}"
-                  "</style></head><body>";
-  h += fmt::format("<h1>millpbm fit: {}</h1><p>Data: <code>{}</code> ({}, {} classes, {} times). Model <b>{}</b>, "
-                   "Jacobian from {}, {} start(s).</p>",
-                   html_escape(r.model), html_escape(data.source.string()), html_escape(data.quantity), data.classes(),
-                   data.times_s.size(), html_escape(options.model), html_escape(r.jacobian), r.starts.size());
-  h += fmt::format("<p>Cost {:.6g}, {} iterations, {} ({}). RMSE {:.3g}, R² {:.6f}, AIC {:.2f}, BIC {:.2f}; residual variance "
-                   "{:.4g} on {} degrees of freedom.</p>",
-                   r.cost, r.iterations, r.converged ? "converged" : "<span class='warn'>not converged</span>",
-                   html_escape(r.termination), r.rmse, r.r_squared, r.aic, r.bic, r.residual_variance, r.degrees_of_freedom);
+  std::string h =
+      "<!DOCTYPE html><html><head><meta charset='utf-8'><title>millpbm fit</title><style>"
+      "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}"
+      "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}.warn{color:#b00}"
+      "</style></head><body>";
+  h += fmt::format(
+      "<h1>millpbm fit: {}</h1><p>Data: <code>{}</code> ({}, {} classes, {} times). Model <b>{}</b>, "
+      "Jacobian from {}, {} start(s).</p>",
+      html_escape(r.model), html_escape(data.source.string()), html_escape(data.quantity), data.classes(),
+      data.times_s.size(), html_escape(options.model), html_escape(r.jacobian), r.starts.size());
+  h += fmt::format(
+      "<p>Cost {:.6g}, {} iterations, {} ({}). RMSE {:.3g}, R² {:.6f}, AIC {:.2f}, BIC {:.2f}; residual variance "
+      "{:.4g} on {} degrees of freedom.</p>",
+      r.cost, r.iterations, r.converged ? "converged" : "<span class='warn'>not converged</span>",
+      html_escape(r.termination), r.rmse, r.r_squared, r.aic, r.bic, r.residual_variance, r.degrees_of_freedom);
   for (const auto& w : r.non_identifiable) h += "<p class='warn'>" + html_escape(w) + "</p>";
   for (const auto& w : r.warnings) h += "<p class='warn'>" + html_escape(w) + "</p>";
-  h += "<h2>Parameters</h2><table><tr><th>name</th><th>value</th><th>std. error</th><th>95 % low</th><th>95 % high</th><th>unit</th></tr>";
+  h += "<h2>Parameters</h2><table><tr><th>name</th><th>value</th><th>std. error</th><th>95 % low</th><th>95 % "
+       "high</th><th>unit</th></tr>";
   for (const auto& p : r.parameters)
-    h += fmt::format("<tr><td style='text-align:left'>{}</td><td>{:.6g}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>", p.name,
-                     p.value, p.fixed ? "fixed" : (p.identifiable ? fmt::format("{:.3g}", p.std_error) : "not identifiable"),
-                     std::isfinite(p.ci95_low) ? fmt::format("{:.6g}", p.ci95_low) : "", std::isfinite(p.ci95_high) ? fmt::format("{:.6g}", p.ci95_high) : "",
-                     html_escape(p.unit));
+    h += fmt::format(
+        "<tr><td style='text-align:left'>{}</td><td>{:.6g}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+        p.name, p.value, p.fixed ? "fixed" : (p.identifiable ? fmt::format("{:.3g}", p.std_error) : "not identifiable"),
+        std::isfinite(p.ci95_low) ? fmt::format("{:.6g}", p.ci95_low) : "",
+        std::isfinite(p.ci95_high) ? fmt::format("{:.6g}", p.ci95_high) : "", html_escape(p.unit));
   h += "</table>";
   // Correlations of the fitted parameters.
   const std::size_t nf = r.free_index.size();
@@ -217,7 +245,8 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   }
   h += svg_chart("(measured − model) / sd per sieve class", "class size (um)", "weighted residual", res, false);
   h += "<h2>Fitted breakage rates</h2>";
-  Series k{"k fitted", "#1f77b4", {}, {}, true}, klo{"95 % low", "#9ecae1", {}, {}, true}, khi{"95 % high", "#9ecae1", {}, {}, true};
+  Series k{"k fitted", "#1f77b4", {}, {}, true}, klo{"95 % low", "#9ecae1", {}, {}, true},
+      khi{"95 % high", "#9ecae1", {}, {}, true};
   for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
     const double x = std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]) * 1e6;
     k.x.push_back(x);
@@ -239,18 +268,20 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
     }
     rate_series.push_back(d);
     rate_series.push_back(d0);
-    h += fmt::format("<p>DEM-predicted rates: src/vogel_peukert_rates form A with f_Mat = {:.4g} kg/(J m), x W_min = {:.4g} J m/kg; "
-                     "ratios in rates.csv.</p>",
-                     dem->f_mat_kg_per_J_m, dem->x_w_min_J_m_per_kg);
+    h += fmt::format(
+        "<p>DEM-predicted rates: src/vogel_peukert_rates form A with f_Mat = {:.4g} kg/(J m), x W_min = {:.4g} J m/kg; "
+        "ratios in rates.csv.</p>",
+        dem->f_mat_kg_per_J_m, dem->x_w_min_J_m_per_kg);
   }
-  h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)" : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
+  h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)"
+                     : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
                  "class size (um)", "k (1/min)", rate_series, true);
   h += "<p>Synthetic or measured: see the data file's header and datasets/psd/README.md.</p></body></html>\n";
   return h;
 }
 
-void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& r,
-               const DemRates* dem) {
+void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
+               const FitResult& r, const DemRates* dem) {
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec || !std::filesystem::is_directory(out_dir))

@@ -14,8 +14,8 @@ namespace millpbm::estimation {
 // Creates `out_dir` if needed and writes the four files, each atomically. Throws InputError when
 // the folder cannot be created or written.
 // `dem` (may be null) adds the DEM-predicted k_i to rates.csv and the report.
-void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options, const FitResult& result,
-               const DemRates* dem = nullptr);
+void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
+               const FitResult& result, const DemRates* dem = nullptr);
 
 // The text of params.csv (exactly name,value,std_error,ci95_low,ci95_high,unit).
 std::string params_csv(const FitResult& result);

@@ -75,7 +75,8 @@ int augmented_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunre
   sunrealtype tcur, gamma, rl1;
   N_Vector ypred, yn, fn, zn1;
   void* user_data;
-  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) != CV_SUCCESS)
+  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) !=
+      CV_SUCCESS)
     return -1;
   const std::size_t n = ctx->n;
   const double* bv = N_VGetArrayPointer(b);
@@ -135,7 +136,8 @@ int linear_solver_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, s
   sunrealtype tcur, gamma, rl1;
   N_Vector ypred, yn, fn, zn1;
   void* user_data;
-  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) != CV_SUCCESS)
+  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) !=
+      CV_SUCCESS)
     return -1;
   const std::size_t n = static_cast<std::size_t>(N_VGetLength(x));
   // For the sensitivity corrections the matrix is the same I − γJ (SCIENCE.md §9); with κ(m) it is
@@ -167,8 +169,8 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   SensitivityTrajectory out;
   SUNContext sun = nullptr;
   if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model), &derivative, nullptr, nullptr, std::vector<double>(n), n, parameters,
-              model.kinetics().first_order(), {}, true};
+  Context ctx{ModelEvaluator(model),          &derivative, nullptr, nullptr, std::vector<double>(n), n, parameters,
+              model.kinetics().first_order(), {},          true};
   if (fused && model.kinetics().first_order()) ctx.fused = &fused;
   // Without error control the sensitivity blocks must converge with the state's Newton iteration,
   // which holds when the Newton matrix is exact: first-order kinetics only.

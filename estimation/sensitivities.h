@@ -37,16 +37,17 @@ struct SensitivityOptions {
 };
 
 // ∂f/∂θ_p at (t, m), written into `out` (size n).
-using ParameterDerivative = std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
+using ParameterDerivative =
+    std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
 
 // Optional fused form for first-order kinetics: out = J s_p + ∂f/∂θ_p in one pass (J s_p and A_p m
 // share one birth term, (B − I)(k∘s_p + ∂k/∂θ_p∘m)). Used instead of J s_p + `derivative` when set.
-using SensitivityRhs = std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<const double> s,
-                                          std::span<double> out)>;
+using SensitivityRhs = std::function<void(std::size_t p, double time_s, std::span<const double> m,
+                                          std::span<const double> s, std::span<double> out)>;
 
 struct SensitivityTrajectory {
-  std::vector<std::vector<double>> mass_fraction;               // [time][class]
-  std::vector<std::vector<std::vector<double>>> sensitivity;   // [time][parameter][class], ∂m_i/∂θ_p
+  std::vector<std::vector<double>> mass_fraction;             // [time][class]
+  std::vector<std::vector<std::vector<double>>> sensitivity;  // [time][parameter][class], ∂m_i/∂θ_p
   long steps = 0;
   long rhs_evaluations = 0;
 };
@@ -56,7 +57,8 @@ struct SensitivityTrajectory {
 // std::runtime_error with CVODES' message when the integration fails.
 SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, std::span<const double> initial,
                                                std::span<const double> times_s, std::size_t parameters,
-                                               const ParameterDerivative& derivative, const SensitivityOptions& options = {},
+                                               const ParameterDerivative& derivative,
+                                               const SensitivityOptions& options = {},
                                                const SensitivityRhs& fused = {});
 
 }  // namespace millpbm::estimation

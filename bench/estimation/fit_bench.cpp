@@ -19,8 +19,8 @@ using namespace millpbm::estimation;
 
 namespace {
 
-MeasuredPsd make_data(const ParametrisedModel& model, const std::vector<double>& values, const std::vector<double>& feed,
-                      const std::vector<double>& times_min, unsigned seed) {
+MeasuredPsd make_data(const ParametrisedModel& model, const std::vector<double>& values,
+                      const std::vector<double>& feed, const std::vector<double>& times_min, unsigned seed) {
   ModelInstance inst = model.instantiate(values);
   std::vector<double> times_s;
   for (double t : times_min) times_s.push_back(60.0 * t);
@@ -51,10 +51,11 @@ void report(const char* name, const MeasuredPsd& data, const FitOptions& o, int 
   const auto t0 = std::chrono::steady_clock::now();
   for (int r = 0; r < repeats; ++r) res = fit(data, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats;
-  fmt::print("{}: {} classes x {} times, {} free parameters, {} iterations, cost {:.6g}, {:.4f} s per fit; {} "
-             "non-identifiable directions, {} warnings\n",
-             name, data.classes(), data.times_s.size() - 1, res.free_index.size(), res.iterations, res.cost, s,
-             res.non_identifiable.size(), res.warnings.size());
+  fmt::print(
+      "{}: {} classes x {} times, {} free parameters, {} iterations, cost {:.6g}, {:.4f} s per fit; {} "
+      "non-identifiable directions, {} warnings\n",
+      name, data.classes(), data.times_s.size() - 1, res.free_index.size(), res.iterations, res.cost, s,
+      res.non_identifiable.size(), res.warnings.size());
   if (std::getenv("BENCH_VERBOSE"))
     for (const auto& w : res.warnings) fmt::print("  {}\n", w);
 }

@@ -19,8 +19,8 @@ namespace millpbm::cli {
 namespace {
 
 struct FitArguments {
-  std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work", jacobian = "sensitivities",
-      loss = "none";
+  std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work",
+                                  jacobian = "sensitivities", loss = "none";
   std::string kinetics = "first-order";
   std::vector<std::string> fix, start, bound, free;
   double loss_scale = 1.0, relative_error = 0.0, absolute_error = 0.0, kinetics_reference_um = 0.0;
@@ -65,7 +65,8 @@ void run_fit(const FitArguments& a) {
     auto [name, value] = split_assignment(f, "--bound");
     const std::size_t colon = value.find(':');
     if (colon == std::string::npos) throw InputError("command line: --bound " + f + ": expected name=lower:upper");
-    o.bounds[name] = {to_number(value.substr(0, colon), "--bound " + f), to_number(value.substr(colon + 1), "--bound " + f)};
+    o.bounds[name] = {to_number(value.substr(0, colon), "--bound " + f),
+                      to_number(value.substr(colon + 1), "--bound " + f)};
   }
   o.freed = a.free;
   o.refine = a.refine;
@@ -85,11 +86,13 @@ void run_fit(const FitArguments& a) {
   if (a.model == "vogel-peukert" && a.spectra.empty())
     throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");
   if (!a.material.empty() && a.spectra.empty()) throw InputError("command line: --material needs --spectra");
-  const auto energy = a.spectrum_energy == "onset" ? estimation::SpectrumEnergy::onset : estimation::SpectrumEnergy::contact_work;
+  const auto energy =
+      a.spectrum_energy == "onset" ? estimation::SpectrumEnergy::onset : estimation::SpectrumEnergy::contact_work;
   const SizeGrid model_grid = SizeGrid::from_upper_edges(estimation::model_grid_edges(data, a.refine));
   if (a.model == "vogel-peukert") o.spectrum = estimation::read_impact_spectrum(a.spectra, model_grid, energy);
   if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
-    throw InputError("command line: comparing a " + a.model + " fit with DEM rates needs --material MATERIAL.toml "
+    throw InputError("command line: comparing a " + a.model +
+                     " fit with DEM rates needs --material MATERIAL.toml "
                      "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
   VogelPeukertMaterial material;
   if (!a.material.empty()) material = load_vogel_peukert_material(a.material);
@@ -114,13 +117,16 @@ void run_fit(const FitArguments& a) {
 void register_fit_command(CLI::App& app) {
   auto args = std::make_shared<FitArguments>();
   CLI::App* cmd = app.add_subcommand("fit", "Fit the PBM to measured size distributions over grinding time (Ceres)");
-  cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")->required();
+  cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
+      ->required();
   cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, fit.h5, report.html")->required();
   cmd->add_option("--model", args->model, "austin (default), free-k, vogel-peukert or free-b (mono-size feed)")
       ->check(CLI::IsMember({"austin", "free-k", "vogel-peukert", "free-b"}));
-  cmd->add_option("--spectra", args->spectra, "DEM impact spectra (spectra.h5) for vogel-peukert and the DEM comparison");
-  cmd->add_option("--material", args->material,
-                  "MATERIAL.toml (f_mat_kg_per_J_m, x_w_min_J_m_per_kg) for the DEM-predicted rates of a non-vogel-peukert fit");
+  cmd->add_option("--spectra", args->spectra,
+                  "DEM impact spectra (spectra.h5) for vogel-peukert and the DEM comparison");
+  cmd->add_option(
+      "--material", args->material,
+      "MATERIAL.toml (f_mat_kg_per_J_m, x_w_min_J_m_per_kg) for the DEM-predicted rates of a non-vogel-peukert fit");
   cmd->add_option("--spectrum-energy", args->spectrum_energy, "Impact energy from the spectra: work (default) or onset")
       ->check(CLI::IsMember({"work", "onset"}));
   cmd->add_option("--fix", args->fix, "Hold a parameter: name=value (repeatable), e.g. --fix alpha=1.0");
@@ -128,7 +134,8 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--start", args->start, "Starting value: name=value (repeatable)");
   cmd->add_option("--bound", args->bound, "Bounds: name=lower:upper (repeatable)");
   cmd->add_option("--refine", args->refine, "Model classes per sieve class (default 1)")->check(CLI::PositiveNumber);
-  cmd->add_option("--jacobian", args->jacobian, "sensitivities (default, exact) or numeric (central differences, for checking)")
+  cmd->add_option("--jacobian", args->jacobian,
+                  "sensitivities (default, exact) or numeric (central differences, for checking)")
       ->check(CLI::IsMember({"sensitivities", "numeric"}));
   cmd->add_option("--loss", args->loss, "Robust loss: none (default), huber, cauchy, soft_l1")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}));
@@ -136,16 +143,21 @@ void register_fit_command(CLI::App& app) {
       ->check(CLI::PositiveNumber);
   cmd->add_option("--relative-error", args->relative_error, "Error model without sd columns: relative sd (e.g. 0.01)")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--absolute-error", args->absolute_error, "Error model without sd columns: absolute sd in mass fraction")
+  cmd->add_option("--absolute-error", args->absolute_error,
+                  "Error model without sd columns: absolute sd in mass fraction")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--kinetics", args->kinetics, "first-order (default), cushioning or power: adds the parameter kinetics_c")
+  cmd->add_option("--kinetics", args->kinetics,
+                  "first-order (default), cushioning or power: adds the parameter kinetics_c")
       ->check(CLI::IsMember({"first-order", "cushioning", "power"}));
-  cmd->add_option("--kinetics-reference-um", args->kinetics_reference_um,
-                  "Size below which mass counts as fines in the non-first-order factor (default: the pan's upper edge)");
+  cmd->add_option(
+      "--kinetics-reference-um", args->kinetics_reference_um,
+      "Size below which mass counts as fines in the non-first-order factor (default: the pan's upper edge)");
   cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0)");
   cmd->add_option("--seed", args->seed, "Seed of the Latin hypercube (default 1)");
-  cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")->check(CLI::PositiveNumber);
-  cmd->add_option("--atol", args->atol, "Absolute tolerance of the integration (default 1e-12)")->check(CLI::PositiveNumber);
+  cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--atol", args->atol, "Absolute tolerance of the integration (default 1e-12)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--sensitivity-error-control", args->sensitivity_error_control,
                 "Error-control the sensitivities too (more steps; by default only the state steers the steps)");
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");

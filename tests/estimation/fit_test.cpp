@@ -131,7 +131,8 @@ TEST(Fit, NoiseFreeFreeKDataGiveBackEveryRate) {
   def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 12);
   ParametrisedModel model(def);
   std::vector<double> truth;
-  for (std::size_t i = 0; i + 1 < 12; ++i) truth.push_back(0.9 * std::pow(std::sqrt(2.0), -static_cast<double>(i) * 1.1));
+  for (std::size_t i = 0; i + 1 < 12; ++i)
+    truth.push_back(0.9 * std::pow(std::sqrt(2.0), -static_cast<double>(i) * 1.1));
   for (double b : {0.55, 0.85, 4.5, 0.0}) truth.push_back(b);
   std::vector<double> feed(12, 0.0);
   feed[0] = 1.0;
@@ -180,7 +181,8 @@ TEST(Fit, NumericJacobianOptionReachesTheSameOptimum) {
   o.jacobian = "numeric";
   const FitResult numeric = fit(data, o);
   for (std::size_t p = 0; p < c.truth.size(); ++p)
-    EXPECT_NEAR(numeric.parameters[p].value, exact.parameters[p].value, 1e-4 * std::abs(exact.parameters[p].value) + 1e-8)
+    EXPECT_NEAR(numeric.parameters[p].value, exact.parameters[p].value,
+                1e-4 * std::abs(exact.parameters[p].value) + 1e-8)
         << exact.parameters[p].name;
 }
 

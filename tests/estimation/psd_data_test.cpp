@@ -44,7 +44,9 @@ TEST(PsdImport, ReadsAClassTableInSiUnits) {
 TEST(PsdImport, PercentAndPassingGiveTheSameFractions) {
   const MeasuredPsd a = parse_psd_text(kGood, "a.csv");
   const MeasuredPsd b = parse_psd_text(
-      "# quantity: passing_percent\nupper_um,lower_um,t_0_min,t_0.5_min,t_1_min\n2000,1414,0,22,39\n1414,1000,0,10,19\n1000,0,0,0,0\n",
+      "# quantity: "
+      "passing_percent\nupper_um,lower_um,t_0_min,t_0.5_min,t_1_min\n2000,1414,0,22,39\n1414,1000,0,10,19\n1000,0,0,0,"
+      "0\n",
       "b.csv");
   for (std::size_t t = 0; t < 3; ++t)
     for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(a.mass_fraction[t][i], b.mass_fraction[t][i], 1e-12);
@@ -52,7 +54,8 @@ TEST(PsdImport, PercentAndPassingGiveTheSameFractions) {
 
 TEST(PsdImport, ReadsALabSieveTableInGrams) {
   const MeasuredPsd p = parse_psd_text(
-      "# quantity: retained_g\n# top_size_um: 2000\naperture_um,t_0_min,t_0.5_min,t_1_min\n1414,50,39,30.5\n1000,0,6,10\n0,0,5,9.5\n",
+      "# quantity: retained_g\n# top_size_um: "
+      "2000\naperture_um,t_0_min,t_0.5_min,t_1_min\n1414,50,39,30.5\n1000,0,6,10\n0,0,5,9.5\n",
       "sieve.csv");
   ASSERT_EQ(p.classes(), 3u);
   EXPECT_DOUBLE_EQ(p.upper_edges_m[1], 1414e-6);
@@ -62,7 +65,9 @@ TEST(PsdImport, ReadsALabSieveTableInGrams) {
 
 TEST(PsdImport, StandardDeviationColumnsAreScaledWithTheValues) {
   const MeasuredPsd p = parse_psd_text(
-      "# quantity: retained_percent\nupper_um,lower_um,t_0_min,t_1_min,sd_t_0_min,sd_t_1_min\n2000,1000,100,60,1,2\n1000,0,0,40,1,2\n",
+      "# quantity: "
+      "retained_percent\nupper_um,lower_um,t_0_min,t_1_min,sd_t_0_min,sd_t_1_min\n2000,1000,100,60,1,2\n1000,0,0,40,1,"
+      "2\n",
       "sd.csv");
   ASSERT_FALSE(p.std_dev.empty());
   EXPECT_DOUBLE_EQ(p.std_dev[1][0], 0.02);
@@ -74,7 +79,8 @@ TEST(PsdImport, AMissingValueOfAMeasuredTimeGivesNoResidualButIsKept) {
 }
 
 TEST(PsdImportErrors, NameFileLineAndColumn) {
-  EXPECT_NE(error_of(replace(kGood, "0.78", "-0.78")).find("data.csv:3:4 (column t_0.5_min): negative amount"), std::string::npos)
+  EXPECT_NE(error_of(replace(kGood, "0.78", "-0.78")).find("data.csv:3:4 (column t_0.5_min): negative amount"),
+            std::string::npos)
       << error_of(replace(kGood, "0.78", "-0.78"));
   EXPECT_NE(error_of(replace(kGood, "0.78", "abc")).find("data.csv:3:4"), std::string::npos);
 }
