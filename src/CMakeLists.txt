@@ -20,7 +20,8 @@ add_library(millpbm_core SHARED
 target_include_directories(millpbm_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_core
   PUBLIC Eigen3::Eigen millpbm_hdf5
-  PRIVATE millpbm_warnings SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared tomlplusplus::tomlplusplus fmt::fmt ${CMAKE_DL_LIBS})
+  PRIVATE millpbm_warnings SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunlinsolklu_shared SUNDIALS::sunmatrixsparse_shared tomlplusplus::tomlplusplus fmt::fmt ${CMAKE_DL_LIBS})
 
 # DEM spectra -> Vogel–Peukert rates (millpbm_rates); predict offers them as a selection function.
 include(${CMAKE_CURRENT_SOURCE_DIR}/rates.cmake)

@@ -5,6 +5,8 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
 
 #include <chrono>
 #include <cmath>
@@ -51,6 +53,46 @@ int linear_solver_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, s
   return 0;
 }
 
+// ∂f/∂m in compressed sparse columns for KLU: column j holds κ(b_ij k_j) below the diagonal and
+// −κ k_j on it, plus, for the fine classes j, the rank-one term (A m)_i κ'(F).
+int klu_jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user_data, N_Vector, N_Vector, N_Vector) {
+  auto* ctx = static_cast<CvodeContext*>(user_data);
+  const BatchGrindingModel& model = ctx->evaluator.model();
+  const std::size_t n = model.size();
+  const auto k = ctx->evaluator.rates_per_s(t);
+  const std::span<const double> m(N_VGetArrayPointer(y), n);
+  const PopulationKinetics& kin = model.kinetics();
+  const double f = kin.first_order() ? 0.0 : kin.finer_fraction(m);
+  const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
+  const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
+  std::vector<double> am(n, 0.0), column(n);
+  if (!kin.first_order()) {
+    std::vector<double> v(n);
+    for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * m[i];
+    model.breakage().birth(v, am);
+    for (std::size_t i = 0; i < n; ++i) am[i] -= v[i];
+  }
+  sunindextype* colptr = SUNSparseMatrix_IndexPointers(J);
+  sunindextype* rowval = SUNSparseMatrix_IndexValues(J);
+  sunrealtype* data = SUNSparseMatrix_Data(J);
+  sunindextype nz = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    colptr[j] = nz;
+    model.breakage().column(j, column);
+    const bool fine = !kin.first_order() && j >= kin.first_fine_class;
+    for (std::size_t i = fine ? 0 : j; i < n; ++i) {
+      double value = i == j ? -kappa * k[j] : kappa * column[i] * k[j];
+      if (fine) value += am[i] * dkappa;
+      if (value == 0.0 && i != j) continue;
+      if (nz >= SUNSparseMatrix_NNZ(J)) return -1;
+      rowval[nz] = static_cast<sunindextype>(i);
+      data[nz++] = value;
+    }
+  }
+  colptr[n] = nz;
+  return 0;
+}
+
 int linear_solver_free(SUNLinearSolver ls) {
   ls->content = nullptr;
   SUNLinSolFreeEmpty(ls);
@@ -83,14 +125,30 @@ class CvodeSolver final : public ForwardSolver {
     std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
     void* mem = CVodeCreate(CV_BDF, sun);
     ctx.cvode_memory = mem;
-    SUNLinearSolver ls = SUNLinSolNewEmpty(sun);
-    ls->content = &ctx;
-    ls->ops->gettype = linear_solver_type;
-    ls->ops->solve = linear_solver_solve;
-    ls->ops->free = linear_solver_free;
+    const bool klu = options.linear_solver == "klu";
+    if (!klu && options.linear_solver != "structured")
+      throw std::invalid_argument("unknown linear solver '" + options.linear_solver + "'; expected structured or klu");
+    SUNMatrix jacobian = nullptr;
+    SUNLinearSolver ls = nullptr;
+    if (klu) {
+      // Worst case: the full lower triangle, plus full columns for the fine classes under κ(m).
+      const std::size_t fine = model.kinetics().first_order() ? 0 : n - model.kinetics().first_fine_class;
+      const std::size_t nnz = n * (n + 1) / 2 + fine * n;
+      jacobian = SUNSparseMatrix(static_cast<sunindextype>(n), static_cast<sunindextype>(n),
+                                 static_cast<sunindextype>(nnz), CSC_MAT, sun);
+      ls = SUNLinSol_KLU(y, jacobian, sun);
+      out.stats.method = "CVODES BDF, assembled sparse Jacobian, KLU";
+    } else {
+      ls = SUNLinSolNewEmpty(sun);
+      ls->content = &ctx;
+      ls->ops->gettype = linear_solver_type;
+      ls->ops->solve = linear_solver_solve;
+      ls->ops->free = linear_solver_free;
+    }
     auto release = [&] {
       CVodeFree(&mem);
       SUNLinSolFree(ls);
+      if (jacobian) SUNMatDestroy(jacobian);
       N_VDestroy(y);
       SUNContext_Free(&sun);
     };
@@ -102,7 +160,8 @@ class CvodeSolver final : public ForwardSolver {
       ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
       check(CVodeWFtolerances(mem, ewt_callback), "CVodeWFtolerances");
       check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
-      check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
+      check(CVodeSetLinearSolver(mem, ls, jacobian), "CVodeSetLinearSolver");
+      if (klu) check(CVodeSetJacFn(mem, klu_jacobian), "CVodeSetJacFn");
       for (double tout : times_s) {
         if (tout > times_s[0]) {
           sunrealtype t = 0.0;
@@ -121,7 +180,9 @@ class CvodeSolver final : public ForwardSolver {
       out.stats.rhs_evaluations = rhs;
       out.stats.error_test_failures = etf;
       out.stats.nonlinear_failures = ncf;
-      out.stats.linear_solves = ctx.linear_solves;
+      long newton_iterations = 0;
+      CVodeGetNumNonlinSolvIters(mem, &newton_iterations);
+      out.stats.linear_solves = klu ? newton_iterations : ctx.linear_solves;
     } catch (...) {
       release();
       throw;

@@ -22,6 +22,9 @@ struct SolverOptions {
   double absolute_tolerance = 1e-12;
   // Extra arguments for the back end: PETSc's options database (-ts_type bdf -ts_monitor ...).
   std::vector<std::string> backend_arguments;
+  // cvode only: "structured" (the O(n) solve, default) or "klu" (the assembled sparse Jacobian,
+  // KLU direct solve; O(nnz) per Jacobian, for cross-checks and for small tabulated cases).
+  std::string linear_solver = "structured";
 };
 
 struct SolverStats {

@@ -21,6 +21,7 @@ struct PredictArguments {
   double rtol = 1e-8;
   double atol = 1e-12;
   std::string params_file;
+  std::string linear_solver = "structured";
   bool normalize_feed = false;
   bool quiet = false;
 };
@@ -61,6 +62,9 @@ void run_predict(const PredictArguments& a) {
   options.relative_tolerance = a.rtol;
   options.absolute_tolerance = a.atol;
   options.backend_arguments = petsc_arguments();
+  options.linear_solver = a.linear_solver;
+  if (a.linear_solver != "structured" && a.solver != "cvode")
+    throw InputError("command line: --linear-solver " + a.linear_solver + " needs --solver cvode");
   if (!options.backend_arguments.empty() && a.solver != "petsc")
     throw InputError("command line: PETSc options (" + options.backend_arguments.front() + " ...) need --solver petsc");
   std::unique_ptr<ForwardSolver> solver = make_solver(a.solver);
@@ -98,6 +102,9 @@ void register_predict_command(CLI::App& app) {
   cmd->add_option("--out", args->out_dir, "Output folder for psd.csv and psd.h5")->required();
   cmd->add_option("--solver", args->solver, "cvode (default), petsc or reid")
       ->check(CLI::IsMember({"cvode", "petsc", "reid"}));
+  cmd->add_option("--linear-solver", args->linear_solver,
+                  "cvode's Newton solve: structured (O(n), default) or klu (assembled sparse Jacobian, for cross-checks)")
+      ->check(CLI::IsMember({"structured", "klu"}));
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integrator (default 1e-8)")->check(CLI::PositiveNumber);
   cmd->add_option("--atol", args->atol, "Absolute tolerance on mass fractions (default 1e-12)")->check(CLI::PositiveNumber);
   cmd->add_option("--params", args->params_file,
