@@ -6,13 +6,13 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <boost/math/distributions/students_t.hpp>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <random>
 
+#include "estimation/student_t.h"
 #include "src/input_error.h"
 
 namespace millpbm::estimation {
@@ -534,8 +534,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   res.cost = 0.5 * ss_res;
   res.residual_variance = ss_res / static_cast<double>(res.degrees_of_freedom);
   const double s = std::sqrt(res.residual_variance);
-  const double t95 = boost::math::quantile(
-      boost::math::complement(boost::math::students_t(static_cast<double>(res.degrees_of_freedom)), 0.025));
+  const double t95 = student_t_quantile(0.975, static_cast<double>(res.degrees_of_freedom));
 
   // Covariance of the internal coordinates, (JᵀJ)⁻¹ from Ceres scaled by s². DENSE_SVD with a
   // pseudo-inverse (null_space_rank −1) survives a rank-deficient Jacobian; the directions it drops

@@ -317,3 +317,21 @@ TEST(FreeB, SensitivitiesOfTheFreeBreakageValuesAgreeWithCentralDifferences) {
 
 }  // namespace
 }  // namespace millpbm::estimation
+
+#include <numbers>
+
+#include "estimation/student_t.h"
+
+namespace millpbm::estimation {
+namespace {
+
+TEST(StudentT, QuantilesMatchTheTables) {
+  // Two-sided 95 % points (any statistics table; 1 degree of freedom: tan(0.475 π)).
+  EXPECT_NEAR(student_t_quantile(0.975, 1.0), std::tan(0.475 * std::numbers::pi), 1e-9);
+  EXPECT_NEAR(student_t_quantile(0.975, 10.0), 2.228138851986, 1e-9);
+  EXPECT_NEAR(student_t_quantile(0.975, 30.0), 2.042272456301, 1e-9);
+  EXPECT_NEAR(student_t_quantile(0.975, 1e7), 1.959963984540, 1e-6);
+}
+
+}  // namespace
+}  // namespace millpbm::estimation
