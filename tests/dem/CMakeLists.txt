@@ -1,8 +1,9 @@
 # Tests of dem/ and the Vogel–Peukert rates (issue 3). Fast ones carry the label "sanitize"
-# (rerun under ASan/UBSan by scripts/test.sh); the whole-engine runs take tens of seconds.
+# (rerun under ASan/UBSan by scripts/test.sh); the whole-engine runs (label "dem") take ~20 s.
+# One label per executable: gtest_discover_tests flattens a label list into property names.
 add_executable(millpbm_dem_fast_tests contact_model_test.cpp rates_test.cpp)
 target_link_libraries(millpbm_dem_fast_tests PRIVATE millpbm_dem millpbm_rates millpbm_warnings GTest::gtest_main)
-gtest_discover_tests(millpbm_dem_fast_tests PROPERTIES LABELS "dem;sanitize" DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(millpbm_dem_fast_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
 
 add_executable(millpbm_dem_engine_tests engine_test.cpp spectra_test.cpp)
 target_link_libraries(millpbm_dem_engine_tests PRIVATE millpbm_dem millpbm_rates millpbm_warnings GTest::gtest_main)
@@ -15,5 +16,5 @@ if(TARGET millpbm)
   target_compile_definitions(millpbm_dem_cli_tests PRIVATE MILLPBM_EXE="$<TARGET_FILE:millpbm>"
                              MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(millpbm_dem_cli_tests millpbm)
-  gtest_discover_tests(millpbm_dem_cli_tests PROPERTIES LABELS "dem;sanitize" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(millpbm_dem_cli_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
 endif()
