@@ -8,6 +8,7 @@
 #include <numbers>
 
 #include "dem/simulation.h"
+#include "dem/timestep.h"
 #include "dem_test_util.h"
 
 namespace millpbm::dem {
@@ -140,6 +141,57 @@ TEST(RollingResistance, RollingSphereDeceleratesAtConstantRate) {
   sim.run(static_cast<std::uint64_t>(0.2 / sim.dt_s()));
   const double decel = (va - sim.vx(0)) / (sim.time_s() - ta);
   EXPECT_NEAR(decel / (5.0 / 7.0 * mur * g), 1.0, 0.05);
+}
+
+}  // namespace
+}  // namespace millpbm::dem
+
+namespace millpbm::dem {
+namespace {
+
+using testing::feed_particle;
+
+// A feed particle at rest, nipped between two balls closing at 0.5 m/s each: its onset energy
+// (approach speed of each ball, ½ v² = 0.125 J/kg) misses the balls' kinetic energy that the
+// particle absorbs while squeezed; the loading work carries it (SCIENCE.md §5). By symmetry the
+// grain stays at rest and both balls stop at the common maximum overlap, so the two loading works
+// add up to the balls' whole kinetic energy 2 x ½ m_b v² = 2.2e-4 J (1 % for the trapezoid rule).
+TEST(Impacts, NippedParticleContactWorkCarriesTheBallsEnergy) {
+  MillConfig cfg = testing::two_material_config(1e8, 0.3, 7800, 0.8, 0.4, 0.0, 1e8, 0.3);
+  cfg.materials.push_back({"glass", 2500, 1e8, 0.3});
+  cfg.pair_table.assign(3, std::vector<Interaction>(3, Interaction{0.6, 0.5, 0.0}));
+  cfg.pair_defined.assign(3, std::vector<bool>(3, true));
+  const double rb = 0.003, rf = 0.0005, v = 0.5;
+  ParticleInit left = feed_particle(-(rb + rf + 1e-6), 0, 0, v, 0, 0, 2 * rb);
+  ParticleInit right = feed_particle(rb + rf + 1e-6, 0, 0, -v, 0, 0, 2 * rb);
+  left.feed = right.feed = false;
+  ParticleInit grain = feed_particle(0, 0, 0, 0, 0, 0, 2 * rf);
+  grain.material = 2;
+  Simulation sim(cfg, 2e-7, {left, right, grain}, false);
+  sim.start_recording();
+  sim.run(20000);
+  sim.stop_recording();
+  ASSERT_EQ(sim.impacts().size(), 2u);
+  double work = 0.0;
+  for (const Impact& im : sim.impacts()) {
+    EXPECT_EQ(im.partner_type, static_cast<std::int8_t>(PartnerType::kBall));
+    EXPECT_NEAR(im.onset_J_per_kg / (0.5 * v * v), 1.0, 0.02);
+    EXPECT_GT(im.contact_work_J_per_kg, 10.0 * im.onset_J_per_kg);
+    work += im.contact_work_J_per_kg * sim.mass_kg(2);
+  }
+  const double ball_energy = 2.0 * 0.5 * sim.mass_kg(0) * v * v;
+  EXPECT_NEAR(work / ball_energy, 1.0, 0.01);
+}
+
+// The shipped mill files load, and their time steps are within the stable limit.
+TEST(Datasets, ShippedMillFilesLoadWithStableTimeSteps) {
+  for (const char* name : {"lab_mill.toml", "lab_mill_liggghts_regions.toml", "lifter_mill_polydisperse.toml"}) {
+    const MillConfig cfg = load_mill_config(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/" + name);
+    const TimeStepLimit lim = time_step_limit(cfg);
+    EXPECT_LE(choose_time_step_s(cfg, lim), lim.stable_dt_s) << name;
+    EXPECT_GT(cfg.balls.count, 0u) << name;
+    EXPECT_FALSE(cfg.feed.empty()) << name;
+  }
 }
 
 }  // namespace
