@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <set>
@@ -303,54 +304,97 @@ MillConfig load_mill_config(const std::string& path) {
     Reader r(path, *f, "feed");
     cfg.feed_material = material_of(r, "material", std::nullopt);
     read_box(r, path, cfg.feed_box);
-    std::vector<double> d = r.numbers("diameter_m");
-    std::vector<double> w = r.has("mass_fraction") ? r.numbers("mass_fraction")
-                                                   : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
-    if (w.size() != d.size())
-      fail(path, r.key("mass_fraction"),
-           fmt::format("expected {} values (one per diameter_m), got {}", d.size(), w.size()));
-    double wsum = 0.0;
-    for (std::size_t i = 0; i < d.size(); ++i) {
-      if (!(d[i] > 0.0)) fail(path, r.key("diameter_m"), "expected positive diameters");
-      if (i > 0 && !(d[i] < d[i - 1]))
-        fail(path, r.key("diameter_m"), "expected strictly decreasing diameters (coarsest first)");
-      if (w[i] < 0.0) fail(path, r.key("mass_fraction"), "expected mass fractions >= 0");
-      wsum += w[i];
-    }
-    if (std::abs(wsum - 1.0) > 1e-6)
-      fail(path, r.key("mass_fraction"), fmt::format("expected fractions summing to 1, got {}", wsum));
-    if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
-      fail(path, r.key("diameter_m"), "a feed particle does not fit in the drum");
-    const double rho = cfg.materials[cfg.feed_material].density_kg_m3;
-    const int nspec = int(r.has("count")) + int(r.has("mass_kg")) + int(r.has("powder_filling_U"));
-    if (nspec != 1) fail(path, "feed", "expected exactly one of count, mass_kg or powder_filling_U");
-    // Number per class follows the mass fractions: n_i proportional to w_i / d_i^3.
-    double total_mass = 0.0;
-    if (r.has("count")) {
-      const auto c = r.integer("count");
-      if (c <= 0) fail(path, r.key("count"), "expected a positive count");
-      double sum_w_over_v = 0.0;
-      for (std::size_t i = 0; i < d.size(); ++i) sum_w_over_v += w[i] / sphere_volume_m3(d[i]);
-      total_mass = static_cast<double>(c) / sum_w_over_v * rho;
-    } else if (r.has("mass_kg")) {
-      total_mass = r.positive("mass_kg");
+    if (r.has("particle_diameters_m")) {
+      // A list of diameters, grouped into classes by explicit edges (coarsest first).
+      const std::vector<double> list = r.numbers("particle_diameters_m");
+      if (!r.has("class_edges_m"))
+        fail(path, r.key("class_edges_m"),
+             "missing; expected class edges [e0 > e1 > ... > en] for particle_diameters_m");
+      const std::vector<double> edges = r.numbers("class_edges_m");
+      if (edges.size() < 2) fail(path, r.key("class_edges_m"), "expected at least two edges");
+      for (std::size_t i = 0; i + 1 < edges.size(); ++i)
+        if (!(edges[i + 1] < edges[i]) || !(edges[i + 1] > 0.0))
+          fail(path, r.key("class_edges_m"), "expected positive, strictly decreasing edges");
+      for (const char* k : {"diameter_m", "mass_fraction", "count", "mass_kg", "powder_filling_U"})
+        if (r.has(k)) fail(path, r.key(k), "not allowed together with particle_diameters_m");
+      cfg.feed.resize(edges.size() - 1);
+      for (std::size_t c = 0; c + 1 < edges.size(); ++c) {
+        cfg.feed[c].upper_m = edges[c];
+        cfg.feed[c].lower_m = edges[c + 1];
+      }
+      for (double d : list) {
+        std::size_t c = 0;
+        while (c < cfg.feed.size() && !(d >= cfg.feed[c].lower_m && d < cfg.feed[c].upper_m)) ++c;
+        if (!(d > 0.0) || c == cfg.feed.size())
+          fail(path, r.key("particle_diameters_m"),
+               fmt::format("diameter {} m lies outside the class edges [{}, {})", d, edges.back(), edges.front()));
+        if (d >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
+          fail(path, r.key("particle_diameters_m"), "a feed particle does not fit in the drum");
+        cfg.feed[c].particle_diameters_m.push_back(d);
+      }
+      double total_mass = 0.0;
+      for (auto& sc : cfg.feed) {
+        sc.count = sc.particle_diameters_m.size();
+        if (sc.count == 0) fail(path, r.key("class_edges_m"), "a class without particles (remove the edge)");
+        sc.diameter_m = *std::min_element(sc.particle_diameters_m.begin(), sc.particle_diameters_m.end());
+        double m = 0.0;
+        for (double d : sc.particle_diameters_m) m += sphere_volume_m3(d);
+        sc.mass_fraction = m;
+        total_mass += m;
+      }
+      for (auto& sc : cfg.feed) sc.mass_fraction /= total_mass;
+      r.finish();
     } else {
-      const double u = r.positive("powder_filling_U");
-      if (u > 1.0)
-        fail(path, r.key("powder_filling_U"), fmt::format("filling above 100 %: U = {} (expected 0 < U <= 1)", u));
-      if (ball_bulk_fraction_J <= 0.0)
-        fail(path, r.key("powder_filling_U"), "U needs balls (it is a fraction of the ball-bed voids)");
-      total_mass = u * kBedPorosity * ball_bulk_fraction_J * drum_volume_m3 * (1.0 - kBedPorosity) * rho;
+      std::vector<double> d = r.numbers("diameter_m");
+      std::vector<double> w = r.has("mass_fraction")
+                                  ? r.numbers("mass_fraction")
+                                  : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
+      if (w.size() != d.size())
+        fail(path, r.key("mass_fraction"),
+             fmt::format("expected {} values (one per diameter_m), got {}", d.size(), w.size()));
+      double wsum = 0.0;
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        if (!(d[i] > 0.0)) fail(path, r.key("diameter_m"), "expected positive diameters");
+        if (i > 0 && !(d[i] < d[i - 1]))
+          fail(path, r.key("diameter_m"), "expected strictly decreasing diameters (coarsest first)");
+        if (w[i] < 0.0) fail(path, r.key("mass_fraction"), "expected mass fractions >= 0");
+        wsum += w[i];
+      }
+      if (std::abs(wsum - 1.0) > 1e-6)
+        fail(path, r.key("mass_fraction"), fmt::format("expected fractions summing to 1, got {}", wsum));
+      if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
+        fail(path, r.key("diameter_m"), "a feed particle does not fit in the drum");
+      const double rho = cfg.materials[cfg.feed_material].density_kg_m3;
+      const int nspec = int(r.has("count")) + int(r.has("mass_kg")) + int(r.has("powder_filling_U"));
+      if (nspec != 1) fail(path, "feed", "expected exactly one of count, mass_kg or powder_filling_U");
+      // Number per class follows the mass fractions: n_i proportional to w_i / d_i^3.
+      double total_mass = 0.0;
+      if (r.has("count")) {
+        const auto c = r.integer("count");
+        if (c <= 0) fail(path, r.key("count"), "expected a positive count");
+        double sum_w_over_v = 0.0;
+        for (std::size_t i = 0; i < d.size(); ++i) sum_w_over_v += w[i] / sphere_volume_m3(d[i]);
+        total_mass = static_cast<double>(c) / sum_w_over_v * rho;
+      } else if (r.has("mass_kg")) {
+        total_mass = r.positive("mass_kg");
+      } else {
+        const double u = r.positive("powder_filling_U");
+        if (u > 1.0)
+          fail(path, r.key("powder_filling_U"), fmt::format("filling above 100 %: U = {} (expected 0 < U <= 1)", u));
+        if (ball_bulk_fraction_J <= 0.0)
+          fail(path, r.key("powder_filling_U"), "U needs balls (it is a fraction of the ball-bed voids)");
+        total_mass = u * kBedPorosity * ball_bulk_fraction_J * drum_volume_m3 * (1.0 - kBedPorosity) * rho;
+      }
+      for (std::size_t i = 0; i < d.size(); ++i) {
+        SizeClass sc;
+        sc.diameter_m = d[i];
+        sc.mass_fraction = w[i];
+        sc.count = static_cast<std::size_t>(std::llround(total_mass * w[i] / (rho * sphere_volume_m3(d[i]))));
+        if (w[i] > 0.0 && sc.count == 0) sc.count = 1;
+        cfg.feed.push_back(sc);
+      }
+      r.finish();
     }
-    for (std::size_t i = 0; i < d.size(); ++i) {
-      SizeClass sc;
-      sc.diameter_m = d[i];
-      sc.mass_fraction = w[i];
-      sc.count = static_cast<std::size_t>(std::llround(total_mass * w[i] / (rho * sphere_volume_m3(d[i]))));
-      if (w[i] > 0.0 && sc.count == 0) sc.count = 1;
-      cfg.feed.push_back(sc);
-    }
-    r.finish();
   }
   if (cfg.balls.count == 0 && cfg.feed.empty()) fail(path, "balls", "expected [balls] or [feed]");
 
@@ -369,7 +413,12 @@ MillConfig load_mill_config(const std::string& path) {
   // Solid volume: random insertion jams well below random close packing.
   {
     double solid = static_cast<double>(cfg.balls.count) * sphere_volume_m3(cfg.balls.diameter_m);
-    for (const auto& c : cfg.feed) solid += static_cast<double>(c.count) * sphere_volume_m3(c.diameter_m);
+    for (const auto& c : cfg.feed) {
+      if (c.particle_diameters_m.empty())
+        solid += static_cast<double>(c.count) * sphere_volume_m3(c.diameter_m);
+      else
+        for (double d : c.particle_diameters_m) solid += sphere_volume_m3(d);
+    }
     if (solid > 0.35 * drum_volume_m3)
       fail(path, cfg.balls.count > 0 ? "balls.count" : "feed",
            fmt::format("the charge's solid volume is {:.0f} % of the drum volume; random insertion needs <= 35 %",

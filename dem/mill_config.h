@@ -56,6 +56,10 @@ struct SizeClass {
   double diameter_m = 0.0;
   std::size_t count = 0;
   double mass_fraction = 1.0;  // of the feed mass (feed only)
+  // Explicit particle diameters ([feed] particle_diameters_m): then `count` is their number and
+  // `diameter_m` the smallest (it sets the time step); empty = all of diameter_m.
+  std::vector<double> particle_diameters_m;
+  double upper_m = 0.0, lower_m = 0.0;  // class edges when given ([feed] class_edges_m)
 };
 
 // What the spectra histograms cover (log-spaced bins).

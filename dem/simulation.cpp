@@ -36,10 +36,11 @@ std::vector<ParticleInit> insert_charge(const MillConfig& cfg) {
   if (cfg.drum.lifters.count > 0) rfree = rdrum - cfg.drum.lifters.height_m;
   // Brute-force overlap test against a coarse grid would be faster, but insertion is done once and
   // takes milliseconds for thousands of particles.
-  auto place = [&](double d, int material, bool feed, int cls, std::size_t count, const char* key,
-                   const InsertionBox& box) {
-    const double r = 0.5 * d;
+  auto place = [&](double d_class, int material, bool feed, int cls, std::size_t count, const char* key,
+                   const InsertionBox& box, const std::vector<double>& diameters) {
     for (std::size_t k = 0; k < count; ++k) {
+      const double d = diameters.empty() ? d_class : diameters[k];
+      const double r = 0.5 * d;
       bool placed = false;
       for (int attempt = 0; attempt < 100000 && !placed; ++attempt) {
         const double rho = (std::min(rfree, box.max_radius_m) - r - 1e-6) * std::sqrt(uniform01(rng));
@@ -79,10 +80,10 @@ std::vector<ParticleInit> insert_charge(const MillConfig& cfg) {
     }
   };
   if (cfg.balls.count > 0)
-    place(cfg.balls.diameter_m, cfg.ball_material, false, -1, cfg.balls.count, "balls.count", cfg.ball_box);
+    place(cfg.balls.diameter_m, cfg.ball_material, false, -1, cfg.balls.count, "balls.count", cfg.ball_box, {});
   for (std::size_t c = 0; c < cfg.feed.size(); ++c)
-    place(cfg.feed[c].diameter_m, cfg.feed_material, true, static_cast<int>(c), cfg.feed[c].count, "feed",
-          cfg.feed_box);
+    place(cfg.feed[c].diameter_m, cfg.feed_material, true, static_cast<int>(c), cfg.feed[c].count, "feed", cfg.feed_box,
+          cfg.feed[c].particle_diameters_m);
   return out;
 }
 

@@ -25,6 +25,13 @@ void feed_class_edges(const std::vector<SizeClass>& feed, std::vector<double>& u
   const std::size_t n = feed.size();
   upper_m.assign(n, 0.0);
   lower_m.assign(n, 0.0);
+  if (n > 0 && feed[0].upper_m > 0.0) {  // explicit edges ([feed] class_edges_m)
+    for (std::size_t i = 0; i < n; ++i) {
+      upper_m[i] = feed[i].upper_m;
+      lower_m[i] = feed[i].lower_m;
+    }
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     const double d = feed[i].diameter_m;
     upper_m[i] = i == 0 ? (n > 1 ? d * std::sqrt(d / feed[1].diameter_m) : d * std::sqrt(2.0))

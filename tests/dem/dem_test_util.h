@@ -28,6 +28,14 @@ inline MillConfig two_material_config(double youngs_Pa, double poisson, double d
   return c;
 }
 
+inline SizeClass size_class(double diameter_m, std::size_t count, double mass_fraction) {
+  SizeClass c;
+  c.diameter_m = diameter_m;
+  c.count = count;
+  c.mass_fraction = mass_fraction;
+  return c;
+}
+
 inline ParticleInit feed_particle(double x, double y, double z, double vx, double vy, double vz, double diameter) {
   ParticleInit p;
   p.x_m = x;

@@ -28,9 +28,9 @@ MillConfig lab_drum(std::size_t balls, std::size_t feed, double speed_fraction, 
   c.pair_table = {{{0.8, 0.4, 0.01}, {0.6, 0.5, 0.01}}, {{0.6, 0.5, 0.01}, {0.6, 0.5, 0.01}}};
   c.pair_defined.assign(2, std::vector<bool>(2, true));
   c.ball_material = 0;
-  c.balls = {0.006, balls, 1.0};
+  c.balls = testing::size_class(0.006, balls, 1.0);
   c.feed_material = 1;
-  if (feed > 0) c.feed = {{0.001, feed, 1.0}};
+  if (feed > 0) c.feed = {testing::size_class(0.001, feed, 1.0)};
   c.drum.speed_fraction_critical = speed_fraction;
   c.drum.speed_rev_per_s = speed_fraction * critical_speed_rev_per_s(0.10, 0.006, 9.81);
   return c;

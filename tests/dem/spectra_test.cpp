@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 #include <numeric>
+#include <string>
 
 #include "dem/simulation.h"
+#include "dem_test_util.h"
 #include "src/vogel_peukert_rates.h"
 
 namespace millpbm::dem {
@@ -54,7 +57,8 @@ TEST(Spectra, FileRoundTripKeepsCountsEnergiesAndBalance) {
 }
 
 TEST(Spectra, PolydisperseClassEdgesChainCoarsestFirst) {
-  std::vector<SizeClass> feed{{0.004, 1, 0.3}, {0.002, 1, 0.4}, {0.001, 1, 0.3}};
+  std::vector<SizeClass> feed{testing::size_class(0.004, 1, 0.3), testing::size_class(0.002, 1, 0.4),
+                              testing::size_class(0.001, 1, 0.3)};
   std::vector<double> up, lo;
   feed_class_edges(feed, up, lo);
   for (std::size_t i = 0; i + 1 < feed.size(); ++i) EXPECT_EQ(lo[i], up[i + 1]);
@@ -62,6 +66,47 @@ TEST(Spectra, PolydisperseClassEdgesChainCoarsestFirst) {
     EXPECT_GT(up[i], feed[i].diameter_m);
     EXPECT_LT(lo[i], feed[i].diameter_m);
   }
+}
+
+}  // namespace
+}  // namespace millpbm::dem
+
+namespace millpbm::dem {
+namespace {
+
+// [feed] particle_diameters_m with class_edges_m: particles of one class differ in size, each
+// impact keeps its own particle's diameter (SCIENCE.md §6), the class edges are the given ones and
+// the representative size is the mean diameter.
+TEST(Spectra, ListOfDiametersIsGroupedByTheGivenClassEdges) {
+  std::ifstream is(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
+  std::string text((std::istreambuf_iterator<char>(is)), {});
+  const std::string from = "diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500";
+  ASSERT_NE(text.find(from), std::string::npos);
+  text.replace(text.find(from), from.size(),
+               "particle_diameters_m = [0.0016, 0.0013, 0.0012, 0.0011, 0.0009, 0.0008]\n"
+               "class_edges_m = [0.002, 0.001, 0.0005]");
+  text.replace(text.find("count = 625"), 11, "count = 60");
+  const auto path = (std::filesystem::temp_directory_path() / "millpbm_list_of_diameters.toml").string();
+  std::ofstream(path) << text;
+  const MillConfig c = load_mill_config(path);
+  ASSERT_EQ(c.feed.size(), 2u);
+  EXPECT_EQ(c.feed[0].count, 4u);
+  EXPECT_EQ(c.feed[1].count, 2u);
+  EXPECT_EQ(c.feed[0].diameter_m, 0.0011);  // the smallest sets the time step
+  Simulation sim(c, 1.5e-6, insert_charge(c));
+  sim.run(20000);
+  sim.start_recording();
+  sim.run(40000);
+  sim.stop_recording();
+  const Spectra s = build_spectra(sim, c, 0.0);
+  EXPECT_EQ(s.classes[0].upper_m, 0.002);
+  EXPECT_EQ(s.classes[0].lower_m, 0.001);
+  EXPECT_EQ(s.classes[1].upper_m, 0.001);
+  EXPECT_NEAR(s.classes[0].representative_m, (0.0016 + 0.0013 + 0.0012 + 0.0011) / 4, 1e-15);
+  EXPECT_NEAR(s.classes[1].representative_m, 0.00085, 1e-15);
+  for (std::size_t k = 0; k < s.classes[0].diameter_m.size(); ++k)
+    EXPECT_TRUE(s.classes[0].diameter_m[k] > 0.001 && s.classes[0].diameter_m[k] < 0.002);
+  std::filesystem::remove(path);
 }
 
 }  // namespace
