@@ -13,3 +13,11 @@ target_include_directories(millpbm_estimation PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_estimation
   PUBLIC millpbm_core millpbm_rates
   PRIVATE millpbm_warnings millpbm_hdf5 Ceres::ceres SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared fmt::fmt)
+if(MILLPBM_SANITIZE)
+  # Eigen turns its "malloc is already aligned" shortcut off under AddressSanitizer and allocates
+  # with its own aligned malloc; libceres (not sanitized) frees with plain free(). The Eigen
+  # templates this library instantiates interpose on libceres's copies (ceres::Covariance's BDCSVD
+  # then frees what our copy allocated), so keep the shortcut: glibc's malloc on x86-64 is 16-byte
+  # aligned, which is all Eigen asks for without AVX.
+  target_compile_definitions(millpbm_estimation PRIVATE EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()

@@ -264,7 +264,7 @@ TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
 namespace millpbm::estimation {
 namespace {
 
-TEST(FreeB, NoiseFreeMonoSizeDataGiveBackTheAustinCumulativeBreakageFunction) {
+TEST(Fit, NoiseFreeFreeBMonoSizeDataGiveBackTheAustinCumulativeBreakageFunction) {
   // Data from the Austin B (δ = 0 is normalisable on a geometric grid); the free B_i1 must come
   // back as Φ ρ^γ + (1 − Φ) ρ^β, ρ = x_i / x_2, and the selection parameters as the truth.
   AustinCase c(2500.0, 14);
@@ -283,7 +283,7 @@ TEST(FreeB, NoiseFreeMonoSizeDataGiveBackTheAustinCumulativeBreakageFunction) {
   }
 }
 
-TEST(FreeB, SensitivitiesOfTheFreeBreakageValuesAgreeWithCentralDifferences) {
+TEST(Sensitivities, AgreeWithCentralDifferencesForTheFreeBreakageValues) {
   AustinCase c(2500.0, 12);
   c.feed.assign(12, 0.0);
   c.feed[0] = 1.0;
