@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
-# The README's main job: installs what is missing, builds, and runs the shipped example case.
+# The README's main job: installs what is missing, builds, and fits the PBM to the PSD data shipped
+# in datasets/psd/ (SYNTHETIC data made by millpbm predict + 1 % noise; see datasets/psd/README.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j "${MILLPBM_JOBS:-$(nproc)}"
-./build/millpbm predict datasets/cases/austin_20.toml --out results/austin_20
-/usr/bin/python3 scripts/plot_psd.py results/austin_20
-echo "main job done: results/austin_20/psd.csv, psd.h5 and psd.png"
+./build/millpbm fit datasets/psd/austin_30_synthetic.csv --model austin --relative-error 0.01 --out results/fit
+echo "main job done: open results/fit/report.html (parameters with 95 % intervals, measured and fitted PSDs,"
+echo "residuals, fitted k_i); results/fit/params.csv feeds 'millpbm predict --params results/fit/params.csv'"
