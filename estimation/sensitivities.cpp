@@ -1,4 +1,4 @@
-// The SUNLinearSolver pattern is that of src/cvode_solver.cpp; sensitivities come on top.
+// The CVODES set-up is src/cvode_session.h, shared with the forward solver; sensitivities come on top.
 #include "estimation/sensitivities.h"
 
 #include <cvodes/cvodes.h>
@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "src/cvode_session.h"
 #include "src/cvode_vector_ops.h"
 
 namespace millpbm::estimation {
@@ -18,7 +19,6 @@ struct Context {
   ModelEvaluator evaluator;
   const ParameterDerivative* derivative = nullptr;
   const SensitivityRhs* fused = nullptr;
-  void* cvode_memory = nullptr;
   std::vector<double> scratch;
   // Augmented system: n classes, `parameters` sensitivity blocks after the state.
   std::size_t n = 0, parameters = 0;
@@ -70,34 +70,21 @@ int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
 // first-order kinetics ∂f/∂θ_p = A_p m is linear in m, so A_p x_0 is that same derivative at x_0 and
 // the matrix is exact; with κ(m) the coupling block is dropped (a Newton matrix that is not exact
 // slows the iteration, it does not change the converged step).
-int augmented_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
-  auto* ctx = static_cast<Context*>(ls->content);
-  sunrealtype tcur, gamma, rl1;
-  N_Vector ypred, yn, fn, zn1;
-  void* user_data;
-  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) !=
-      CV_SUCCESS)
-    return -1;
+int augmented_solve(Context* ctx, double tcur, double gamma, const double* prediction, const double* bv, double* xv) {
   const std::size_t n = ctx->n;
-  const double* bv = N_VGetArrayPointer(b);
-  double* xv = N_VGetArrayPointer(x);
-  std::span<const double> m_lin{N_VGetArrayPointer(ypred), n};
+  std::span<const double> m_lin{prediction, n};
   std::span<double> extra{ctx->scratch.data(), n};
-  try {
-    ctx->evaluator.solve_newton(tcur, gamma, m_lin, {bv, n}, {xv, n});
-    for (std::size_t p = 0; p < ctx->parameters; ++p) {
-      double* xp = xv + n * (p + 1);
-      const double* bp = bv + n * (p + 1);
-      if (ctx->first_order) {
-        (*ctx->derivative)(p, tcur, {xv, n}, extra);
-        for (std::size_t i = 0; i < n; ++i) xp[i] = bp[i] + gamma * extra[i];
-      } else {
-        std::copy(bp, bp + n, xp);
-      }
-      ctx->evaluator.solve_newton(tcur, gamma, m_lin, {xp, n}, {xp, n});
+  ctx->evaluator.solve_newton(tcur, gamma, m_lin, {bv, n}, {xv, n});
+  for (std::size_t p = 0; p < ctx->parameters; ++p) {
+    double* xp = xv + n * (p + 1);
+    const double* bp = bv + n * (p + 1);
+    if (ctx->first_order) {
+      (*ctx->derivative)(p, tcur, {xv, n}, extra);
+      for (std::size_t i = 0; i < n; ++i) xp[i] = bp[i] + gamma * extra[i];
+    } else {
+      std::copy(bp, bp + n, xp);
     }
-  } catch (...) {
-    return -1;
+    ctx->evaluator.solve_newton(tcur, gamma, m_lin, {xp, n}, {xp, n});
   }
   return 0;
 }
@@ -129,34 +116,6 @@ int sensitivity_callback(int ns, sunrealtype t, N_Vector y, N_Vector, N_Vector* 
   return 0;
 }
 
-SUNLinearSolver_Type linear_solver_type(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
-
-int linear_solver_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
-  auto* ctx = static_cast<Context*>(ls->content);
-  sunrealtype tcur, gamma, rl1;
-  N_Vector ypred, yn, fn, zn1;
-  void* user_data;
-  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) !=
-      CV_SUCCESS)
-    return -1;
-  const std::size_t n = static_cast<std::size_t>(N_VGetLength(x));
-  // For the sensitivity corrections the matrix is the same I − γJ (SCIENCE.md §9); with κ(m) it is
-  // linearised at the state prediction, which only affects the Newton convergence rate.
-  ctx->evaluator.solve_newton(tcur, gamma, {N_VGetArrayPointer(ypred), n}, {N_VGetArrayPointer(b), n},
-                              {N_VGetArrayPointer(x), n});
-  return 0;
-}
-
-int linear_solver_free(SUNLinearSolver ls) {
-  ls->content = nullptr;
-  SUNLinSolFreeEmpty(ls);
-  return 0;
-}
-
-void check(int flag, const char* call) {
-  if (flag < 0) throw std::runtime_error(std::string("CVODES: ") + call + " failed: " + CVodeGetReturnFlagName(flag));
-}
-
 }  // namespace
 
 namespace {
@@ -167,57 +126,29 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
                                       const SensitivityRhs& fused) {
   const std::size_t n = model.size(), total = n * (parameters + 1);
   SensitivityTrajectory out;
-  SUNContext sun = nullptr;
-  if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model),          &derivative, nullptr, nullptr, std::vector<double>(n), n, parameters,
-              model.kinetics().first_order(), {},          true};
+  Context ctx{ModelEvaluator(model),          &derivative, nullptr, std::vector<double>(n), n, parameters,
+              model.kinetics().first_order(), {}, true};
   if (fused && model.kinetics().first_order()) ctx.fused = &fused;
   // Without error control the sensitivity blocks must converge with the state's Newton iteration,
   // which holds when the Newton matrix is exact: first-order kinetics only.
   ctx.sensitivity_error_control = options.sensitivity_error_control || !model.kinetics().first_order();
-  N_Vector y = N_VNew_Serial(static_cast<sunindextype>(total), sun);
-  // src/'s vectorised kernels: with O(n) solves the integrator's own vector work dominates.
-  install_fast_vector_ops(y);
-  N_VConst(0.0, y);  // the feed does not depend on the parameters: s_p(0) = 0
-  std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
-  void* mem = CVodeCreate(CV_BDF, sun);
-  ctx.cvode_memory = mem;
-  SUNLinearSolver ls = SUNLinSolNewEmpty(sun);
-  ls->content = &ctx;
-  ls->ops->gettype = linear_solver_type;
-  ls->ops->solve = augmented_solve;
-  ls->ops->free = linear_solver_free;
-  auto release = [&] {
-    CVodeFree(&mem);
-    SUNLinSolFree(ls);
-    N_VDestroy(y);
-    SUNContext_Free(&sun);
-  };
-  try {
-    check(CVodeInit(mem, augmented_rhs, times_s[0], y), "CVodeInit");
-    check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
-    ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
-    check(CVodeWFtolerances(mem, ewt_callback), "CVodeWFtolerances");
-    check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
-    check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
-    for (double tout : times_s) {
-      if (tout > times_s[0]) {
-        sunrealtype t = 0.0;
-        check(CVode(mem, tout, y, &t, CV_NORMAL), "CVode");
-      }
-      const double* data = N_VGetArrayPointer(y);
-      out.mass_fraction.emplace_back(data, data + n);
-      std::vector<std::vector<double>> s(parameters);
-      for (std::size_t p = 0; p < parameters; ++p) s[p].assign(data + n * (p + 1), data + n * (p + 2));
-      out.sensitivity.push_back(std::move(s));
-    }
-    CVodeGetNumSteps(mem, &out.steps);
-    CVodeGetNumRhsEvals(mem, &out.rhs_evaluations);
-  } catch (...) {
-    release();
-    throw;
+  std::vector<double> y0(total, 0.0);  // the feed does not depend on the parameters: s_p(0) = 0
+  std::copy(initial.begin(), initial.end(), y0.begin());
+  CvodeSession session(y0, times_s[0], augmented_rhs, &ctx);
+  ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
+  session.set_tolerances(options.relative_tolerance, options.absolute_tolerance, ewt_callback);
+  session.use_newton_solve([&ctx](double t, double gamma, const double* prediction, const double* b, double* x) {
+    return augmented_solve(&ctx, t, gamma, prediction, b, x);
+  });
+  for (double tout : times_s) {
+    const double* data = (tout > times_s[0] ? session.advance(tout) : session.state()).data();
+    out.mass_fraction.emplace_back(data, data + n);
+    std::vector<std::vector<double>> s(parameters);
+    for (std::size_t p = 0; p < parameters; ++p) s[p].assign(data + n * (p + 1), data + n * (p + 2));
+    out.sensitivity.push_back(std::move(s));
   }
-  release();
+  CVodeGetNumSteps(session.memory(), &out.steps);
+  CVodeGetNumRhsEvals(session.memory(), &out.rhs_evaluations);
   return out;
 }
 
@@ -237,63 +168,50 @@ SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, 
   if (times_s.empty()) return out;
   const int ns = static_cast<int>(parameters);
 
-  SUNContext sun = nullptr;
-  if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
-  Context ctx{ModelEvaluator(model), nullptr, nullptr, nullptr, {}, 0, 0, true, {}, true};
+  Context ctx{ModelEvaluator(model), nullptr, nullptr, {}, 0, 0, true, {}, true};
   ctx.derivative = &derivative;
   ctx.scratch.assign(n, 0.0);
-  N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);
-  std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
-  N_Vector* ys = ns > 0 ? N_VCloneVectorArray(ns, y) : nullptr;
-  for (int p = 0; p < ns; ++p) N_VConst(0.0, ys[p]);
-  void* mem = CVodeCreate(CV_BDF, sun);
-  ctx.cvode_memory = mem;
-  SUNLinearSolver ls = SUNLinSolNewEmpty(sun);
-  ls->content = &ctx;
-  ls->ops->gettype = linear_solver_type;
-  ls->ops->solve = linear_solver_solve;
-  ls->ops->free = linear_solver_free;
-  auto release = [&] {
-    CVodeFree(&mem);
-    SUNLinSolFree(ls);
-    if (ys) N_VDestroyVectorArray(ys, ns);
-    N_VDestroy(y);
-    SUNContext_Free(&sun);
-  };
-  try {
-    check(CVodeInit(mem, rhs_callback, times_s[0], y), "CVodeInit");
-    check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
-    check(CVodeSStolerances(mem, options.relative_tolerance, options.absolute_tolerance), "CVodeSStolerances");
-    check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
-    check(CVodeSetLinearSolver(mem, ls, nullptr), "CVodeSetLinearSolver");
-    if (ns > 0) {
-      check(CVodeSensInit(mem, ns, CV_STAGGERED, sensitivity_callback, ys), "CVodeSensInit");
-      std::vector<double> abstol(static_cast<std::size_t>(ns), options.absolute_tolerance);
-      check(CVodeSensSStolerances(mem, options.relative_tolerance, abstol.data()), "CVodeSensSStolerances");
-      check(CVodeSetSensErrCon(mem, SUNTRUE), "CVodeSetSensErrCon");
+  CvodeSession session(initial, times_s[0], rhs_callback, &ctx);
+  session.set_tolerances(options.relative_tolerance, options.absolute_tolerance);
+  // For the sensitivity corrections the matrix is the same I − γJ (SCIENCE.md §9); with κ(m) it is
+  // linearised at the state prediction, which only affects the Newton convergence rate.
+  session.use_newton_solve([&ctx, n](double t, double gamma, const double* prediction, const double* b, double* x) {
+    ctx.evaluator.solve_newton(t, gamma, {prediction, n}, {b, n}, {x, n});
+    return 0;
+  });
+  // Destroyed before the session, whose SUNDIALS context they were made in.
+  struct VectorArray {
+    N_Vector* v;
+    int count;
+    ~VectorArray() {
+      if (v) N_VDestroyVectorArray(v, count);
     }
-    for (double tout : times_s) {
-      if (tout > times_s[0]) {
-        sunrealtype t = 0.0;
-        check(CVode(mem, tout, y, &t, CV_NORMAL), "CVode");
-        if (ns > 0) check(CVodeGetSens(mem, &t, ys), "CVodeGetSens");
-      }
-      const double* data = N_VGetArrayPointer(y);
-      out.mass_fraction.emplace_back(data, data + n);
-      std::vector<std::vector<double>> s(parameters);
-      for (int p = 0; p < ns; ++p) {
-        const double* sp = N_VGetArrayPointer(ys[p]);
-        s[static_cast<std::size_t>(p)].assign(sp, sp + n);
-      }
-      out.sensitivity.push_back(std::move(s));
-    }
-    CVodeGetNumSteps(mem, &out.steps);
-    CVodeGetNumRhsEvals(mem, &out.rhs_evaluations);
-  } catch (...) {
-    release();
-    throw;
+  } ys{ns > 0 ? N_VCloneVectorArray(ns, session.state_vector()) : nullptr, ns};
+  for (int p = 0; p < ns; ++p) N_VConst(0.0, ys.v[p]);
+  void* mem = session.memory();
+  if (ns > 0) {
+    CvodeSession::check(CVodeSensInit(mem, ns, CV_STAGGERED, sensitivity_callback, ys.v), "CVodeSensInit");
+    std::vector<double> abstol(static_cast<std::size_t>(ns), options.absolute_tolerance);
+    CvodeSession::check(CVodeSensSStolerances(mem, options.relative_tolerance, abstol.data()), "CVodeSensSStolerances");
+    CvodeSession::check(CVodeSetSensErrCon(mem, SUNTRUE), "CVodeSetSensErrCon");
   }
-  release();
+  for (double tout : times_s) {
+    if (tout > times_s[0]) {
+      session.advance(tout);
+      sunrealtype t = 0.0;
+      if (ns > 0) CvodeSession::check(CVodeGetSens(mem, &t, ys.v), "CVodeGetSens");
+    }
+    const auto m = session.state();
+    out.mass_fraction.emplace_back(m.begin(), m.end());
+    std::vector<std::vector<double>> s(parameters);
+    for (int p = 0; p < ns; ++p) {
+      const double* sp = N_VGetArrayPointer(ys.v[p]);
+      s[static_cast<std::size_t>(p)].assign(sp, sp + n);
+    }
+    out.sensitivity.push_back(std::move(s));
+  }
+  CVodeGetNumSteps(mem, &out.steps);
+  CVodeGetNumRhsEvals(mem, &out.rhs_evaluations);
   return out;
 }
 

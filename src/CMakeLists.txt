@@ -12,6 +12,7 @@ add_library(millpbm_core SHARED
   reid_solver.cpp
   cvode_solver.cpp
   cvode_vector_ops.cpp
+  cvode_session.cpp
   case_file.cpp
   dem_selection.cpp
   hdf5_writer.cpp

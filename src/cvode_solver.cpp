@@ -1,6 +1,6 @@
 // CVODES (variable-order BDF) with the structured Newton solve of SCIENCE.md §9 behind SUNDIALS'
-// linear-solver interface: a matrix-embedded SUNLinearSolver that asks CVODES for the current γ and
-// linearisation point and solves (I − γJ) x = b in O(n), exactly. No matrix is ever formed.
+// linear-solver interface (CvodeSession's matrix-embedded solver): (I − γJ) x = b in O(n), exactly,
+// with no matrix ever formed; or, on request, the assembled sparse Jacobian with KLU.
 #include <cvodes/cvodes.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "src/cvode_session.h"
 #include "src/cvode_vector_ops.h"
 #include "src/solver.h"
 
@@ -22,7 +23,6 @@ namespace {
 struct CvodeContext {
   ModelEvaluator evaluator;
   ErrorWeightTolerances tolerances{};
-  void* cvode_memory = nullptr;
   long linear_solves = 0;
 };
 
@@ -33,24 +33,9 @@ int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   return 0;
 }
 
+// The error weights CVodeSStolerances would give, in one pass (CVODES computes them every step).
 int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
   return error_weights(y, ewt, &static_cast<CvodeContext*>(user_data)->tolerances);
-}
-
-SUNLinearSolver_Type linear_solver_type(SUNLinearSolver) { return SUNLINEARSOLVER_MATRIX_EMBEDDED; }
-
-int linear_solver_solve(SUNLinearSolver ls, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
-  auto* ctx = static_cast<CvodeContext*>(ls->content);
-  sunrealtype tcur, gamma, rl1;
-  N_Vector ypred, yn, fn, zn1;
-  void* user_data;
-  if (CVodeGetNonlinearSystemData(ctx->cvode_memory, &tcur, &ypred, &yn, &fn, &gamma, &rl1, &zn1, &user_data) != CV_SUCCESS)
-    return -1;
-  const std::size_t n = static_cast<std::size_t>(N_VGetLength(x));
-  ctx->evaluator.solve_newton(tcur, gamma, {N_VGetArrayPointer(ypred), n}, {N_VGetArrayPointer(b), n},
-                              {N_VGetArrayPointer(x), n});
-  ++ctx->linear_solves;
-  return 0;
 }
 
 // ∂f/∂m in compressed sparse columns for KLU: column j holds κ(b_ij k_j) below the diagonal and
@@ -93,16 +78,6 @@ int klu_jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user_da
   return 0;
 }
 
-int linear_solver_free(SUNLinearSolver ls) {
-  ls->content = nullptr;
-  SUNLinSolFreeEmpty(ls);
-  return 0;
-}
-
-void check(int flag, const char* call) {
-  if (flag < 0) throw std::runtime_error(std::string("CVODES: ") + call + " failed: " + CVodeGetReturnFlagName(flag));
-}
-
 class CvodeSolver final : public ForwardSolver {
  public:
   std::string name() const override { return "cvode"; }
@@ -117,77 +92,46 @@ class CvodeSolver final : public ForwardSolver {
     out.stats.method = "CVODES BDF, structured O(n) Newton solve";
     if (times_s.empty()) return out;
 
-    SUNContext sun = nullptr;
-    if (SUNContext_Create(nullptr, &sun) != 0) throw std::runtime_error("CVODES: cannot create a SUNDIALS context");
     CvodeContext ctx{ModelEvaluator(model)};
-    N_Vector y = N_VNew_Serial(static_cast<sunindextype>(n), sun);
-    install_fast_vector_ops(y);
-    std::copy(initial.begin(), initial.end(), N_VGetArrayPointer(y));
-    void* mem = CVodeCreate(CV_BDF, sun);
-    ctx.cvode_memory = mem;
+    ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
+    CvodeSession session(initial, times_s[0], rhs_callback, &ctx);
+    session.set_tolerances(options.relative_tolerance, options.absolute_tolerance, ewt_callback);
     const bool klu = options.linear_solver == "klu";
     if (!klu && options.linear_solver != "structured")
       throw std::invalid_argument("unknown linear solver '" + options.linear_solver + "'; expected structured or klu");
-    SUNMatrix jacobian = nullptr;
-    SUNLinearSolver ls = nullptr;
     if (klu) {
       // Worst case: the full lower triangle, plus full columns for the fine classes under κ(m).
       const std::size_t fine = model.kinetics().first_order() ? 0 : n - model.kinetics().first_fine_class;
       const std::size_t nnz = n * (n + 1) / 2 + fine * n;
-      jacobian = SUNSparseMatrix(static_cast<sunindextype>(n), static_cast<sunindextype>(n),
-                                 static_cast<sunindextype>(nnz), CSC_MAT, sun);
-      ls = SUNLinSol_KLU(y, jacobian, sun);
+      SUNMatrix jacobian = SUNSparseMatrix(static_cast<sunindextype>(n), static_cast<sunindextype>(n),
+                                           static_cast<sunindextype>(nnz), CSC_MAT, session.context());
+      session.use_linear_solver(SUNLinSol_KLU(session.state_vector(), jacobian, session.context()), jacobian);
+      CvodeSession::check(CVodeSetJacFn(session.memory(), klu_jacobian), "CVodeSetJacFn");
       out.stats.method = "CVODES BDF, assembled sparse Jacobian, KLU";
     } else {
-      ls = SUNLinSolNewEmpty(sun);
-      ls->content = &ctx;
-      ls->ops->gettype = linear_solver_type;
-      ls->ops->solve = linear_solver_solve;
-      ls->ops->free = linear_solver_free;
+      session.use_newton_solve([&ctx, n](double t, double gamma, const double* prediction, const double* b, double* x) {
+        ctx.evaluator.solve_newton(t, gamma, {prediction, n}, {b, n}, {x, n});
+        ++ctx.linear_solves;
+        return 0;
+      });
     }
-    auto release = [&] {
-      CVodeFree(&mem);
-      SUNLinSolFree(ls);
-      if (jacobian) SUNMatDestroy(jacobian);
-      N_VDestroy(y);
-      SUNContext_Free(&sun);
-    };
-    try {
-      check(CVodeInit(mem, rhs_callback, times_s[0], y), "CVodeInit");
-      check(CVodeSetUserData(mem, &ctx), "CVodeSetUserData");
-      // The error weights CVodeSStolerances would give, in one pass (CVODES calls it every step);
-      // CVODES hands the user data to the weight function.
-      ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
-      check(CVodeWFtolerances(mem, ewt_callback), "CVodeWFtolerances");
-      check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
-      check(CVodeSetLinearSolver(mem, ls, jacobian), "CVodeSetLinearSolver");
-      if (klu) check(CVodeSetJacFn(mem, klu_jacobian), "CVodeSetJacFn");
-      for (double tout : times_s) {
-        if (tout > times_s[0]) {
-          sunrealtype t = 0.0;
-          check(CVode(mem, tout, y, &t, CV_NORMAL), "CVode");
-        }
-        const double* data = N_VGetArrayPointer(y);
-        out.times_s.push_back(tout);
-        out.mass_fraction.emplace_back(data, data + n);
-      }
-      long steps = 0, rhs = 0, etf = 0, ncf = 0;
-      CVodeGetNumSteps(mem, &steps);
-      CVodeGetNumRhsEvals(mem, &rhs);
-      CVodeGetNumErrTestFails(mem, &etf);
-      CVodeGetNumNonlinSolvConvFails(mem, &ncf);
-      out.stats.steps = steps;
-      out.stats.rhs_evaluations = rhs;
-      out.stats.error_test_failures = etf;
-      out.stats.nonlinear_failures = ncf;
-      long newton_iterations = 0;
-      CVodeGetNumNonlinSolvIters(mem, &newton_iterations);
-      out.stats.linear_solves = klu ? newton_iterations : ctx.linear_solves;
-    } catch (...) {
-      release();
-      throw;
+    for (double tout : times_s) {
+      const auto m = tout > times_s[0] ? session.advance(tout) : session.state();
+      out.times_s.push_back(tout);
+      out.mass_fraction.emplace_back(m.begin(), m.end());
     }
-    release();
+    void* mem = session.memory();
+    long steps = 0, rhs = 0, etf = 0, ncf = 0, newton_iterations = 0;
+    CVodeGetNumSteps(mem, &steps);
+    CVodeGetNumRhsEvals(mem, &rhs);
+    CVodeGetNumErrTestFails(mem, &etf);
+    CVodeGetNumNonlinSolvConvFails(mem, &ncf);
+    CVodeGetNumNonlinSolvIters(mem, &newton_iterations);
+    out.stats.steps = steps;
+    out.stats.rhs_evaluations = rhs;
+    out.stats.error_test_failures = etf;
+    out.stats.nonlinear_failures = ncf;
+    out.stats.linear_solves = klu ? newton_iterations : ctx.linear_solves;
     out.stats.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return out;
   }
