@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -867,36 +868,49 @@ std::size_t Simulation::active_contacts() const {
   return c;
 }
 
+// Every per-particle and per-contact double array, in checkpoint order: one list for the memory
+// count, the checkpoint and the restart, so that a new array cannot be forgotten in one of them.
+std::array<std::vector<double>*, 27> Simulation::double_arrays() {
+  return {&x_,
+          &y_,
+          &z_,
+          &vx_,
+          &vy_,
+          &vz_,
+          &wx_,
+          &wy_,
+          &wz_,
+          &fx_,
+          &fy_,
+          &fz_,
+          &tx_,
+          &ty_,
+          &tz_,
+          &radius_,
+          &mass_,
+          &inv_mass_,
+          &inv_inertia_,
+          &x0_,
+          &y0_,
+          &z0_,
+          &accumulated_energy_,
+          &pair_shear_,
+          &wall_shear_,
+          &pair_fprev_,
+          &wall_fprev_};
+}
+
+std::array<const std::vector<double>*, 27> Simulation::double_arrays() const {
+  const auto mutable_arrays = const_cast<Simulation*>(this)->double_arrays();
+  std::array<const std::vector<double>*, 27> out{};
+  for (std::size_t i = 0; i < out.size(); ++i) out[i] = mutable_arrays[i];
+  return out;
+}
+
 std::size_t Simulation::memory_bytes() const {
   auto b = [](const auto& v) { return v.capacity() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
   std::size_t total = 0;
-  for (const auto* v : {&x_,
-                        &y_,
-                        &z_,
-                        &vx_,
-                        &vy_,
-                        &vz_,
-                        &wx_,
-                        &wy_,
-                        &wz_,
-                        &fx_,
-                        &fy_,
-                        &fz_,
-                        &tx_,
-                        &ty_,
-                        &tz_,
-                        &radius_,
-                        &mass_,
-                        &inv_mass_,
-                        &inv_inertia_,
-                        &x0_,
-                        &y0_,
-                        &z0_,
-                        &accumulated_energy_,
-                        &pair_shear_,
-                        &wall_shear_,
-                        &pair_fprev_,
-                        &wall_fprev_})
+  for (const auto* v : double_arrays())
     total += b(*v);
   total += b(material_) + b(size_class_) + b(feed_) + b(pair_start_) + b(pair_j_) + b(pair_event_) + b(pair_contact_) +
            b(wall_event_) + b(wall_contact_) + b(wall_candidates_) + b(facet_of_) + b(cell_start_) +
@@ -953,33 +967,7 @@ void Simulation::save_checkpoint(const std::string& path) const {
     put(os, window_start_energy_J_);
     put(os, max_disp2_);
     put(os, free_event_);
-    for (const auto* v : {&x_,
-                          &y_,
-                          &z_,
-                          &vx_,
-                          &vy_,
-                          &vz_,
-                          &wx_,
-                          &wy_,
-                          &wz_,
-                          &fx_,
-                          &fy_,
-                          &fz_,
-                          &tx_,
-                          &ty_,
-                          &tz_,
-                          &radius_,
-                          &mass_,
-                          &inv_mass_,
-                          &inv_inertia_,
-                          &x0_,
-                          &y0_,
-                          &z0_,
-                          &accumulated_energy_,
-                          &pair_shear_,
-                          &wall_shear_,
-                          &pair_fprev_,
-                          &wall_fprev_})
+    for (const auto* v : double_arrays())
       put_vec(os, *v);
     put_vec(os, material_);
     put_vec(os, size_class_);
@@ -1032,33 +1020,7 @@ void Simulation::load_checkpoint(const std::string& path) {
   get(is, window_start_energy_J_);
   get(is, max_disp2_);
   get(is, free_event_);
-  for (auto* v : {&x_,
-                  &y_,
-                  &z_,
-                  &vx_,
-                  &vy_,
-                  &vz_,
-                  &wx_,
-                  &wy_,
-                  &wz_,
-                  &fx_,
-                  &fy_,
-                  &fz_,
-                  &tx_,
-                  &ty_,
-                  &tz_,
-                  &radius_,
-                  &mass_,
-                  &inv_mass_,
-                  &inv_inertia_,
-                  &x0_,
-                  &y0_,
-                  &z0_,
-                  &accumulated_energy_,
-                  &pair_shear_,
-                  &wall_shear_,
-                  &pair_fprev_,
-                  &wall_fprev_})
+  for (auto* v : double_arrays())
     get_vec(is, *v);
   get_vec(is, material_);
   get_vec(is, size_class_);

@@ -4,6 +4,7 @@
 // recording on feed particles (dem/impact.h) and the drum power / dissipation balance.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -151,6 +152,8 @@ class Simulation {
   int n_materials_;
 
   // Particles (structure of arrays: the hot loops touch a few fields of many particles).
+  std::array<std::vector<double>*, 27> double_arrays();
+  std::array<const std::vector<double>*, 27> double_arrays() const;
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_, x0_, y0_, z0_, accumulated_energy_;
   std::vector<std::int32_t> material_, size_class_;
