@@ -85,11 +85,23 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
         "text-anchor='middle'>1e{4}</text>",
         x, T, H - B, H - B + 14, d);
   }
-  for (int q = 0; q <= 4; ++q) {
-    const double yv = y0 + (y1 - y0) * q / 4.0;
+  // Round tick values a reader can read off: 1, 2 or 5 times a power of ten apart (whole decades
+  // on a log axis), with grid lines.
+  const double raw_step = (y1 - y0) / 4.0;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw_step)));
+  double step = magnitude;
+  for (double f : {1.0, 2.0, 5.0, 10.0})
+    if (f * magnitude >= raw_step) {
+      step = f * magnitude;
+      break;
+    }
+  if (log_y) step = std::max(1.0, std::round(step));
+  for (double yv = std::ceil(y0 / step - 1e-9) * step; yv <= y1 + 1e-9 * step; yv += step) {
     const double y = H - B - (yv - y0) / (y1 - y0) * (H - T - B);
+    const double shown = std::abs(yv) < 1e-9 * step ? 0.0 : yv;
+    s += fmt::format("<line x1='{0}' x2='{1}' y1='{2}' y2='{2}' stroke='#eee'/>", L, W - R, y);
     s += fmt::format("<text x='{}' y='{}' text-anchor='end'>{}</text>", L - 4, y + 4,
-                     log_y ? fmt::format("{:.2g}", std::pow(10.0, yv)) : fmt::format("{:.3g}", yv));
+                     log_y ? fmt::format("{:g}", std::pow(10.0, shown)) : fmt::format("{:g}", shown));
   }
   s += fmt::format("<text x='{}' y='{}' text-anchor='middle'>{}</text>", L + (W - L - R) / 2, H - 8,
                    html_escape(xlabel));
