@@ -36,12 +36,30 @@ sunrealtype wrms_norm(N_Vector x, N_Vector w) {
   return std::sqrt(weighted_square_sum(x, w) / static_cast<sunrealtype>(length(x)));
 }
 
+// z = a x + b y. Most calls are in place (CVODES' Nordsieck predictor does q(q+1)/2 of them per
+// step, z = x): written with restrict on the two distinct arrays, because the compiler's own alias
+// check sees z overlapping x there and falls back to the scalar loop.
+inline void axpby_in_place(sunrealtype a, sunrealtype* __restrict x, sunrealtype b, const sunrealtype* __restrict y,
+                           sunindextype n) {
+  for (sunindextype i = 0; i < n; ++i) x[i] = a * x[i] + b * y[i];
+}
+
 MILLPBM_VECTOR_KERNEL void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
-  const sunrealtype* xd = data(x);
-  const sunrealtype* yd = data(y);
-  sunrealtype* zd = data(z);
   const sunindextype n = length(x);
-  for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+  if (x == y) {
+    sunrealtype* zd = data(z);
+    const sunrealtype* xd = data(x);
+    for (sunindextype i = 0; i < n; ++i) zd[i] = (a + b) * xd[i];
+  } else if (z == x) {
+    axpby_in_place(a, data(x), b, data(y), n);
+  } else if (z == y) {
+    axpby_in_place(b, data(y), a, data(x), n);
+  } else {
+    const sunrealtype* __restrict xd = data(x);
+    const sunrealtype* __restrict yd = data(y);
+    sunrealtype* __restrict zd = data(z);
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * xd[i] + b * yd[i];
+  }
 }
 
 MILLPBM_VECTOR_KERNEL void scale(sunrealtype c, N_Vector x, N_Vector z) {
