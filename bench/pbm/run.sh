@@ -8,7 +8,9 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 out=bench/pbm/results.csv
 echo "solver,n,best_solve_s,median_solve_s,steps,peak_rss_MiB,max_abs_diff_to_cvode_rtol1e-12" > "$out.tmp"
 for n in 30 100 1000 10000 100000; do
-  "$build/pbm_bench" cvode "$n" 7 >> "$out.tmp"
+  # Many repetitions where a run takes milliseconds: the VM's noise is larger than the run.
+  reps=$([ "$n" -le 1000 ] && echo 30 || echo 5)
+  "$build/pbm_bench" cvode "$n" "$reps" >> "$out.tmp"
   "$build/pbm_bench" petsc "$n" 3 >> "$out.tmp"
   if [ "$n" -le 1000 ]; then
     "$build/pbm_bench" reid "$n" 3 >> "$out.tmp"
