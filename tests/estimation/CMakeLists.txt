@@ -10,3 +10,10 @@ add_test(NAME estimation.fit_cli
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fit_cli_test.sh $<TARGET_FILE:millpbm> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_CURRENT_BINARY_DIR}/fit_cli)
 set_tests_properties(estimation.fit_cli PROPERTIES LABELS sanitize)
+
+# dem spectra -> rates -> predict -> fit, all through the millpbm executable.
+add_executable(pipeline_cli_tests pipeline_cli_test.cpp)
+target_link_libraries(pipeline_cli_tests PRIVATE millpbm_estimation GTest::gtest_main millpbm_warnings)
+target_compile_definitions(pipeline_cli_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>")
+add_dependencies(pipeline_cli_tests millpbm)
+gtest_discover_tests(pipeline_cli_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)

@@ -3,9 +3,12 @@
 #pragma once
 
 #include <cmath>
+#include <filesystem>
+#include <string>
 #include <random>
 #include <vector>
 
+#include "dem/spectra.h"
 #include "estimation/parametrised_model.h"
 #include "estimation/psd_data.h"
 #include "src/solver.h"
@@ -44,6 +47,38 @@ inline std::vector<double> geometric_edges(double top_m, double ratio, std::size
   std::vector<double> e;
   for (std::size_t i = 0; i < classes; ++i) e.push_back(top_m / std::pow(ratio, static_cast<double>(i)));
   return e;
+}
+
+// A synthetic spectrum on `grid`'s breaking classes: exponential contact-work energies (mean 30 J/kg,
+// as quantiles), particle diameters spread ±10 % inside the class, 200 particles over 2 s.
+inline std::filesystem::path write_synthetic_spectra(const SizeGrid& grid, std::size_t skip_class, const std::string& name) {
+  dem::Spectra s;
+  s.window_s = 2.0;
+  s.bin_edges_J_per_kg = {0.0, 10.0, 100.0};
+  for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
+    if (i == skip_class) continue;
+    dem::ClassSpectrum c;
+    c.upper_m = grid.upper_m(i);
+    c.lower_m = grid.lower_m(i);
+    c.representative_m = grid.representative_m(i);
+    c.particles = 200;
+    const int impacts = 300;
+    for (int q = 0; q < impacts; ++q) {
+      const double e = -30.0 * std::log(1.0 - (q + 0.5) / impacts);
+      c.contact_work_J_per_kg.push_back(e);
+      c.onset_J_per_kg.push_back(0.5 * e);
+      c.diameter_m.push_back(grid.representative_m(i) * (0.9 + 0.2 * ((q * 7) % impacts) / impacts));
+      c.partner_type.push_back(0);
+      c.complete.push_back(1);
+    }
+    c.impacts = {impacts, 0, 0};
+    c.onset_histogram.assign(3 * 2, 0);
+    c.work_histogram.assign(3 * 2, 0);
+    s.classes.push_back(c);
+  }
+  const auto path = std::filesystem::temp_directory_path() / name;
+  dem::write_spectra_h5(s, path.string());
+  return path;
 }
 
 }  // namespace millpbm::estimation::testing

@@ -1,0 +1,102 @@
+// The whole chain through the command line, as a user runs it: DEM spectra -> `millpbm rates` ->
+// `millpbm predict` with the vogel-peukert selection -> `millpbm fit --model vogel-peukert --spectra`
+// on predict's psd.h5, which must give back the material constants the prediction was made with.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "tests/estimation/synthetic.h"
+
+namespace fs = std::filesystem;
+using namespace millpbm;
+
+namespace {
+
+int run(const std::string& args, std::string* output = nullptr) {
+  FILE* pipe = popen((std::string(MILLPBM_EXECUTABLE) + " " + args + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t got = fread(buf, 1, sizeof buf, pipe)) out.append(buf, got);
+  const int status = pclose(pipe);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// column name -> values of a CSV file
+std::map<std::string, std::vector<std::string>> read_csv(const fs::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string cell; std::getline(hs, cell, ',');) names.push_back(cell);
+  std::map<std::string, std::vector<std::string>> out;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::size_t k = 0;
+    for (std::string cell; std::getline(s, cell, ','); ++k) out[names.at(k)].push_back(cell);
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(Pipeline, DemSpectraToRatesToPredictionToFitGivesBackTheMaterialConstants) {
+  const fs::path dir = fs::temp_directory_path() / ("millpbm_pipeline_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto edges = estimation::testing::geometric_edges(4e-3, std::sqrt(2.0), 14);
+  const SizeGrid grid = SizeGrid::from_upper_edges(edges);
+  const fs::path spectra = estimation::testing::write_synthetic_spectra(grid, 99, "millpbm_pipeline_spectra.h5");
+  fs::rename(spectra, dir / "spectra.h5");
+  const double f_mat = 0.002, x_w_min = 0.03;
+  std::ofstream(dir / "material.toml") << "f_mat_kg_per_J_m = " << f_mat << "\nx_w_min_J_m_per_kg = " << x_w_min << "\n";
+  std::ofstream(dir / "case.toml") << "[grid]\ntop_um = 4000\nratio = 1.4142135623730951\nclasses = 14\n"
+                                   << "[selection]\nmodel = \"vogel-peukert\"\nspectra = \"spectra.h5\"\n"
+                                   << "f_mat_kg_per_J_m = " << f_mat << "\nx_w_min_J_m_per_kg = " << x_w_min << "\n"
+                                   << "[breakage]\nmodel = \"austin\"\nphi = 0.55\ngamma = 0.85\nbeta = 4.5\n"
+                                   << "[feed]\nmass_fraction = [1.0]\n"
+                                   << "[output]\ntimes_min = [0, 0.5, 1, 2, 4, 8, 15]\n";
+  std::string out;
+  ASSERT_EQ(run("rates " + (dir / "spectra.h5").string() + " " + (dir / "material.toml").string() + " --out " +
+                    (dir / "rates").string(),
+                &out),
+            0)
+      << out;
+  ASSERT_EQ(run("predict " + (dir / "case.toml").string() + " --out " + (dir / "pred").string() +
+                    " --rtol 1e-11 --atol 1e-15",
+                &out),
+            0)
+      << out;
+  // predict's k_i are the rates command's: the model classes are the DEM classes, so each impact
+  // uses its particle's own diameter in both.
+  const auto rates = read_csv(dir / "rates" / "rates.csv");
+  const auto psd = read_csv(dir / "pred" / "psd.csv");
+  ASSERT_EQ(rates.at("rate_per_s").size(), 13u);
+  // m_1(t) = exp(−k_1 t) for a feed in class 1, which only breaks out of.
+  const double t = std::stod(psd.at("time_s")[14]);
+  const double m1 = std::stod(psd.at("mass_fraction")[14]);
+  EXPECT_NEAR(-std::log(m1) / t, std::stod(rates.at("rate_per_s")[0]), 1e-8 * std::stod(rates.at("rate_per_s")[0]));
+
+  ASSERT_EQ(run("fit " + (dir / "pred" / "psd.h5").string() + " --model vogel-peukert --spectra " +
+                    (dir / "spectra.h5").string() +
+                    " --absolute-error 1e-4 --rtol 1e-11 --atol 1e-15 --start f_mat_kg_per_J_m=0.005"
+                    " --start x_w_min_J_m_per_kg=0.01 --out " + (dir / "fit").string(),
+                &out),
+            0)
+      << out;
+  const auto params = read_csv(dir / "fit" / "params.csv");
+  std::map<std::string, double> value;
+  for (std::size_t k = 0; k < params.at("name").size(); ++k) value[params.at("name")[k]] = std::stod(params.at("value")[k]);
+  // Noise-free data, integration at rtol 1e-11: the fit is limited by Ceres' stopping tolerances
+  // (1e-10 on the relative cost change), which leaves the parameters good to about 1e-5.
+  EXPECT_NEAR(value.at("f_mat_kg_per_J_m"), f_mat, 1e-4 * f_mat);
+  EXPECT_NEAR(value.at("x_w_min_J_m_per_kg"), x_w_min, 1e-4 * x_w_min);
+  EXPECT_NEAR(value.at("phi"), 0.55, 1e-4);
+  fs::remove_all(dir);
+}
