@@ -502,6 +502,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     so.num_threads = 1;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
+    res.solver_seconds += summary.total_time_in_seconds;
     StartSummary ss;
     const std::vector<double> start_values = fp.to_values(start);
     for (std::size_t p : free) ss.start.push_back(start_values[p]);

@@ -110,7 +110,8 @@ struct FitResult {
   std::string termination;  // why Ceres stopped, in words
   bool converged = false;
   std::vector<StartSummary> starts;
-  double seconds = 0.0;
+  double seconds = 0.0;         // the whole fit(): starts, Ceres, covariance, SVD, predictions
+  double solver_seconds = 0.0;  // ceres::Solve alone, summed over the starts (what SciPy's least_squares is)
   std::string jacobian;
 };
 
