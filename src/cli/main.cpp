@@ -15,7 +15,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> args(argv + 1, argv + argc);
   millpbm::cli::petsc_arguments() = millpbm::cli::extract_petsc_arguments(args);
 
-  CLI::App app{"millpbm: population balance models and DEM of batch dry milling"};
+  CLI::App app{"millpbm: population balance models and DEM of batch dry milling", "millpbm"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "millpbm 0.1.0");
   millpbm::cli::register_predict_command(app);
