@@ -258,6 +258,14 @@ void running_sums(std::span<const double> decay, std::span<const double> log_rho
   }
 }
 
+// The q part of running_sums alone (Φ and δ need no log-weighted sum).
+void running_sum(std::span<const double> decay, std::span<const double> w, std::span<const double> v,
+                 std::span<double> q) {
+  const std::size_t n = v.size();
+  q[0] = 0.0;
+  for (std::size_t i = 0; i + 1 < n; ++i) q[i + 1] = decay[i] * q[i] + w[i] * v[i];
+}
+
 }  // namespace
 
 void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const SizeGrid& grid, std::size_t p,
@@ -280,15 +288,14 @@ void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const
     return;
   }
   const std::size_t which = p - in.breakage_first;  // 0 Φ, 1 γ, 2 β, 3 δ
-  std::span<double> q1 = scratch.subspan(0, n), l1 = scratch.subspan(n, n), q2 = scratch.subspan(2 * n, n),
-                    l2 = scratch.subspan(3 * n, n);
+  std::span<double> q1 = scratch.subspan(0, n), l1 = scratch.subspan(n, n), q2 = scratch.subspan(2 * n, n);
   // dB(i) = Σ_j ∂B_ij/∂θ v_j from B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β:
   //   Φ, δ: Σ_j (∂Φ_j/∂θ)(ρ^γ − ρ^β) v_j;  γ: Σ_j Φ_j ρ^γ ln ρ v_j;  β: Σ_j (1 − Φ_j) ρ^β ln ρ v_j.
   std::span<double> dB = out;  // built in place, then differenced
   if (which == 0 || which == 3) {
     const auto& w = which == 0 ? in.dphi_j_dphi : in.dphi_j_ddelta;
-    running_sums(in.decay_gamma, in.log_rho, w, v, q1, l1);
-    running_sums(in.decay_beta, in.log_rho, w, v, q2, l2);
+    running_sum(in.decay_gamma, w, v, q1);
+    running_sum(in.decay_beta, w, v, q2);
     for (std::size_t i = 0; i < n; ++i) dB[i] = q1[i] - q2[i];
   } else if (which == 1) {
     running_sums(in.decay_gamma, in.log_rho, in.phi_j, v, q1, l1);
