@@ -6,6 +6,7 @@
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_linearsolver.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -32,7 +33,12 @@ int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
   const int flag = error_weights(y, ewt, &ctx->tolerances);
   if (flag == 0 && !ctx->sensitivity_error_control && ctx->parameters > 0) {
     // Only the state steers the step size; the sensitivities follow its steps (see the header).
+    // CVODES' WRMS norm divides by the whole length, (P + 1) n: the state's weights are scaled by
+    // √(P + 1) so that the norm is the state's own WRMS norm and the state is integrated at the
+    // requested tolerances, not √(P + 1) looser.
     double* w = N_VGetArrayPointer(ewt);
+    const double scale = std::sqrt(static_cast<double>(ctx->parameters + 1));
+    for (std::size_t i = 0; i < ctx->n; ++i) w[i] *= scale;
     std::fill(w + ctx->n, w + ctx->n * (ctx->parameters + 1), 0.0);
   }
   return flag;
