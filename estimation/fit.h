@@ -48,7 +48,7 @@ struct FitOptions {
   // Austin–Luckie BII starting values for Φ, γ (and k_1) when the feed is mono-size (all in class 1).
   bool austin_luckie_start = true;
   // Integration of the model and its sensitivities. The fit lets the state alone steer the steps
-  // (sensitivity_error_control false: about 30 % fewer steps, sensitivities within ~1e-6 relative of
+  // (sensitivity_error_control false: the state meets the tolerances on its own; sensitivities within ~1e-6 relative of
   // the error-controlled ones at rtol 1e-8); --sensitivity-error-control turns it back on.
   // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose k_i and B are a far
   // better start for the many-parameter fit than the one-class estimate; falls back to that if it fails.
