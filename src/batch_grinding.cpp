@@ -50,11 +50,8 @@ void ModelEvaluator::solve_newton(double time_s, double gamma, std::span<const d
   const double f = kin.finer_fraction(m_lin);
   const double kappa = kin.factor->value(f);
   const double dkappa = kin.factor->derivative(f);
-  // u = A m_lin (the rank-one column), with A unscaled by κ.
   std::vector<double>& u = scratch_b_;
-  for (std::size_t i = 0; i < n; ++i) s[i] = k[i] * m_lin[i];
-  model_.breakage().birth(s, u);
-  for (std::size_t i = 0; i < n; ++i) u[i] -= s[i];
+  apply_rate_matrix(time_s, m_lin, u);
   // M = I − γκA; w = M⁻¹u, z = M⁻¹c; y = z + γ w (vᵀz) / (1 − γ vᵀw), v = κ' 1_fine.
   for (std::size_t i = 0; i < n; ++i) s[i] = gamma * kappa * k[i];
   std::vector<double>& w = scratch_c_;
@@ -71,6 +68,14 @@ void ModelEvaluator::solve_newton(double time_s, double gamma, std::span<const d
   for (std::size_t i = 0; i < n; ++i) y[i] += factor * w[i];
 }
 
+void ModelEvaluator::apply_rate_matrix(double time_s, std::span<const double> m, std::span<double> out) {
+  const auto k = rates_per_s(time_s);
+  std::vector<double>& v = scratch_c_;
+  for (std::size_t i = 0; i < k.size(); ++i) v[i] = k[i] * m[i];
+  model_.breakage().birth(v, out);
+  for (std::size_t i = 0; i < k.size(); ++i) out[i] -= v[i];
+}
+
 void ModelEvaluator::jacobian_times(double time_s, std::span<const double> m_lin, std::span<const double> x,
                                     std::span<double> y) {
   const auto k = rates_per_s(time_s);
@@ -84,9 +89,8 @@ void ModelEvaluator::jacobian_times(double time_s, std::span<const double> m_lin
   if (kin.first_order()) return;
   const double dkappa_dot_x = kin.factor->derivative(kin.finer_fraction(m_lin)) * kin.finer_fraction(x);
   std::vector<double>& u = scratch_b_;
-  for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * m_lin[i];
-  model_.breakage().birth(v, u);
-  for (std::size_t i = 0; i < n; ++i) y[i] += (u[i] - v[i]) * dkappa_dot_x;
+  apply_rate_matrix(time_s, m_lin, u);
+  for (std::size_t i = 0; i < n; ++i) y[i] += u[i] * dkappa_dot_x;
 }
 
 }  // namespace millpbm

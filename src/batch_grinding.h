@@ -50,6 +50,9 @@ class ModelEvaluator {
   // y may alias c.
   void solve_newton(double time_s, double gamma, std::span<const double> m_lin, std::span<const double> c,
                     std::span<double> y);
+  // out = A(t) m = (B − I) diag(k(t)) m, without κ: the column of the rank-one term of J, and the
+  // right-hand side of first-order kinetics. out must not alias m.
+  void apply_rate_matrix(double time_s, std::span<const double> m, std::span<double> out);
   // y = J(t, m_lin) x (for matrix-free Krylov methods and for checks).
   void jacobian_times(double time_s, std::span<const double> m_lin, std::span<const double> x, std::span<double> y);
 

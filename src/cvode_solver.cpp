@@ -51,12 +51,7 @@ int klu_jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user_da
   const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
   const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
   std::vector<double> am(n, 0.0), column(n);
-  if (!kin.first_order()) {
-    std::vector<double> v(n);
-    for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * m[i];
-    model.breakage().birth(v, am);
-    for (std::size_t i = 0; i < n; ++i) am[i] -= v[i];
-  }
+  if (!kin.first_order()) ctx->evaluator.apply_rate_matrix(t, m, am);
   sunindextype* colptr = SUNSparseMatrix_IndexPointers(J);
   sunindextype* rowval = SUNSparseMatrix_IndexValues(J);
   sunrealtype* data = SUNSparseMatrix_Data(J);

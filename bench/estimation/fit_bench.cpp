@@ -13,38 +13,12 @@
 
 #include "estimation/fit.h"
 #include "src/solver.h"
+#include "tests/estimation/synthetic.h"  // the same synthetic data as the tests
 
 using namespace millpbm;
 using namespace millpbm::estimation;
 
 namespace {
-
-MeasuredPsd make_data(const ParametrisedModel& model, const std::vector<double>& values,
-                      const std::vector<double>& feed, const std::vector<double>& times_min, unsigned seed) {
-  ModelInstance inst = model.instantiate(values);
-  std::vector<double> times_s;
-  for (double t : times_min) times_s.push_back(60.0 * t);
-  SolverOptions so;
-  so.relative_tolerance = 1e-12;
-  so.absolute_tolerance = 1e-16;
-  Trajectory tr = make_cvode_solver()->solve(*inst.model, feed, times_s, so);
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  for (std::size_t t = 1; t < tr.mass_fraction.size(); ++t)
-    for (double& v : tr.mass_fraction[t]) v *= 1.0 + 0.01 * normal(rng);
-  MeasuredPsd psd;
-  psd.quantity = "retained_fraction";
-  psd.upper_edges_m.assign(model.grid().upper_edges_m().begin(), model.grid().upper_edges_m().end());
-  psd.times_s = times_s;
-  psd.mass_fraction = tr.mass_fraction;
-  return psd;
-}
-
-std::vector<double> edges(double top_m, double ratio, std::size_t n) {
-  std::vector<double> e;
-  for (std::size_t i = 0; i < n; ++i) e.push_back(top_m / std::pow(ratio, static_cast<double>(i)));
-  return e;
-}
 
 void report(const char* name, const MeasuredPsd& data, const FitOptions& o, int repeats) {
   FitResult res = fit(data, o);  // warm-up
@@ -68,12 +42,12 @@ int main(int argc, char** argv) {
   if (which == "all" || which == "austin") {
     ModelDefinition def;
     def.model = "austin";
-    def.upper_edges_m = edges(4e-3, std::sqrt(2.0), 30);
+    def.upper_edges_m = testing::geometric_edges(4e-3, std::sqrt(2.0), 30);
     ParametrisedModel model(def);
     std::vector<double> feed(30, 0.0);
     feed[0] = 0.7;
     feed[1] = 0.3;
-    const MeasuredPsd data = make_data(model, {0.8, 1.2, 2500.0, 3.0, 0.55, 0.85, 4.5, 0.0}, feed, times, 1);
+    const MeasuredPsd data = testing::with_relative_noise(testing::synthetic_psd(model, {0.8, 1.2, 2500.0, 3.0, 0.55, 0.85, 4.5, 0.0}, feed, times), 0.01, 1);
     FitOptions o;
     o.relative_error = 0.01;
     o.integration.relative_tolerance = 1e-8;
@@ -85,14 +59,14 @@ int main(int argc, char** argv) {
   if (which == "all" || which == "free-k") {
     ModelDefinition def;
     def.model = "free-k";
-    def.upper_edges_m = edges(4e-3, std::pow(2.0, 1.0 / 12.0), 100);  // 12 classes per octave, 4 mm to 13 um
+    def.upper_edges_m = testing::geometric_edges(4e-3, std::pow(2.0, 1.0 / 12.0), 100);  // 12 classes per octave, 4 mm to 13 um
     ParametrisedModel model(def);
     std::vector<double> v;
     for (std::size_t i = 0; i + 1 < 100; ++i) v.push_back(0.8 * std::pow(def.upper_edges_m[i] / 1e-3, 0.7));
     for (double b : {0.55, 0.85, 4.5, 0.0}) v.push_back(b);
     std::vector<double> feed(100, 0.0);
     feed[0] = 1.0;
-    const MeasuredPsd data = make_data(model, v, feed, times, 2);
+    const MeasuredPsd data = testing::with_relative_noise(testing::synthetic_psd(model, v, feed, times), 0.01, 2);
     FitOptions o;
     o.model = "free-k";
     o.relative_error = 0.01;

@@ -139,14 +139,9 @@ PetscErrorCode ijacobian_assembled(TS, PetscReal t, Vec u, Vec, PetscReal a, Mat
   const PopulationKinetics& kin = model.kinetics();
   const double f = kin.first_order() ? 0.0 : kin.finer_fraction(ctx.m_lin);
   const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
+  // A m_lin, the column of the rank-one term (∂κ/∂m_j = κ' for the fine classes j)
   std::vector<double> am(ctx.n, 0.0);
-  if (!kin.first_order()) {
-    // A m_lin, the column of the rank-one term (∂κ/∂m_j = κ' for the fine classes j)
-    std::vector<double> v(ctx.n);
-    for (std::size_t i = 0; i < ctx.n; ++i) v[i] = k[i] * ctx.m_lin[i];
-    model.breakage().birth(v, am);
-    for (std::size_t i = 0; i < ctx.n; ++i) am[i] -= v[i];
-  }
+  if (!kin.first_order()) ctx.evaluator.apply_rate_matrix(t, ctx.m_lin, am);
   const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
   PetscInt lo, hi;
   PetscCall(MatGetOwnershipRange(P, &lo, &hi));
