@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -103,13 +104,17 @@ struct FitProblem::Impl {
     };
     SensitivityTrajectory traj;
     try {
-      std::vector<double> fused_scratch(6 * n);
-      SensitivityRhs fused = [&](std::size_t k, double, std::span<const double> m, std::span<const double> sk,
-                                 std::span<double> out) {
-        ParametrisedModel::sensitivity_rhs(instance, free[k], chain[k], m, sk, out, fused_scratch);
-      };
+      // First-order kinetics: every block in one call (SensitivityKernel); otherwise per parameter.
+      std::optional<SensitivityKernel> kernel;
+      BatchedSensitivityTerms batched;
+      if (jac && instance.model->kinetics().first_order()) {
+        std::vector<std::size_t> which(free.begin(), free.end());
+        kernel.emplace(instance, which, chain);
+        batched.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
+        batched.parameter_derivatives = [&](const double* x, double* out) { kernel->parameter_derivatives(x, out); };
+      }
       traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative,
-                                      options.integration, fused);
+                                      options.integration, batched);
     } catch (const std::runtime_error&) {
       return false;
     }

@@ -308,23 +308,6 @@ void ParametrisedModel::apply_breakage_derivative(const ModelInstance& in, const
   for (std::size_t i = 0; i + 1 < n; ++i) dB[i] -= dB[i + 1];
 }
 
-void ParametrisedModel::sensitivity_rhs(const ModelInstance& in, std::size_t p, double scale, std::span<const double> m,
-                                        std::span<const double> s, std::span<double> out, std::span<double> scratch) {
-  const std::size_t n = m.size();
-  const BatchGrindingModel& model = *in.model;
-  std::span<double> v = scratch.subspan(0, n), extra = scratch.subspan(n, n);
-  const auto& dk = in.drate_per_s[p];
-  const auto& k = in.rate_per_s;
-  for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * s[i] + scale * dk[i] * m[i];
-  model.breakage().birth(v, out);
-  for (std::size_t i = 0; i < n; ++i) out[i] -= v[i];
-  if (p >= in.breakage_first && p < in.breakage_first + in.breakage_count) {
-    for (std::size_t j = 0; j < n; ++j) v[j] = k[j] * m[j];
-    apply_breakage_derivative(in, model.grid(), p, v, extra, scratch.subspan(2 * n, 4 * n));
-    for (std::size_t i = 0; i < n; ++i) out[i] += scale * extra[i];
-  }
-}
-
 void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::size_t p, std::span<const double> m,
                                                  std::span<double> out, std::span<double> scratch) {
   const std::size_t n = m.size();
@@ -357,6 +340,111 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
     for (std::size_t j = 0; j < n; ++j) v[j] = in.rate_per_s[j] * m[j];
     model.breakage().birth(v, birth);
     for (std::size_t i = 0; i < n; ++i) out[i] += dk_dc * (birth[i] - v[i]);
+  }
+}
+
+SensitivityKernel::SensitivityKernel(const ModelInstance& instance, std::vector<std::size_t> parameters,
+                                     std::vector<double> scale)
+    : instance_(instance), parameters_(std::move(parameters)), scale_(std::move(scale)), n_(instance.model->size()) {
+  if (!instance.model->kinetics().first_order())
+    throw std::invalid_argument("SensitivityKernel: first-order kinetics only");
+  if (scale_.size() != parameters_.size()) throw std::invalid_argument("SensitivityKernel: one scale per parameter");
+  for (std::size_t p : parameters_)
+    any_breakage_ = any_breakage_ ||
+                    (p >= instance.breakage_first && p < instance.breakage_first + instance.breakage_count);
+  blocks_.assign((parameters_.size() + 1) * n_, 0.0);
+  partial_.assign(4 * n_, 0.0);
+  scratch_.assign(5 * n_, 0.0);
+}
+
+void SensitivityKernel::add_breakage_terms(const double* v, double* out) {
+  const ModelInstance& in = instance_;
+  const std::size_t n = n_, np = parameters_.size();
+  if (in.free_b) {
+    std::span<double> extra{scratch_.data(), n};
+    for (std::size_t q = 0; q < np; ++q) {
+      const std::size_t p = parameters_[q];
+      if (p < in.breakage_first || p >= in.breakage_first + in.breakage_count) continue;
+      ParametrisedModel::apply_breakage_derivative(in, in.model->grid(), p, {v, n}, extra,
+                                                   std::span<double>(scratch_).subspan(n, 4 * n));
+      double* o = out + q * n;
+      for (std::size_t i = 0; i < n; ++i) o[i] += scale_[q] * extra[i];
+    }
+    return;
+  }
+  // The recurrences of apply_breakage_derivative for Φ, δ (q sums with ∂Φ_j/∂θ on both powers),
+  // γ and β (q and log-weighted l sums), side by side: eight independent chains per class.
+  double* d_phi = partial_.data();
+  double* d_gamma = d_phi + n;
+  double* d_beta = d_gamma + n;
+  double* d_delta = d_beta + n;
+  const double *dg = in.decay_gamma.data(), *db = in.decay_beta.data(), *lr = in.log_rho.data();
+  const double *wp = in.dphi_j_dphi.data(), *wd = in.dphi_j_ddelta.data(), *wg = in.phi_j.data(),
+               *wb = in.one_minus_phi_j.data();
+  double qpg = 0, qpb = 0, qdg = 0, qdb = 0, qg = 0, lg = 0, qb = 0, lb = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    d_phi[i] = qpg - qpb;
+    d_delta[i] = qdg - qdb;
+    d_gamma[i] = lg;
+    d_beta[i] = lb;
+    const double vi = v[i];
+    qpg = dg[i] * qpg + wp[i] * vi;
+    qpb = db[i] * qpb + wp[i] * vi;
+    qdg = dg[i] * qdg + wd[i] * vi;
+    qdb = db[i] * qdb + wd[i] * vi;
+    lg = dg[i] * (lg + lr[i] * qg);
+    qg = dg[i] * qg + wg[i] * vi;
+    lb = db[i] * (lb + lr[i] * qb);
+    qb = db[i] * qb + wb[i] * vi;
+  }
+  for (std::size_t q = 0; q < np; ++q) {
+    const std::size_t p = parameters_[q];
+    if (p < in.breakage_first || p >= in.breakage_first + in.breakage_count) continue;
+    const std::size_t which = p - in.breakage_first;  // 0 Φ, 1 γ, 2 β, 3 δ
+    const double* d = which == 0 ? d_phi : which == 1 ? d_gamma : which == 2 ? d_beta : d_delta;
+    double* o = out + q * n;
+    const double sc = scale_[q];
+    // b_ij = B_ij − B_{i+1,j}; the pan keeps B_nj.
+    for (std::size_t i = 0; i + 1 < n; ++i) o[i] += sc * (d[i] - d[i + 1]);
+    o[n - 1] += sc * d[n - 1];
+  }
+}
+
+void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
+  const std::size_t n = n_, np = parameters_.size();
+  const double* k = instance_.rate_per_s.data();
+  const double* m = y;
+  double* v = blocks_.data();
+  for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * m[i];
+  for (std::size_t q = 0; q < np; ++q) {
+    const double* s = y + (q + 1) * n;
+    const double* dk = instance_.drate_per_s[parameters_[q]].data();
+    const double sc = scale_[q];
+    double* vq = v + (q + 1) * n;
+    for (std::size_t i = 0; i < n; ++i) vq[i] = k[i] * s[i] + sc * dk[i] * m[i];
+  }
+  // J s_p + scale_p A_p m = (B − I)(k∘s_p + scale_p ∂k/∂θ_p∘m) + scale_p (∂B/∂θ_p)(k∘m).
+  instance_.model->breakage().birth_many(np + 1, n, v, ydot);
+  for (std::size_t i = 0; i < (np + 1) * n; ++i) ydot[i] -= v[i];
+  if (any_breakage_) add_breakage_terms(v, ydot + n);
+}
+
+void SensitivityKernel::parameter_derivatives(const double* x, double* out) {
+  const std::size_t n = n_, np = parameters_.size();
+  const double* k = instance_.rate_per_s.data();
+  double* v = blocks_.data();
+  for (std::size_t q = 0; q < np; ++q) {
+    const double* dk = instance_.drate_per_s[parameters_[q]].data();
+    const double sc = scale_[q];
+    double* vq = v + q * n;
+    for (std::size_t i = 0; i < n; ++i) vq[i] = sc * dk[i] * x[i];
+  }
+  instance_.model->breakage().birth_many(np, n, v, out);
+  for (std::size_t i = 0; i < np * n; ++i) out[i] -= v[i];
+  if (any_breakage_) {
+    double* kx = v + np * n;
+    for (std::size_t i = 0; i < n; ++i) kx[i] = k[i] * x[i];
+    add_breakage_terms(kx, out);
   }
 }
 

@@ -89,11 +89,6 @@ class ParametrisedModel {
   static void apply_breakage_derivative(const ModelInstance& instance, const SizeGrid& grid, std::size_t p,
                                         std::span<const double> v, std::span<double> out, std::span<double> scratch);
 
-  // First-order kinetics only: out = J s + scale·∂f/∂p_p = (B − I)(k∘s + scale·∂k/∂p∘m) + scale·(∂B/∂p)(k∘m),
-  // one birth term instead of two. `scratch` needs 6n entries.
-  static void sensitivity_rhs(const ModelInstance& instance, std::size_t p, double scale, std::span<const double> m,
-                              std::span<const double> s, std::span<double> out, std::span<double> scratch);
-
   // ∂f/∂p_p at (t, m): the inhomogeneous term of the sensitivity equation of parameter p,
   //   ∂f/∂p = κ (B − I)(∂k/∂p ∘ m) + κ (∂B/∂p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m).
   // `scratch` needs 6n entries.
@@ -105,6 +100,37 @@ class ParametrisedModel {
   SizeGrid grid_;
   std::vector<Parameter> defaults_;
   std::size_t breakage_first_ = 0;  // index of phi
+};
+
+// The forward sensitivity equations of first-order kinetics for a set of parameters, every block at
+// once (what the augmented system of estimation/sensitivities.h evaluates at each step): the birth
+// terms of all P + 1 blocks in one batched pass, and ∂b/∂(Φ, γ, β, δ) in one fused pass of eight
+// running sums, instead of one latency-bound pass per block and per parameter. Not thread-safe
+// (scratch); the instance must outlive it.
+class SensitivityKernel {
+ public:
+  // `parameters`: indices into the model's parameters; `scale`: the chain-rule factor of each (its
+  // value for a log-scaled one). Throws std::invalid_argument for non-first-order kinetics.
+  SensitivityKernel(const ModelInstance& instance, std::vector<std::size_t> parameters, std::vector<double> scale);
+
+  std::size_t parameters() const { return parameters_.size(); }
+  // ydot = [f(m), J s_1 + scale_1 ∂f/∂θ_1(m), …] for y = [m, s_1, …, s_P], blocks of n.
+  void augmented_rhs(const double* y, double* ydot);
+  // out_p = scale_p ∂f/∂θ_p(x) = scale_p A_p x for p = 1..P, blocks of n (linear in x).
+  void parameter_derivatives(const double* x, double* out);
+
+ private:
+  // Adds scale_p ∂b/∂θ_p (k∘x) to block p of `out` for the breakage parameters; v = k∘x.
+  void add_breakage_terms(const double* v, double* out);
+
+  const ModelInstance& instance_;
+  std::vector<std::size_t> parameters_;
+  std::vector<double> scale_;
+  std::size_t n_ = 0;
+  bool any_breakage_ = false;
+  std::vector<double> blocks_;   // (P + 1) n: the k∘s_p + scale_p ∂k/∂θ_p∘m being born
+  std::vector<double> partial_;  // 4 n: Σ_j ∂B_ij/∂(Φ, γ, β, δ) v_j, before differencing
+  std::vector<double> scratch_;  // 5 n: free-b's per-parameter path
 };
 
 // κ(F; c) and ∂κ/∂c for the two forms of src/kinetics.h (c appears only here and there).

@@ -19,8 +19,8 @@ namespace {
 struct Context {
   ModelEvaluator evaluator;
   const ParameterDerivative* derivative = nullptr;
-  const SensitivityRhs* fused = nullptr;
-  std::vector<double> scratch;
+  const BatchedSensitivityTerms* batched = nullptr;
+  std::vector<double> scratch;  // n, or P n with `batched`
   // Augmented system: n classes, `parameters` sensitivity blocks after the state.
   std::size_t n = 0, parameters = 0;
   bool first_order = true;
@@ -53,13 +53,13 @@ int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
   std::span<const double> m{yv, n};
   std::span<double> extra{ctx->scratch.data(), n};
   try {
+    if (ctx->batched) {
+      ctx->batched->augmented_rhs(yv, dv);
+      return 0;
+    }
     ctx->evaluator.rhs(t, m, {dv, n});
     for (std::size_t p = 0; p < ctx->parameters; ++p) {
       std::span<double> out{dv + n * (p + 1), n};
-      if (ctx->fused && *ctx->fused) {
-        (*ctx->fused)(p, t, m, {yv + n * (p + 1), n}, out);
-        continue;
-      }
       ctx->evaluator.jacobian_times(t, m, {yv + n * (p + 1), n}, out);
       (*ctx->derivative)(p, t, m, extra);
       for (std::size_t i = 0; i < n; ++i) out[i] += extra[i];
@@ -81,6 +81,15 @@ int augmented_solve(Context* ctx, double tcur, double gamma, const double* predi
   std::span<const double> m_lin{prediction, n};
   std::span<double> extra{ctx->scratch.data(), n};
   ctx->evaluator.solve_newton(tcur, gamma, m_lin, {bv, n}, {xv, n});
+  if (ctx->batched) {
+    // x_p = M⁻¹ (b_p + γ A_p x_0) for every p: the coupling terms in one call, the P solves batched.
+    double* coupling = ctx->scratch.data();
+    ctx->batched->parameter_derivatives(xv, coupling);
+    const std::size_t rest = n * ctx->parameters;
+    for (std::size_t i = 0; i < rest; ++i) xv[n + i] = bv[n + i] + gamma * coupling[i];
+    ctx->evaluator.solve_newton_many(tcur, gamma, ctx->parameters, n, xv + n, xv + n);
+    return 0;
+  }
   for (std::size_t p = 0; p < ctx->parameters; ++p) {
     double* xp = xv + n * (p + 1);
     const double* bp = bv + n * (p + 1);
@@ -129,12 +138,15 @@ namespace {
 SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span<const double> initial,
                                       std::span<const double> times_s, std::size_t parameters,
                                       const ParameterDerivative& derivative, const SensitivityOptions& options,
-                                      const SensitivityRhs& fused) {
+                                      const BatchedSensitivityTerms& batched) {
   const std::size_t n = model.size(), total = n * (parameters + 1);
   SensitivityTrajectory out;
   Context ctx{ModelEvaluator(model),          &derivative, nullptr, std::vector<double>(n), n, parameters,
               model.kinetics().first_order(), {}, true};
-  if (fused && model.kinetics().first_order()) ctx.fused = &fused;
+  if (batched && model.kinetics().first_order()) {
+    ctx.batched = &batched;
+    ctx.scratch.assign(n * parameters, 0.0);
+  }
   // Without error control the sensitivity blocks must converge with the state's Newton iteration,
   // which holds when the Newton matrix is exact: first-order kinetics only.
   ctx.sensitivity_error_control = options.sensitivity_error_control || !model.kinetics().first_order();
@@ -163,11 +175,11 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
 SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, std::span<const double> initial,
                                                std::span<const double> times_s, std::size_t parameters,
                                                const ParameterDerivative& derivative, const SensitivityOptions& options,
-                                               const SensitivityRhs& fused) {
+                                               const BatchedSensitivityTerms& batched) {
   if (initial.size() != model.size()) throw std::invalid_argument("initial state has the wrong size");
   if (times_s.empty()) return {};
   if (parameters > 0 && options.method == SensitivityMethod::augmented)
-    return solve_augmented(model, initial, times_s, parameters, derivative, options, fused);
+    return solve_augmented(model, initial, times_s, parameters, derivative, options, batched);
   const std::size_t n = model.size();
   if (initial.size() != n) throw std::invalid_argument("initial state has the wrong size");
   SensitivityTrajectory out;

@@ -40,10 +40,16 @@ struct SensitivityOptions {
 using ParameterDerivative =
     std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
 
-// Optional fused form for first-order kinetics: out = J s_p + ∂f/∂θ_p in one pass (J s_p and A_p m
-// share one birth term, (B − I)(k∘s_p + ∂k/∂θ_p∘m)). Used instead of J s_p + `derivative` when set.
-using SensitivityRhs = std::function<void(std::size_t p, double time_s, std::span<const double> m,
-                                          std::span<const double> s, std::span<double> out)>;
+// Optional batched form for first-order kinetics (ParametrisedModel's SensitivityKernel; what the fit
+// uses): each callback covers every block in one call, so that independent recurrences run side by
+// side. When set, the augmented method uses them instead of the per-parameter `derivative`.
+struct BatchedSensitivityTerms {
+  // ydot = [f(m), J s_1 + ∂f/∂θ_1, …, J s_P + ∂f/∂θ_P] for y = [m, s_1, …, s_P], blocks of n.
+  std::function<void(const double* y, double* ydot)> augmented_rhs;
+  // out = [∂f/∂θ_1(x), …, ∂f/∂θ_P(x)], P blocks of n: linear in x for first-order kinetics.
+  std::function<void(const double* x, double* out)> parameter_derivatives;
+  explicit operator bool() const { return augmented_rhs && parameter_derivatives; }
+};
 
 struct SensitivityTrajectory {
   std::vector<std::vector<double>> mass_fraction;             // [time][class]
@@ -59,6 +65,6 @@ SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, 
                                                std::span<const double> times_s, std::size_t parameters,
                                                const ParameterDerivative& derivative,
                                                const SensitivityOptions& options = {},
-                                               const SensitivityRhs& fused = {});
+                                               const BatchedSensitivityTerms& batched = {});
 
 }  // namespace millpbm::estimation

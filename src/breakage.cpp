@@ -205,6 +205,101 @@ void BreakageDistribution::solve_lower(std::span<const double> s, std::span<cons
   }
 }
 
+namespace {
+
+// One batch of NB vectors through the two-term recurrences; NB fixed so the inner loops unroll and
+// the NB chains run side by side.
+struct TwoTerms {
+  const double *dg, *og, *wg, *dh, *oh, *wh;
+};
+
+template <std::size_t NB>
+void birth_batch(const TwoTerms& t, std::size_t n, std::size_t stride, const double* v, double* out) {
+  double qg[NB] = {}, qh[NB] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i], wg = t.wg[i], wh = t.wh[i];
+    for (std::size_t b = 0; b < NB; ++b) {
+      const double vi = v[b * stride + i];
+      out[b * stride + i] = og * qg[b] + oh * qh[b];
+      qg[b] = dg * qg[b] + wg * vi;
+      qh[b] = dh * qh[b] + wh * vi;
+    }
+  }
+}
+
+template <std::size_t NB>
+void solve_batch(const TwoTerms& t, std::size_t n, const double* s, std::size_t stride, const double* c, double* y) {
+  double qg[NB] = {}, qh[NB] = {};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double inv = 1.0 / (1.0 + s[i]);
+    const double sv = s[i] * inv;
+    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i], ag = t.wg[i] * sv, ah = t.wh[i] * sv;
+    for (std::size_t b = 0; b < NB; ++b) {
+      const double total = c[b * stride + i] + og * qg[b] + oh * qh[b];
+      y[b * stride + i] = total * inv;
+      qg[b] = dg * qg[b] + ag * total;
+      qh[b] = dh * qh[b] + ah * total;
+    }
+  }
+}
+
+// Runs `kernel<NB>` over `count` vectors in batches of 8 and a remainder batch.
+template <template <std::size_t> class Kernel, typename... Args>
+void in_batches(std::size_t count, std::size_t stride, const double* in, double* out, Args&&... args) {
+  constexpr std::size_t kBatch = 8;
+  std::size_t b = 0;
+  for (; b + kBatch <= count; b += kBatch) Kernel<kBatch>::run(args..., stride, in + b * stride, out + b * stride);
+  const std::size_t rest = count - b;
+  in += b * stride;
+  out += b * stride;
+  switch (rest) {
+    case 1: Kernel<1>::run(args..., stride, in, out); break;
+    case 2: Kernel<2>::run(args..., stride, in, out); break;
+    case 3: Kernel<3>::run(args..., stride, in, out); break;
+    case 4: Kernel<4>::run(args..., stride, in, out); break;
+    case 5: Kernel<5>::run(args..., stride, in, out); break;
+    case 6: Kernel<6>::run(args..., stride, in, out); break;
+    case 7: Kernel<7>::run(args..., stride, in, out); break;
+    default: break;
+  }
+}
+
+template <std::size_t NB>
+struct BirthBatch {
+  static void run(const TwoTerms& t, std::size_t n, std::size_t stride, const double* v, double* out) {
+    birth_batch<NB>(t, n, stride, v, out);
+  }
+};
+template <std::size_t NB>
+struct SolveBatch {
+  static void run(const TwoTerms& t, std::size_t n, const double* s, std::size_t stride, const double* c, double* y) {
+    solve_batch<NB>(t, n, s, stride, c, y);
+  }
+};
+
+}  // namespace
+
+void BreakageDistribution::birth_many(std::size_t count, std::size_t stride, const double* v, double* out) const {
+  if (terms_.size() != 2) {
+    for (std::size_t b = 0; b < count; ++b) birth({v + b * stride, n_}, {out + b * stride, n_});
+    return;
+  }
+  const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
+                   terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
+  in_batches<BirthBatch>(count, stride, v, out, t, n_);
+}
+
+void BreakageDistribution::solve_lower_many(std::span<const double> s, std::size_t count, std::size_t stride,
+                                            const double* c, double* y) const {
+  if (terms_.size() != 2) {
+    for (std::size_t b = 0; b < count; ++b) solve_lower(s, {c + b * stride, n_}, {y + b * stride, n_});
+    return;
+  }
+  const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
+                   terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
+  in_batches<SolveBatch>(count, stride, c, y, t, n_, s.data());
+}
+
 void BreakageDistribution::solve_lower_from(std::size_t first, std::span<const double> s, std::span<const double> d,
                                             std::span<const double> c, std::span<double> y) const {
   if (!structured()) {

@@ -51,6 +51,13 @@ class BreakageDistribution {
   // Solves y_i (1 + s_i) − Σ_{j<i} b_ij s_j y_j = c_i for y, coarsest first: the implicit step
   // (I − h κ A) y = c with s = h κ k. y may alias c.
   void solve_lower(std::span<const double> s, std::span<const double> c, std::span<double> y) const;
+  // The same two operations for `count` vectors at once, vector b at v + b·stride (and likewise c,
+  // y, out): the running sums of different vectors are independent, so batching them hides the
+  // latency of each recurrence (the sensitivity systems of a fit solve P + 1 of them per step).
+  // out and y may alias v and c.
+  void birth_many(std::size_t count, std::size_t stride, const double* v, double* out) const;
+  void solve_lower_many(std::span<const double> s, std::size_t count, std::size_t stride, const double* c,
+                        double* y) const;
   // The general forward substitution y_i d_i − Σ_{j<i} b_ij s_j y_j = c_i for i >= first, with the
   // y_j of the classes before `first` taken as given. Reid's coefficients use it column by column.
   void solve_lower_from(std::size_t first, std::span<const double> s, std::span<const double> d,

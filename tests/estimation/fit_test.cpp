@@ -264,6 +264,66 @@ TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
 namespace millpbm::estimation {
 namespace {
 
+// The batched kernel against the per-parameter operators it replaces in the fit: the model's own
+// right-hand side and Jacobian product plus rhs_parameter_derivative, for every parameter.
+void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& model, const std::vector<double>& values) {
+  const ModelInstance in = model.instantiate(values);
+  const std::size_t n = model.grid().size(), np = values.size();
+  std::vector<std::size_t> which(np);
+  std::vector<double> scale(np);
+  for (std::size_t p = 0; p < np; ++p) {
+    which[p] = p;
+    scale[p] = 0.5 + 0.1 * static_cast<double>(p);  // stands in for the chain rule of ln θ
+  }
+  SensitivityKernel kernel(in, which, scale);
+  std::vector<double> y((np + 1) * n), ydot(y.size()), d(np * n);
+  for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::cos(0.37 * static_cast<double>(i)) + 1.1;
+  kernel.augmented_rhs(y.data(), ydot.data());
+  kernel.parameter_derivatives(y.data(), d.data());
+  ModelEvaluator ev(*in.model);
+  std::vector<double> f(n), js(n), dp(n), scratch(6 * n);
+  const std::span<const double> m{y.data(), n};
+  ev.rhs(0.0, m, f);
+  double size = 0.0;
+  for (double v : ydot) size = std::max(size, std::abs(v));
+  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(ydot[i], f[i], 1e-13 * size) << "state, class " << i;
+  for (std::size_t p = 0; p < np; ++p) {
+    ev.jacobian_times(0.0, m, {y.data() + (p + 1) * n, n}, js);
+    ParametrisedModel::rhs_parameter_derivative(in, p, m, dp, scratch);
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_NEAR(ydot[(p + 1) * n + i], js[i] + scale[p] * dp[i], 1e-13 * size) << model.default_parameters()[p].name;
+      EXPECT_NEAR(d[p * n + i], scale[p] * dp[i], 1e-13 * size) << model.default_parameters()[p].name;
+    }
+  }
+}
+
+TEST(SensitivityKernel, EqualsThePerParameterOperatorsForEveryModel) {
+  AustinCase c;
+  {
+    SCOPED_TRACE("austin, delta != 0");
+    expect_kernel_matches_per_parameter_operators(ParametrisedModel(c.def), {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05});
+  }
+  {
+    SCOPED_TRACE("free-k");
+    ModelDefinition def = c.def;
+    def.model = "free-k";
+    ParametrisedModel model(def);
+    std::vector<double> v;
+    for (std::size_t i = 0; i + 1 < def.upper_edges_m.size(); ++i) v.push_back(0.1 + 0.05 * static_cast<double>(i));
+    for (double b : {0.5, 0.9, 4.0, 0.0}) v.push_back(b);
+    expect_kernel_matches_per_parameter_operators(model, v);
+  }
+  {
+    SCOPED_TRACE("free-b");
+    ModelDefinition def = c.def;
+    def.model = "free-b";
+    ParametrisedModel model(def);
+    std::vector<double> v;
+    for (const auto& p : model.default_parameters()) v.push_back(p.value);
+    expect_kernel_matches_per_parameter_operators(model, v);
+  }
+}
+
 TEST(Fit, NoiseFreeFreeBMonoSizeDataGiveBackTheAustinCumulativeBreakageFunction) {
   // Data from the Austin B (δ = 0 is normalisable on a geometric grid); the free B_i1 must come
   // back as Φ ρ^γ + (1 − Φ) ρ^β, ρ = x_i / x_2, and the selection parameters as the truth.
