@@ -111,7 +111,7 @@ struct FitProblem::Impl {
         std::vector<std::size_t> which(free.begin(), free.end());
         kernel.emplace(instance, which, chain);
         batched.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
-        batched.parameter_derivatives = [&](const double* x, double* out) { kernel->parameter_derivatives(x, out); };
+        batched.newton_solve = [&](double gamma, const double* b, double* x) { kernel->newton_solve(gamma, b, x); };
       }
       traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative,
                                       options.integration, batched);

@@ -345,30 +345,42 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
 
 SensitivityKernel::SensitivityKernel(const ModelInstance& instance, std::vector<std::size_t> parameters,
                                      std::vector<double> scale)
-    : instance_(instance), parameters_(std::move(parameters)), scale_(std::move(scale)), n_(instance.model->size()) {
+    : instance_(instance),
+      parameters_(std::move(parameters)),
+      scale_(std::move(scale)),
+      n_(instance.model->size()),
+      width_(parameters_.size() + 1) {
   if (!instance.model->kinetics().first_order())
     throw std::invalid_argument("SensitivityKernel: first-order kinetics only");
   if (scale_.size() != parameters_.size()) throw std::invalid_argument("SensitivityKernel: one scale per parameter");
-  for (std::size_t p : parameters_)
-    any_breakage_ = any_breakage_ ||
-                    (p >= instance.breakage_first && p < instance.breakage_first + instance.breakage_count);
-  blocks_.assign((parameters_.size() + 1) * n_, 0.0);
-  partial_.assign(4 * n_, 0.0);
-  scratch_.assign(5 * n_, 0.0);
+  const std::size_t n = n_, w = width_;
+  rate_derivative_.assign(n * w, 0.0);
+  for (std::size_t q = 0; q < parameters_.size(); ++q) {
+    const std::size_t p = parameters_[q];
+    if (p >= instance.breakage_first && p < instance.breakage_first + instance.breakage_count)
+      breakage_lanes_.push_back(q + 1);
+    const auto& dk = instance.drate_per_s[p];
+    for (std::size_t i = 0; i < n; ++i) rate_derivative_[i * w + q + 1] = scale_[q] * dk[i];
+  }
+  v_.assign(n * w, 0.0);
+  w_.assign(n * w, 0.0);
+  lane_.assign(n, 0.0);
+  x0_.assign(n, 0.0);
+  gamma_k_.assign(n, 0.0);
+  partial_.assign(4 * n, 0.0);
+  scratch_.assign(std::max(5 * n, 2 * w), 0.0);
 }
 
 void SensitivityKernel::add_breakage_terms(const double* v, double* out) {
   const ModelInstance& in = instance_;
-  const std::size_t n = n_, np = parameters_.size();
+  const std::size_t n = n_, w = width_;
   if (in.free_b) {
     std::span<double> extra{scratch_.data(), n};
-    for (std::size_t q = 0; q < np; ++q) {
-      const std::size_t p = parameters_[q];
-      if (p < in.breakage_first || p >= in.breakage_first + in.breakage_count) continue;
-      ParametrisedModel::apply_breakage_derivative(in, in.model->grid(), p, {v, n}, extra,
+    for (std::size_t lane : breakage_lanes_) {
+      ParametrisedModel::apply_breakage_derivative(in, in.model->grid(), parameters_[lane - 1], {v, n}, extra,
                                                    std::span<double>(scratch_).subspan(n, 4 * n));
-      double* o = out + q * n;
-      for (std::size_t i = 0; i < n; ++i) o[i] += scale_[q] * extra[i];
+      const double sc = scale_[lane - 1];
+      for (std::size_t i = 0; i < n; ++i) out[i * w + lane] += sc * extra[i];
     }
     return;
   }
@@ -397,55 +409,57 @@ void SensitivityKernel::add_breakage_terms(const double* v, double* out) {
     lb = db[i] * (lb + lr[i] * qb);
     qb = db[i] * qb + wb[i] * vi;
   }
-  for (std::size_t q = 0; q < np; ++q) {
-    const std::size_t p = parameters_[q];
-    if (p < in.breakage_first || p >= in.breakage_first + in.breakage_count) continue;
-    const std::size_t which = p - in.breakage_first;  // 0 Φ, 1 γ, 2 β, 3 δ
+  for (std::size_t lane : breakage_lanes_) {
+    const std::size_t which = parameters_[lane - 1] - in.breakage_first;  // 0 Φ, 1 γ, 2 β, 3 δ
     const double* d = which == 0 ? d_phi : which == 1 ? d_gamma : which == 2 ? d_beta : d_delta;
-    double* o = out + q * n;
-    const double sc = scale_[q];
+    const double sc = scale_[lane - 1];
     // b_ij = B_ij − B_{i+1,j}; the pan keeps B_nj.
-    for (std::size_t i = 0; i + 1 < n; ++i) o[i] += sc * (d[i] - d[i + 1]);
-    o[n - 1] += sc * d[n - 1];
+    for (std::size_t i = 0; i + 1 < n; ++i) out[i * w + lane] += sc * (d[i] - d[i + 1]);
+    out[(n - 1) * w + lane] += sc * d[n - 1];
   }
 }
 
 void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
-  const std::size_t n = n_, np = parameters_.size();
+  const std::size_t n = n_, w = width_;
   const double* k = instance_.rate_per_s.data();
-  const double* m = y;
-  double* v = blocks_.data();
-  for (std::size_t i = 0; i < n; ++i) v[i] = k[i] * m[i];
-  for (std::size_t q = 0; q < np; ++q) {
-    const double* s = y + (q + 1) * n;
-    const double* dk = instance_.drate_per_s[parameters_[q]].data();
-    const double sc = scale_[q];
-    double* vq = v + (q + 1) * n;
-    for (std::size_t i = 0; i < n; ++i) vq[i] = k[i] * s[i] + sc * dk[i] * m[i];
+  const double* dk = rate_derivative_.data();
+  double* v = v_.data();
+  // J s_p + scale_p A_p m = (B − I)(k∘s_p + scale_p ∂k/∂θ_p∘m) + scale_p (∂B/∂θ_p)(k∘m); lane 0 is k∘m.
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ki = k[i], mi = y[i * w];
+    for (std::size_t b = 0; b < w; ++b) v[i * w + b] = ki * y[i * w + b] + dk[i * w + b] * mi;
   }
-  // J s_p + scale_p A_p m = (B − I)(k∘s_p + scale_p ∂k/∂θ_p∘m) + scale_p (∂B/∂θ_p)(k∘m).
-  instance_.model->breakage().birth_many(np + 1, n, v, ydot);
-  for (std::size_t i = 0; i < (np + 1) * n; ++i) ydot[i] -= v[i];
-  if (any_breakage_) add_breakage_terms(v, ydot + n);
+  instance_.model->breakage().birth_interleaved(w, v, ydot, scratch_);
+  for (std::size_t j = 0; j < n * w; ++j) ydot[j] -= v[j];
+  if (breakage_lanes_.empty()) return;
+  for (std::size_t i = 0; i < n; ++i) lane_[i] = v[i * w];
+  add_breakage_terms(lane_.data(), ydot);
 }
 
-void SensitivityKernel::parameter_derivatives(const double* x, double* out) {
-  const std::size_t n = n_, np = parameters_.size();
+void SensitivityKernel::newton_solve(double gamma, const double* b, double* x) {
+  const std::size_t n = n_, w = width_;
   const double* k = instance_.rate_per_s.data();
-  double* v = blocks_.data();
-  for (std::size_t q = 0; q < np; ++q) {
-    const double* dk = instance_.drate_per_s[parameters_[q]].data();
-    const double sc = scale_[q];
-    double* vq = v + q * n;
-    for (std::size_t i = 0; i < n; ++i) vq[i] = sc * dk[i] * x[i];
+  const double* dk = rate_derivative_.data();
+  const BreakageDistribution& breakage = instance_.model->breakage();
+  for (std::size_t i = 0; i < n; ++i) {
+    gamma_k_[i] = gamma * k[i];
+    lane_[i] = b[i * w];
   }
-  instance_.model->breakage().birth_many(np, n, v, out);
-  for (std::size_t i = 0; i < np * n; ++i) out[i] -= v[i];
-  if (any_breakage_) {
-    double* kx = v + np * n;
-    for (std::size_t i = 0; i < n; ++i) kx[i] = k[i] * x[i];
-    add_breakage_terms(kx, out);
+  breakage.solve_lower(gamma_k_, lane_, x0_);
+  // The coupling A_p x_0 of every lane at once (lane 0: none), then all lanes' forward substitution.
+  double* v = v_.data();
+  double* coupling = w_.data();
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t l = 0; l < w; ++l) v[i * w + l] = dk[i * w + l] * x0_[i];
+  breakage.birth_interleaved(w, v, coupling, scratch_);
+  for (std::size_t j = 0; j < n * w; ++j) coupling[j] -= v[j];
+  if (!breakage_lanes_.empty()) {
+    for (std::size_t i = 0; i < n; ++i) lane_[i] = k[i] * x0_[i];
+    add_breakage_terms(lane_.data(), coupling);
   }
+  for (std::size_t j = 0; j < n * w; ++j) x[j] = b[j] + gamma * coupling[j];
+  breakage.solve_lower_interleaved(gamma_k_, w, x, x, scratch_);
+  for (std::size_t i = 0; i < n; ++i) x[i * w] = x0_[i];  // the state exactly as the coupling saw it
 }
 
 }  // namespace millpbm::estimation

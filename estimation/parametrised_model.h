@@ -102,11 +102,12 @@ class ParametrisedModel {
   std::size_t breakage_first_ = 0;  // index of phi
 };
 
-// The forward sensitivity equations of first-order kinetics for a set of parameters, every block at
-// once (what the augmented system of estimation/sensitivities.h evaluates at each step): the birth
-// terms of all P + 1 blocks in one batched pass, and ∂b/∂(Φ, γ, β, δ) in one fused pass of eight
-// running sums, instead of one latency-bound pass per block and per parameter. Not thread-safe
-// (scratch); the instance must outlive it.
+// The forward sensitivity equations of first-order kinetics for a set of P parameters, with the
+// state and the P sensitivities stored interleaved, y[i·(P + 1)] = m_i and y[i·(P + 1) + p] = s_p,i
+// (the layout of estimation/sensitivities.h's batched terms): the birth terms and forward
+// substitutions of all P + 1 vectors run in one pass whose inner loop goes across the vectors
+// (vectorised, no recurrence waiting on another), and ∂b/∂(Φ, γ, β, δ) in one fused pass of eight
+// running sums. Not thread-safe (scratch); the instance must outlive it.
 class SensitivityKernel {
  public:
   // `parameters`: indices into the model's parameters; `scale`: the chain-rule factor of each (its
@@ -114,23 +115,29 @@ class SensitivityKernel {
   SensitivityKernel(const ModelInstance& instance, std::vector<std::size_t> parameters, std::vector<double> scale);
 
   std::size_t parameters() const { return parameters_.size(); }
-  // ydot = [f(m), J s_1 + scale_1 ∂f/∂θ_1(m), …] for y = [m, s_1, …, s_P], blocks of n.
+  std::size_t width() const { return width_; }  // P + 1
+  // ydot = [f(m), J s_p + scale_p ∂f/∂θ_p(m)], interleaved like y.
   void augmented_rhs(const double* y, double* ydot);
-  // out_p = scale_p ∂f/∂θ_p(x) = scale_p A_p x for p = 1..P, blocks of n (linear in x).
-  void parameter_derivatives(const double* x, double* out);
+  // Solves the Newton system of the augmented equation, block lower triangular [M 0; −γ A_p M] with
+  // M = I − γJ and A_p = scale_p ∂A/∂θ_p: x_0 = M⁻¹ b_0, x_p = M⁻¹ (b_p + γ A_p x_0). Exact, since
+  // ∂f/∂θ_p = A_p m is linear in m. x may alias b.
+  void newton_solve(double gamma, const double* b, double* x);
 
  private:
-  // Adds scale_p ∂b/∂θ_p (k∘x) to block p of `out` for the breakage parameters; v = k∘x.
+  // Adds scale_p (∂b/∂θ_p) v to lane p of the interleaved `out` for the breakage parameters;
+  // v = k∘x, contiguous.
   void add_breakage_terms(const double* v, double* out);
 
   const ModelInstance& instance_;
   std::vector<std::size_t> parameters_;
   std::vector<double> scale_;
-  std::size_t n_ = 0;
-  bool any_breakage_ = false;
-  std::vector<double> blocks_;   // (P + 1) n: the k∘s_p + scale_p ∂k/∂θ_p∘m being born
-  std::vector<double> partial_;  // 4 n: Σ_j ∂B_ij/∂(Φ, γ, β, δ) v_j, before differencing
-  std::vector<double> scratch_;  // 5 n: free-b's per-parameter path
+  std::size_t n_ = 0, width_ = 1;
+  std::vector<std::size_t> breakage_lanes_;  // lanes (1..P) of the breakage parameters
+  std::vector<double> rate_derivative_;      // interleaved: scale_p ∂k_i/∂θ_p at [i·width + p], 0 in lane 0
+  std::vector<double> v_, w_;                // n·width each
+  std::vector<double> lane_, x0_, gamma_k_;  // n each
+  std::vector<double> partial_;              // 4 n: Σ_j ∂B_ij/∂(Φ, γ, β, δ) v_j, before differencing
+  std::vector<double> scratch_;              // max(5 n, 2 width)
 };
 
 // κ(F; c) and ∂κ/∂c for the two forms of src/kinetics.h (c appears only here and there).

@@ -19,8 +19,8 @@ namespace {
 struct Context {
   ModelEvaluator evaluator;
   const ParameterDerivative* derivative = nullptr;
-  const BatchedSensitivityTerms* batched = nullptr;
-  std::vector<double> scratch;  // n, or P n with `batched`
+  const BatchedSensitivityTerms* batched = nullptr;  // set: interleaved layout
+  std::vector<double> scratch;
   // Augmented system: n classes, `parameters` sensitivity blocks after the state.
   std::size_t n = 0, parameters = 0;
   bool first_order = true;
@@ -37,9 +37,17 @@ int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
     // √(P + 1) so that the norm is the state's own WRMS norm and the state is integrated at the
     // requested tolerances, not √(P + 1) looser.
     double* w = N_VGetArrayPointer(ewt);
-    const double scale = std::sqrt(static_cast<double>(ctx->parameters + 1));
-    for (std::size_t i = 0; i < ctx->n; ++i) w[i] *= scale;
-    std::fill(w + ctx->n, w + ctx->n * (ctx->parameters + 1), 0.0);
+    const std::size_t width = ctx->parameters + 1, n = ctx->n;
+    const double scale = std::sqrt(static_cast<double>(width));
+    if (ctx->batched) {
+      for (std::size_t i = 0; i < n; ++i) {
+        w[i * width] *= scale;
+        std::fill(w + i * width + 1, w + (i + 1) * width, 0.0);
+      }
+    } else {
+      for (std::size_t i = 0; i < n; ++i) w[i] *= scale;
+      std::fill(w + n, w + n * width, 0.0);
+    }
   }
   return flag;
 }
@@ -77,19 +85,14 @@ int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
 // the matrix is exact; with κ(m) the coupling block is dropped (a Newton matrix that is not exact
 // slows the iteration, it does not change the converged step).
 int augmented_solve(Context* ctx, double tcur, double gamma, const double* prediction, const double* bv, double* xv) {
+  if (ctx->batched) {
+    ctx->batched->newton_solve(gamma, bv, xv);
+    return 0;
+  }
   const std::size_t n = ctx->n;
   std::span<const double> m_lin{prediction, n};
   std::span<double> extra{ctx->scratch.data(), n};
   ctx->evaluator.solve_newton(tcur, gamma, m_lin, {bv, n}, {xv, n});
-  if (ctx->batched) {
-    // x_p = M⁻¹ (b_p + γ A_p x_0) for every p: the coupling terms in one call, the P solves batched.
-    double* coupling = ctx->scratch.data();
-    ctx->batched->parameter_derivatives(xv, coupling);
-    const std::size_t rest = n * ctx->parameters;
-    for (std::size_t i = 0; i < rest; ++i) xv[n + i] = bv[n + i] + gamma * coupling[i];
-    ctx->evaluator.solve_newton_many(tcur, gamma, ctx->parameters, n, xv + n, xv + n);
-    return 0;
-  }
   for (std::size_t p = 0; p < ctx->parameters; ++p) {
     double* xp = xv + n * (p + 1);
     const double* bp = bv + n * (p + 1);
@@ -143,15 +146,13 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   SensitivityTrajectory out;
   Context ctx{ModelEvaluator(model),          &derivative, nullptr, std::vector<double>(n), n, parameters,
               model.kinetics().first_order(), {}, true};
-  if (batched && model.kinetics().first_order()) {
-    ctx.batched = &batched;
-    ctx.scratch.assign(n * parameters, 0.0);
-  }
+  if (batched && model.kinetics().first_order()) ctx.batched = &batched;
+  const std::size_t width = parameters + 1;
   // Without error control the sensitivity blocks must converge with the state's Newton iteration,
   // which holds when the Newton matrix is exact: first-order kinetics only.
   ctx.sensitivity_error_control = options.sensitivity_error_control || !model.kinetics().first_order();
   std::vector<double> y0(total, 0.0);  // the feed does not depend on the parameters: s_p(0) = 0
-  std::copy(initial.begin(), initial.end(), y0.begin());
+  for (std::size_t i = 0; i < n; ++i) y0[ctx.batched ? i * width : i] = initial[i];
   CvodeSession session(y0, times_s[0], augmented_rhs, &ctx);
   ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
   session.set_tolerances(options.relative_tolerance, options.absolute_tolerance, ewt_callback);
@@ -160,9 +161,19 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   });
   for (double tout : times_s) {
     const double* data = (tout > times_s[0] ? session.advance(tout) : session.state()).data();
-    out.mass_fraction.emplace_back(data, data + n);
     std::vector<std::vector<double>> s(parameters);
-    for (std::size_t p = 0; p < parameters; ++p) s[p].assign(data + n * (p + 1), data + n * (p + 2));
+    if (ctx.batched) {
+      std::vector<double> m(n);
+      for (std::size_t i = 0; i < n; ++i) m[i] = data[i * width];
+      out.mass_fraction.push_back(std::move(m));
+      for (std::size_t p = 0; p < parameters; ++p) {
+        s[p].resize(n);
+        for (std::size_t i = 0; i < n; ++i) s[p][i] = data[i * width + p + 1];
+      }
+    } else {
+      out.mass_fraction.emplace_back(data, data + n);
+      for (std::size_t p = 0; p < parameters; ++p) s[p].assign(data + n * (p + 1), data + n * (p + 2));
+    }
     out.sensitivity.push_back(std::move(s));
   }
   CVodeGetNumSteps(session.memory(), &out.steps);

@@ -41,14 +41,15 @@ using ParameterDerivative =
     std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
 
 // Optional batched form for first-order kinetics (ParametrisedModel's SensitivityKernel; what the fit
-// uses): each callback covers every block in one call, so that independent recurrences run side by
-// side. When set, the augmented method uses them instead of the per-parameter `derivative`.
+// uses). The augmented vector is then interleaved, y[i·(P + 1)] = m_i, y[i·(P + 1) + p] = s_p,i, so
+// that one pass over the classes serves every vector; each callback covers all of them. When set,
+// the augmented method uses these instead of the model's operators and the per-parameter `derivative`.
 struct BatchedSensitivityTerms {
-  // ydot = [f(m), J s_1 + ∂f/∂θ_1, …, J s_P + ∂f/∂θ_P] for y = [m, s_1, …, s_P], blocks of n.
+  // ydot = [f(m), J s_p + ∂f/∂θ_p], interleaved like y.
   std::function<void(const double* y, double* ydot)> augmented_rhs;
-  // out = [∂f/∂θ_1(x), …, ∂f/∂θ_P(x)], P blocks of n: linear in x for first-order kinetics.
-  std::function<void(const double* x, double* out)> parameter_derivatives;
-  explicit operator bool() const { return augmented_rhs && parameter_derivatives; }
+  // Solves the block lower-triangular Newton system [M 0; −γ A_p M] x = b, M = I − γJ.
+  std::function<void(double gamma, const double* b, double* x)> newton_solve;
+  explicit operator bool() const { return augmented_rhs && newton_solve; }
 };
 
 struct SensitivityTrajectory {

@@ -1,7 +1,5 @@
 #include "src/batch_grinding.h"
 
-#include <stdexcept>
-
 namespace millpbm {
 
 BatchGrindingModel::BatchGrindingModel(SizeGrid grid, std::shared_ptr<const SelectionFunction> selection,
@@ -66,16 +64,6 @@ void ModelEvaluator::solve_newton(double time_s, double gamma, std::span<const d
   vw *= dkappa;
   const double factor = gamma * vz / (1.0 - gamma * vw);
   for (std::size_t i = 0; i < n; ++i) y[i] += factor * w[i];
-}
-
-void ModelEvaluator::solve_newton_many(double time_s, double gamma, std::size_t count, std::size_t stride,
-                                       const double* c, double* y) {
-  if (!model_.kinetics().first_order())
-    throw std::logic_error("solve_newton_many: first-order kinetics only (the matrix depends on m otherwise)");
-  const auto k = rates_per_s(time_s);
-  std::vector<double>& s = scratch_a_;
-  for (std::size_t i = 0; i < k.size(); ++i) s[i] = gamma * k[i];
-  model_.breakage().solve_lower_many(s, count, stride, c, y);
 }
 
 void ModelEvaluator::apply_rate_matrix(double time_s, std::span<const double> m, std::span<double> out) {

@@ -50,10 +50,6 @@ class ModelEvaluator {
   // y may alias c.
   void solve_newton(double time_s, double gamma, std::span<const double> m_lin, std::span<const double> c,
                     std::span<double> y);
-  // First-order kinetics: the same solve for `count` right-hand sides at c + b·stride (the
-  // sensitivity blocks of one Newton step share the matrix), batched. y may alias c.
-  void solve_newton_many(double time_s, double gamma, std::size_t count, std::size_t stride, const double* c,
-                         double* y);
   // out = A(t) m = (B − I) diag(k(t)) m, without κ: the column of the rank-one term of J, and the
   // right-hand side of first-order kinetics. out must not alias m.
   void apply_rate_matrix(double time_s, std::span<const double> m, std::span<double> out);

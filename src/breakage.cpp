@@ -1,5 +1,6 @@
 #include "src/breakage.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -207,97 +208,140 @@ void BreakageDistribution::solve_lower(std::span<const double> s, std::span<cons
 
 namespace {
 
-// One batch of NB vectors through the two-term recurrences; NB fixed so the inner loops unroll and
-// the NB chains run side by side.
 struct TwoTerms {
   const double *dg, *og, *wg, *dh, *oh, *wh;
 };
 
-template <std::size_t NB>
-void birth_batch(const TwoTerms& t, std::size_t n, std::size_t stride, const double* v, double* out) {
-  double qg[NB] = {}, qh[NB] = {};
+// The inner loops run across the `width` interleaved vectors; q holds their running sums (2 width).
+template <bool kSolve>
+__attribute__((always_inline)) inline void two_term_interleaved(const TwoTerms& t, std::size_t n, const double* s,
+                                                                std::size_t width, const double* in, double* out,
+                                                                double* __restrict q) {
+  double* __restrict qg = q;
+  double* __restrict qh = q + width;
+  for (std::size_t b = 0; b < 2 * width; ++b) q[b] = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
-    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i], wg = t.wg[i], wh = t.wh[i];
-    for (std::size_t b = 0; b < NB; ++b) {
-      const double vi = v[b * stride + i];
-      out[b * stride + i] = og * qg[b] + oh * qh[b];
-      qg[b] = dg * qg[b] + wg * vi;
-      qh[b] = dh * qh[b] + wh * vi;
+    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i];
+    const double* x = in + i * width;
+    double* y = out + i * width;
+    if constexpr (kSolve) {
+      // y_i (1 + s_i) = c_i + Σ_t (1 − decay_t) Q_t, then Q_t gains w_t s_i y_i.
+      const double inv = 1.0 / (1.0 + s[i]), sv = s[i] * inv, ag = t.wg[i] * sv, ah = t.wh[i] * sv;
+      for (std::size_t b = 0; b < width; ++b) {
+        const double total = x[b] + og * qg[b] + oh * qh[b];
+        y[b] = total * inv;
+        qg[b] = dg * qg[b] + ag * total;
+        qh[b] = dh * qh[b] + ah * total;
+      }
+    } else {
+      const double wg = t.wg[i], wh = t.wh[i];
+      for (std::size_t b = 0; b < width; ++b) {
+        const double v = x[b];
+        y[b] = og * qg[b] + oh * qh[b];
+        qg[b] = dg * qg[b] + wg * v;
+        qh[b] = dh * qh[b] + wh * v;
+      }
     }
   }
 }
 
-template <std::size_t NB>
-void solve_batch(const TwoTerms& t, std::size_t n, const double* s, std::size_t stride, const double* c, double* y) {
-  double qg[NB] = {}, qh[NB] = {};
-  for (std::size_t i = 0; i < n; ++i) {
-    const double inv = 1.0 / (1.0 + s[i]);
-    const double sv = s[i] * inv;
-    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i], ag = t.wg[i] * sv, ah = t.wh[i] * sv;
-    for (std::size_t b = 0; b < NB; ++b) {
-      const double total = c[b * stride + i] + og * qg[b] + oh * qh[b];
-      y[b * stride + i] = total * inv;
-      qg[b] = dg * qg[b] + ag * total;
-      qh[b] = dh * qh[b] + ah * total;
-    }
-  }
+// AVX2 with FMA where the processor has both (target_clones takes one feature per clone, so the
+// choice is made here, once), the portable build otherwise.
+__attribute__((target("avx2,fma"))) void birth_interleaved_avx2(const TwoTerms& t, std::size_t n, std::size_t width,
+                                                                const double* v, double* out, double* q) {
+  two_term_interleaved<false>(t, n, nullptr, width, v, out, q);
 }
-
-// Runs `kernel<NB>` over `count` vectors in batches of 8 and a remainder batch.
-template <template <std::size_t> class Kernel, typename... Args>
-void in_batches(std::size_t count, std::size_t stride, const double* in, double* out, Args&&... args) {
-  constexpr std::size_t kBatch = 8;
-  std::size_t b = 0;
-  for (; b + kBatch <= count; b += kBatch) Kernel<kBatch>::run(args..., stride, in + b * stride, out + b * stride);
-  const std::size_t rest = count - b;
-  in += b * stride;
-  out += b * stride;
-  switch (rest) {
-    case 1: Kernel<1>::run(args..., stride, in, out); break;
-    case 2: Kernel<2>::run(args..., stride, in, out); break;
-    case 3: Kernel<3>::run(args..., stride, in, out); break;
-    case 4: Kernel<4>::run(args..., stride, in, out); break;
-    case 5: Kernel<5>::run(args..., stride, in, out); break;
-    case 6: Kernel<6>::run(args..., stride, in, out); break;
-    case 7: Kernel<7>::run(args..., stride, in, out); break;
-    default: break;
-  }
+__attribute__((target("avx2,fma"))) void solve_interleaved_avx2(const TwoTerms& t, std::size_t n, const double* s,
+                                                                std::size_t width, const double* c, double* y,
+                                                                double* q) {
+  two_term_interleaved<true>(t, n, s, width, c, y, q);
 }
-
-template <std::size_t NB>
-struct BirthBatch {
-  static void run(const TwoTerms& t, std::size_t n, std::size_t stride, const double* v, double* out) {
-    birth_batch<NB>(t, n, stride, v, out);
-  }
-};
-template <std::size_t NB>
-struct SolveBatch {
-  static void run(const TwoTerms& t, std::size_t n, const double* s, std::size_t stride, const double* c, double* y) {
-    solve_batch<NB>(t, n, s, stride, c, y);
-  }
-};
+void birth_interleaved_portable(const TwoTerms& t, std::size_t n, std::size_t width, const double* v, double* out,
+                                double* q) {
+  two_term_interleaved<false>(t, n, nullptr, width, v, out, q);
+}
+void solve_interleaved_portable(const TwoTerms& t, std::size_t n, const double* s, std::size_t width, const double* c,
+                                double* y, double* q) {
+  two_term_interleaved<true>(t, n, s, width, c, y, q);
+}
+bool have_avx2_fma() {
+  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return yes;
+}
 
 }  // namespace
 
-void BreakageDistribution::birth_many(std::size_t count, std::size_t stride, const double* v, double* out) const {
-  if (terms_.size() != 2) {
-    for (std::size_t b = 0; b < count; ++b) birth({v + b * stride, n_}, {out + b * stride, n_});
+void BreakageDistribution::birth_interleaved(std::size_t width, const double* v, double* out,
+                                             std::span<double> scratch) const {
+  if (scratch.size() < 2 * width) throw std::invalid_argument("birth_interleaved: scratch needs 2 width entries");
+  if (terms_.size() == 2) {
+    const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
+                     terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
+    (have_avx2_fma() ? birth_interleaved_avx2 : birth_interleaved_portable)(t, n_, width, v, out, scratch.data());
     return;
   }
-  const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
-                   terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
-  in_batches<BirthBatch>(count, stride, v, out, t, n_);
+  // Tabulated b (and the one-term Vogel form): rows are sums over coarser rows, which are complete
+  // by the time row i is written, so in place is safe going down the rows in reverse.
+  if (!structured()) {
+    for (std::size_t i = n_; i-- > 0;) {
+      double* o = out + i * width;
+      double* acc = scratch.data();
+      std::fill(acc, acc + width, 0.0);
+      for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+        const double bij = value_[p];
+        const double* x = v + column_[p] * width;
+        for (std::size_t b = 0; b < width; ++b) acc[b] += bij * x[b];
+      }
+      std::copy(acc, acc + width, o);
+    }
+    return;
+  }
+  const PowerTerm& g = terms_[0];
+  double* qg = scratch.data();
+  std::fill(qg, qg + width, 0.0);
+  for (std::size_t i = 0; i < n_; ++i)
+    for (std::size_t b = 0; b < width; ++b) {
+      const double x = v[i * width + b];
+      out[i * width + b] = g.one_minus_decay[i] * qg[b];
+      qg[b] = g.decay[i] * qg[b] + g.weight[i] * x;
+    }
 }
 
-void BreakageDistribution::solve_lower_many(std::span<const double> s, std::size_t count, std::size_t stride,
-                                            const double* c, double* y) const {
-  if (terms_.size() != 2) {
-    for (std::size_t b = 0; b < count; ++b) solve_lower(s, {c + b * stride, n_}, {y + b * stride, n_});
+void BreakageDistribution::solve_lower_interleaved(std::span<const double> s, std::size_t width, const double* c,
+                                                   double* y, std::span<double> scratch) const {
+  if (scratch.size() < 2 * width) throw std::invalid_argument("solve_lower_interleaved: scratch needs 2 width entries");
+  if (terms_.size() == 2) {
+    const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
+                     terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
+    (have_avx2_fma() ? solve_interleaved_avx2 : solve_interleaved_portable)(t, n_, s.data(), width, c, y,
+                                                                            scratch.data());
     return;
   }
-  const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
-                   terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
-  in_batches<SolveBatch>(count, stride, c, y, t, n_, s.data());
+  if (!structured()) {
+    for (std::size_t i = 0; i < n_; ++i) {
+      double* acc = scratch.data();
+      std::copy(c + i * width, c + (i + 1) * width, acc);
+      for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
+        const double f = value_[p] * s[column_[p]];
+        const double* x = y + column_[p] * width;
+        for (std::size_t b = 0; b < width; ++b) acc[b] += f * x[b];
+      }
+      const double inv = 1.0 / (1.0 + s[i]);
+      for (std::size_t b = 0; b < width; ++b) y[i * width + b] = acc[b] * inv;
+    }
+    return;
+  }
+  const PowerTerm& g = terms_[0];
+  double* qg = scratch.data();
+  std::fill(qg, qg + width, 0.0);
+  for (std::size_t i = 0; i < n_; ++i) {
+    const double inv = 1.0 / (1.0 + s[i]), a = g.weight[i] * s[i] * inv;
+    for (std::size_t b = 0; b < width; ++b) {
+      const double total = c[i * width + b] + g.one_minus_decay[i] * qg[b];
+      y[i * width + b] = total * inv;
+      qg[b] = g.decay[i] * qg[b] + a * total;
+    }
+  }
 }
 
 void BreakageDistribution::solve_lower_from(std::size_t first, std::span<const double> s, std::span<const double> d,

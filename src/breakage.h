@@ -51,13 +51,13 @@ class BreakageDistribution {
   // Solves y_i (1 + s_i) − Σ_{j<i} b_ij s_j y_j = c_i for y, coarsest first: the implicit step
   // (I − h κ A) y = c with s = h κ k. y may alias c.
   void solve_lower(std::span<const double> s, std::span<const double> c, std::span<double> y) const;
-  // The same two operations for `count` vectors at once, vector b at v + b·stride (and likewise c,
-  // y, out): the running sums of different vectors are independent, so batching them hides the
-  // latency of each recurrence (the sensitivity systems of a fit solve P + 1 of them per step).
-  // out and y may alias v and c.
-  void birth_many(std::size_t count, std::size_t stride, const double* v, double* out) const;
-  void solve_lower_many(std::span<const double> s, std::size_t count, std::size_t stride, const double* c,
-                        double* y) const;
+  // The same two operations on `width` vectors stored interleaved, entry i of vector b at
+  // [i·width + b] (the layout of the fit's augmented sensitivity system): the running sums of
+  // different vectors are independent, so the inner loop runs across the vectors (vectorised) and
+  // no recurrence waits on another. `scratch`: 2·width entries. out and y may alias v and c.
+  void birth_interleaved(std::size_t width, const double* v, double* out, std::span<double> scratch) const;
+  void solve_lower_interleaved(std::span<const double> s, std::size_t width, const double* c, double* y,
+                               std::span<double> scratch) const;
   // The general forward substitution y_i d_i − Σ_{j<i} b_ij s_j y_j = c_i for i >= first, with the
   // y_j of the classes before `first` taken as given. Reid's coefficients use it column by column.
   void solve_lower_from(std::size_t first, std::span<const double> s, std::span<const double> d,

@@ -25,6 +25,10 @@ struct FitArguments {
   std::vector<std::string> fix, start, bound, free;
   double loss_scale = 1.0, relative_error = 0.0, absolute_error = 0.0, kinetics_reference_um = 0.0;
   double rtol = 1e-8, atol = 1e-12;
+  // Stopping rules of the optimiser; defaults from estimation::FitOptions.
+  double ftol = estimation::FitOptions{}.function_tolerance, xtol = estimation::FitOptions{}.parameter_tolerance,
+         gtol = estimation::FitOptions{}.gradient_tolerance;
+  int max_iterations = estimation::FitOptions{}.max_iterations;
   std::size_t starts = 0, refine = 1;
   unsigned seed = 1;
   bool normalize = false, quiet = false, sensitivity_error_control = false;
@@ -80,6 +84,10 @@ void run_fit(const FitArguments& a) {
   o.integration.relative_tolerance = a.rtol;
   o.integration.absolute_tolerance = a.atol;
   o.integration.sensitivity_error_control = a.sensitivity_error_control;
+  o.function_tolerance = a.ftol;
+  o.parameter_tolerance = a.xtol;
+  o.gradient_tolerance = a.gtol;
+  o.max_iterations = a.max_iterations;
   if (a.kinetics == "cushioning") o.kinetics = estimation::KineticsForm::cushioning;
   if (a.kinetics == "power") o.kinetics = estimation::KineticsForm::power;
   o.kinetics_reference_m = a.kinetics_reference_um * 1e-6;
@@ -157,6 +165,18 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--atol", args->atol, "Absolute tolerance of the integration (default 1e-12)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--ftol", args->ftol,
+                  "Stop when the cost changes by less than this, relative (Ceres function_tolerance; default 1e-10)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--xtol", args->xtol,
+                  "Stop when the step is below xtol (|x| + xtol) (Ceres parameter_tolerance; default 1e-8)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--gtol", args->gtol,
+                  "Stop when the largest projected gradient component is below this (Ceres gradient_tolerance; "
+                  "default 1e-10)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--max-iterations", args->max_iterations, "Most Levenberg-Marquardt iterations per start (default 200)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--sensitivity-error-control", args->sensitivity_error_control,
                 "Error-control the sensitivities too (more steps; by default only the state steers the steps)");

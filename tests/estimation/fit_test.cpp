@@ -264,11 +264,11 @@ TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
 namespace millpbm::estimation {
 namespace {
 
-// The batched kernel against the per-parameter operators it replaces in the fit: the model's own
-// right-hand side and Jacobian product plus rhs_parameter_derivative, for every parameter.
+// The batched kernel (interleaved layout) against the per-parameter operators it replaces in the
+// fit: the model's right-hand side, Jacobian product and Newton solve with rhs_parameter_derivative.
 void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& model, const std::vector<double>& values) {
   const ModelInstance in = model.instantiate(values);
-  const std::size_t n = model.grid().size(), np = values.size();
+  const std::size_t n = model.grid().size(), np = values.size(), w = np + 1;
   std::vector<std::size_t> which(np);
   std::vector<double> scale(np);
   for (std::size_t p = 0; p < np; ++p) {
@@ -276,24 +276,41 @@ void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& mode
     scale[p] = 0.5 + 0.1 * static_cast<double>(p);  // stands in for the chain rule of ln θ
   }
   SensitivityKernel kernel(in, which, scale);
-  std::vector<double> y((np + 1) * n), ydot(y.size()), d(np * n);
-  for (std::size_t i = 0; i < y.size(); ++i) y[i] = std::cos(0.37 * static_cast<double>(i)) + 1.1;
+  ASSERT_EQ(kernel.width(), w);
+  std::vector<double> y(w * n), ydot(y.size()), x(y.size());
+  for (std::size_t j = 0; j < y.size(); ++j) y[j] = std::cos(0.37 * static_cast<double>(j)) + 1.1;
+  auto lane = [&](const std::vector<double>& v, std::size_t l) {
+    std::vector<double> out(n);
+    for (std::size_t i = 0; i < n; ++i) out[i] = v[i * w + l];
+    return out;
+  };
+  const double gamma = 0.7;
   kernel.augmented_rhs(y.data(), ydot.data());
-  kernel.parameter_derivatives(y.data(), d.data());
+  kernel.newton_solve(gamma, y.data(), x.data());
   ModelEvaluator ev(*in.model);
-  std::vector<double> f(n), js(n), dp(n), scratch(6 * n);
-  const std::span<const double> m{y.data(), n};
+  const std::vector<double> m = lane(y, 0);
+  std::vector<double> f(n), js(n), dp(n), x0(n), xp(n), scratch(6 * n);
   ev.rhs(0.0, m, f);
-  double size = 0.0;
+  ev.solve_newton(0.0, gamma, m, m, x0);
+  double size = 0.0, xsize = 0.0;
   for (double v : ydot) size = std::max(size, std::abs(v));
-  for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(ydot[i], f[i], 1e-13 * size) << "state, class " << i;
+  for (double v : x) xsize = std::max(xsize, std::abs(v));
+  const auto state_rhs = lane(ydot, 0), state_x = lane(x, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT_NEAR(state_rhs[i], f[i], 1e-13 * size) << "state, class " << i;
+    EXPECT_NEAR(state_x[i], x0[i], 1e-13 * xsize) << "state, class " << i;
+  }
   for (std::size_t p = 0; p < np; ++p) {
-    ev.jacobian_times(0.0, m, {y.data() + (p + 1) * n, n}, js);
+    const std::string& name = model.default_parameters()[p].name;
+    const std::vector<double> sp = lane(y, p + 1), rhs_p = lane(ydot, p + 1), x_p = lane(x, p + 1);
+    ev.jacobian_times(0.0, m, sp, js);
     ParametrisedModel::rhs_parameter_derivative(in, p, m, dp, scratch);
-    for (std::size_t i = 0; i < n; ++i) {
-      EXPECT_NEAR(ydot[(p + 1) * n + i], js[i] + scale[p] * dp[i], 1e-13 * size) << model.default_parameters()[p].name;
-      EXPECT_NEAR(d[p * n + i], scale[p] * dp[i], 1e-13 * size) << model.default_parameters()[p].name;
-    }
+    for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(rhs_p[i], js[i] + scale[p] * dp[i], 1e-13 * size) << name;
+    // x_p = M⁻¹ (b_p + γ scale_p ∂f/∂θ_p(x_0)).
+    ParametrisedModel::rhs_parameter_derivative(in, p, x0, dp, scratch);
+    for (std::size_t i = 0; i < n; ++i) xp[i] = sp[i] + gamma * scale[p] * dp[i];
+    ev.solve_newton(0.0, gamma, m, xp, xp);
+    for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(x_p[i], xp[i], 1e-13 * xsize) << name;
   }
 }
 

@@ -105,29 +105,30 @@ TEST(BreakageOperator, ForwardSubstitutionSolvesImplicitStepExactly) {
   }
 }
 
-TEST(BreakageOperator, BatchedBirthAndSolveEqualOneVectorAtATime) {
-  // 1..19 vectors covers full batches of 8 and every remainder; in place (out = v) as the
-  // sensitivity solve uses it. The batched kernels run the same recurrences, so the agreement is
-  // to rounding.
+TEST(BreakageOperator, InterleavedBirthAndSolveEqualOneVectorAtATime) {
+  // Widths 1..19 (vector registers full and partly used), in place (out = v, y = c) as the
+  // sensitivity solve uses it, for every form of b. Same recurrences, so equal to rounding.
   const SizeGrid g = SizeGrid::per_octave(4e-3, 3.0, 31);
   const std::size_t n = g.size();
   auto s = random_vector(n, 4);
   s[n - 1] = 0.0;
-  std::vector<std::vector<double>> table(n, std::vector<double>(n, 0.0));
   const auto austin = BreakageDistribution::austin(g, {0.4, 0.9, 3.5, 0.1});
-  const auto d = dense(austin);
-  for (const auto& b : {austin, BreakageDistribution::vogel(g, 1.3), BreakageDistribution::tabulated(g, d)}) {
-    for (std::size_t count = 1; count <= 19; ++count) {
-      const auto v = random_vector(count * n, static_cast<unsigned>(10 + count));
-      std::vector<double> birth(count * n), solved = v, one(n);
-      b.birth_many(count, n, v.data(), birth.data());
-      b.solve_lower_many(s, count, n, solved.data(), solved.data());
-      for (std::size_t q = 0; q < count; ++q) {
-        const std::span<const double> vq{v.data() + q * n, n};
-        b.birth(vq, one);
-        for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(birth[q * n + i], one[i], 1e-15) << count << " " << q;
-        b.solve_lower(s, vq, one);
-        for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(solved[q * n + i], one[i], 1e-15) << count << " " << q;
+  for (const auto& b : {austin, BreakageDistribution::vogel(g, 1.3), BreakageDistribution::tabulated(g, dense(austin))}) {
+    for (std::size_t width = 1; width <= 19; ++width) {
+      const auto v = random_vector(width * n, static_cast<unsigned>(10 + width));
+      std::vector<double> birth(width * n), in_place = v, solved = v, scratch(2 * width), column(n), one(n);
+      b.birth_interleaved(width, v.data(), birth.data(), scratch);
+      b.birth_interleaved(width, in_place.data(), in_place.data(), scratch);
+      b.solve_lower_interleaved(s, width, solved.data(), solved.data(), scratch);
+      for (std::size_t q = 0; q < width; ++q) {
+        for (std::size_t i = 0; i < n; ++i) column[i] = v[i * width + q];
+        b.birth(column, one);
+        for (std::size_t i = 0; i < n; ++i) {
+          EXPECT_NEAR(birth[i * width + q], one[i], 1e-15) << width << " " << q;
+          EXPECT_EQ(in_place[i * width + q], birth[i * width + q]) << width << " " << q;
+        }
+        b.solve_lower(s, column, one);
+        for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(solved[i * width + q], one[i], 1e-15) << width << " " << q;
       }
     }
   }
