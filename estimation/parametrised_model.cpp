@@ -369,6 +369,13 @@ SensitivityKernel::SensitivityKernel(const ModelInstance& instance, std::vector<
   gamma_k_.assign(n, 0.0);
   partial_.assign(4 * n, 0.0);
   scratch_.assign(std::max(5 * n, 2 * w), 0.0);
+  if (!instance.free_b && instance.decay_gamma.size() == n) {
+    decay_log_rho_.assign(2 * n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+      decay_log_rho_[i] = instance.decay_gamma[i] * instance.log_rho[i];
+      decay_log_rho_[n + i] = instance.decay_beta[i] * instance.log_rho[i];
+    }
+  }
 }
 
 void SensitivityKernel::add_breakage_terms(const double* v, double* out) {
@@ -390,7 +397,8 @@ void SensitivityKernel::add_breakage_terms(const double* v, double* out) {
   double* d_gamma = d_phi + n;
   double* d_beta = d_gamma + n;
   double* d_delta = d_beta + n;
-  const double *dg = in.decay_gamma.data(), *db = in.decay_beta.data(), *lr = in.log_rho.data();
+  const double *dg = in.decay_gamma.data(), *db = in.decay_beta.data(), *lg_step = decay_log_rho_.data(),
+               *lb_step = lg_step + n;
   const double *wp = in.dphi_j_dphi.data(), *wd = in.dphi_j_ddelta.data(), *wg = in.phi_j.data(),
                *wb = in.one_minus_phi_j.data();
   double qpg = 0, qpb = 0, qdg = 0, qdb = 0, qg = 0, lg = 0, qb = 0, lb = 0;
@@ -404,9 +412,9 @@ void SensitivityKernel::add_breakage_terms(const double* v, double* out) {
     qpb = db[i] * qpb + wp[i] * vi;
     qdg = dg[i] * qdg + wd[i] * vi;
     qdb = db[i] * qdb + wd[i] * vi;
-    lg = dg[i] * (lg + lr[i] * qg);
+    lg = dg[i] * lg + lg_step[i] * qg;  // ρ^γ (l + ln ρ q), one multiply-add deep
     qg = dg[i] * qg + wg[i] * vi;
-    lb = db[i] * (lb + lr[i] * qb);
+    lb = db[i] * lb + lb_step[i] * qb;
     qb = db[i] * qb + wb[i] * vi;
   }
   for (std::size_t lane : breakage_lanes_) {
@@ -429,8 +437,7 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
     const double ki = k[i], mi = y[i * w];
     for (std::size_t b = 0; b < w; ++b) v[i * w + b] = ki * y[i * w + b] + dk[i * w + b] * mi;
   }
-  instance_.model->breakage().birth_interleaved(w, v, ydot, scratch_);
-  for (std::size_t j = 0; j < n * w; ++j) ydot[j] -= v[j];
+  instance_.model->breakage().birth_interleaved(w, v, ydot, scratch_, -1.0);
   if (breakage_lanes_.empty()) return;
   for (std::size_t i = 0; i < n; ++i) lane_[i] = v[i * w];
   add_breakage_terms(lane_.data(), ydot);
@@ -451,8 +458,7 @@ void SensitivityKernel::newton_solve(double gamma, const double* b, double* x) {
   double* coupling = w_.data();
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t l = 0; l < w; ++l) v[i * w + l] = dk[i * w + l] * x0_[i];
-  breakage.birth_interleaved(w, v, coupling, scratch_);
-  for (std::size_t j = 0; j < n * w; ++j) coupling[j] -= v[j];
+  breakage.birth_interleaved(w, v, coupling, scratch_, -1.0);
   if (!breakage_lanes_.empty()) {
     for (std::size_t i = 0; i < n; ++i) lane_[i] = k[i] * x0_[i];
     add_breakage_terms(lane_.data(), coupling);

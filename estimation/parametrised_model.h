@@ -137,6 +137,7 @@ class SensitivityKernel {
   std::vector<double> v_, w_;                // n·width each
   std::vector<double> lane_, x0_, gamma_k_;  // n each
   std::vector<double> partial_;              // 4 n: Σ_j ∂B_ij/∂(Φ, γ, β, δ) v_j, before differencing
+  std::vector<double> decay_log_rho_;        // 2 n: ρ_i^γ ln ρ_i, then ρ_i^β ln ρ_i
   std::vector<double> scratch_;              // max(5 n, 2 width)
 };
 

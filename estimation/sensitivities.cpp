@@ -30,26 +30,24 @@ struct Context {
 
 int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
   auto* ctx = static_cast<Context*>(user_data);
-  const int flag = error_weights(y, ewt, &ctx->tolerances);
-  if (flag == 0 && !ctx->sensitivity_error_control && ctx->parameters > 0) {
-    // Only the state steers the step size; the sensitivities follow its steps (see the header).
-    // CVODES' WRMS norm divides by the whole length, (P + 1) n: the state's weights are scaled by
-    // √(P + 1) so that the norm is the state's own WRMS norm and the state is integrated at the
-    // requested tolerances, not √(P + 1) looser.
-    double* w = N_VGetArrayPointer(ewt);
-    const std::size_t width = ctx->parameters + 1, n = ctx->n;
-    const double scale = std::sqrt(static_cast<double>(width));
-    if (ctx->batched) {
-      for (std::size_t i = 0; i < n; ++i) {
-        w[i * width] *= scale;
-        std::fill(w + i * width + 1, w + (i + 1) * width, 0.0);
-      }
-    } else {
-      for (std::size_t i = 0; i < n; ++i) w[i] *= scale;
-      std::fill(w + n, w + n * width, 0.0);
-    }
+  if (ctx->sensitivity_error_control || ctx->parameters == 0) return error_weights(y, ewt, &ctx->tolerances);
+  // Only the state steers the step size; the sensitivities follow its steps (see the header).
+  // CVODES' WRMS norm divides by the whole length, (P + 1) n: the state's weights are scaled by
+  // √(P + 1) so that the norm is the state's own WRMS norm and the state is integrated at the
+  // requested tolerances, not √(P + 1) looser. The sensitivities' weights are zero.
+  const double* yv = N_VGetArrayPointer(y);
+  double* w = N_VGetArrayPointer(ewt);
+  const std::size_t width = ctx->parameters + 1, n = ctx->n;
+  const double scale = std::sqrt(static_cast<double>(width));
+  const double rtol = ctx->tolerances.relative, atol = ctx->tolerances.absolute;
+  // State entry i sits at i·width (interleaved, `batched`) or at i (blocks).
+  const std::size_t state_stride = ctx->batched ? width : 1;
+  std::fill(w, w + n * width, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double m = yv[i * state_stride];
+    w[i * state_stride] = scale / (rtol * std::abs(m) + atol);
   }
-  return flag;
+  return 0;
 }
 
 // The augmented system y = [m, s_1, ..., s_P]: ṁ = f(m), ṡ_p = J(m) s_p + ∂f/∂θ_p(m).

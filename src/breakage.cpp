@@ -212,58 +212,96 @@ struct TwoTerms {
   const double *dg, *og, *wg, *dh, *oh, *wh;
 };
 
-// The inner loops run across the `width` interleaved vectors; q holds their running sums (2 width).
+// Eight lanes (vectors) at a time, lanes [first, first + lanes) of the interleaved data, their running
+// sums in registers (two 4-wide vectors per term, GCC vector extensions): each lane's sums are a
+// serial chain, the lanes' are not. A group of fewer than eight lanes is padded through a buffer.
+// Birth: out = B v + self·v (self = −1 gives (B − I) v). Solve: (I + diag(s) − B diag(s)) y = c.
+using Lane4 = double __attribute__((vector_size(32)));
+
+// Inlined into the kernels only (no vector crosses a call), so the ABI note for the non-AVX build
+// does not apply.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+__attribute__((always_inline)) inline Lane4 load4(const double* p) {
+  Lane4 v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+__attribute__((always_inline)) inline void store4(double* p, Lane4 v) { __builtin_memcpy(p, &v, sizeof v); }
+
 template <bool kSolve>
-__attribute__((always_inline)) inline void two_term_interleaved(const TwoTerms& t, std::size_t n, const double* s,
-                                                                std::size_t width, const double* in, double* out,
-                                                                double* __restrict q) {
-  double* __restrict qg = q;
-  double* __restrict qh = q + width;
-  for (std::size_t b = 0; b < 2 * width; ++b) q[b] = 0.0;
+__attribute__((always_inline)) inline void two_term_group(const TwoTerms& t, std::size_t n, const double* s,
+                                                          double self, std::size_t width, std::size_t lanes,
+                                                          const double* in, double* out) {
+  Lane4 qg0 = {}, qg1 = {}, qh0 = {}, qh1 = {};
+  const bool full = lanes == 8;
   for (std::size_t i = 0; i < n; ++i) {
-    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i];
     const double* x = in + i * width;
     double* y = out + i * width;
+    alignas(32) double pad[8] = {};
+    if (!full) {
+      for (std::size_t b = 0; b < lanes; ++b) pad[b] = x[b];
+      x = pad;
+    }
+    const Lane4 x0 = load4(x), x1 = load4(x + 4);
+    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i];
+    Lane4 r0, r1;
     if constexpr (kSolve) {
-      // y_i (1 + s_i) = c_i + Σ_t (1 − decay_t) Q_t, then Q_t gains w_t s_i y_i.
       const double inv = 1.0 / (1.0 + s[i]), sv = s[i] * inv, ag = t.wg[i] * sv, ah = t.wh[i] * sv;
-      for (std::size_t b = 0; b < width; ++b) {
-        const double total = x[b] + og * qg[b] + oh * qh[b];
-        y[b] = total * inv;
-        qg[b] = dg * qg[b] + ag * total;
-        qh[b] = dh * qh[b] + ah * total;
-      }
+      const Lane4 total0 = x0 + og * qg0 + oh * qh0, total1 = x1 + og * qg1 + oh * qh1;
+      r0 = total0 * inv;
+      r1 = total1 * inv;
+      qg0 = dg * qg0 + ag * total0;
+      qg1 = dg * qg1 + ag * total1;
+      qh0 = dh * qh0 + ah * total0;
+      qh1 = dh * qh1 + ah * total1;
     } else {
       const double wg = t.wg[i], wh = t.wh[i];
-      for (std::size_t b = 0; b < width; ++b) {
-        const double v = x[b];
-        y[b] = og * qg[b] + oh * qh[b];
-        qg[b] = dg * qg[b] + wg * v;
-        qh[b] = dh * qh[b] + wh * v;
-      }
+      r0 = og * qg0 + oh * qh0 + self * x0;
+      r1 = og * qg1 + oh * qh1 + self * x1;
+      qg0 = dg * qg0 + wg * x0;
+      qg1 = dg * qg1 + wg * x1;
+      qh0 = dh * qh0 + wh * x0;
+      qh1 = dh * qh1 + wh * x1;
+    }
+    if (full) {
+      store4(y, r0);
+      store4(y + 4, r1);
+    } else {
+      store4(pad, r0);
+      store4(pad + 4, r1);
+      for (std::size_t b = 0; b < lanes; ++b) y[b] = pad[b];
     }
   }
 }
 
+template <bool kSolve>
+__attribute__((always_inline)) inline void two_term_interleaved(const TwoTerms& t, std::size_t n, const double* s,
+                                                                double self, std::size_t width, const double* in,
+                                                                double* out) {
+  for (std::size_t first = 0; first < width; first += 8)
+    two_term_group<kSolve>(t, n, s, self, width, width - first < 8 ? width - first : 8, in + first, out + first);
+}
+
 // AVX2 with FMA where the processor has both (target_clones takes one feature per clone, so the
 // choice is made here, once), the portable build otherwise.
-__attribute__((target("avx2,fma"))) void birth_interleaved_avx2(const TwoTerms& t, std::size_t n, std::size_t width,
-                                                                const double* v, double* out, double* q) {
-  two_term_interleaved<false>(t, n, nullptr, width, v, out, q);
+__attribute__((target("avx2,fma"))) void birth_interleaved_avx2(const TwoTerms& t, std::size_t n, double self,
+                                                                std::size_t width, const double* v, double* out) {
+  two_term_interleaved<false>(t, n, nullptr, self, width, v, out);
 }
 __attribute__((target("avx2,fma"))) void solve_interleaved_avx2(const TwoTerms& t, std::size_t n, const double* s,
-                                                                std::size_t width, const double* c, double* y,
-                                                                double* q) {
-  two_term_interleaved<true>(t, n, s, width, c, y, q);
+                                                                std::size_t width, const double* c, double* y) {
+  two_term_interleaved<true>(t, n, s, 0.0, width, c, y);
 }
-void birth_interleaved_portable(const TwoTerms& t, std::size_t n, std::size_t width, const double* v, double* out,
-                                double* q) {
-  two_term_interleaved<false>(t, n, nullptr, width, v, out, q);
+void birth_interleaved_portable(const TwoTerms& t, std::size_t n, double self, std::size_t width, const double* v,
+                                double* out) {
+  two_term_interleaved<false>(t, n, nullptr, self, width, v, out);
 }
 void solve_interleaved_portable(const TwoTerms& t, std::size_t n, const double* s, std::size_t width, const double* c,
-                                double* y, double* q) {
-  two_term_interleaved<true>(t, n, s, width, c, y, q);
+                                double* y) {
+  two_term_interleaved<true>(t, n, s, 0.0, width, c, y);
 }
+#pragma GCC diagnostic pop
 bool have_avx2_fma() {
   static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   return yes;
@@ -271,22 +309,22 @@ bool have_avx2_fma() {
 
 }  // namespace
 
-void BreakageDistribution::birth_interleaved(std::size_t width, const double* v, double* out,
-                                             std::span<double> scratch) const {
+void BreakageDistribution::birth_interleaved(std::size_t width, const double* v, double* out, std::span<double> scratch,
+                                             double self) const {
   if (scratch.size() < 2 * width) throw std::invalid_argument("birth_interleaved: scratch needs 2 width entries");
   if (terms_.size() == 2) {
     const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
                      terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
-    (have_avx2_fma() ? birth_interleaved_avx2 : birth_interleaved_portable)(t, n_, width, v, out, scratch.data());
+    (have_avx2_fma() ? birth_interleaved_avx2 : birth_interleaved_portable)(t, n_, self, width, v, out);
     return;
   }
-  // Tabulated b (and the one-term Vogel form): rows are sums over coarser rows, which are complete
-  // by the time row i is written, so in place is safe going down the rows in reverse.
+  // Tabulated b: row i reads rows j <= i of v only, so going from the finest row up keeps an
+  // in-place call correct.
   if (!structured()) {
     for (std::size_t i = n_; i-- > 0;) {
       double* o = out + i * width;
       double* acc = scratch.data();
-      std::fill(acc, acc + width, 0.0);
+      for (std::size_t b = 0; b < width; ++b) acc[b] = self * v[i * width + b];
       for (std::size_t p = row_start_[i]; p < row_start_[i + 1]; ++p) {
         const double bij = value_[p];
         const double* x = v + column_[p] * width;
@@ -302,7 +340,7 @@ void BreakageDistribution::birth_interleaved(std::size_t width, const double* v,
   for (std::size_t i = 0; i < n_; ++i)
     for (std::size_t b = 0; b < width; ++b) {
       const double x = v[i * width + b];
-      out[i * width + b] = g.one_minus_decay[i] * qg[b];
+      out[i * width + b] = g.one_minus_decay[i] * qg[b] + self * x;
       qg[b] = g.decay[i] * qg[b] + g.weight[i] * x;
     }
 }
@@ -313,8 +351,7 @@ void BreakageDistribution::solve_lower_interleaved(std::span<const double> s, st
   if (terms_.size() == 2) {
     const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
                      terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
-    (have_avx2_fma() ? solve_interleaved_avx2 : solve_interleaved_portable)(t, n_, s.data(), width, c, y,
-                                                                            scratch.data());
+    (have_avx2_fma() ? solve_interleaved_avx2 : solve_interleaved_portable)(t, n_, s.data(), width, c, y);
     return;
   }
   if (!structured()) {

@@ -54,8 +54,10 @@ class BreakageDistribution {
   // The same two operations on `width` vectors stored interleaved, entry i of vector b at
   // [i·width + b] (the layout of the fit's augmented sensitivity system): the running sums of
   // different vectors are independent, so the inner loop runs across the vectors (vectorised) and
-  // no recurrence waits on another. `scratch`: 2·width entries. out and y may alias v and c.
-  void birth_interleaved(std::size_t width, const double* v, double* out, std::span<double> scratch) const;
+  // no recurrence waits on another. The birth adds self·v (self = −1: (B − I) v, the rate
+  // operator's part). `scratch`: 2·width entries. out and y may alias v and c.
+  void birth_interleaved(std::size_t width, const double* v, double* out, std::span<double> scratch,
+                         double self = 0.0) const;
   void solve_lower_interleaved(std::span<const double> s, std::size_t width, const double* c, double* y,
                                std::span<double> scratch) const;
   // The general forward substitution y_i d_i − Σ_{j<i} b_ij s_j y_j = c_i for i >= first, with the
