@@ -4,7 +4,27 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
+#include <string>
+
 namespace millpbm::cli {
+
+// Number checks with a plain message (CLI11's own PositiveNumber prints its range up to 1.8e308).
+inline CLI::Validator number_above(double lowest, bool inclusive, const char* what, const char* help_name) {
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        try {
+          std::size_t used = 0;
+          const double v = std::stod(text, &used);
+          if (used == text.size() && std::isfinite(v) && (inclusive ? v >= lowest : v > lowest)) return {};
+        } catch (const std::exception&) {
+        }
+        return "'" + text + "' is not " + what;
+      },
+      help_name);
+}
+inline const CLI::Validator kPositive = number_above(0.0, false, "a positive number", "POSITIVE");
+inline const CLI::Validator kNonNegative = number_above(0.0, true, "a number >= 0", "NONNEGATIVE");
 
 // `millpbm predict`: forward PBM prediction (src/).
 void register_predict_command(CLI::App& app);

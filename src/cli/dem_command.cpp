@@ -96,7 +96,7 @@ void register_dem_commands(CLI::App& app) {
   dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin, checkpoint_final.bin and vtk/")
       ->required();
   dem->add_option("--restart", d->restart_file, "Continue from a checkpoint.bin of the same mill file");
-  dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(CLI::PositiveNumber);
+  dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(kPositive);
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
   dem->callback([d] { run_dem(*d); });
 

@@ -141,19 +141,19 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--free", args->free, "Fit a parameter that is fixed by default (delta)");
   cmd->add_option("--start", args->start, "Starting value: name=value (repeatable)");
   cmd->add_option("--bound", args->bound, "Bounds: name=lower:upper (repeatable)");
-  cmd->add_option("--refine", args->refine, "Model classes per sieve class (default 1)")->check(CLI::PositiveNumber);
+  cmd->add_option("--refine", args->refine, "Model classes per sieve class (default 1)")->check(kPositive);
   cmd->add_option("--jacobian", args->jacobian,
                   "sensitivities (default, exact) or numeric (central differences, for checking)")
       ->check(CLI::IsMember({"sensitivities", "numeric"}));
   cmd->add_option("--loss", args->loss, "Robust loss: none (default), huber, cauchy, soft_l1")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}));
   cmd->add_option("--loss-scale", args->loss_scale, "Scale of the robust loss, in weighted-residual units (default 1)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--relative-error", args->relative_error, "Error model without sd columns: relative sd (e.g. 0.01)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_option("--absolute-error", args->absolute_error,
                   "Error model without sd columns: absolute sd in mass fraction")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   cmd->add_option("--kinetics", args->kinetics,
                   "first-order (default), cushioning or power: adds the parameter kinetics_c")
       ->check(CLI::IsMember({"first-order", "cushioning", "power"}));
@@ -163,21 +163,21 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0)");
   cmd->add_option("--seed", args->seed, "Seed of the Latin hypercube (default 1)");
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--atol", args->atol, "Absolute tolerance of the integration (default 1e-12)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--ftol", args->ftol,
                   "Stop when the cost changes by less than this, relative (Ceres function_tolerance; default 1e-10)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--xtol", args->xtol,
                   "Stop when the step is below xtol (|x| + xtol) (Ceres parameter_tolerance; default 1e-8)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--gtol", args->gtol,
                   "Stop when the largest projected gradient component is below this (Ceres gradient_tolerance; "
                   "default 1e-10)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_option("--max-iterations", args->max_iterations, "Most Levenberg-Marquardt iterations per start (default 200)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   cmd->add_flag("--sensitivity-error-control", args->sensitivity_error_control,
                 "Error-control the sensitivities too (more steps; by default only the state steers the steps)");
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");

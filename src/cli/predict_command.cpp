@@ -105,8 +105,8 @@ void register_predict_command(CLI::App& app) {
   cmd->add_option("--linear-solver", args->linear_solver,
                   "cvode's Newton solve: structured (O(n), default) or klu (assembled sparse Jacobian, for cross-checks)")
       ->check(CLI::IsMember({"structured", "klu"}));
-  cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integrator (default 1e-8)")->check(CLI::PositiveNumber);
-  cmd->add_option("--atol", args->atol, "Absolute tolerance on mass fractions (default 1e-12)")->check(CLI::PositiveNumber);
+  cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integrator (default 1e-8)")->check(kPositive);
+  cmd->add_option("--atol", args->atol, "Absolute tolerance on mass fractions (default 1e-12)")->check(kPositive);
   cmd->add_option("--params", args->params_file,
                   "params.csv of `millpbm fit`: its values replace the case file's (k_<i>_per_min make a rate table)");
   cmd->add_flag("--normalize-feed", args->normalize_feed, "Rescale a feed that does not sum to 1 instead of refusing it");

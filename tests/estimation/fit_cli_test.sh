@@ -15,6 +15,16 @@ grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
 grep -qE "src=|href=\"http" "$work/good/report.html" && fail "report.html refers to external assets"
 grep -q "converged" "$work/good.log" || fail "summary on stdout"
 
+# The optimiser's stopping rules reach Ceres: one iteration cannot converge from the default start,
+# and the summary says so.
+"$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --max-iterations 1 \
+  --out "$work/one_iteration" > "$work/one_iteration.log" || fail "fit with --max-iterations 1"
+grep -q "1 iterations" "$work/one_iteration.log" || fail "--max-iterations 1: $(cat "$work/one_iteration.log")"
+grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-iterations 1: no warning"
+"$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --ftol 1e-2 \
+  --out "$work/loose" > "$work/loose.log" || fail "fit with --ftol 1e-2"
+grep -q "Function tolerance reached" "$work/loose.log" || fail "--ftol 1e-2: $(cat "$work/loose.log")"
+
 expect_input_error() {  # name, expected text, command...
   local name=$1 text=$2; shift 2
   "$@" > "$work/$name.log" 2>&1; local rc=$?
