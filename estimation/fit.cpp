@@ -60,6 +60,7 @@ struct FitProblem::Impl {
   // evaluation computes the Jacobian too and the others reuse it.
   struct CacheEntry {
     std::vector<double> x, r, jac;
+    std::vector<std::vector<double>> predicted;  // [time][sieve class], for the report
     bool ok = false, has_jac = false;
   };
   mutable CacheEntry cache[2];
@@ -75,9 +76,9 @@ struct FitProblem::Impl {
       }
     std::vector<double> own_jac;
     std::vector<double>* j = jac ? jac : (always_sensitivities ? &own_jac : nullptr);
-    const bool ok = evaluate_uncached(internal, r, j);
     CacheEntry& c = cache[cache_next];
     cache_next = 1 - cache_next;
+    const bool ok = evaluate_uncached(internal, r, j, &c.predicted);
     c.x = internal;
     c.ok = ok;
     c.r = r;
@@ -86,7 +87,8 @@ struct FitProblem::Impl {
     return ok;
   }
 
-  bool evaluate_uncached(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac) const {
+  bool evaluate_uncached(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac,
+                         std::vector<std::vector<double>>* predicted = nullptr) const {
     const std::vector<double> values = to_values(internal);
     ModelInstance instance;
     try {
@@ -118,6 +120,7 @@ struct FitProblem::Impl {
     } catch (const std::runtime_error&) {
       return false;
     }
+    if (predicted) *predicted = to_sieve_grid(traj.mass_fraction);
     r.assign(observations.size(), 0.0);
     if (jac) jac->assign(observations.size() * nf, 0.0);
     for (std::size_t o = 0; o < observations.size(); ++o) {
@@ -135,6 +138,18 @@ struct FitProblem::Impl {
         }
     }
     return true;
+  }
+
+  // Model classes summed onto the sieve classes, per time.
+  std::vector<std::vector<double>> to_sieve_grid(const std::vector<std::vector<double>>& model_mass) const {
+    std::vector<std::vector<double>> out;
+    for (const auto& m : model_mass) {
+      std::vector<double> row(data.classes(), 0.0);
+      for (std::size_t i = 0; i < row.size(); ++i)
+        for (std::size_t j = sieve_range[i].first; j < sieve_range[i].second; ++j) row[i] += m[j];
+      out.push_back(std::move(row));
+    }
+    return out;
   }
 
   std::vector<double> to_values(const std::vector<double>& internal) const {
@@ -332,16 +347,13 @@ void FitProblem::reuse_jacobians(bool on) { impl_->always_sensitivities = on; }
 std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values) const {
   const Impl& d = *impl_;
   ModelInstance instance = d.model->instantiate(all_values);
+  // An evaluation at these values already integrated the model (the optimum, evaluated by Ceres).
+  const std::vector<double> internal = to_internal(all_values);
+  for (const auto& c : d.cache)
+    if (c.ok && !c.predicted.empty() && c.x == internal && d.to_values(internal) == all_values) return c.predicted;
   SensitivityTrajectory traj =
       solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
-  std::vector<std::vector<double>> out;
-  for (const auto& m : traj.mass_fraction) {
-    std::vector<double> row(d.data.classes(), 0.0);
-    for (std::size_t i = 0; i < row.size(); ++i)
-      for (std::size_t j = d.sieve_range[i].first; j < d.sieve_range[i].second; ++j) row[i] += m[j];
-    out.push_back(std::move(row));
-  }
-  return out;
+  return d.to_sieve_grid(traj.mass_fraction);
 }
 
 namespace {
