@@ -72,8 +72,9 @@ def main():
     a0 = k1 / ((rep0 / 1e-3) ** 1.0 / (1.0 + (rep0 / (mu0 * 1e-6)) ** 2.0))
     x0 = np.array([np.log(a0), 1.0, np.log(mu0), 2.0, 0.5, 1.0, 4.0])
     top = upper[0] * 1e6
-    lo = [np.log(1e-4), 0.0, np.log(1e-3 * top), 0.0, 0.0, 0.05, 0.5]
-    hi = [np.log(1e3), 3.0, np.log(1e3 * top), 10.0, 1.0, 3.0, 12.0]
+    # millpbm's default bounds (estimation/parametrised_model.cpp): gamma and beta kept apart at 2.5.
+    lo = [np.log(1e-4), 0.0, np.log(1e-3 * top), 0.0, 0.0, 0.05, 2.5]
+    hi = [np.log(1e3), 3.0, np.log(1e3 * top), 10.0, 1.0, 2.5, 12.0]
     best = None
     for _ in range(args.repeats):
         t0 = time.perf_counter()
