@@ -24,61 +24,84 @@ dem::Spectra load(const std::filesystem::path& path) {
   }
 }
 
-std::optional<std::size_t> match(const dem::Spectra& s, double upper_m, double lower_m) {
-  for (std::size_t c = 0; c < s.classes.size(); ++c)
-    if (std::abs(s.classes[c].upper_m - upper_m) <= 1e-6 * upper_m &&
-        std::abs(s.classes[c].lower_m - lower_m) <= 1e-6 * upper_m)
-      return c;
-  return std::nullopt;
+SpectrumAssignment assign(const std::filesystem::path& path, const dem::Spectra& s, const SizeGrid& grid,
+                          OutsideSpectrum outside) {
+  try {
+    return assign_spectra(s, grid, outside);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(fmt::format("{}: {} (--spectra-outside error; nearest or zero would extend the spectra)",
+                                 path.string(), e.what()));
+  }
+}
+
+ImpactEnergy to_rates_energy(SpectrumEnergy e) {
+  return e == SpectrumEnergy::contact_work ? ImpactEnergy::kWork : ImpactEnergy::kOnset;
 }
 
 }  // namespace
 
-ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const SizeGrid& grid, SpectrumEnergy energy) {
+ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const SizeGrid& grid, SpectrumEnergy energy,
+                                    OutsideSpectrum outside, std::vector<std::size_t>* borrowed) {
   const dem::Spectra s = load(path);
+  const SpectrumAssignment a = assign(path, s, grid, outside);
   ImpactSpectrum out;
-  std::vector<std::string> missing;
+  std::vector<double> storage;
   for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
-    const auto c = match(s, grid.upper_m(i), grid.lower_m(i));
-    if (!c) {
-      missing.push_back(fmt::format("{} ({:g}-{:g} um)", i + 1, grid.lower_m(i) * 1e6, grid.upper_m(i) * 1e6));
-      continue;
-    }
-    const dem::ClassSpectrum& cs = s.classes[*c];
-    const auto& e = energy == SpectrumEnergy::contact_work ? cs.contact_work_J_per_kg : cs.onset_J_per_kg;
+    const ClassImpacts in = class_impacts_on_grid(s, grid, a, i, to_rates_energy(energy), storage);
     // ν_i counts the impacts whose energies are kept, so that ν_i ⟨·⟩ is the rates module's sum / (N T).
-    const double exposure = static_cast<double>(cs.particles) * s.window_s;
-    out.frequency_per_s.push_back(exposure > 0.0 ? static_cast<double>(e.size()) / exposure : 0.0);
-    out.energies_J_per_kg.push_back(e);
-    out.diameters_m.push_back(cs.diameter_m.size() == e.size() ? cs.diameter_m : std::vector<double>{});
+    const double exposure = static_cast<double>(in.particles) * in.window_s;
+    out.frequency_per_s.push_back(exposure > 0.0 ? static_cast<double>(in.energy_J_per_kg.size()) / exposure : 0.0);
+    out.energies_J_per_kg.emplace_back(in.energy_J_per_kg.begin(), in.energy_J_per_kg.end());
+    // Empty: every impact at x̄_i (ParametrisedModel's convention).
+    out.diameters_m.push_back(a.same_class[i] ? std::vector<double>(in.diameter_m.begin(), in.diameter_m.end())
+                                              : std::vector<double>{});
+    if (borrowed) {
+      const double x = grid.representative_m(i);
+      bool inside = false;
+      for (const auto& c : s.classes) inside = inside || (x >= c.lower_m && x < c.upper_m);
+      if (!inside) borrowed->push_back(i);
+    }
   }
-  if (!missing.empty())
-    throw InputError(
-        fmt::format("{}: the spectra have no impacts for model class(es) {}; the vogel-peukert model "
-                    "needs every breaking class of the data's grid",
-                    path.string(), fmt::join(missing, ", ")));
   return out;
 }
 
 DemRates dem_rates(const std::filesystem::path& path, const SizeGrid& grid, double f_mat, double xw,
-                   SpectrumEnergy energy) {
+                   SpectrumEnergy energy, OutsideSpectrum outside) {
   const dem::Spectra s = load(path);
+  const SpectrumAssignment a = assign(path, s, grid, outside);
   DemRates out;
   out.f_mat_kg_per_J_m = f_mat;
   out.x_w_min_J_m_per_kg = xw;
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  VogelPeukertMaterial material{f_mat, xw};
+  const VogelPeukertMaterial material{f_mat, xw};
   RateOptions with, without;
-  with.energy = without.energy = energy == SpectrumEnergy::contact_work ? ImpactEnergy::kWork : ImpactEnergy::kOnset;
+  with.energy = without.energy = to_rates_energy(energy);
   without.threshold = false;
-  const auto rates = vogel_peukert_rates(s, material, with);
-  const auto rates0 = vogel_peukert_rates(s, material, without);
+  std::vector<double> storage;
   for (std::size_t i = 0; i < grid.size(); ++i) {
-    const auto c = i + 1 < grid.size() ? match(s, grid.upper_m(i), grid.lower_m(i)) : std::nullopt;
-    out.rate_per_min.push_back(c ? 60.0 * rates[*c].rate_per_s : nan);
-    out.rate_no_threshold_per_min.push_back(c ? 60.0 * rates0[*c].rate_per_s : nan);
+    if (i + 1 == grid.size()) {  // the pan does not break
+      out.rate_per_min.push_back(nan);
+      out.rate_no_threshold_per_min.push_back(nan);
+      continue;
+    }
+    const ClassImpacts in = class_impacts_on_grid(s, grid, a, i, with.energy, storage);
+    out.rate_per_min.push_back(60.0 * vogel_peukert_rate(in, material, with).rate_per_s);
+    out.rate_no_threshold_per_min.push_back(60.0 * vogel_peukert_rate(in, material, without).rate_per_s);
   }
   return out;
+}
+
+std::string borrowed_spectrum_note(const SizeGrid& grid, const std::vector<std::size_t>& borrowed,
+                                   OutsideSpectrum outside) {
+  if (borrowed.empty()) return {};
+  std::vector<std::string> names;
+  for (std::size_t i : borrowed)
+    names.push_back(fmt::format("{} ({:g}-{:g} um)", i + 1, grid.lower_m(i) * 1e6, grid.upper_m(i) * 1e6));
+  return fmt::format(
+      "model class(es) {} lie outside every DEM feed class of the spectra; {} (--spectra-outside)",
+      fmt::join(names, ", "),
+      outside == OutsideSpectrum::kZero ? "they get k = 0"
+                                        : "they use the nearest DEM class's spectrum at their own size, an extrapolation");
 }
 
 }  // namespace millpbm::estimation

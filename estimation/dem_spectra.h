@@ -4,9 +4,11 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "estimation/parametrised_model.h"
+#include "src/dem_selection.h"
 #include "src/size_grid.h"
 
 namespace millpbm::estimation {
@@ -15,19 +17,30 @@ namespace millpbm::estimation {
 enum class SpectrumEnergy { contact_work, onset };
 
 // Reads `path` and returns ν_i, the energies and the diameters of every breaking class of `grid`,
-// matching classes by their edges (relative tolerance 1e-6). Throws InputError naming the file and
-// the classes the spectra do not cover: the vogel-peukert model needs every breaking class.
+// by the rule `predict` uses (src/dem_selection.h): model class i takes the spectrum of the DEM feed
+// class that contains its x̄_i, each impact with its particle's own diameter where the two classes are
+// the same and with x̄_i otherwise; a class outside every DEM class takes the nearest one's
+// (kNearest), none (kZero: k_i = 0) or is refused (kError: InputError naming the file and the
+// classes). `borrowed`, when given, receives the breaking classes (0-based) outside every DEM class.
 ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const SizeGrid& grid,
-                                    SpectrumEnergy energy = SpectrumEnergy::contact_work);
+                                    SpectrumEnergy energy = SpectrumEnergy::contact_work,
+                                    OutsideSpectrum outside = OutsideSpectrum::kNearest,
+                                    std::vector<std::size_t>* borrowed = nullptr);
 
-// DEM-predicted rates per class of `grid` (NaN where the spectra have no such class), in 1/min,
-// from src/vogel_peukert_rates.h form A with the given material constants.
+// DEM-predicted rates per class of `grid` (NaN for the pan), in 1/min, from src/vogel_peukert_rates.h
+// form A with the given material constants, the spectra mapped onto `grid` as above.
 struct DemRates {
   std::vector<double> rate_per_min;               // with the threshold x W_min
   std::vector<double> rate_no_threshold_per_min;  // x W_min = 0 (the analysis SCIENCE.md §1(b) calls wrong)
   double f_mat_kg_per_J_m = 0.0, x_w_min_J_m_per_kg = 0.0;
 };
 DemRates dem_rates(const std::filesystem::path& path, const SizeGrid& grid, double f_mat_kg_per_J_m,
-                   double x_w_min_J_m_per_kg, SpectrumEnergy energy = SpectrumEnergy::contact_work);
+                   double x_w_min_J_m_per_kg, SpectrumEnergy energy = SpectrumEnergy::contact_work,
+                   OutsideSpectrum outside = OutsideSpectrum::kNearest);
+
+// "model classes 9-12 (...) lie outside ..." for the classes `read_impact_spectrum` reported as
+// borrowed; empty when there are none.
+std::string borrowed_spectrum_note(const SizeGrid& grid, const std::vector<std::size_t>& borrowed,
+                                   OutsideSpectrum outside);
 
 }  // namespace millpbm::estimation

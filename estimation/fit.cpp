@@ -500,6 +500,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   }
 
   FitResult res;
+  res.warnings = options.input_warnings;
   res.model = options.model;
   res.jacobian = options.jacobian;
   std::vector<double> best;

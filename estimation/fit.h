@@ -32,6 +32,9 @@ struct FitOptions {
   KineticsForm kinetics = KineticsForm::first_order;
   double kinetics_reference_m = 0.0;  // default: the finest sieve above the pan
   ImpactSpectrum spectrum;            // vogel-peukert
+  // Warnings the caller found in the inputs (e.g. spectra extended to classes the DEM did not
+  // simulate); fit() reports them with its own.
+  std::vector<std::string> input_warnings;
   // "sensitivities" (CVODES forward sensitivities, exact; the default) or "numeric" (Ceres central
   // differences of the forward solve, for checking).
   std::string jacobian = "sensitivities";

@@ -218,17 +218,6 @@ struct TwoTerms {
 // Birth: out = B v + self·v (self = −1 gives (B − I) v). Solve: (I + diag(s) − B diag(s)) y = c.
 using Lane4 = double __attribute__((vector_size(32)));
 
-// Inlined into the kernels only (no vector crosses a call), so the ABI note for the non-AVX build
-// does not apply.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wpsabi"
-__attribute__((always_inline)) inline Lane4 load4(const double* p) {
-  Lane4 v;
-  __builtin_memcpy(&v, p, sizeof v);
-  return v;
-}
-__attribute__((always_inline)) inline void store4(double* p, Lane4 v) { __builtin_memcpy(p, &v, sizeof v); }
-
 template <bool kSolve>
 __attribute__((always_inline)) inline void two_term_group(const TwoTerms& t, std::size_t n, const double* s,
                                                           double self, std::size_t width, std::size_t lanes,
@@ -243,7 +232,10 @@ __attribute__((always_inline)) inline void two_term_group(const TwoTerms& t, std
       for (std::size_t b = 0; b < lanes; ++b) pad[b] = x[b];
       x = pad;
     }
-    const Lane4 x0 = load4(x), x1 = load4(x + 4);
+    // memcpy, not a cast: no alignment or aliasing assumption (and no vector passed to a function).
+    Lane4 x0, x1;
+    __builtin_memcpy(&x0, x, sizeof x0);
+    __builtin_memcpy(&x1, x + 4, sizeof x1);
     const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i];
     Lane4 r0, r1;
     if constexpr (kSolve) {
@@ -264,14 +256,11 @@ __attribute__((always_inline)) inline void two_term_group(const TwoTerms& t, std
       qh0 = dh * qh0 + wh * x0;
       qh1 = dh * qh1 + wh * x1;
     }
-    if (full) {
-      store4(y, r0);
-      store4(y + 4, r1);
-    } else {
-      store4(pad, r0);
-      store4(pad + 4, r1);
+    double* to = full ? y : pad;
+    __builtin_memcpy(to, &r0, sizeof r0);
+    __builtin_memcpy(to + 4, &r1, sizeof r1);
+    if (!full)
       for (std::size_t b = 0; b < lanes; ++b) y[b] = pad[b];
-    }
   }
 }
 
@@ -301,7 +290,6 @@ void solve_interleaved_portable(const TwoTerms& t, std::size_t n, const double* 
                                 double* y) {
   two_term_interleaved<true>(t, n, s, 0.0, width, c, y);
 }
-#pragma GCC diagnostic pop
 bool have_avx2_fma() {
   static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   return yes;

@@ -1,6 +1,7 @@
 #include "src/dem_selection.h"
 
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace millpbm {
@@ -38,7 +39,17 @@ SpectrumAssignment assign_spectra(const dem::Spectra& spectra, const SizeGrid& g
         throw std::invalid_argument("model class " + std::to_string(i + 1) + " (x̄ = " + std::to_string(x * 1e6) +
                                     " um) lies outside every DEM feed class of the spectra");
       if (outside == OutsideSpectrum::kZero) continue;
-      found = x >= spectra.classes.front().lower_m ? 0 : static_cast<int>(spectra.classes.size()) - 1;
+      // Nearest on a log scale: the DEM class whose edge is the smallest ratio away from x̄ (above
+      // the coarsest, below the finest, or in a gap between two classes).
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t c = 0; c < spectra.classes.size(); ++c) {
+        const auto& k = spectra.classes[c];
+        const double d = x >= k.upper_m ? std::log(x / k.upper_m) : std::log(k.lower_m / x);
+        if (d < best) {
+          best = d;
+          found = static_cast<int>(c);
+        }
+      }
     }
     const auto& c = spectra.classes[static_cast<std::size_t>(found)];
     a.dem_class[i] = found;

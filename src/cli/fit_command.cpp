@@ -22,6 +22,7 @@ struct FitArguments {
   std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work",
                                   jacobian = "sensitivities", loss = "none";
   std::string kinetics = "first-order";
+  std::string spectra_outside = "nearest";
   std::vector<std::string> fix, start, bound, free;
   double loss_scale = 1.0, relative_error = 0.0, absolute_error = 0.0, kinetics_reference_um = 0.0;
   double rtol = 1e-8, atol = 1e-12;
@@ -97,7 +98,16 @@ void run_fit(const FitArguments& a) {
   const auto energy =
       a.spectrum_energy == "onset" ? estimation::SpectrumEnergy::onset : estimation::SpectrumEnergy::contact_work;
   const SizeGrid model_grid = SizeGrid::from_upper_edges(estimation::model_grid_edges(data, a.refine));
-  if (a.model == "vogel-peukert") o.spectrum = estimation::read_impact_spectrum(a.spectra, model_grid, energy);
+  const OutsideSpectrum outside = a.spectra_outside == "zero"    ? OutsideSpectrum::kZero
+                                  : a.spectra_outside == "error" ? OutsideSpectrum::kError
+                                                                 : OutsideSpectrum::kNearest;
+  if (!a.spectra.empty()) {
+    std::vector<std::size_t> borrowed;
+    const auto spectrum = estimation::read_impact_spectrum(a.spectra, model_grid, energy, outside, &borrowed);
+    if (a.model == "vogel-peukert") o.spectrum = spectrum;
+    const std::string note = estimation::borrowed_spectrum_note(model_grid, borrowed, outside);
+    if (!note.empty()) o.input_warnings.push_back(a.spectra + ": " + note);
+  }
   if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
     throw InputError("command line: comparing a " + a.model +
                      " fit with DEM rates needs --material MATERIAL.toml "
@@ -112,7 +122,8 @@ void run_fit(const FitArguments& a) {
         if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
         if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
       }
-    dem = estimation::dem_rates(a.spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy);
+    dem = estimation::dem_rates(a.spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy,
+                                outside);
   }
   estimation::write_fit(a.out_dir, data, o, result, dem ? &*dem : nullptr);
   if (a.quiet) return;
@@ -137,6 +148,10 @@ void register_fit_command(CLI::App& app) {
       "MATERIAL.toml (f_mat_kg_per_J_m, x_w_min_J_m_per_kg) for the DEM-predicted rates of a non-vogel-peukert fit");
   cmd->add_option("--spectrum-energy", args->spectrum_energy, "Impact energy from the spectra: work (default) or onset")
       ->check(CLI::IsMember({"work", "onset"}));
+  cmd->add_option("--spectra-outside", args->spectra_outside,
+                  "Model classes outside every DEM feed class: nearest (default; the nearest class's spectrum at "
+                  "the class's own size, as predict's [selection] outside), zero (k = 0) or error")
+      ->check(CLI::IsMember({"nearest", "zero", "error"}));
   cmd->add_option("--fix", args->fix, "Hold a parameter: name=value (repeatable), e.g. --fix alpha=1.0");
   cmd->add_option("--free", args->free, "Fit a parameter that is fixed by default (delta)");
   cmd->add_option("--start", args->start, "Starting value: name=value (repeatable)");

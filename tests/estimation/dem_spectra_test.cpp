@@ -9,6 +9,7 @@
 
 #include "dem/spectra.h"
 #include "estimation/fit.h"
+#include "src/dem_selection.h"
 #include "src/input_error.h"
 #include "tests/estimation/synthetic.h"
 
@@ -49,15 +50,62 @@ TEST(DemSpectra, VogelPeukertFitFromASpectraFileRecoversTheMaterialAndMatchesThe
   std::filesystem::remove(path);
 }
 
-TEST(DemSpectra, AClassWithoutImpactsIsAnInputErrorNamingIt) {
+TEST(DemSpectra, AClassOutsideTheSpectraIsRefusedByNameUnderTheErrorRule) {
   const auto edges = testing::geometric_edges(4e-3, std::sqrt(2.0), 8);
   const SizeGrid grid = SizeGrid::from_upper_edges(edges);
   const auto path = testing::write_synthetic_spectra(grid, 3, "millpbm_estimation_spectra_gap.h5");
   try {
-    read_impact_spectrum(path, grid);
+    read_impact_spectrum(path, grid, SpectrumEnergy::contact_work, OutsideSpectrum::kError);
     FAIL() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("model class(es) 4 ("), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("model class 4 "), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(DemSpectra, FitAndPredictMapSpectraOntoAGridByTheSameRule) {
+  // DEM classes on a √2 series, the model grid twice as fine and reaching one DEM class past them,
+  // with a gap (DEM class 4 missing): the fit's vogel-peukert k_i must be predict's, class for class,
+  // and the classes outside every DEM class are reported as borrowed.
+  const auto dem_edges = testing::geometric_edges(4e-3, std::sqrt(2.0), 8);
+  const SizeGrid dem_grid = SizeGrid::from_upper_edges(dem_edges);
+  const auto path = testing::write_synthetic_spectra(dem_grid, 3, "millpbm_estimation_spectra_rule.h5");
+  const auto model_edges = testing::geometric_edges(4e-3, std::pow(2.0, 0.25), 18);
+  const SizeGrid grid = SizeGrid::from_upper_edges(model_edges);
+  const VogelPeukertMaterial material{0.002, 0.03};
+  for (const OutsideSpectrum rule : {OutsideSpectrum::kNearest, OutsideSpectrum::kZero}) {
+    std::vector<std::size_t> borrowed;
+    ModelDefinition def;
+    def.model = "vogel-peukert";
+    def.upper_edges_m = model_edges;
+    def.spectrum = read_impact_spectrum(path, grid, SpectrumEnergy::contact_work, rule, &borrowed);
+    const std::vector<double> values{material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, 0.5, 1.0, 4.0, 0.0};
+    const ModelInstance fitted = ParametrisedModel(def).instantiate(values);
+    const auto predicted = make_vogel_peukert_selection(grid, dem::read_spectra_h5(path.string()), material, {}, rule);
+    std::vector<double> k(grid.size());
+    predicted->rates_per_s(0.0, k);
+    const DemRates dem = dem_rates(path, grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
+                                   SpectrumEnergy::contact_work, rule);
+    for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
+      EXPECT_NEAR(fitted.rate_per_s[i], k[i], 1e-12 * k[0]) << i;
+      EXPECT_NEAR(dem.rate_per_min[i], 60.0 * k[i], 1e-12 * 60.0 * k[0]) << i;
+    }
+    // Model classes 7, 8 (the gap, x̄ in 1000-1414 um) and 15-17 (below the finest DEM class).
+    EXPECT_EQ(borrowed, (std::vector<std::size_t>{6, 7, 14, 15, 16}));
+    if (rule == OutsideSpectrum::kZero) {
+      EXPECT_EQ(k[6], 0.0);
+    } else {
+      EXPECT_GT(k[6], 0.0);
+      EXPECT_GT(k[16], 0.0);
+      // Nearest on a log scale: class 7 (x̄ 1297 um) borrows from DEM 1414-2000 um (stored class 2),
+      // class 8 (x̄ 1090 um) from 707-1000 um (stored class 3, DEM class 4 being absent), 15-17
+      // from the finest.
+      const SpectrumAssignment a = assign_spectra(dem::read_spectra_h5(path.string()), grid, rule);
+      EXPECT_EQ(a.dem_class[6], 2);
+      EXPECT_EQ(a.dem_class[7], 3);
+      EXPECT_EQ(a.dem_class[16], 5);
+    }
   }
   std::filesystem::remove(path);
 }

@@ -98,5 +98,33 @@ TEST(Pipeline, DemSpectraToRatesToPredictionToFitGivesBackTheMaterialConstants) 
   EXPECT_NEAR(value.at("f_mat_kg_per_J_m"), f_mat, 1e-4 * f_mat);
   EXPECT_NEAR(value.at("x_w_min_J_m_per_kg"), x_w_min, 1e-4 * x_w_min);
   EXPECT_NEAR(value.at("phi"), 0.55, 1e-4);
+
+  // A grid twice as fine as the DEM classes: predict and fit map the spectra onto it by the same
+  // rule (each fine class takes its DEM class's impacts at its own x̄), so the fit still gives back
+  // the material constants, and says nothing about borrowed classes (all lie inside the DEM's).
+  std::ofstream(dir / "fine.toml") << "[grid]\ntop_um = 4000\nratio = 1.189207115002721\nclasses = 27\n"
+                                   << "[selection]\nmodel = \"vogel-peukert\"\nspectra = \"spectra.h5\"\n"
+                                   << "f_mat_kg_per_J_m = " << f_mat << "\nx_w_min_J_m_per_kg = " << x_w_min << "\n"
+                                   << "[breakage]\nmodel = \"austin\"\nphi = 0.55\ngamma = 0.85\nbeta = 4.5\n"
+                                   << "[feed]\nmass_fraction = [0.5, 0.5]\n"
+                                   << "[output]\ntimes_min = [0, 0.5, 1, 2, 4, 8, 15]\n";
+  ASSERT_EQ(run("predict " + (dir / "fine.toml").string() + " --out " + (dir / "pred_fine").string() +
+                    " --rtol 1e-11 --atol 1e-15",
+                &out),
+            0)
+      << out;
+  ASSERT_EQ(run("fit " + (dir / "pred_fine" / "psd.h5").string() + " --model vogel-peukert --spectra " +
+                    (dir / "spectra.h5").string() +
+                    " --absolute-error 1e-4 --rtol 1e-11 --atol 1e-15 --start f_mat_kg_per_J_m=0.005"
+                    " --start x_w_min_J_m_per_kg=0.01 --out " + (dir / "fit_fine").string(),
+                &out),
+            0)
+      << out;
+  EXPECT_EQ(out.find("outside every DEM feed class"), std::string::npos) << out;
+  const auto fine = read_csv(dir / "fit_fine" / "params.csv");
+  value.clear();
+  for (std::size_t k = 0; k < fine.at("name").size(); ++k) value[fine.at("name")[k]] = std::stod(fine.at("value")[k]);
+  EXPECT_NEAR(value.at("f_mat_kg_per_J_m"), f_mat, 1e-4 * f_mat);
+  EXPECT_NEAR(value.at("x_w_min_J_m_per_kg"), x_w_min, 1e-4 * x_w_min);
   fs::remove_all(dir);
 }
