@@ -83,16 +83,24 @@ TEST(Pipeline, DemSpectraToRatesToPredictionToFitGivesBackTheMaterialConstants) 
   const double m1 = std::stod(psd.at("mass_fraction")[14]);
   EXPECT_NEAR(-std::log(m1) / t, std::stod(rates.at("rate_per_s")[0]), 1e-8 * std::stod(rates.at("rate_per_s")[0]));
 
-  ASSERT_EQ(run("fit " + (dir / "pred" / "psd.h5").string() + " --model vogel-peukert --spectra " +
-                    (dir / "spectra.h5").string() +
-                    " --absolute-error 1e-4 --rtol 1e-11 --atol 1e-15 --start f_mat_kg_per_J_m=0.005"
-                    " --start x_w_min_J_m_per_kg=0.01 --out " + (dir / "fit").string(),
-                &out),
-            0)
-      << out;
-  const auto params = read_csv(dir / "fit" / "params.csv");
-  std::map<std::string, double> value;
-  for (std::size_t k = 0; k < params.at("name").size(); ++k) value[params.at("name")[k]] = std::stod(params.at("value")[k]);
+  // The vogel-peukert fit of a prediction's psd.h5 with the same spectra, from a start away from the
+  // truth; returns the fitted values by name.
+  auto fit_vogel_peukert = [&](const std::string& prediction, const std::string& folder) {
+    std::map<std::string, double> value;
+    const int rc = run("fit " + (dir / prediction / "psd.h5").string() + " --model vogel-peukert --spectra " +
+                           (dir / "spectra.h5").string() +
+                           " --absolute-error 1e-4 --rtol 1e-11 --atol 1e-15 --start f_mat_kg_per_J_m=0.005"
+                           " --start x_w_min_J_m_per_kg=0.01 --out " + (dir / folder).string(),
+                       &out);
+    EXPECT_EQ(rc, 0) << out;
+    if (rc != 0) return value;
+    const auto params = read_csv(dir / folder / "params.csv");
+    for (std::size_t k = 0; k < params.at("name").size(); ++k)
+      value[params.at("name")[k]] = std::stod(params.at("value")[k]);
+    return value;
+  };
+  auto value = fit_vogel_peukert("pred", "fit");
+  ASSERT_TRUE(value.count("phi")) << out;
   // Noise-free data, integration at rtol 1e-11: the fit is limited by Ceres' stopping tolerances
   // (1e-10 on the relative cost change), which leaves the parameters good to about 1e-5.
   EXPECT_NEAR(value.at("f_mat_kg_per_J_m"), f_mat, 1e-4 * f_mat);
@@ -113,17 +121,9 @@ TEST(Pipeline, DemSpectraToRatesToPredictionToFitGivesBackTheMaterialConstants) 
                 &out),
             0)
       << out;
-  ASSERT_EQ(run("fit " + (dir / "pred_fine" / "psd.h5").string() + " --model vogel-peukert --spectra " +
-                    (dir / "spectra.h5").string() +
-                    " --absolute-error 1e-4 --rtol 1e-11 --atol 1e-15 --start f_mat_kg_per_J_m=0.005"
-                    " --start x_w_min_J_m_per_kg=0.01 --out " + (dir / "fit_fine").string(),
-                &out),
-            0)
-      << out;
+  value = fit_vogel_peukert("pred_fine", "fit_fine");
+  ASSERT_TRUE(value.count("f_mat_kg_per_J_m")) << out;
   EXPECT_EQ(out.find("outside every DEM feed class"), std::string::npos) << out;
-  const auto fine = read_csv(dir / "fit_fine" / "params.csv");
-  value.clear();
-  for (std::size_t k = 0; k < fine.at("name").size(); ++k) value[fine.at("name")[k]] = std::stod(fine.at("value")[k]);
   EXPECT_NEAR(value.at("f_mat_kg_per_J_m"), f_mat, 1e-4 * f_mat);
   EXPECT_NEAR(value.at("x_w_min_J_m_per_kg"), x_w_min, 1e-4 * x_w_min);
   fs::remove_all(dir);
