@@ -449,8 +449,10 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     for (const char* name : {"phi", "gamma", "beta", "delta"})
       if (auto it = options.fixed.find(name); it != options.fixed.end()) inner.fixed[name] = it->second;
     outer.austin_start_for_free_k = false;
+    double first_seconds = 0.0;
     try {
       const FitResult first = fit(data, inner);
+      first_seconds = first.seconds;
       const FitProblem probe(data, outer);
       for (const auto& p : first.parameters)
         if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") &&
@@ -467,6 +469,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     }
     FitResult res = fit(data, outer);
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+    res.start_fit_seconds = first_seconds;
     return res;
   }
   FitProblem fp(data, options);

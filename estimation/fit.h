@@ -115,6 +115,7 @@ struct FitResult {
   std::vector<StartSummary> starts;
   double seconds = 0.0;         // the whole fit(): starts, Ceres, covariance, SVD, predictions
   double solver_seconds = 0.0;  // ceres::Solve alone, summed over the starts (what SciPy's least_squares is)
+  double start_fit_seconds = 0.0;  // free-k: the power-law fit that gives the start (0 otherwise)
   std::string jacobian;
 };
 

@@ -164,8 +164,14 @@ std::string summary_text(const FitResult& r) {
                    r.converged ? "converged" : "NOT converged", r.termination);
   s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.4g} s\n", r.rmse,
                    r.r_squared, r.aic, r.bic, r.starts.size(), r.seconds);
-  s += fmt::format("  time: {:.4g} s in ceres::Solve, {:.4g} s for covariance, identifiability and predictions\n",
-                   r.solver_seconds, r.seconds - r.solver_seconds);
+  if (r.start_fit_seconds > 0.0)
+    s += fmt::format("  time: {:.4g} s for the power-law fit that gives the start, {:.4g} s in ceres::Solve, {:.4g} s "
+                     "for the rest (set-up, covariance, identifiability, predictions)\n",
+                     r.start_fit_seconds, r.solver_seconds, r.seconds - r.solver_seconds - r.start_fit_seconds);
+  else
+    s += fmt::format("  time: {:.4g} s in ceres::Solve, {:.4g} s for the rest (set-up, covariance, identifiability, "
+                     "predictions)\n",
+                     r.solver_seconds, r.seconds - r.solver_seconds);
   for (const auto& p : r.parameters) {
     if (p.fixed)
       s += fmt::format("  {:<22} {:>14.6g} {}  (fixed)\n", p.name, p.value, p.unit);

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "estimation/fit.h"
@@ -34,10 +35,30 @@ void report(const char* name, const MeasuredPsd& data, const FitOptions& o, int 
     for (const auto& w : res.warnings) fmt::print("  {}\n", w);
 }
 
+// The data as a class-table CSV (estimation/README.md), so that the same fit can be timed through
+// the CLI as users time it.
+void write_csv(const MeasuredPsd& data, const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) throw std::runtime_error("cannot write " + path);
+  fmt::print(f, "# SYNTHETIC data, not a measurement: written by `bench_estimation free-k --write-csv`\n");
+  fmt::print(f, "# quantity: retained_fraction\nupper_um,lower_um");
+  for (double t : data.times_s) fmt::print(f, ",t_{:g}_min", t / 60.0);
+  fmt::print(f, "\n");
+  for (std::size_t i = 0; i < data.classes(); ++i) {
+    const double lower = i + 1 < data.classes() ? data.upper_edges_m[i + 1] : 0.0;
+    fmt::print(f, "{:.17g},{:.17g}", data.upper_edges_m[i] * 1e6, lower * 1e6);
+    for (std::size_t t = 0; t < data.times_s.size(); ++t) fmt::print(f, ",{:.17g}", data.mass_fraction[t][i]);
+    fmt::print(f, "\n");
+  }
+  std::fclose(f);
+}
+
 }  // namespace
 
+// Usage: bench_estimation [all|austin|free-k] [--write-csv FILE (free-k's data; no timing)]
 int main(int argc, char** argv) {
   const std::string which = argc > 1 ? argv[1] : "all";
+  const std::string csv = argc > 3 && std::string(argv[2]) == "--write-csv" ? argv[3] : "";
   const std::vector<double> times{0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 15.0, 30.0};
   if (which == "all" || which == "austin") {
     ModelDefinition def;
@@ -67,6 +88,10 @@ int main(int argc, char** argv) {
     std::vector<double> feed(100, 0.0);
     feed[0] = 1.0;
     const MeasuredPsd data = testing::with_relative_noise(testing::synthetic_psd(model, v, feed, times), 0.01, 2);
+    if (!csv.empty()) {
+      write_csv(data, csv);
+      return 0;
+    }
     FitOptions o;
     o.model = "free-k";
     o.relative_error = 0.01;
