@@ -99,6 +99,7 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
     if (line.empty()) continue;
     if (line[0] == '#') {
       const std::string body = trim(std::string_view(line).substr(1));
+      if (!body.empty()) out.comments.push_back(body);
       const std::size_t colon = body.find(':');
       if (colon == std::string::npos) continue;
       const std::string key = trim(std::string_view(body).substr(0, colon));

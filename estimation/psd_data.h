@@ -35,6 +35,9 @@ struct MeasuredPsd {
   std::vector<std::vector<double>> std_dev;
   // Sum of each time's values before conversion, in the file's quantity (for the report).
   std::vector<double> raw_sums;
+  // The text file's comment lines (without '#'), in order: where the data come from (instrument,
+  // paper, or the command that made them, and whether they are synthetic). The report shows them.
+  std::vector<std::string> comments;
 
   std::size_t classes() const { return upper_edges_m.size(); }
   SizeGrid grid() const { return SizeGrid::from_upper_edges(upper_edges_m); }

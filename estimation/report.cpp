@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -296,7 +297,24 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)"
                      : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
                  "class size (um)", "k (1/min)", rate_series, true);
-  h += "<p>Synthetic or measured: see the data file's header and datasets/psd/README.md.</p></body></html>\n";
+  // Provenance in the data's own words; synthetic data are said to be synthetic up front.
+  bool synthetic = false;
+  for (const auto& c : data.comments) {
+    std::string lower = c;
+    std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    synthetic = synthetic || lower.find("synthetic") != std::string::npos;
+  }
+  h += "<h2>Data provenance</h2>";
+  if (synthetic) h += "<p class='warn'><b>These data are synthetic, not a measurement</b> (the data file says so).</p>";
+  if (data.comments.empty()) {
+    h += "<p>The data file says nothing about where the data come from (for a text file: '#' lines naming the "
+         "instrument, the paper and table, or the command that made them).</p>";
+  } else {
+    h += "<p>The data file's comment lines:</p><pre>";
+    for (const auto& c : data.comments) h += html_escape(c) + "\n";
+    h += "</pre>";
+  }
+  h += "</body></html>\n";
   return h;
 }
 
@@ -316,6 +334,7 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.attribute("/", "data_file", data.source.string());
       h5.attribute("/", "model", r.model);
       h5.create_group("/data");
+      if (!data.comments.empty()) h5.write_strings("/data/file_comments", data.comments);
       const std::size_t nt = r.times_s.size(), n = data.classes();
       auto flat = [&](const std::vector<std::vector<double>>& m) {
         std::vector<double> f;

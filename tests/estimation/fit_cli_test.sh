@@ -14,6 +14,9 @@ grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
 grep -qE "src=|href=\"http" "$work/good/report.html" && fail "report.html refers to external assets"
 grep -q "converged" "$work/good.log" || fail "summary on stdout"
+# The shipped data are synthetic and say so in their header: the report must say so too.
+grep -q "These data are synthetic, not a measurement" "$work/good/report.html" || fail "report does not flag synthetic data"
+grep -q "make_synthetic_psd.py" "$work/good/report.html" || fail "report lacks the data file's provenance lines"
 
 # The optimiser's stopping rules reach Ceres: one iteration cannot converge from the default start,
 # and the summary says so.
