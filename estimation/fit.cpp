@@ -446,6 +446,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     // The power law (Λ = 0; μ then plays no part): five parameters, no flat μ–Λ valley to crawl along.
     inner.fixed["lambda"] = 0.0;
     inner.fixed["mu_um"] = data.upper_edges_m[0] * 1e6;
+    inner.on_start_done = {};
     for (const char* name : {"phi", "gamma", "beta", "delta"})
       if (auto it = options.fixed.find(name); it != options.fixed.end()) inner.fixed[name] = it->second;
     outer.austin_start_for_free_k = false;
@@ -527,11 +528,16 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     StartSummary ss;
     const std::vector<double> start_values = fp.to_values(start);
     for (std::size_t p : free) ss.start.push_back(start_values[p]);
+    const std::vector<double> end_values = fp.to_values(x);
+    for (std::size_t p : free) ss.end.push_back(end_values[p]);
     ss.final_cost = summary.final_cost;
     ss.iterations = static_cast<int>(summary.iterations.size()) - 1;
     ss.usable = summary.IsSolutionUsable();
+    ss.converged = summary.termination_type == ceres::CONVERGENCE;
+    ss.seconds = summary.total_time_in_seconds;
     ss.message = summary.message;
     res.starts.push_back(ss);
+    if (options.on_start_done) options.on_start_done(res.starts.size(), starts.size(), ss);
     if (ss.usable && summary.final_cost < best_cost) {
       best_cost = summary.final_cost;
       best = x;
@@ -539,6 +545,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     }
   }
   if (best.empty()) throw std::runtime_error("no start gave a usable solution: " + res.starts.front().message);
+  for (const StartSummary& ss : res.starts)
+    if (ss.usable && ss.final_cost <= best_cost * (1.0 + 1e-6) + 1e-300) ++res.starts_at_best;
   res.iterations = static_cast<int>(best_summary.iterations.size()) - 1;
   res.termination = best_summary.message;
   res.converged = best_summary.termination_type == ceres::CONVERGENCE;

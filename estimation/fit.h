@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -16,6 +17,18 @@
 #include "estimation/sensitivities.h"
 
 namespace millpbm::estimation {
+
+// One start of a multistart fit.
+struct StartSummary {
+  std::vector<double> start;  // free parameters, file units
+  std::vector<double> end;    // where Ceres stopped, file units
+  double final_cost = 0.0;
+  int iterations = 0;
+  bool usable = false;     // Ceres reported a usable solution
+  bool converged = false;  // ... and convergence
+  double seconds = 0.0;
+  std::string message;
+};
 
 struct FitOptions {
   // austin, free-k or vogel-peukert (estimation/parametrised_model.h).
@@ -47,6 +60,8 @@ struct FitOptions {
   double loss_scale = 1.0;
   // Latin-hypercube starts in addition to the default start (0: the default start only).
   std::size_t latin_hypercube_starts = 0;
+  // Called after each start (1-based index, count): progress for long multistart fits.
+  std::function<void(std::size_t index, std::size_t count, const StartSummary&)> on_start_done;
   unsigned seed = 1;
   // Austin–Luckie BII starting values for Φ, γ (and k_1) when the feed is mono-size (all in class 1).
   bool austin_luckie_start = true;
@@ -79,14 +94,6 @@ struct ParameterEstimate {
   bool identifiable = true;
 };
 
-// One start of the multistart.
-struct StartSummary {
-  std::vector<double> start;  // free parameters, file units
-  double final_cost = 0.0;
-  int iterations = 0;
-  bool usable = false;  // Ceres reported a usable solution
-  std::string message;
-};
 
 struct FitResult {
   std::string model;
@@ -116,6 +123,7 @@ struct FitResult {
   double seconds = 0.0;         // the whole fit(): starts, Ceres, covariance, SVD, predictions
   double solver_seconds = 0.0;  // ceres::Solve alone, summed over the starts (what SciPy's least_squares is)
   double start_fit_seconds = 0.0;  // free-k: the power-law fit that gives the start (0 otherwise)
+  std::size_t starts_at_best = 0;  // starts whose final cost is within 1e-6 (relative) of the best
   std::string jacobian;
 };
 

@@ -173,6 +173,13 @@ std::string summary_text(const FitResult& r) {
     s += fmt::format("  time: {:.4g} s in ceres::Solve, {:.4g} s for the rest (set-up, covariance, identifiability, "
                      "predictions)\n",
                      r.solver_seconds, r.seconds - r.solver_seconds);
+  if (r.starts.size() > 1) {
+    double worst = 0.0;
+    for (const auto& st : r.starts)
+      if (st.usable) worst = std::max(worst, st.final_cost);
+    s += fmt::format("  starts: {} of {} reached the best cost (within 1e-6 relative); the worst usable ended at {:.6g}\n",
+                     r.starts_at_best, r.starts.size(), worst);
+  }
   for (const auto& p : r.parameters) {
     if (p.fixed)
       s += fmt::format("  {:<22} {:>14.6g} {}  (fixed)\n", p.name, p.value, p.unit);
@@ -297,6 +304,23 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)"
                      : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
                  "class size (um)", "k (1/min)", rate_series, true);
+  if (r.starts.size() > 1) {
+    // Where each start ended: several starts at the same best cost make a local minimum unlikely.
+    h += fmt::format("<h2>Starts</h2><p>{} of {} starts reached the best cost (within 1e-6 relative). The first is the "
+                     "data-informed start, the others Latin-hypercube points over the bounds.</p><table><tr><th>#</th>"
+                     "<th>final cost</th><th>iterations</th><th>status</th>",
+                     r.starts_at_best, r.starts.size());
+    for (std::size_t p : r.free_index) h += "<th>" + html_escape(r.parameters[p].name) + " (end)</th>";
+    h += "</tr>";
+    for (std::size_t q = 0; q < r.starts.size(); ++q) {
+      const auto& st = r.starts[q];
+      h += fmt::format("<tr><td>{}</td><td>{:.6g}</td><td>{}</td><td>{}</td>", q + 1, st.final_cost, st.iterations,
+                       st.converged ? "converged" : (st.usable ? "not converged" : "failed"));
+      for (double v : st.end) h += fmt::format("<td>{:.6g}</td>", v);
+      h += "</tr>";
+    }
+    h += "</table>";
+  }
   // Provenance in the data's own words; synthetic data are said to be synthetic up front.
   bool synthetic = false;
   for (const auto& c : data.comments) {
@@ -390,6 +414,26 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.attribute("/solver", "aic", r.aic);
       h5.attribute("/solver", "bic", r.bic);
       h5.attribute("/solver", "starts", static_cast<double>(r.starts.size()));
+      {
+        // One row per start, in the order they ran (the first is the data-informed start).
+        const std::size_t ns = r.starts.size();
+        std::vector<double> from, to, cost, iterations, usable, seconds;
+        for (const auto& st : r.starts) {
+          from.insert(from.end(), st.start.begin(), st.start.end());
+          to.insert(to.end(), st.end.begin(), st.end.end());
+          cost.push_back(st.final_cost);
+          iterations.push_back(st.iterations);
+          usable.push_back(st.usable ? 1.0 : 0.0);
+          seconds.push_back(st.seconds);
+        }
+        h5.create_group("/solver/starts");
+        h5.write("/solver/starts/start", from, "", ns, r.free_index.size());
+        h5.write("/solver/starts/end", to, "", ns, r.free_index.size());
+        h5.write("/solver/starts/final_cost", cost);
+        h5.write("/solver/starts/iterations", iterations);
+        h5.write("/solver/starts/usable", usable);
+        h5.write("/solver/starts/seconds", seconds, "s");
+      }
       h5.attribute("/solver", "seconds", r.seconds);
       h5.attribute("/solver", "relative_tolerance", options.integration.relative_tolerance);
       h5.attribute("/solver", "absolute_tolerance", options.integration.absolute_tolerance);

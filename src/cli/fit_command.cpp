@@ -114,6 +114,11 @@ void run_fit(const FitArguments& a) {
                      "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
   VogelPeukertMaterial material;
   if (!a.material.empty()) material = load_vogel_peukert_material(a.material);
+  if (!a.quiet && a.starts > 0)
+    o.on_start_done = [](std::size_t index, std::size_t count, const estimation::StartSummary& s) {
+      fmt::print(stderr, "  start {}/{}: cost {:.6g}, {} iterations, {}, {:.3g} s\n", index, count, s.final_cost,
+                 s.iterations, s.converged ? "converged" : (s.usable ? "not converged" : "failed"), s.seconds);
+    };
   const estimation::FitResult result = estimation::fit(data, o);
   std::optional<estimation::DemRates> dem;
   if (!a.spectra.empty()) {

@@ -24,6 +24,12 @@ grep -q "make_synthetic_psd.py" "$work/good/report.html" || fail "report lacks t
   --out "$work/one_iteration" > "$work/one_iteration.log" || fail "fit with --max-iterations 1"
 grep -q "1 iterations" "$work/one_iteration.log" || fail "--max-iterations 1: $(cat "$work/one_iteration.log")"
 grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-iterations 1: no warning"
+# Multistart: progress per start on stderr, the tally in the summary and the report.
+"$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --starts 2 \
+  --out "$work/multistart" > "$work/multistart.log" 2> "$work/multistart.err" || fail "fit with --starts 2"
+grep -q "start 3/3: cost" "$work/multistart.err" || fail "--starts 2: no progress: $(cat "$work/multistart.err")"
+grep -qE "starts: [1-3] of 3 reached the best cost" "$work/multistart.log" || fail "--starts 2: no tally"
+grep -q "<h2>Starts</h2>" "$work/multistart/report.html" || fail "--starts 2: no starts table in the report"
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --ftol 1e-2 \
   --out "$work/loose" > "$work/loose.log" || fail "fit with --ftol 1e-2"
 grep -q "Function tolerance reached" "$work/loose.log" || fail "--ftol 1e-2: $(cat "$work/loose.log")"
