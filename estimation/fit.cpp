@@ -509,7 +509,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   res.jacobian = options.jacobian;
   std::vector<double> best;
   double best_cost = std::numeric_limits<double>::infinity();
-  ceres::Solver::Summary best_summary;
+  std::size_t best_start = 0;
   for (const auto& start : starts) {
     std::vector<double> x = start;
     ceres::Problem problem;
@@ -525,32 +525,70 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     res.solver_seconds += summary.total_time_in_seconds;
+    int iterations = static_cast<int>(summary.iterations.size()) - 1;
+    std::string message = summary.message;
+    double seconds = summary.total_time_in_seconds;
+    // Ceres projects its steps onto the bounds; when the unconstrained step points far out of the
+    // box, the projected steps shrink and it can stop on its parameter tolerance short of the
+    // constrained optimum (seen with kinetics_c against 0). Active set: hold the parameters that
+    // ended on a bound there and solve for the others; keep that if it is better. Only after
+    // convergence: an iteration limit is the user's to set.
+    std::vector<std::size_t> on_bound;
+    for (std::size_t k = 0; k < nf; ++k) {
+      const Parameter& p = params[free[k]];
+      const double lo = p.log_scale ? std::log(p.lower) : p.lower, hi = p.log_scale ? std::log(p.upper) : p.upper;
+      const double tol = 1e-10 * std::max({1.0, std::abs(lo), std::abs(hi)});
+      if (x[k] <= lo + tol || x[k] >= hi - tol) on_bound.push_back(k);
+    }
+    if (summary.termination_type == ceres::CONVERGENCE && !on_bound.empty() && on_bound.size() < nf) {
+      std::vector<double> x2 = x;
+      ceres::Problem polish;
+      build_problem(polish, fp, options, x2, options.jacobian == "numeric");
+      std::vector<std::string> names;
+      for (std::size_t k : on_bound) {
+        polish.SetParameterBlockConstant(&x2[k]);
+        names.push_back(params[free[k]].name);
+      }
+      ceres::Solver::Summary second;
+      ceres::Solve(so, &polish, &second);
+      res.solver_seconds += second.total_time_in_seconds;
+      seconds += second.total_time_in_seconds;
+      if (second.IsSolutionUsable() && second.final_cost < summary.final_cost) {
+        x = x2;
+        iterations += static_cast<int>(second.iterations.size()) - 1;
+        std::string first = summary.message;
+        while (!first.empty() && (first.back() == '.' || first.back() == ' ')) first.pop_back();
+        message = fmt::format("{}; then, with {} held on the bound: {}", first, fmt::join(names, ", "), second.message);
+        summary.final_cost = second.final_cost;
+        summary.termination_type = second.termination_type;
+      }
+    }
     StartSummary ss;
     const std::vector<double> start_values = fp.to_values(start);
     for (std::size_t p : free) ss.start.push_back(start_values[p]);
     const std::vector<double> end_values = fp.to_values(x);
     for (std::size_t p : free) ss.end.push_back(end_values[p]);
     ss.final_cost = summary.final_cost;
-    ss.iterations = static_cast<int>(summary.iterations.size()) - 1;
+    ss.iterations = iterations;
     ss.usable = summary.IsSolutionUsable();
     ss.converged = summary.termination_type == ceres::CONVERGENCE;
-    ss.seconds = summary.total_time_in_seconds;
-    ss.message = summary.message;
+    ss.seconds = seconds;
+    ss.message = message;
     res.starts.push_back(ss);
     if (options.on_start_done) options.on_start_done(res.starts.size(), starts.size(), ss);
     if (ss.usable && summary.final_cost < best_cost) {
       best_cost = summary.final_cost;
       best = x;
-      best_summary = summary;
+      best_start = res.starts.size() - 1;
     }
   }
   if (best.empty()) throw std::runtime_error("no start gave a usable solution: " + res.starts.front().message);
   for (const StartSummary& ss : res.starts)
     if (ss.usable && ss.final_cost <= best_cost * (1.0 + 1e-6) + 1e-300) ++res.starts_at_best;
-  res.iterations = static_cast<int>(best_summary.iterations.size()) - 1;
-  res.termination = best_summary.message;
-  res.converged = best_summary.termination_type == ceres::CONVERGENCE;
-  if (!res.converged) res.warnings.push_back("Ceres did not report convergence: " + best_summary.message);
+  res.iterations = res.starts[best_start].iterations;
+  res.termination = res.starts[best_start].message;
+  res.converged = res.starts[best_start].converged;
+  if (!res.converged) res.warnings.push_back("Ceres did not report convergence: " + res.termination);
 
   // Residuals and Jacobian at the optimum (always from the sensitivities: exact).
   std::vector<double> r, jac;

@@ -171,6 +171,24 @@ TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
   }
 }
 
+TEST(Fit, ANestedModelWithItsExtraParameterOnABoundFitsAtLeastAsWellAsTheSimplerOne) {
+  // First-order data fitted with the cushioning factor κ = 1/(1 + c F): c = 0 is the first-order
+  // model, so the best cushioning cost cannot exceed the first-order one. Ceres alone stopped at
+  // c = 0 about 11 % above it (its projected steps shrink against the bound); the active-set
+  // polish of fit() must reach it.
+  AustinCase c;
+  ParametrisedModel model(c.def);
+  const MeasuredPsd data = with_relative_noise(synthetic_psd(model, c.truth, c.feed, kTimesMin), 0.01, 7);
+  FitOptions first;
+  first.relative_error = 0.01;
+  const FitResult plain = fit(data, first);
+  FitOptions cushioned = first;
+  cushioned.kinetics = KineticsForm::cushioning;
+  const FitResult nested = fit(data, cushioned);
+  EXPECT_LE(nested.cost, plain.cost * (1.0 + 1e-6));
+  EXPECT_NEAR(nested.parameters[0].value, plain.parameters[0].value, 1e-4 * plain.parameters[0].value);
+}
+
 TEST(Fit, NumericJacobianOptionReachesTheSameOptimum) {
   AustinCase c;
   ParametrisedModel model(c.def);
