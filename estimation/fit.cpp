@@ -106,14 +106,16 @@ struct FitProblem::Impl {
     };
     SensitivityTrajectory traj;
     try {
-      // First-order kinetics: every block in one call (SensitivityKernel); otherwise per parameter.
+      // Every block in one call (SensitivityKernel).
       std::optional<SensitivityKernel> kernel;
       BatchedSensitivityTerms batched;
-      if (jac && instance.model->kinetics().first_order()) {
+      if (jac) {
         std::vector<std::size_t> which(free.begin(), free.end());
         kernel.emplace(instance, which, chain);
         batched.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
-        batched.newton_solve = [&](double gamma, const double* b, double* x) { kernel->newton_solve(gamma, b, x); };
+        batched.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
+          kernel->newton_solve(gamma, prediction, b, x);
+        };
       }
       traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative,
                                       options.integration, batched);
@@ -436,6 +438,29 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   if (options.jacobian != "sensitivities" && options.jacobian != "numeric")
     throw InputError(fmt::format("--jacobian {}: expected sensitivities or numeric", options.jacobian));
   make_loss(options) == nullptr ? void() : void();  // validates the name before any work
+  if (options.kinetics != KineticsForm::first_order && options.first_order_start_for_kinetics) {
+    FitOptions inner = options, outer = options;
+    inner.kinetics = KineticsForm::first_order;
+    inner.latin_hypercube_starts = 0;
+    inner.on_start_done = {};
+    for (auto* m : {&inner.start, &inner.fixed}) m->erase("kinetics_c");
+    inner.bounds.erase("kinetics_c");
+    outer.first_order_start_for_kinetics = false;
+    double first_seconds = 0.0;
+    try {
+      const FitResult first = fit(data, inner);
+      first_seconds = first.seconds;
+      for (const auto& p : first.parameters)
+        if (!p.fixed && !outer.start.count(p.name)) outer.start[p.name] = p.value;
+    } catch (const std::runtime_error&) {
+      // No usable first-order fit: keep the default start.
+    }
+    FitResult res = fit(data, outer);
+    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+    res.start_fit_seconds += first_seconds;
+    res.start_fit = res.start_fit.empty() ? "first-order" : "first-order, " + res.start_fit;
+    return res;
+  }
   if (options.model == "free-k" && options.austin_start_for_free_k) {
     FitOptions inner = options, outer = options;
     inner.model = "austin";
@@ -470,7 +495,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     }
     FitResult res = fit(data, outer);
     res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
-    res.start_fit_seconds = first_seconds;
+    res.start_fit_seconds += first_seconds;
+    res.start_fit = res.start_fit.empty() ? "power-law" : "power-law, " + res.start_fit;
     return res;
   }
   FitProblem fp(data, options);

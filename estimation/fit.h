@@ -71,6 +71,10 @@ struct FitOptions {
   // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose k_i and B are a far
   // better start for the many-parameter fit than the one-class estimate; falls back to that if it fails.
   bool austin_start_for_free_k = true;
+  // Non-first-order kinetics: start from the first-order fit of the same model (κ = 1 is c = 0) with
+  // kinetics_c at its default start. From the one-class start alone, the fit can slide to c = 0
+  // with the other parameters on their bounds (noise-free c = 2 data ended at R² 0.98).
+  bool first_order_start_for_kinetics = true;
   SensitivityOptions integration = [] {
     SensitivityOptions s;
     s.sensitivity_error_control = false;
@@ -122,7 +126,8 @@ struct FitResult {
   std::vector<StartSummary> starts;
   double seconds = 0.0;         // the whole fit(): starts, Ceres, covariance, SVD, predictions
   double solver_seconds = 0.0;  // ceres::Solve alone, summed over the starts (what SciPy's least_squares is)
-  double start_fit_seconds = 0.0;  // free-k: the power-law fit that gives the start (0 otherwise)
+  double start_fit_seconds = 0.0;  // the fit that gives the start (free-k, non-first-order), 0 if none
+  std::string start_fit;           // what that fit was: "power-law", "first-order"; empty if none
   std::size_t starts_at_best = 0;  // starts whose final cost is within 1e-6 (relative) of the best
   std::string jacobian;
 };

@@ -350,10 +350,19 @@ SensitivityKernel::SensitivityKernel(const ModelInstance& instance, std::vector<
       scale_(std::move(scale)),
       n_(instance.model->size()),
       width_(parameters_.size() + 1) {
-  if (!instance.model->kinetics().first_order())
-    throw std::invalid_argument("SensitivityKernel: first-order kinetics only");
   if (scale_.size() != parameters_.size()) throw std::invalid_argument("SensitivityKernel: one scale per parameter");
   const std::size_t n = n_, w = width_;
+  const PopulationKinetics& kin = instance.model->kinetics();
+  if (!kin.first_order()) {
+    // Which form: from the factor's name, set by src/kinetics.cpp (as rhs_parameter_derivative).
+    kinetics_form_ =
+        kin.factor->name().find("cushion") != std::string::npos ? KineticsForm::cushioning : KineticsForm::power;
+    for (std::size_t q = 0; q < parameters_.size(); ++q)
+      if (parameters_[q] == instance.kinetics_parameter) kinetics_lane_ = q + 1;
+    u_.assign(n, 0.0);
+    u_solved_.assign(n, 0.0);
+    per_lane_.assign(w, 0.0);
+  }
   rate_derivative_.assign(n * w, 0.0);
   for (std::size_t q = 0; q < parameters_.size(); ++q) {
     const std::size_t p = parameters_[q];
@@ -431,23 +440,79 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
   const std::size_t n = n_, w = width_;
   const double* k = instance_.rate_per_s.data();
   const double* dk = rate_derivative_.data();
+  const PopulationKinetics& kin = instance_.model->kinetics();
+  const BreakageDistribution& breakage = instance_.model->breakage();
+  double kappa = 1.0, dkappa = 0.0;
+  if (!kin.first_order()) {
+    double f = 0.0;
+    for (std::size_t i = kin.first_fine_class; i < n; ++i) f += y[i * w];
+    kappa = kin.factor->value(f);
+    dkappa = kin.factor->derivative(f);
+    // u = A m, the column of J's rank-one term (κ' F(s) A m) and of ∂κ/∂c's.
+    for (std::size_t i = 0; i < n; ++i) lane_[i] = k[i] * y[i * w];
+    breakage.birth(lane_, u_);
+    for (std::size_t i = 0; i < n; ++i) u_[i] -= lane_[i];
+  }
   double* v = v_.data();
-  // J s_p + scale_p A_p m = (B − I)(k∘s_p + scale_p ∂k/∂θ_p∘m) + scale_p (∂B/∂θ_p)(k∘m); lane 0 is k∘m.
+  // J s_p + scale_p ∂f/∂θ_p = κ (B − I)(k∘s_p + scale_p ∂k/∂θ_p∘m) + κ scale_p (∂B/∂θ_p)(k∘m)
+  //   [+ κ'(F) F(s_p) A m + scale_p ∂κ/∂c A m]; lane 0 is κ k∘m, whose (B − I) image is f(m).
   for (std::size_t i = 0; i < n; ++i) {
-    const double ki = k[i], mi = y[i * w];
+    const double ki = kappa * k[i], mi = kappa * y[i * w];
     for (std::size_t b = 0; b < w; ++b) v[i * w + b] = ki * y[i * w + b] + dk[i * w + b] * mi;
   }
-  instance_.model->breakage().birth_interleaved(w, v, ydot, scratch_, -1.0);
-  if (breakage_lanes_.empty()) return;
-  for (std::size_t i = 0; i < n; ++i) lane_[i] = v[i * w];
-  add_breakage_terms(lane_.data(), ydot);
+  breakage.birth_interleaved(w, v, ydot, scratch_, -1.0);
+  if (!breakage_lanes_.empty()) {
+    for (std::size_t i = 0; i < n; ++i) lane_[i] = v[i * w];
+    add_breakage_terms(lane_.data(), ydot);
+  }
+  if (kin.first_order()) return;
+  std::vector<double>& coef = per_lane_;  // κ' F(s_b) (+ ∂κ/∂c for kinetics_c)
+  std::fill(coef.begin(), coef.end(), 0.0);
+  for (std::size_t i = kin.first_fine_class; i < n; ++i)
+    for (std::size_t b = 1; b < w; ++b) coef[b] += y[i * w + b];
+  for (std::size_t b = 1; b < w; ++b) coef[b] *= dkappa;
+  if (kinetics_lane_ > 0) {
+    double f = 0.0;
+    for (std::size_t i = kin.first_fine_class; i < n; ++i) f += y[i * w];
+    coef[kinetics_lane_] += kinetics_dc(kinetics_form_, instance_.kinetics_c, f) * scale_[kinetics_lane_ - 1];
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t b = 1; b < w; ++b) ydot[i * w + b] += u_[i] * coef[b];
 }
 
-void SensitivityKernel::newton_solve(double gamma, const double* b, double* x) {
+void SensitivityKernel::newton_solve(double gamma, const double* prediction, const double* b, double* x) {
   const std::size_t n = n_, w = width_;
   const double* k = instance_.rate_per_s.data();
   const double* dk = rate_derivative_.data();
   const BreakageDistribution& breakage = instance_.model->breakage();
+  const PopulationKinetics& kin = instance_.model->kinetics();
+  if (!kin.first_order()) {
+    // M = I − γ(κA + u vᵀ), u = A m_lin, v = κ' 1_fine: S = I − γκA by forward substitution for every
+    // lane at once, then Sherman–Morrison per lane, x = z + γ w (vᵀz) / (1 − γ vᵀw), w = S⁻¹ u.
+    double f = 0.0;
+    for (std::size_t i = kin.first_fine_class; i < n; ++i) f += prediction[i * w];
+    const double kappa = kin.factor->value(f), dkappa = kin.factor->derivative(f);
+    for (std::size_t i = 0; i < n; ++i) {
+      gamma_k_[i] = gamma * kappa * k[i];
+      lane_[i] = k[i] * prediction[i * w];
+    }
+    breakage.birth(lane_, u_);
+    for (std::size_t i = 0; i < n; ++i) u_[i] -= lane_[i];
+    breakage.solve_lower(gamma_k_, u_, u_solved_);
+    double vw = 0.0;
+    for (std::size_t i = kin.first_fine_class; i < n; ++i) vw += u_solved_[i];
+    vw *= dkappa;
+    if (x != b) std::copy(b, b + n * w, x);
+    breakage.solve_lower_interleaved(gamma_k_, w, x, x, scratch_);
+    std::vector<double>& vz = per_lane_;
+    std::fill(vz.begin(), vz.end(), 0.0);
+    for (std::size_t i = kin.first_fine_class; i < n; ++i)
+      for (std::size_t l = 0; l < w; ++l) vz[l] += x[i * w + l];
+    for (std::size_t l = 0; l < w; ++l) vz[l] *= gamma * dkappa / (1.0 - gamma * vw);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t l = 0; l < w; ++l) x[i * w + l] += vz[l] * u_solved_[i];
+    return;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     gamma_k_[i] = gamma * k[i];
     lane_[i] = b[i * w];

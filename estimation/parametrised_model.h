@@ -102,16 +102,17 @@ class ParametrisedModel {
   std::size_t breakage_first_ = 0;  // index of phi
 };
 
-// The forward sensitivity equations of first-order kinetics for a set of P parameters, with the
-// state and the P sensitivities stored interleaved, y[i·(P + 1)] = m_i and y[i·(P + 1) + p] = s_p,i
-// (the layout of estimation/sensitivities.h's batched terms): the birth terms and forward
-// substitutions of all P + 1 vectors run in one pass whose inner loop goes across the vectors
-// (vectorised, no recurrence waiting on another), and ∂b/∂(Φ, γ, β, δ) in one fused pass of eight
-// running sums. Not thread-safe (scratch); the instance must outlive it.
+// The forward sensitivity equations for a set of P parameters, with the state and the P
+// sensitivities stored interleaved, y[i·(P + 1)] = m_i and y[i·(P + 1) + p] = s_p,i (the layout of
+// estimation/sensitivities.h's batched terms): the birth terms and forward substitutions of all
+// P + 1 vectors run in one pass whose inner loop goes across the vectors (vectorised, no recurrence
+// waiting on another), and ∂b/∂(Φ, γ, β, δ) in one fused pass of eight running sums. With κ(F)
+// (non-first-order kinetics) the rank-one terms of J and ∂κ/∂c are added per vector. Not
+// thread-safe (scratch); the instance must outlive it.
 class SensitivityKernel {
  public:
   // `parameters`: indices into the model's parameters; `scale`: the chain-rule factor of each (its
-  // value for a log-scaled one). Throws std::invalid_argument for non-first-order kinetics.
+  // value for a log-scaled one).
   SensitivityKernel(const ModelInstance& instance, std::vector<std::size_t> parameters, std::vector<double> scale);
 
   std::size_t parameters() const { return parameters_.size(); }
@@ -119,9 +120,12 @@ class SensitivityKernel {
   // ydot = [f(m), J s_p + scale_p ∂f/∂θ_p(m)], interleaved like y.
   void augmented_rhs(const double* y, double* ydot);
   // Solves the Newton system of the augmented equation, block lower triangular [M 0; −γ A_p M] with
-  // M = I − γJ and A_p = scale_p ∂A/∂θ_p: x_0 = M⁻¹ b_0, x_p = M⁻¹ (b_p + γ A_p x_0). Exact, since
-  // ∂f/∂θ_p = A_p m is linear in m. x may alias b.
-  void newton_solve(double gamma, const double* b, double* x);
+  // M = I − γJ and A_p = scale_p ∂A/∂θ_p: x_0 = M⁻¹ b_0, x_p = M⁻¹ (b_p + γ A_p x_0). Exact for
+  // first-order kinetics, where ∂f/∂θ_p = A_p m is linear in m. With κ(F), M = I − γJ(m_lin) at the
+  // prediction's state (lane 0 of `prediction`, interleaved), solved by Sherman–Morrison, and the
+  // coupling blocks are dropped (a modified Newton iteration: slower convergence, same converged
+  // step). x may alias b.
+  void newton_solve(double gamma, const double* prediction, const double* b, double* x);
 
  private:
   // Adds scale_p (∂b/∂θ_p) v to lane p of the interleaved `out` for the breakage parameters;
@@ -137,6 +141,10 @@ class SensitivityKernel {
   std::vector<double> v_, w_;                // n·width each
   std::vector<double> lane_, x0_, gamma_k_;  // n each
   std::vector<double> partial_;              // 4 n: Σ_j ∂B_ij/∂(Φ, γ, β, δ) v_j, before differencing
+  std::vector<double> u_, u_solved_;         // n each, κ(F) only: A m and S⁻¹ (A m)
+  std::vector<double> per_lane_;             // width, κ(F) only: one number per vector
+  std::size_t kinetics_lane_ = 0;            // lane of kinetics_c (0: not among the parameters)
+  KineticsForm kinetics_form_ = KineticsForm::first_order;
   std::vector<double> decay_log_rho_;        // 2 n: ρ_i^γ ln ρ_i, then ρ_i^β ln ρ_i
   std::vector<double> scratch_;              // max(5 n, 2 width)
 };

@@ -84,7 +84,7 @@ int augmented_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
 // slows the iteration, it does not change the converged step).
 int augmented_solve(Context* ctx, double tcur, double gamma, const double* prediction, const double* bv, double* xv) {
   if (ctx->batched) {
-    ctx->batched->newton_solve(gamma, bv, xv);
+    ctx->batched->newton_solve(gamma, prediction, bv, xv);
     return 0;
   }
   const std::size_t n = ctx->n;
@@ -144,7 +144,7 @@ SensitivityTrajectory solve_augmented(const BatchGrindingModel& model, std::span
   SensitivityTrajectory out;
   Context ctx{ModelEvaluator(model),          &derivative, nullptr, std::vector<double>(n), n, parameters,
               model.kinetics().first_order(), {}, true};
-  if (batched && model.kinetics().first_order()) ctx.batched = &batched;
+  if (batched) ctx.batched = &batched;
   const std::size_t width = parameters + 1;
   // Without error control the sensitivity blocks must converge with the state's Newton iteration,
   // which holds when the Newton matrix is exact: first-order kinetics only.

@@ -40,15 +40,15 @@ struct SensitivityOptions {
 using ParameterDerivative =
     std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
 
-// Optional batched form for first-order kinetics (ParametrisedModel's SensitivityKernel; what the fit
-// uses). The augmented vector is then interleaved, y[i·(P + 1)] = m_i, y[i·(P + 1) + p] = s_p,i, so
+// Optional batched form (ParametrisedModel's SensitivityKernel; what the fit uses). The augmented vector is then interleaved, y[i·(P + 1)] = m_i, y[i·(P + 1) + p] = s_p,i, so
 // that one pass over the classes serves every vector; each callback covers all of them. When set,
 // the augmented method uses these instead of the model's operators and the per-parameter `derivative`.
 struct BatchedSensitivityTerms {
   // ydot = [f(m), J s_p + ∂f/∂θ_p], interleaved like y.
   std::function<void(const double* y, double* ydot)> augmented_rhs;
-  // Solves the block lower-triangular Newton system [M 0; −γ A_p M] x = b, M = I − γJ.
-  std::function<void(double gamma, const double* b, double* x)> newton_solve;
+  // Solves the block lower-triangular Newton system [M 0; −γ A_p M] x = b, M = I − γJ(m_lin), m_lin
+  // the state of `prediction` (interleaved like b).
+  std::function<void(double gamma, const double* prediction, const double* b, double* x)> newton_solve;
   explicit operator bool() const { return augmented_rhs && newton_solve; }
 };
 

@@ -171,6 +171,28 @@ TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
   }
 }
 
+TEST(Fit, NoiseFreeNonFirstOrderDataGiveBackTheFactorFromTheDefaultStart) {
+  // c = 2 (cushioning) and c = 1.5 (power) with F the mass below 250 um: from the default start
+  // (c = 0.1) the fit used to slide to c = 0 with μ, Λ, Φ and β on their bounds (R² 0.98); it now
+  // starts from the first-order fit of the same data.
+  for (const auto& [form, c_true] : {std::pair{KineticsForm::cushioning, 2.0}, std::pair{KineticsForm::power, 1.5}}) {
+    AustinCase c;
+    c.def.kinetics = form;
+    c.def.kinetics_reference_m = c.def.upper_edges_m[8];
+    c.truth.push_back(c_true);
+    ParametrisedModel model(c.def);
+    const MeasuredPsd data = synthetic_psd(model, c.truth, c.feed, {0.0, 0.5, 2.0, 5.0, 10.0, 20.0, 30.0});
+    FitOptions o = tight_options("austin");
+    o.kinetics = form;
+    o.kinetics_reference_m = c.def.kinetics_reference_m;
+    const FitResult res = fit(data, o);
+    EXPECT_EQ(res.start_fit, "first-order");
+    for (std::size_t p = 0; p < c.truth.size(); ++p)
+      EXPECT_NEAR(res.parameters[p].value, c.truth[p], 1e-6 * std::max(1.0, std::abs(c.truth[p])))
+          << res.parameters[p].name << (form == KineticsForm::cushioning ? " (cushioning)" : " (power)");
+  }
+}
+
 TEST(Fit, ANestedModelWithItsExtraParameterOnABoundFitsAtLeastAsWellAsTheSimplerOne) {
   // First-order data fitted with the cushioning factor κ = 1/(1 + c F): c = 0 is the first-order
   // model, so the best cushioning cost cannot exceed the first-order one. Ceres alone stopped at
@@ -297,6 +319,10 @@ void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& mode
   ASSERT_EQ(kernel.width(), w);
   std::vector<double> y(w * n), ydot(y.size()), x(y.size());
   for (std::size_t j = 0; j < y.size(); ++j) y[j] = std::cos(0.37 * static_cast<double>(j)) + 1.1;
+  // The state sums to 1/2, so that the finer fraction F of κ(F) stays inside [0, 1].
+  double total = 0.0;
+  for (std::size_t i = 0; i < n; ++i) total += y[i * w];
+  for (std::size_t i = 0; i < n; ++i) y[i * w] *= 0.5 / total;
   auto lane = [&](const std::vector<double>& v, std::size_t l) {
     std::vector<double> out(n);
     for (std::size_t i = 0; i < n; ++i) out[i] = v[i * w + l];
@@ -304,7 +330,7 @@ void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& mode
   };
   const double gamma = 0.7;
   kernel.augmented_rhs(y.data(), ydot.data());
-  kernel.newton_solve(gamma, y.data(), x.data());
+  kernel.newton_solve(gamma, y.data(), y.data(), x.data());
   ModelEvaluator ev(*in.model);
   const std::vector<double> m = lane(y, 0);
   std::vector<double> f(n), js(n), dp(n), x0(n), xp(n), scratch(6 * n);
@@ -324,9 +350,10 @@ void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& mode
     ev.jacobian_times(0.0, m, sp, js);
     ParametrisedModel::rhs_parameter_derivative(in, p, m, dp, scratch);
     for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(rhs_p[i], js[i] + scale[p] * dp[i], 1e-13 * size) << name;
-    // x_p = M⁻¹ (b_p + γ scale_p ∂f/∂θ_p(x_0)).
+    // x_p = M⁻¹ (b_p + γ scale_p ∂f/∂θ_p(x_0)); with κ(F) the coupling is dropped (modified Newton).
+    const bool first_order = in.model->kinetics().first_order();
     ParametrisedModel::rhs_parameter_derivative(in, p, x0, dp, scratch);
-    for (std::size_t i = 0; i < n; ++i) xp[i] = sp[i] + gamma * scale[p] * dp[i];
+    for (std::size_t i = 0; i < n; ++i) xp[i] = sp[i] + (first_order ? gamma * scale[p] * dp[i] : 0.0);
     ev.solve_newton(0.0, gamma, m, xp, xp);
     for (std::size_t i = 0; i < n; ++i) EXPECT_NEAR(x_p[i], xp[i], 1e-13 * xsize) << name;
   }
@@ -347,6 +374,14 @@ TEST(SensitivityKernel, EqualsThePerParameterOperatorsForEveryModel) {
     for (std::size_t i = 0; i + 1 < def.upper_edges_m.size(); ++i) v.push_back(0.1 + 0.05 * static_cast<double>(i));
     for (double b : {0.5, 0.9, 4.0, 0.0}) v.push_back(b);
     expect_kernel_matches_per_parameter_operators(model, v);
+  }
+  for (const KineticsForm form : {KineticsForm::cushioning, KineticsForm::power}) {
+    SCOPED_TRACE(form == KineticsForm::cushioning ? "austin, cushioning" : "austin, power");
+    ModelDefinition def = c.def;
+    def.kinetics = form;
+    def.kinetics_reference_m = def.upper_edges_m[10];
+    expect_kernel_matches_per_parameter_operators(ParametrisedModel(def),
+                                                  {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05, 0.7});
   }
   {
     SCOPED_TRACE("free-b");
