@@ -450,8 +450,13 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     try {
       const FitResult first = fit(data, inner);
       first_seconds = first.seconds;
-      for (const auto& p : first.parameters)
-        if (!p.fixed && !outer.start.count(p.name)) outer.start[p.name] = p.value;
+      // Clamped: a value on a bound can come back a rounding outside it (exp of a log).
+      const FitProblem probe(data, outer);
+      for (const auto& p : first.parameters) {
+        if (p.fixed || outer.start.count(p.name)) continue;
+        const Parameter& q = probe.parameters()[probe.model().index_of(p.name)];
+        outer.start[p.name] = std::clamp(p.value, q.lower, q.upper);
+      }
     } catch (const std::runtime_error&) {
       // No usable first-order fit: keep the default start.
     }

@@ -166,7 +166,7 @@ std::string summary_text(const FitResult& r) {
   s += fmt::format("  RMSE {:.3g} (mass fraction), R² {:.6f}, AIC {:.2f}, BIC {:.2f}, {} start(s), {:.4g} s\n", r.rmse,
                    r.r_squared, r.aic, r.bic, r.starts.size(), r.seconds);
   if (r.start_fit_seconds > 0.0)
-    s += fmt::format("  time: {:.4g} s for the {} fit that gives the start, {:.4g} s in ceres::Solve, {:.4g} s "
+    s += fmt::format("  time: {:.4g} s for the fit(s) that give the start ({}), {:.4g} s in ceres::Solve, {:.4g} s "
                      "for the rest (set-up, covariance, identifiability, predictions)\n",
                      r.start_fit_seconds, r.start_fit, r.solver_seconds,
                      r.seconds - r.solver_seconds - r.start_fit_seconds);
