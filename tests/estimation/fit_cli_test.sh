@@ -24,6 +24,12 @@ grep -q "make_synthetic_psd.py" "$work/good/report.html" || fail "report lacks t
   --out "$work/one_iteration" > "$work/one_iteration.log" || fail "fit with --max-iterations 1"
 grep -q "1 iterations" "$work/one_iteration.log" || fail "--max-iterations 1: $(cat "$work/one_iteration.log")"
 grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-iterations 1: no warning"
+# Every start fit chains: free-k with κ(F) starts from a first-order free-k fit, which starts from a
+# power-law fit; values that came back on a bound must still be accepted as starts.
+"$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --model free-k --kinetics cushioning \
+  --out "$work/free_k_cushioning" > "$work/free_k_cushioning.log" 2>&1 || fail "free-k with cushioning: $(cat "$work/free_k_cushioning.log")"
+grep -q "^kinetics_c," "$work/free_k_cushioning/params.csv" || fail "free-k with cushioning: no kinetics_c row"
+
 # Multistart: progress per start on stderr, the tally in the summary and the report.
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --starts 2 \
   --out "$work/multistart" > "$work/multistart.log" 2> "$work/multistart.err" || fail "fit with --starts 2"
