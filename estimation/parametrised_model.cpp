@@ -442,9 +442,8 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
   const double* dk = rate_derivative_.data();
   const PopulationKinetics& kin = instance_.model->kinetics();
   const BreakageDistribution& breakage = instance_.model->breakage();
-  double kappa = 1.0, dkappa = 0.0;
+  double kappa = 1.0, dkappa = 0.0, f = 0.0;
   if (!kin.first_order()) {
-    double f = 0.0;
     for (std::size_t i = kin.first_fine_class; i < n; ++i) f += y[i * w];
     kappa = kin.factor->value(f);
     dkappa = kin.factor->derivative(f);
@@ -471,11 +470,8 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
   for (std::size_t i = kin.first_fine_class; i < n; ++i)
     for (std::size_t b = 1; b < w; ++b) coef[b] += y[i * w + b];
   for (std::size_t b = 1; b < w; ++b) coef[b] *= dkappa;
-  if (kinetics_lane_ > 0) {
-    double f = 0.0;
-    for (std::size_t i = kin.first_fine_class; i < n; ++i) f += y[i * w];
+  if (kinetics_lane_ > 0)
     coef[kinetics_lane_] += kinetics_dc(kinetics_form_, instance_.kinetics_c, f) * scale_[kinetics_lane_ - 1];
-  }
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t b = 1; b < w; ++b) ydot[i * w + b] += u_[i] * coef[b];
 }
