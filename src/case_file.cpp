@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -197,6 +198,7 @@ void apply_overrides(toml::table& root, const CaseReadOptions& options, const st
     return *t;
   };
   std::vector<std::pair<std::size_t, double>> rates;
+  std::map<std::size_t, double> cumulative;  // free-b's B_<i>_1, i >= 3 (B_2_1 = 1)
   for (const auto& [name, value] : options.parameter_overrides) {
     if (!std::isfinite(value)) throw InputError(source + ": parameter '" + name + "' is not finite");
     if (selection_keys.count(name)) {
@@ -210,10 +212,35 @@ void apply_overrides(toml::table& root, const CaseReadOptions& options, const st
       if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) == 0)
         throw InputError(source + ": parameter '" + name + "': expected k_<class>_per_min with class counted from 1");
       rates.emplace_back(std::stoul(index) - 1, value);
+    } else if (name.size() > 4 && name.rfind("B_", 0) == 0 && name.substr(name.size() - 2) == "_1") {
+      const std::string index = name.substr(2, name.size() - 4);
+      if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) < 3)
+        throw InputError(source + ": parameter '" + name + "': expected B_<i>_1 with i >= 3 (B_2_1 is 1)");
+      cumulative[std::stoul(index)] = value;
     } else {
       throw InputError(source + ": unknown parameter '" + name +
-                       "'; expected a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min or kinetics_c");
+                       "'; expected a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min, "
+                       "B_<i>_1 or kinetics_c");
     }
+  }
+  if (!cumulative.empty()) {
+    // A free-b fit (estimation/): B_i1 for i = 3..n on a geometric grid, normalisable, so
+    // b_ij = B(i − j) − B(i − j + 1) with B(d) = B_(d+1),1, B(1) = 1, and the pan b_nj = B(n − j).
+    const std::size_t n = cumulative.rbegin()->first;
+    for (std::size_t i = 3; i <= n; ++i)
+      if (!cumulative.count(i)) throw InputError(source + ": B_" + std::to_string(i) + "_1 is missing");
+    auto cum = [&](std::size_t d) { return d == 1 ? 1.0 : (d + 1 <= n ? cumulative.at(d + 1) : 0.0); };
+    toml::array b;
+    for (std::size_t i = 0; i < n; ++i) {
+      toml::array row;
+      for (std::size_t j = 0; j < n; ++j)
+        row.push_back(j >= i ? 0.0 : (i + 1 < n ? cum(i - j) - cum(i - j + 1) : cum(i - j)));
+      b.push_back(std::move(row));
+    }
+    toml::table& brk = table_of("breakage");
+    brk.clear();
+    brk.insert("model", "table");
+    brk.insert("b", std::move(b));
   }
   if (!rates.empty()) {
     std::size_t count = 0;

@@ -128,3 +128,49 @@ TEST(Pipeline, DemSpectraToRatesToPredictionToFitGivesBackTheMaterialConstants) 
   EXPECT_NEAR(value.at("x_w_min_J_m_per_kg"), x_w_min, 1e-4 * x_w_min);
   fs::remove_all(dir);
 }
+
+namespace millpbm {
+namespace {
+
+TEST(Pipeline, AFreeBFitForecastsThroughPredictParams) {
+  // A mono-size feed, noise-free (synthetic): fit the nonparametric B (free-b), then forecast with
+  // `predict --params` on the same grid. The forecast must reproduce the data the fit was made to,
+  // which needs predict to rebuild b from the B_i1 rows of params.csv.
+  const fs::path dir = fs::temp_directory_path() / ("millpbm_pipeline_free_b_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string grid = "[grid]\ntop_um = 4000\nratio = 1.4142135623730951\nclasses = 12\n";
+  std::ofstream(dir / "case.toml") << grid
+                                   << "[selection]\nmodel = \"austin\"\na_per_min = 0.8\nalpha = 1.2\nmu_um = 2500\n"
+                                   << "lambda = 3.0\n[breakage]\nmodel = \"austin\"\nphi = 0.55\ngamma = 0.85\n"
+                                   << "beta = 4.5\n[feed]\nmass_fraction = [1.0]\n"
+                                   << "[output]\ntimes_min = [0, 0.5, 1, 2, 4, 8, 15]\n";
+  std::string out;
+  ASSERT_EQ(run("predict " + (dir / "case.toml").string() + " --out " + (dir / "data").string() +
+                    " --rtol 1e-11 --atol 1e-15",
+                &out),
+            0)
+      << out;
+  ASSERT_EQ(run("fit " + (dir / "data" / "psd.h5").string() + " --model free-b --absolute-error 1e-4 --rtol 1e-11 " +
+                    "--atol 1e-15 --out " + (dir / "fit").string(),
+                &out),
+            0)
+      << out;
+  ASSERT_EQ(run("predict " + (dir / "case.toml").string() + " --params " + (dir / "fit" / "params.csv").string() +
+                    " --out " + (dir / "forecast").string() + " --rtol 1e-11 --atol 1e-15",
+                &out),
+            0)
+      << out;
+  const auto data = read_csv(dir / "data" / "psd.csv");
+  const auto forecast = read_csv(dir / "forecast" / "psd.csv");
+  ASSERT_EQ(data.at("mass_fraction").size(), forecast.at("mass_fraction").size());
+  double worst = 0.0;
+  for (std::size_t r = 0; r < data.at("mass_fraction").size(); ++r)
+    worst = std::max(worst, std::abs(std::stod(data.at("mass_fraction")[r]) - std::stod(forecast.at("mass_fraction")[r])));
+  // params.csv keeps 10 significant digits and the fit converges to about 1e-6 relative.
+  EXPECT_LT(worst, 1e-5);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace millpbm
