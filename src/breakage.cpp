@@ -264,10 +264,51 @@ __attribute__((always_inline)) inline void two_term_group(const TwoTerms& t, std
   }
 }
 
+// Many lanes (a free-k fit has P + 1 ≈ n): row by row, the running sums in `q` (2 width, L1), the
+// inner loop across all lanes of a row. The lanes' chains are independent, so their latency hides
+// behind one another, and each row is read once, front to back, where the register groups would
+// walk the whole array once per group of eight.
+template <bool kSolve>
+__attribute__((always_inline)) inline void two_term_rows(const TwoTerms& t, std::size_t n, const double* s, double self,
+                                                         std::size_t width, const double* in, double* out,
+                                                         double* __restrict q) {
+  double* __restrict qg = q;
+  double* __restrict qh = q + width;
+  for (std::size_t b = 0; b < 2 * width; ++b) q[b] = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double og = t.og[i], oh = t.oh[i], dg = t.dg[i], dh = t.dh[i];
+    const double* x = in + i * width;
+    double* y = out + i * width;
+    if constexpr (kSolve) {
+      const double inv = 1.0 / (1.0 + s[i]), sv = s[i] * inv, ag = t.wg[i] * sv, ah = t.wh[i] * sv;
+      for (std::size_t b = 0; b < width; ++b) {
+        const double total = x[b] + og * qg[b] + oh * qh[b];
+        y[b] = total * inv;
+        qg[b] = dg * qg[b] + ag * total;
+        qh[b] = dh * qh[b] + ah * total;
+      }
+    } else {
+      const double wg = t.wg[i], wh = t.wh[i];
+      for (std::size_t b = 0; b < width; ++b) {
+        const double v = x[b];
+        y[b] = og * qg[b] + oh * qh[b] + self * v;
+        qg[b] = dg * qg[b] + wg * v;
+        qh[b] = dh * qh[b] + wh * v;
+      }
+    }
+  }
+}
+
+constexpr std::size_t kRowwiseWidth = 16;  // above this many lanes, row by row
+
 template <bool kSolve>
 __attribute__((always_inline)) inline void two_term_interleaved(const TwoTerms& t, std::size_t n, const double* s,
                                                                 double self, std::size_t width, const double* in,
-                                                                double* out) {
+                                                                double* out, double* q) {
+  if (width > kRowwiseWidth) {
+    two_term_rows<kSolve>(t, n, s, self, width, in, out, q);
+    return;
+  }
   for (std::size_t first = 0; first < width; first += 8)
     two_term_group<kSolve>(t, n, s, self, width, width - first < 8 ? width - first : 8, in + first, out + first);
 }
@@ -275,20 +316,22 @@ __attribute__((always_inline)) inline void two_term_interleaved(const TwoTerms& 
 // AVX2 with FMA where the processor has both (target_clones takes one feature per clone, so the
 // choice is made here, once), the portable build otherwise.
 __attribute__((target("avx2,fma"))) void birth_interleaved_avx2(const TwoTerms& t, std::size_t n, double self,
-                                                                std::size_t width, const double* v, double* out) {
-  two_term_interleaved<false>(t, n, nullptr, self, width, v, out);
+                                                                std::size_t width, const double* v, double* out,
+                                                                double* q) {
+  two_term_interleaved<false>(t, n, nullptr, self, width, v, out, q);
 }
 __attribute__((target("avx2,fma"))) void solve_interleaved_avx2(const TwoTerms& t, std::size_t n, const double* s,
-                                                                std::size_t width, const double* c, double* y) {
-  two_term_interleaved<true>(t, n, s, 0.0, width, c, y);
+                                                                std::size_t width, const double* c, double* y,
+                                                                double* q) {
+  two_term_interleaved<true>(t, n, s, 0.0, width, c, y, q);
 }
 void birth_interleaved_portable(const TwoTerms& t, std::size_t n, double self, std::size_t width, const double* v,
-                                double* out) {
-  two_term_interleaved<false>(t, n, nullptr, self, width, v, out);
+                                double* out, double* q) {
+  two_term_interleaved<false>(t, n, nullptr, self, width, v, out, q);
 }
 void solve_interleaved_portable(const TwoTerms& t, std::size_t n, const double* s, std::size_t width, const double* c,
-                                double* y) {
-  two_term_interleaved<true>(t, n, s, 0.0, width, c, y);
+                                double* y, double* q) {
+  two_term_interleaved<true>(t, n, s, 0.0, width, c, y, q);
 }
 bool have_avx2_fma() {
   static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
@@ -303,7 +346,8 @@ void BreakageDistribution::birth_interleaved(std::size_t width, const double* v,
   if (terms_.size() == 2) {
     const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
                      terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
-    (have_avx2_fma() ? birth_interleaved_avx2 : birth_interleaved_portable)(t, n_, self, width, v, out);
+    (have_avx2_fma() ? birth_interleaved_avx2 : birth_interleaved_portable)(t, n_, self, width, v, out,
+                                                                            scratch.data());
     return;
   }
   // Tabulated b: row i reads rows j <= i of v only, so going from the finest row up keeps an
@@ -339,7 +383,8 @@ void BreakageDistribution::solve_lower_interleaved(std::span<const double> s, st
   if (terms_.size() == 2) {
     const TwoTerms t{terms_[0].decay.data(), terms_[0].one_minus_decay.data(), terms_[0].weight.data(),
                      terms_[1].decay.data(), terms_[1].one_minus_decay.data(), terms_[1].weight.data()};
-    (have_avx2_fma() ? solve_interleaved_avx2 : solve_interleaved_portable)(t, n_, s.data(), width, c, y);
+    (have_avx2_fma() ? solve_interleaved_avx2 : solve_interleaved_portable)(t, n_, s.data(), width, c, y,
+                                                                            scratch.data());
     return;
   }
   if (!structured()) {

@@ -106,8 +106,9 @@ TEST(BreakageOperator, ForwardSubstitutionSolvesImplicitStepExactly) {
 }
 
 TEST(BreakageOperator, InterleavedBirthAndSolveEqualOneVectorAtATime) {
-  // Widths 1..19 (vector registers full and partly used), in place (out = v, y = c) as the
-  // sensitivity solve uses it, for every form of b. Same recurrences, so equal to rounding.
+  // Widths 1..19 (register groups full and partly used, and above 16 lanes the row-by-row path),
+  // in place (out = v, y = c) as the sensitivity solve uses it, for every form of b. Same
+  // recurrences, so equal to rounding.
   const SizeGrid g = SizeGrid::per_octave(4e-3, 3.0, 31);
   const std::size_t n = g.size();
   auto s = random_vector(n, 4);
