@@ -1,8 +1,8 @@
 // Forward parameter sensitivities of the batch grinding equation with CVODES (SCIENCE.md §9):
 //   ds_p/dt = J(t, m) s_p + ∂f/∂θ_p,  s_p(0) = 0   (the feed does not depend on the parameters),
-// where J is applied matrix-free (ModelEvaluator::jacobian_times) and the Newton systems of the
-// state and of every sensitivity share the same matrix I − γJ, solved in O(n) by
-// ModelEvaluator::solve_newton behind a matrix-embedded SUNLinearSolver.
+// where J is applied matrix-free (ModelEvaluator::jacobian_times, or for every vector at once by
+// the batched terms below) and the Newton systems of the state and of every sensitivity share the
+// same matrix I − γJ, solved in O(n) behind a matrix-embedded SUNLinearSolver.
 #pragma once
 
 #include <cstddef>
@@ -40,9 +40,10 @@ struct SensitivityOptions {
 using ParameterDerivative =
     std::function<void(std::size_t p, double time_s, std::span<const double> m, std::span<double> out)>;
 
-// Optional batched form (ParametrisedModel's SensitivityKernel; what the fit uses). The augmented vector is then interleaved, y[i·(P + 1)] = m_i, y[i·(P + 1) + p] = s_p,i, so
-// that one pass over the classes serves every vector; each callback covers all of them. When set,
-// the augmented method uses these instead of the model's operators and the per-parameter `derivative`.
+// Optional batched form (ParametrisedModel's SensitivityKernel; what the fit uses). The augmented
+// vector is then interleaved, y[i·(P + 1)] = m_i, y[i·(P + 1) + p] = s_p,i, so that one pass over
+// the classes serves every vector; each callback covers all of them. When set, the augmented method
+// uses these instead of the model's operators and the per-parameter `derivative`.
 struct BatchedSensitivityTerms {
   // ydot = [f(m), J s_p + ∂f/∂θ_p], interleaved like y.
   std::function<void(const double* y, double* ydot)> augmented_rhs;
