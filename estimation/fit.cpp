@@ -329,6 +329,11 @@ const ParametrisedModel& FitProblem::model() const { return *impl_->model; }
 const std::vector<Parameter>& FitProblem::parameters() const { return impl_->parameters; }
 const std::vector<std::size_t>& FitProblem::free_index() const { return impl_->free; }
 std::size_t FitProblem::residual_count() const { return impl_->observations.size(); }
+std::vector<double> FitProblem::residual_sd() const {
+  std::vector<double> out;
+  for (const Observation& ob : impl_->observations) out.push_back(ob.sd);
+  return out;
+}
 
 std::vector<double> FitProblem::to_internal(const std::vector<double>& all_values) const {
   std::vector<double> out;
@@ -765,6 +770,9 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
         ++count;
       }
   mean_y /= static_cast<double>(count);
+  res.predicted_ci95_low.assign(data.times_s.size(), std::vector<double>(data.classes(), kNaN));
+  res.predicted_ci95_high = res.predicted_ci95_low;
+  const std::vector<double> sd = fp.residual_sd();
   std::size_t o = 0;
   for (std::size_t t = 1; t < data.times_s.size(); ++t)
     for (std::size_t i = 0; i < data.classes(); ++i) {
@@ -774,8 +782,16 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
       sum_e2 += e * e;
       ss_tot += (y - mean_y) * (y - mean_y);
       res.weighted_residual[t][i] = r[o];
-      res.std_dev[t][i] = e / r[o];
-      if (!std::isfinite(res.std_dev[t][i])) res.std_dev[t][i] = kNaN;
+      res.std_dev[t][i] = sd[o];
+      // r = (y − model)/sd, so ∂model/∂x = −sd ∂r/∂x.
+      Eigen::VectorXd g(static_cast<Eigen::Index>(nf));
+      for (std::size_t k = 0; k < nf; ++k) g(static_cast<Eigen::Index>(k)) = -sd[o] * jac[o * nf + k];
+      const double var = g.dot(cov_int * g);
+      if (std::isfinite(var)) {
+        const double half = t95 * std::sqrt(std::max(var, 0.0));
+        res.predicted_ci95_low[t][i] = predicted[t][i] - half;
+        res.predicted_ci95_high[t][i] = predicted[t][i] + half;
+      }
       ++o;
     }
   res.rmse = std::sqrt(sum_e2 / static_cast<double>(count));

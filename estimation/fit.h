@@ -113,6 +113,9 @@ struct FitResult {
   std::vector<double> times_s;
   std::vector<double> sieve_upper_edges_m;
   std::vector<std::vector<double>> measured, predicted, weighted_residual, std_dev;
+  // The model's 95 % interval at every measured point (delta method: var = g Σ gᵀ with g the
+  // sensitivity of the prediction to the free parameters; Student t); NaN where nothing was measured.
+  std::vector<std::vector<double>> predicted_ci95_low, predicted_ci95_high;
   // Fitted rates per model class with 95 % intervals (delta method on ln k).
   std::vector<double> model_upper_edges_m, rate_per_min, rate_ci95_low_per_min, rate_ci95_high_per_min;
   std::size_t observations = 0, degrees_of_freedom = 0;
@@ -144,6 +147,8 @@ class FitProblem {
   const std::vector<Parameter>& parameters() const;
   const std::vector<std::size_t>& free_index() const;
   std::size_t residual_count() const;
+  // The standard deviation of each residual's measured value, in residual order.
+  std::vector<double> residual_sd() const;
   // Internal coordinates of the free parameters (ln of the value for log-scaled ones).
   std::vector<double> to_internal(const std::vector<double>& all_values) const;
   std::vector<double> to_values(const std::vector<double>& internal) const;  // all parameters

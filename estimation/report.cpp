@@ -132,6 +132,22 @@ const char* kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e",
 
 }  // namespace
 
+std::string psd_fit_csv(const FitResult& r) {
+  std::string out =
+      "time_min,class,upper_um,lower_um,measured,predicted,predicted_ci95_low,predicted_ci95_high,sd,"
+      "weighted_residual\n";
+  const std::size_t n = r.sieve_upper_edges_m.size();
+  for (std::size_t t = 0; t < r.times_s.size(); ++t)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double lower_um = i + 1 < n ? r.sieve_upper_edges_m[i + 1] * 1e6 : 0.0;
+      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(r.times_s[t] / 60.0), i + 1,
+                         num(r.sieve_upper_edges_m[i] * 1e6), num(lower_um), num(r.measured[t][i]),
+                         num(r.predicted[t][i]), num(r.predicted_ci95_low[t][i]), num(r.predicted_ci95_high[t][i]),
+                         num(r.std_dev[t][i]), num(r.weighted_residual[t][i]));
+    }
+  return out;
+}
+
 std::string rates_csv(const FitResult& r, const DemRates* dem) {
   std::string out = "class,upper_um,lower_um,k_fit_per_min,k_fit_ci95_low_per_min,k_fit_ci95_high_per_min";
   if (dem) out += ",k_dem_per_min,k_dem_no_threshold_per_min,ratio_fit_to_dem,ratio_fit_to_dem_no_threshold";
@@ -352,6 +368,7 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
   try {
     write_text(out_dir / "params.csv", params_csv(r));
     write_text(out_dir / "rates.csv", rates_csv(r, dem));
+    write_text(out_dir / "psd_fit.csv", psd_fit_csv(r));
     write_text(out_dir / "report.html", report_html(data, options, r, dem));
     write_atomically(out_dir / "fit.h5", [&](const std::filesystem::path& tmp) {
       Hdf5File h5(tmp);
@@ -373,6 +390,8 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.create_group("/model");
       h5.write("/model/mass_fraction", flat(r.predicted), "1", nt, n);
       h5.write("/model/weighted_residual", flat(r.weighted_residual), "1", nt, n);
+      h5.write("/model/mass_fraction_ci95_low", flat(r.predicted_ci95_low), "1", nt, n);
+      h5.write("/model/mass_fraction_ci95_high", flat(r.predicted_ci95_high), "1", nt, n);
       h5.write("/model/upper_edges_m", r.model_upper_edges_m, "m");
       h5.write("/model/rate_per_min", r.rate_per_min, "1/min");
       h5.write("/model/rate_ci95_low_per_min", r.rate_ci95_low_per_min, "1/min");

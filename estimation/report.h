@@ -24,6 +24,9 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
                         const DemRates* dem = nullptr);
 // The text of rates.csv.
 std::string rates_csv(const FitResult& result, const DemRates* dem = nullptr);
+// The text of psd_fit.csv: one row per time and sieve class, measured against fitted with the
+// model's 95 % interval, the sd used and the weighted residual.
+std::string psd_fit_csv(const FitResult& result);
 // The summary printed on stdout: cost, iterations, why it stopped, warnings.
 std::string summary_text(const FitResult& result);
 

@@ -133,7 +133,7 @@ void run_fit(const FitArguments& a) {
   estimation::write_fit(a.out_dir, data, o, result, dem ? &*dem : nullptr);
   if (a.quiet) return;
   fmt::print("{}", estimation::summary_text(result));
-  fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
+  fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
 }
 
 }  // namespace

@@ -8,7 +8,10 @@ rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
 
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --out "$work/good" > "$work/good.log" || fail "fit of the shipped dataset"
-for f in params.csv rates.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
+for f in params.csv rates.csv psd_fit.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
+[ "$(head -1 "$work/good/psd_fit.csv")" = "time_min,class,upper_um,lower_um,measured,predicted,predicted_ci95_low,predicted_ci95_high,sd,weighted_residual" ] || fail "psd_fit.csv header"
+# 30 classes x 8 times, plus the header.
+[ "$(wc -l < "$work/good/psd_fit.csv")" -eq 241 ] || fail "psd_fit.csv rows: $(wc -l < "$work/good/psd_fit.csv")"
 [ "$(head -1 "$work/good/params.csv")" = "name,value,std_error,ci95_low,ci95_high,unit" ] || fail "params.csv header"
 grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"

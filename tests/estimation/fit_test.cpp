@@ -230,11 +230,20 @@ TEST(Uncertainty, NinetyFivePercentIntervalsCoverTheTruthOverFiftySeededReplicat
   AustinCase c;
   ParametrisedModel model(c.def);
   const MeasuredPsd clean = synthetic_psd(model, c.truth, c.feed, kTimesMin);
-  std::size_t covered = 0, intervals = 0;
+  std::size_t covered = 0, intervals = 0, points_covered = 0, points = 0;
   for (unsigned seed = 1; seed <= 50; ++seed) {
     FitOptions o;
     o.relative_error = 0.01;
     const FitResult res = fit(with_relative_noise(clean, 0.01, seed), o);
+    // The model's 95 % intervals at the measured points, against the noise-free model.
+    for (std::size_t t = 1; t < clean.times_s.size(); ++t)
+      for (std::size_t i = 0; i < clean.classes(); ++i) {
+        ASSERT_TRUE(std::isfinite(res.predicted_ci95_low[t][i])) << t << " " << i;
+        ++points;
+        if (res.predicted_ci95_low[t][i] <= clean.mass_fraction[t][i] &&
+            clean.mass_fraction[t][i] <= res.predicted_ci95_high[t][i])
+          ++points_covered;
+      }
     for (std::size_t p = 0; p < c.truth.size(); ++p) {
       const ParameterEstimate& e = res.parameters[p];
       if (e.fixed) continue;
@@ -247,6 +256,10 @@ TEST(Uncertainty, NinetyFivePercentIntervalsCoverTheTruthOverFiftySeededReplicat
   EXPECT_GE(coverage, 0.90);
   EXPECT_LE(coverage, 0.99);
   RecordProperty("coverage", std::to_string(coverage));
+  const double point_coverage = static_cast<double>(points_covered) / static_cast<double>(points);
+  EXPECT_GE(point_coverage, 0.90);
+  EXPECT_LE(point_coverage, 0.99);
+  RecordProperty("prediction_coverage", std::to_string(point_coverage));
 }
 
 TEST(Identifiability, MuAndLambdaWithNoSizeAboveMuAreFlaggedByName) {
