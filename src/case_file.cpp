@@ -382,6 +382,13 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
       brk.fail("model", "unknown breakage model '" + brk_model + "'; expected austin, vogel or table");
     }
   } catch (const std::invalid_argument& e) {
+    // A b rebuilt from a free-b fit's B_<i>_1 (apply_overrides): the fit, not the case, is at issue.
+    bool from_fit = false;
+    for (const auto& entry : options.parameter_overrides) from_fit = from_fit || entry.first.rfind("B_", 0) == 0;
+    if (from_fit)
+      throw InputError((options.overrides_source.empty() ? std::string("parameter overrides") : options.overrides_source) +
+                       ": the B_<i>_1 of a free-b fit do not fit the case's grid (" + e.what() +
+                       "); predict on the grid the fit was made on");
     brk.fail(brk_model == "table"
                  ? "b"
                  : key_of_message(e.what(), {{"Phi", "phi"}, {"phi", "phi"}, {"gamma", "gamma"}, {"beta", "beta"},

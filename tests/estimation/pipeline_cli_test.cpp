@@ -169,6 +169,18 @@ TEST(Pipeline, AFreeBFitForecastsThroughPredictParams) {
     worst = std::max(worst, std::abs(std::stod(data.at("mass_fraction")[r]) - std::stod(forecast.at("mass_fraction")[r])));
   // params.csv keeps 10 significant digits and the fit converges to about 1e-6 relative.
   EXPECT_LT(worst, 1e-5);
+  // On another grid the fitted B cannot apply: an input error that names params.csv, not the case.
+  std::ofstream(dir / "other.toml") << "[grid]\ntop_um = 4000\nratio = 1.4142135623730951\nclasses = 14\n"
+                                    << "[selection]\nmodel = \"austin\"\na_per_min = 0.8\nalpha = 1.2\n"
+                                    << "mu_um = 2500\nlambda = 3.0\n[breakage]\nmodel = \"austin\"\nphi = 0.55\n"
+                                    << "gamma = 0.85\nbeta = 4.5\n[feed]\nmass_fraction = [1.0]\n"
+                                    << "[output]\ntimes_min = [0, 1]\n";
+  EXPECT_EQ(run("predict " + (dir / "other.toml").string() + " --params " + (dir / "fit" / "params.csv").string() +
+                    " --out " + (dir / "other").string(),
+                &out),
+            2);
+  EXPECT_NE(out.find("params.csv: the B_<i>_1 of a free-b fit do not fit the case's grid"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "other"));
   fs::remove_all(dir);
 }
 
