@@ -277,6 +277,20 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
     psd.push_back(fit);
   }
   h += svg_chart("Cumulative mass fraction passing", "size (um)", "passing fraction", psd, false);
+  {
+    // How tight the model is where it was measured; the per-point intervals are in psd_fit.csv.
+    std::vector<double> half;
+    for (std::size_t t = 0; t < r.predicted_ci95_low.size(); ++t)
+      for (std::size_t i = 0; i < r.predicted_ci95_low[t].size(); ++i)
+        if (std::isfinite(r.predicted_ci95_low[t][i]))
+          half.push_back(0.5 * (r.predicted_ci95_high[t][i] - r.predicted_ci95_low[t][i]));
+    if (!half.empty()) {
+      std::sort(half.begin(), half.end());
+      h += fmt::format("<p>The fitted model's 95 % interval at the measured points has a half-width of {:.3g} "
+                       "(median) and {:.3g} (largest) in mass fraction; psd_fit.csv gives it point by point.</p>",
+                       half[half.size() / 2], half.back());
+    }
+  }
   h += "<h2>Weighted residuals</h2>";
   std::vector<Series> res;
   for (std::size_t t = 1; t < r.times_s.size(); ++t) {
