@@ -541,6 +541,19 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
 
   FitResult res;
   res.warnings = options.input_warnings;
+  if (options.refine == 1 && data.classes() > 2) {
+    // The PBM is discretised on the model grid; on a coarse sieve series its classes lump sizes that
+    // break at different rates, and the fitted parameters carry that discretisation error.
+    double ratio = 1.0;
+    for (std::size_t i = 0; i + 2 < data.classes(); ++i)
+      ratio = std::max(ratio, data.upper_edges_m[i] / data.upper_edges_m[i + 1]);
+    if (ratio > 1.5)
+      res.warnings.push_back(fmt::format(
+          "the sieve series is coarse (up to {:.3g}:1 between edges) and the model runs on it: its classes lump "
+          "sizes that break differently, so the parameters carry discretisation error; --refine 2 (or more) "
+          "puts the model on a finer grid",
+          ratio));
+  }
   res.model = options.model;
   res.jacobian = options.jacobian;
   std::vector<double> best;

@@ -33,6 +33,13 @@ grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-it
   --out "$work/free_k_cushioning" > "$work/free_k_cushioning.log" 2>&1 || fail "free-k with cushioning: $(cat "$work/free_k_cushioning.log")"
 grep -q "^kinetics_c," "$work/free_k_cushioning/params.csv" || fail "free-k with cushioning: no kinetics_c row"
 
+# A 2:1 sieve series: the model on the sieve grid carries discretisation error, and the summary says
+# so and how to avoid it; refined, it does not.
+"$millpbm" fit "$root/datasets/psd/sieve_table_example.csv" --relative-error 0.02 --out "$work/coarse" > "$work/coarse.log" 2>&1 || fail "sieve table fit"
+grep -q "the sieve series is coarse (up to 2:1" "$work/coarse.log" || fail "no coarse-grid warning: $(cat "$work/coarse.log")"
+"$millpbm" fit "$root/datasets/psd/sieve_table_example.csv" --relative-error 0.02 --refine 2 --out "$work/refined" > "$work/refined.log" 2>&1 || fail "refined sieve table fit"
+grep -q "sieve series is coarse" "$work/refined.log" && fail "coarse-grid warning despite --refine 2"
+
 # Multistart: progress per start on stderr, the tally in the summary and the report.
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --starts 2 \
   --out "$work/multistart" > "$work/multistart.log" 2> "$work/multistart.err" || fail "fit with --starts 2"
