@@ -817,6 +817,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   // Rates with intervals: var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i / ∂(internal).
   const ModelInstance instance = fp.model().instantiate(values);
   const SizeGrid& grid = fp.model().grid();
+  for (std::size_t i = 0; i < grid.size(); ++i)
+    res.breakage_cumulative_of_class_1.push_back(instance.model->breakage().cumulative(i, 0));
   for (std::size_t i = 0; i < grid.size(); ++i) {
     res.model_upper_edges_m.push_back(grid.upper_m(i));
     const double k = instance.rate_per_s[i];

@@ -118,6 +118,9 @@ struct FitResult {
   std::vector<std::vector<double>> predicted_ci95_low, predicted_ci95_high;
   // Fitted rates per model class with 95 % intervals (delta method on ln k).
   std::vector<double> model_upper_edges_m, rate_per_min, rate_ci95_low_per_min, rate_ci95_high_per_min;
+  // The fitted cumulative breakage function of the coarsest class, B_i1 per model class (1 for
+  // classes 1 and 2, SCIENCE.md §4), for the report's breakage chart.
+  std::vector<double> breakage_cumulative_of_class_1;
   std::size_t observations = 0, degrees_of_freedom = 0;
   double cost = 0.0;               // ½ Σ r² (weighted), Ceres' convention
   double residual_variance = 0.0;  // Σ r² / dof

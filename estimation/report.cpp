@@ -215,7 +215,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   std::string h =
       "<!DOCTYPE html><html><head><meta charset='utf-8'><title>millpbm fit</title><style>"
       "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}"
-      "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}.warn{color:#b00}"
+      "td,th{border:1px solid #bbb;padding:2px 8px;text-align:right}th{background:#eee}.warn{color:#b00}pre{white-space:pre-wrap}"
       "</style></head><body>";
   h += fmt::format(
       "<h1>millpbm fit: {}</h1><p>Data: <code>{}</code> ({}, {} classes, {} times). Model <b>{}</b>, "
@@ -335,6 +335,19 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)"
                      : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
                  "class size (um)", "k (1/min)", rate_series, true);
+  if (r.breakage_cumulative_of_class_1.size() > 2) {
+    // B_i1 against the size relative to the parent's lower edge (SCIENCE.md §4's reference).
+    Series b{"B_i1 fitted", "#2ca02c", {}, {}, true};
+    const double parent_lower = r.model_upper_edges_m[1];
+    for (std::size_t i = 1; i + 1 < r.breakage_cumulative_of_class_1.size(); ++i) {
+      b.x.push_back(r.model_upper_edges_m[i] / parent_lower);
+      b.y.push_back(r.breakage_cumulative_of_class_1[i]);
+    }
+    h += "<h2>Fitted breakage function</h2><p>Cumulative B_i1: the mass fraction of broken class-1 material "
+         "finer than the upper edge of class i, against that edge over class 1's lower edge (log axes; the "
+         "parameter table above gives the intervals of the parameters that shape it).</p>";
+    h += svg_chart("Cumulative breakage function of class 1", "x_i / x_2", "B_i1", {b}, true);
+  }
   if (r.starts.size() > 1) {
     // Where each start ended: several starts at the same best cost make a local minimum unlikely.
     h += fmt::format("<h2>Starts</h2><p>{} of {} starts reached the best cost (within 1e-6 relative). The first is the "

@@ -15,6 +15,7 @@ for f in params.csv rates.csv psd_fit.csv fit.h5 report.html; do [ -s "$work/goo
 [ "$(head -1 "$work/good/params.csv")" = "name,value,std_error,ci95_low,ci95_high,unit" ] || fail "params.csv header"
 grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
+grep -q "Cumulative breakage function of class 1" "$work/good/report.html" || fail "no breakage-function chart"
 grep -qE "src=|href=\"http" "$work/good/report.html" && fail "report.html refers to external assets"
 grep -q "converged" "$work/good.log" || fail "summary on stdout"
 # The shipped data are synthetic and say so in their header: the report must say so too.
