@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <optional>
 #include <limits>
 #include <numeric>
@@ -438,6 +439,32 @@ void build_problem(ceres::Problem& problem, const FitProblem& fp, const FitOptio
 
 }  // namespace
 
+namespace {
+
+// Fits `inner` first, lets `take` turn its result into starting values of `outer`, then fits
+// `outer`: the result, timed from `clock_start`, records the start fit's time and name. Without a
+// usable start fit, `outer` keeps its default start.
+FitResult fit_from_start_fit(const MeasuredPsd& data, const FitOptions& inner, FitOptions outer, const char* name,
+                             std::chrono::steady_clock::time_point clock_start,
+                             const std::function<void(const FitResult&, const FitProblem&, FitOptions&)>& take) {
+  double first_seconds = 0.0;
+  try {
+    const FitResult first = fit(data, inner);
+    first_seconds = first.seconds;
+    const FitProblem probe(data, outer);
+    take(first, probe, outer);
+  } catch (const std::runtime_error&) {
+    // No usable start fit: keep the default start.
+  }
+  FitResult res = fit(data, outer);
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+  res.start_fit_seconds += first_seconds;
+  res.start_fit = res.start_fit.empty() ? std::string(name) : std::string(name) + ", " + res.start_fit;
+  return res;
+}
+
+}  // namespace
+
 FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   const auto clock_start = std::chrono::steady_clock::now();
   if (options.jacobian != "sensitivities" && options.jacobian != "numeric")
@@ -451,25 +478,15 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     for (auto* m : {&inner.start, &inner.fixed}) m->erase("kinetics_c");
     inner.bounds.erase("kinetics_c");
     outer.first_order_start_for_kinetics = false;
-    double first_seconds = 0.0;
-    try {
-      const FitResult first = fit(data, inner);
-      first_seconds = first.seconds;
-      // Clamped: a value on a bound can come back a rounding outside it (exp of a log).
-      const FitProblem probe(data, outer);
-      for (const auto& p : first.parameters) {
-        if (p.fixed || outer.start.count(p.name)) continue;
-        const Parameter& q = probe.parameters()[probe.model().index_of(p.name)];
-        outer.start[p.name] = std::clamp(p.value, q.lower, q.upper);
-      }
-    } catch (const std::runtime_error&) {
-      // No usable first-order fit: keep the default start.
-    }
-    FitResult res = fit(data, outer);
-    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
-    res.start_fit_seconds += first_seconds;
-    res.start_fit = res.start_fit.empty() ? "first-order" : "first-order, " + res.start_fit;
-    return res;
+    return fit_from_start_fit(data, inner, outer, "first-order", clock_start,
+                              [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
+                                // Clamped: a value on a bound can come back a rounding outside it.
+                                for (const auto& p : first.parameters) {
+                                  if (p.fixed || o.start.count(p.name)) continue;
+                                  const Parameter& q = probe.parameters()[probe.model().index_of(p.name)];
+                                  o.start[p.name] = std::clamp(p.value, q.lower, q.upper);
+                                }
+                              });
   }
   if (options.model == "free-k" && options.austin_start_for_free_k) {
     FitOptions inner = options, outer = options;
@@ -485,29 +502,20 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     for (const char* name : {"phi", "gamma", "beta", "delta"})
       if (auto it = options.fixed.find(name); it != options.fixed.end()) inner.fixed[name] = it->second;
     outer.austin_start_for_free_k = false;
-    double first_seconds = 0.0;
-    try {
-      const FitResult first = fit(data, inner);
-      first_seconds = first.seconds;
-      const FitProblem probe(data, outer);
-      for (const auto& p : first.parameters)
-        if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") &&
-            !outer.start.count(p.name))
-          outer.start[p.name] = p.value;
-      for (std::size_t i = 0; i + 1 < first.rate_per_min.size(); ++i) {
-        const std::string name = fmt::format("k_{}_per_min", i + 1);
-        const Parameter& q = probe.parameters()[probe.model().index_of(name)];
-        if (!outer.start.count(name))
-          outer.start[name] = std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
-      }
-    } catch (const std::runtime_error&) {
-      // No usable austin fit: keep the one-class default start.
-    }
-    FitResult res = fit(data, outer);
-    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
-    res.start_fit_seconds += first_seconds;
-    res.start_fit = res.start_fit.empty() ? "power-law" : "power-law, " + res.start_fit;
-    return res;
+    return fit_from_start_fit(data, inner, outer, "power-law", clock_start,
+                              [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
+                                for (const auto& p : first.parameters)
+                                  if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") &&
+                                      !o.start.count(p.name))
+                                    o.start[p.name] = p.value;
+                                for (std::size_t i = 0; i + 1 < first.rate_per_min.size(); ++i) {
+                                  const std::string name = fmt::format("k_{}_per_min", i + 1);
+                                  const Parameter& q = probe.parameters()[probe.model().index_of(name)];
+                                  if (!o.start.count(name))
+                                    o.start[name] =
+                                        std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
+                                }
+                              });
   }
   FitProblem fp(data, options);
   fp.reuse_jacobians(options.jacobian == "sensitivities");
