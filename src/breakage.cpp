@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -333,8 +334,10 @@ void solve_interleaved_portable(const TwoTerms& t, std::size_t n, const double* 
                                 double* y, double* q) {
   two_term_interleaved<true>(t, n, s, 0.0, width, c, y, q);
 }
+// MILLPBM_PORTABLE_KERNELS=1 forces the portable build, so that the tests run it on any machine.
 bool have_avx2_fma() {
-  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  static const bool yes = std::getenv("MILLPBM_PORTABLE_KERNELS") == nullptr && __builtin_cpu_supports("avx2") &&
+                          __builtin_cpu_supports("fma");
   return yes;
 }
 

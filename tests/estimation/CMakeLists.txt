@@ -4,6 +4,11 @@ target_link_libraries(estimation_tests PRIVATE millpbm_estimation GTest::gtest_m
 # Fast ones (a few seconds) are rerun under ASan/UBSan; the replicate study is not.
 gtest_discover_tests(estimation_tests TEST_FILTER "-Uncertainty.*:Fit.*:Identifiability.*" PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(estimation_tests TEST_FILTER "Uncertainty.*:Fit.*:Identifiability.*" TEST_PREFIX "slow." DISCOVERY_TIMEOUT 60)
+# The sensitivity kernel and the exact Jacobians once more with the portable breakage kernels.
+add_test(NAME estimation.sensitivities_portable_kernels
+         COMMAND estimation_tests --gtest_filter=SensitivityKernel.*:Sensitivities.*)
+set_tests_properties(estimation.sensitivities_portable_kernels PROPERTIES ENVIRONMENT MILLPBM_PORTABLE_KERNELS=1
+                     LABELS sanitize)
 
 # `millpbm fit` end to end (shipped dataset, exact params.csv header, bad input -> exit 2, nothing written).
 add_test(NAME estimation.fit_cli

@@ -1,6 +1,10 @@
 add_executable(pbm_tests size_grid_test.cpp breakage_test.cpp solver_test.cpp dem_selection_test.cpp)
 target_link_libraries(pbm_tests PRIVATE millpbm_core GTest::gtest_main millpbm_warnings)
 gtest_discover_tests(pbm_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+# The interleaved breakage kernels once more with their portable build (the machine picks AVX2
+# where it has it, so that path would otherwise go untested here).
+add_test(NAME pbm.interleaved_kernels_portable COMMAND pbm_tests --gtest_filter=BreakageOperator.Interleaved*)
+set_tests_properties(pbm.interleaved_kernels_portable PROPERTIES ENVIRONMENT MILLPBM_PORTABLE_KERNELS=1 LABELS sanitize)
 
 if(MILLPBM_WITH_PETSC)
   add_executable(pbm_petsc_tests petsc_solver_test.cpp)
