@@ -143,7 +143,7 @@ void register_fit_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", "Fit the PBM to measured size distributions over grinding time (Ceres)");
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
       ->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, fit.h5, report.html")->required();
+  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, psd_fit.csv, fit.h5, report.html")->required();
   cmd->add_option("--model", args->model, "austin (default), free-k, vogel-peukert or free-b (mono-size feed)")
       ->check(CLI::IsMember({"austin", "free-k", "vogel-peukert", "free-b"}));
   cmd->add_option("--spectra", args->spectra,
@@ -175,12 +175,12 @@ void register_fit_command(CLI::App& app) {
                   "Error model without sd columns: absolute sd in mass fraction")
       ->check(kNonNegative);
   cmd->add_option("--kinetics", args->kinetics,
-                  "first-order (default), cushioning or power: adds the parameter kinetics_c")
+                  "first-order (default), cushioning or power: adds the parameter kinetics_c (started from the first-order fit)")
       ->check(CLI::IsMember({"first-order", "cushioning", "power"}));
   cmd->add_option(
       "--kinetics-reference-um", args->kinetics_reference_um,
       "Size below which mass counts as fines in the non-first-order factor (default: the pan's upper edge)");
-  cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0)");
+  cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0); progress on stderr");
   cmd->add_option("--seed", args->seed, "Seed of the Latin hypercube (default 1)");
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")
       ->check(kPositive);
