@@ -186,3 +186,39 @@ TEST(Pipeline, AFreeBFitForecastsThroughPredictParams) {
 
 }  // namespace
 }  // namespace millpbm
+
+namespace millpbm {
+namespace {
+
+TEST(Pipeline, SpectraOutsideTheDemClassesAreRefusedOnAskingAndReportedOtherwise) {
+  // DEM spectra missing class 4 (a gap); the data on the same grid. `--spectra-outside error`
+  // refuses the fit naming the file and the class (exit 2, nothing written); the default rule fits
+  // and says which classes borrowed a spectrum.
+  const fs::path dir = fs::temp_directory_path() / ("millpbm_pipeline_outside_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto edges = estimation::testing::geometric_edges(4e-3, std::sqrt(2.0), 10);
+  const SizeGrid grid = SizeGrid::from_upper_edges(edges);
+  const fs::path spectra = estimation::testing::write_synthetic_spectra(grid, 3, "millpbm_pipeline_gap.h5");
+  fs::rename(spectra, dir / "spectra.h5");
+  std::ofstream(dir / "case.toml") << "[grid]\ntop_um = 4000\nratio = 1.4142135623730951\nclasses = 10\n"
+                                   << "[selection]\nmodel = \"vogel-peukert\"\nspectra = \"spectra.h5\"\n"
+                                   << "f_mat_kg_per_J_m = 0.002\nx_w_min_J_m_per_kg = 0.03\n"
+                                   << "[breakage]\nmodel = \"austin\"\nphi = 0.55\ngamma = 0.85\nbeta = 4.5\n"
+                                   << "[feed]\nmass_fraction = [1.0]\n"
+                                   << "[output]\ntimes_min = [0, 0.5, 1, 2, 4, 8, 15]\n";
+  std::string out;
+  ASSERT_EQ(run("predict " + (dir / "case.toml").string() + " --out " + (dir / "pred").string(), &out), 0) << out;
+  const std::string fit = "fit " + (dir / "pred" / "psd.h5").string() + " --model vogel-peukert --spectra " +
+                          (dir / "spectra.h5").string() + " --absolute-error 1e-4 --out ";
+  EXPECT_EQ(run(fit + (dir / "refused").string() + " --spectra-outside error", &out), 2) << out;
+  EXPECT_NE(out.find((dir / "spectra.h5").string()), std::string::npos) << out;
+  EXPECT_NE(out.find("model class 4 "), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "refused"));
+  ASSERT_EQ(run(fit + (dir / "nearest").string(), &out), 0) << out;
+  EXPECT_NE(out.find("model class(es) 4 (1000-1414.21 um) lie outside every DEM feed class"), std::string::npos) << out;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace millpbm
