@@ -44,6 +44,30 @@ FitOptions tight_options(const std::string& model) {
   return o;
 }
 
+// Every Jacobian column of `problem` at `values` against central differences of its residuals, to
+// 1e-5 of the column's largest entry. h = 1e-4 (relative): truncation O(h²) ~ 1e-8, integration
+// noise ~ rtol/h ~ 1e-8 at rtol 1e-12, both below 1e-5.
+void expect_jacobian_matches_central_differences(const FitProblem& problem, const std::vector<double>& values) {
+  const std::vector<double> x = problem.to_internal(values);
+  std::vector<double> r, jac;
+  ASSERT_TRUE(problem.evaluate(x, r, &jac));
+  const std::size_t nf = x.size(), nr = r.size();
+  for (std::size_t k = 0; k < nf; ++k) {
+    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
+    std::vector<double> xp = x, xm = x, rp, rm;
+    xp[k] += h;
+    xm[k] -= h;
+    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
+    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t q = 0; q < nr; ++q) {
+      scale = std::max(scale, std::abs(jac[q * nf + k]));
+      diff = std::max(diff, std::abs((rp[q] - rm[q]) / (2.0 * h) - jac[q * nf + k]));
+    }
+    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
+  }
+}
+
 TEST(Sensitivities, AgreeWithCentralDifferencesForEveryAustinParameter) {
   AustinCase c;
   ParametrisedModel model(c.def);
@@ -55,26 +79,7 @@ TEST(Sensitivities, AgreeWithCentralDifferencesForEveryAustinParameter) {
   FitProblem problem(data, o);
   // Away from the truth, so that no residual is zero, and δ ≠ 0 so that Φ_j varies.
   std::vector<double> values{1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05};
-  const std::vector<double> x = problem.to_internal(values);
-  std::vector<double> r, jac;
-  ASSERT_TRUE(problem.evaluate(x, r, &jac));
-  const std::size_t nf = x.size(), nr = r.size();
-  for (std::size_t k = 0; k < nf; ++k) {
-    // h = 1e-4: truncation O(h²) ~ 1e-8, integration noise ~ rtol/h ~ 1e-8, both below 1e-5.
-    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
-    std::vector<double> xp = x, xm = x, rp, rm;
-    xp[k] += h;
-    xm[k] -= h;
-    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
-    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
-    double scale = 0.0, diff = 0.0;
-    for (std::size_t o2 = 0; o2 < nr; ++o2) {
-      const double fd = (rp[o2] - rm[o2]) / (2.0 * h);
-      scale = std::max(scale, std::abs(jac[o2 * nf + k]));
-      diff = std::max(diff, std::abs(fd - jac[o2 * nf + k]));
-    }
-    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
-  }
+  expect_jacobian_matches_central_differences(problem, values);
 }
 
 TEST(Sensitivities, AgreeWithCentralDifferencesForNonFirstOrderKinetics) {
@@ -91,25 +96,7 @@ TEST(Sensitivities, AgreeWithCentralDifferencesForNonFirstOrderKinetics) {
   o.integration.absolute_tolerance = 1e-16;
   FitProblem problem(data, o);
   std::vector<double> values{1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.0, 0.5};
-  const std::vector<double> x = problem.to_internal(values);
-  std::vector<double> r, jac;
-  ASSERT_TRUE(problem.evaluate(x, r, &jac));
-  const std::size_t nf = x.size(), nr = r.size();
-  for (std::size_t k = 0; k < nf; ++k) {
-    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
-    std::vector<double> xp = x, xm = x, rp, rm;
-    xp[k] += h;
-    xm[k] -= h;
-    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
-    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
-    double scale = 0.0, diff = 0.0;
-    for (std::size_t o2 = 0; o2 < nr; ++o2) {
-      const double fd = (rp[o2] - rm[o2]) / (2.0 * h);
-      scale = std::max(scale, std::abs(jac[o2 * nf + k]));
-      diff = std::max(diff, std::abs(fd - jac[o2 * nf + k]));
-    }
-    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
-  }
+  expect_jacobian_matches_central_differences(problem, values);
 }
 
 TEST(Fit, NoiseFreeAustinDataGiveBackTheTrueParameters) {
@@ -438,24 +425,7 @@ TEST(Sensitivities, AgreeWithCentralDifferencesForTheFreeBreakageValues) {
   FitProblem problem(data, o);
   std::vector<double> values;
   for (const auto& p : problem.parameters()) values.push_back(p.value * 1.05);
-  const std::vector<double> x = problem.to_internal(values);
-  std::vector<double> r, jac;
-  ASSERT_TRUE(problem.evaluate(x, r, &jac));
-  const std::size_t nf = x.size(), nr = r.size();
-  for (std::size_t k = 0; k < nf; ++k) {
-    const double h = 1e-4 * std::max(1.0, std::abs(x[k]));
-    std::vector<double> xp = x, xm = x, rp, rm;
-    xp[k] += h;
-    xm[k] -= h;
-    ASSERT_TRUE(problem.evaluate(xp, rp, nullptr));
-    ASSERT_TRUE(problem.evaluate(xm, rm, nullptr));
-    double scale = 0.0, diff = 0.0;
-    for (std::size_t q = 0; q < nr; ++q) {
-      scale = std::max(scale, std::abs(jac[q * nf + k]));
-      diff = std::max(diff, std::abs((rp[q] - rm[q]) / (2.0 * h) - jac[q * nf + k]));
-    }
-    EXPECT_LT(diff, 1e-5 * scale) << problem.parameters()[problem.free_index()[k]].name;
-  }
+  expect_jacobian_matches_central_differences(problem, values);
 }
 
 }  // namespace
