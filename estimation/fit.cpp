@@ -97,29 +97,22 @@ struct FitProblem::Impl {
     } catch (const std::invalid_argument&) {
       return false;
     }
-    const std::size_t nf = free.size(), n = model->grid().size();
+    const std::size_t nf = free.size();
     std::vector<double> chain(nf);
     for (std::size_t k = 0; k < nf; ++k) chain[k] = parameters[free[k]].log_scale ? values[free[k]] : 1.0;
-    std::vector<double> scratch(6 * n);
-    ParameterDerivative derivative = [&](std::size_t k, double, std::span<const double> m, std::span<double> out) {
-      ParametrisedModel::rhs_parameter_derivative(instance, free[k], m, out, scratch);
-      for (double& v : out) v *= chain[k];
-    };
     SensitivityTrajectory traj;
     try {
-      // Every block in one call (SensitivityKernel).
+      // The sensitivities of every free parameter in one call each (SensitivityKernel).
       std::optional<SensitivityKernel> kernel;
-      BatchedSensitivityTerms batched;
+      SensitivityTerms terms;
       if (jac) {
-        std::vector<std::size_t> which(free.begin(), free.end());
-        kernel.emplace(instance, which, chain);
-        batched.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
-        batched.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
+        kernel.emplace(instance, std::vector<std::size_t>(free.begin(), free.end()), chain);
+        terms.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
+        terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
           kernel->newton_solve(gamma, prediction, b, x);
         };
       }
-      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, derivative,
-                                      options.integration, batched);
+      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, terms, options.integration);
     } catch (const std::runtime_error&) {
       return false;
     }

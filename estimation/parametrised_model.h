@@ -90,7 +90,8 @@ class ParametrisedModel {
                                         std::span<const double> v, std::span<double> out, std::span<double> scratch);
 
   // ∂f/∂p_p at (t, m): the inhomogeneous term of the sensitivity equation of parameter p,
-  //   ∂f/∂p = κ (B − I)(∂k/∂p ∘ m) + κ (∂B/∂p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m).
+  //   ∂f/∂p = κ (B − I)(∂k/∂p ∘ m) + κ (∂B/∂p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m),
+  // one parameter at a time: the independent form SensitivityKernel is tested against.
   // `scratch` needs 6n entries.
   static void rhs_parameter_derivative(const ModelInstance& instance, std::size_t p, std::span<const double> m,
                                        std::span<double> out, std::span<double> scratch);
@@ -104,7 +105,7 @@ class ParametrisedModel {
 
 // The forward sensitivity equations for a set of P parameters, with the state and the P
 // sensitivities stored interleaved, y[i·(P + 1)] = m_i and y[i·(P + 1) + p] = s_p,i (the layout of
-// estimation/sensitivities.h's batched terms): the birth terms and forward substitutions of all
+// estimation/sensitivities.h's SensitivityTerms): the birth terms and forward substitutions of all
 // P + 1 vectors run in one pass whose inner loop goes across the vectors (vectorised, no recurrence
 // waiting on another), and ∂b/∂(Φ, γ, β, δ) in one fused pass of eight running sums. With κ(F)
 // (non-first-order kinetics) the rank-one terms of J and ∂κ/∂c are added per vector. Not
