@@ -13,17 +13,6 @@
 namespace millpbm::estimation {
 namespace {
 
-dem::Spectra load(const std::filesystem::path& path) {
-  if (!std::filesystem::exists(path)) throw InputError(path.string() + ": cannot open the spectra file");
-  try {
-    return dem::read_spectra_h5(path.string());
-  } catch (const InputError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw InputError(path.string() + ": not a readable spectra file (" + e.what() + ")");
-  }
-}
-
 SpectrumAssignment assign(const std::filesystem::path& path, const dem::Spectra& s, const SizeGrid& grid,
                           OutsideSpectrum outside) {
   try {
@@ -40,10 +29,21 @@ ImpactEnergy to_rates_energy(SpectrumEnergy e) {
 
 }  // namespace
 
-ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const SizeGrid& grid, SpectrumEnergy energy,
-                                    OutsideSpectrum outside, std::vector<std::size_t>* borrowed) {
-  const dem::Spectra s = load(path);
-  const SpectrumAssignment a = assign(path, s, grid, outside);
+SpectraFile load_spectra(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) throw InputError(path.string() + ": cannot open the spectra file");
+  try {
+    return {path, dem::read_spectra_h5(path.string())};
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InputError(path.string() + ": not a readable spectra file (" + e.what() + ")");
+  }
+}
+
+ImpactSpectrum impact_spectrum(const SpectraFile& file, const SizeGrid& grid, SpectrumEnergy energy,
+                               OutsideSpectrum outside) {
+  const dem::Spectra& s = file.spectra;
+  const SpectrumAssignment a = assign(file.path, s, grid, outside);
   ImpactSpectrum out;
   std::vector<double> storage;
   for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
@@ -55,20 +55,22 @@ ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const Siz
     // Empty: every impact at x̄_i (ParametrisedModel's convention).
     out.diameters_m.push_back(a.same_class[i] ? std::vector<double>(in.diameter_m.begin(), in.diameter_m.end())
                                               : std::vector<double>{});
-    if (borrowed) {
-      const double x = grid.representative_m(i);
-      bool inside = false;
-      for (const auto& c : s.classes) inside = inside || (x >= c.lower_m && x < c.upper_m);
-      if (!inside) borrowed->push_back(i);
-    }
   }
   return out;
 }
 
-DemRates dem_rates(const std::filesystem::path& path, const SizeGrid& grid, double f_mat, double xw,
-                   SpectrumEnergy energy, OutsideSpectrum outside) {
-  const dem::Spectra s = load(path);
-  const SpectrumAssignment a = assign(path, s, grid, outside);
+std::vector<std::size_t> classes_outside_spectra(const SpectraFile& file, const SizeGrid& grid) {
+  const SpectrumAssignment a = assign(file.path, file.spectra, grid, OutsideSpectrum::kZero);
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i + 1 < grid.size(); ++i)
+    if (a.outside[i]) out.push_back(i);
+  return out;
+}
+
+DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, double xw, SpectrumEnergy energy,
+                   OutsideSpectrum outside) {
+  const dem::Spectra& s = file.spectra;
+  const SpectrumAssignment a = assign(file.path, s, grid, outside);
   DemRates out;
   out.f_mat_kg_per_J_m = f_mat;
   out.x_w_min_J_m_per_kg = xw;

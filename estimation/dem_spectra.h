@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/spectra.h"
 #include "estimation/parametrised_model.h"
 #include "src/dem_selection.h"
 #include "src/size_grid.h"
@@ -16,16 +17,26 @@ namespace millpbm::estimation {
 // Which impact energy the spectra contribute (the rates module's default is the contact work).
 enum class SpectrumEnergy { contact_work, onset };
 
-// Reads `path` and returns ν_i, the energies and the diameters of every breaking class of `grid`,
+// A spectra.h5 (of `millpbm dem`) as read, with its path for messages.
+struct SpectraFile {
+  std::filesystem::path path;
+  dem::Spectra spectra;
+};
+// Reads and checks `path`; InputError naming it when it cannot be opened or read.
+SpectraFile load_spectra(const std::filesystem::path& path);
+
+// ν_i, the energies and the diameters of every breaking class of `grid`,
 // by the rule `predict` uses (src/dem_selection.h): model class i takes the spectrum of the DEM feed
 // class that contains its x̄_i, each impact with its particle's own diameter where the two classes are
 // the same and with x̄_i otherwise; a class outside every DEM class takes the nearest one's
 // (kNearest), none (kZero: k_i = 0) or is refused (kError: InputError naming the file and the
-// classes). `borrowed`, when given, receives the breaking classes (0-based) outside every DEM class.
-ImpactSpectrum read_impact_spectrum(const std::filesystem::path& path, const SizeGrid& grid,
-                                    SpectrumEnergy energy = SpectrumEnergy::contact_work,
-                                    OutsideSpectrum outside = OutsideSpectrum::kNearest,
-                                    std::vector<std::size_t>* borrowed = nullptr);
+// class).
+ImpactSpectrum impact_spectrum(const SpectraFile& file, const SizeGrid& grid,
+                               SpectrumEnergy energy = SpectrumEnergy::contact_work,
+                               OutsideSpectrum outside = OutsideSpectrum::kNearest);
+
+// The breaking classes of `grid` (0-based) whose x̄ lies in no DEM feed class of the spectra.
+std::vector<std::size_t> classes_outside_spectra(const SpectraFile& file, const SizeGrid& grid);
 
 // DEM-predicted rates per class of `grid` (NaN for the pan), in 1/min, from src/vogel_peukert_rates.h
 // form A with the given material constants, the spectra mapped onto `grid` as above.
@@ -34,12 +45,12 @@ struct DemRates {
   std::vector<double> rate_no_threshold_per_min;  // x W_min = 0 (the analysis SCIENCE.md §1(b) calls wrong)
   double f_mat_kg_per_J_m = 0.0, x_w_min_J_m_per_kg = 0.0;
 };
-DemRates dem_rates(const std::filesystem::path& path, const SizeGrid& grid, double f_mat_kg_per_J_m,
+DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat_kg_per_J_m,
                    double x_w_min_J_m_per_kg, SpectrumEnergy energy = SpectrumEnergy::contact_work,
                    OutsideSpectrum outside = OutsideSpectrum::kNearest);
 
-// "model classes 9-12 (...) lie outside ..." for the classes `read_impact_spectrum` reported as
-// borrowed; empty when there are none.
+// "model class(es) 9 (...), ... lie outside ..." for classes_outside_spectra's list; empty when
+// there are none.
 std::string borrowed_spectrum_note(const SizeGrid& grid, const std::vector<std::size_t>& borrowed,
                                    OutsideSpectrum outside);
 

@@ -29,12 +29,14 @@ SpectrumAssignment assign_spectra(const dem::Spectra& spectra, const SizeGrid& g
   const std::size_t n = grid.size();
   a.dem_class.assign(n, -1);
   a.same_class.assign(n, false);
+  a.outside.assign(n, false);
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const double x = grid.representative_m(i);
     int found = -1;
     for (std::size_t c = 0; c < spectra.classes.size(); ++c)
       if (x >= spectra.classes[c].lower_m && x < spectra.classes[c].upper_m) found = static_cast<int>(c);
     if (found < 0) {
+      a.outside[i] = true;
       if (outside == OutsideSpectrum::kError)
         throw std::invalid_argument("model class " + std::to_string(i + 1) + " (x̄ = " + std::to_string(x * 1e6) +
                                     " um) lies outside every DEM feed class of the spectra");

@@ -25,6 +25,7 @@ enum class OutsideSpectrum {
 struct SpectrumAssignment {
   std::vector<int> dem_class;
   std::vector<bool> same_class;
+  std::vector<bool> outside;  // the breaking class's x̄ lies in no DEM feed class (nearest or k = 0)
 };
 // Throws std::invalid_argument for kError when a breaking class lies outside the DEM classes.
 SpectrumAssignment assign_spectra(const dem::Spectra& spectra, const SizeGrid& grid, OutsideSpectrum outside);

@@ -101,11 +101,12 @@ void run_fit(const FitArguments& a) {
   const OutsideSpectrum outside = a.spectra_outside == "zero"    ? OutsideSpectrum::kZero
                                   : a.spectra_outside == "error" ? OutsideSpectrum::kError
                                                                  : OutsideSpectrum::kNearest;
+  std::optional<estimation::SpectraFile> spectra;  // read once: the fit and the DEM comparison share it
   if (!a.spectra.empty()) {
-    std::vector<std::size_t> borrowed;
-    const auto spectrum = estimation::read_impact_spectrum(a.spectra, model_grid, energy, outside, &borrowed);
-    if (a.model == "vogel-peukert") o.spectrum = spectrum;
-    const std::string note = estimation::borrowed_spectrum_note(model_grid, borrowed, outside);
+    spectra = estimation::load_spectra(a.spectra);
+    if (a.model == "vogel-peukert") o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
+    const std::string note = estimation::borrowed_spectrum_note(
+        model_grid, estimation::classes_outside_spectra(*spectra, model_grid), outside);
     if (!note.empty()) o.input_warnings.push_back(a.spectra + ": " + note);
   }
   if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
@@ -121,13 +122,13 @@ void run_fit(const FitArguments& a) {
     };
   const estimation::FitResult result = estimation::fit(data, o);
   std::optional<estimation::DemRates> dem;
-  if (!a.spectra.empty()) {
+  if (spectra) {
     if (a.model == "vogel-peukert" && a.material.empty())
       for (const auto& p : result.parameters) {
         if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
         if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
       }
-    dem = estimation::dem_rates(a.spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy,
+    dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy,
                                 outside);
   }
   estimation::write_fit(a.out_dir, data, o, result, dem ? &*dem : nullptr);

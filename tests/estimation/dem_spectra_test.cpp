@@ -23,12 +23,12 @@ TEST(DemSpectra, VogelPeukertFitFromASpectraFileRecoversTheMaterialAndMatchesThe
   ModelDefinition def;
   def.model = "vogel-peukert";
   def.upper_edges_m = edges;
-  def.spectrum = read_impact_spectrum(path, grid);
+  def.spectrum = impact_spectrum(load_spectra(path), grid);
   ParametrisedModel model(def);
   const std::vector<double> truth{0.002, 0.03, 0.55, 0.85, 4.5, 0.0};
   // The model's k_i are the rates module's (form A, each impact's own diameter).
   const ModelInstance inst = model.instantiate(truth);
-  const DemRates dem = dem_rates(path, grid, truth[0], truth[1]);
+  const DemRates dem = dem_rates(load_spectra(path), grid, truth[0], truth[1]);
   for (std::size_t i = 0; i + 1 < grid.size(); ++i)
     EXPECT_NEAR(inst.rate_per_s[i] * 60.0, dem.rate_per_min[i], 1e-12 * dem.rate_per_min[i]) << i;
   EXPECT_GT(dem.rate_no_threshold_per_min[0], dem.rate_per_min[0]);  // no threshold: every impact counts
@@ -55,7 +55,7 @@ TEST(DemSpectra, AClassOutsideTheSpectraIsRefusedByNameUnderTheErrorRule) {
   const SizeGrid grid = SizeGrid::from_upper_edges(edges);
   const auto path = testing::write_synthetic_spectra(grid, 3, "millpbm_estimation_spectra_gap.h5");
   try {
-    read_impact_spectrum(path, grid, SpectrumEnergy::contact_work, OutsideSpectrum::kError);
+    impact_spectrum(load_spectra(path), grid, SpectrumEnergy::contact_work, OutsideSpectrum::kError);
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("model class 4 "), std::string::npos) << e.what();
@@ -75,24 +75,24 @@ TEST(DemSpectra, FitAndPredictMapSpectraOntoAGridByTheSameRule) {
   const SizeGrid grid = SizeGrid::from_upper_edges(model_edges);
   const VogelPeukertMaterial material{0.002, 0.03};
   for (const OutsideSpectrum rule : {OutsideSpectrum::kNearest, OutsideSpectrum::kZero}) {
-    std::vector<std::size_t> borrowed;
+    const SpectraFile file = load_spectra(path);
     ModelDefinition def;
     def.model = "vogel-peukert";
     def.upper_edges_m = model_edges;
-    def.spectrum = read_impact_spectrum(path, grid, SpectrumEnergy::contact_work, rule, &borrowed);
+    def.spectrum = impact_spectrum(file, grid, SpectrumEnergy::contact_work, rule);
     const std::vector<double> values{material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, 0.5, 1.0, 4.0, 0.0};
     const ModelInstance fitted = ParametrisedModel(def).instantiate(values);
-    const auto predicted = make_vogel_peukert_selection(grid, dem::read_spectra_h5(path.string()), material, {}, rule);
+    const auto predicted = make_vogel_peukert_selection(grid, file.spectra, material, {}, rule);
     std::vector<double> k(grid.size());
     predicted->rates_per_s(0.0, k);
-    const DemRates dem = dem_rates(path, grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
+    const DemRates dem = dem_rates(file, grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
                                    SpectrumEnergy::contact_work, rule);
     for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
       EXPECT_NEAR(fitted.rate_per_s[i], k[i], 1e-12 * k[0]) << i;
       EXPECT_NEAR(dem.rate_per_min[i], 60.0 * k[i], 1e-12 * 60.0 * k[0]) << i;
     }
     // Model classes 7, 8 (the gap, x̄ in 1000-1414 um) and 15-17 (below the finest DEM class).
-    EXPECT_EQ(borrowed, (std::vector<std::size_t>{6, 7, 14, 15, 16}));
+    EXPECT_EQ(classes_outside_spectra(file, grid), (std::vector<std::size_t>{6, 7, 14, 15, 16}));
     if (rule == OutsideSpectrum::kZero) {
       EXPECT_EQ(k[6], 0.0);
     } else {
@@ -101,7 +101,7 @@ TEST(DemSpectra, FitAndPredictMapSpectraOntoAGridByTheSameRule) {
       // Nearest on a log scale: class 7 (x̄ 1297 um) borrows from DEM 1414-2000 um (stored class 2),
       // class 8 (x̄ 1090 um) from 707-1000 um (stored class 3, DEM class 4 being absent), 15-17
       // from the finest.
-      const SpectrumAssignment a = assign_spectra(dem::read_spectra_h5(path.string()), grid, rule);
+      const SpectrumAssignment a = assign_spectra(file.spectra, grid, rule);
       EXPECT_EQ(a.dem_class[6], 2);
       EXPECT_EQ(a.dem_class[7], 3);
       EXPECT_EQ(a.dem_class[16], 5);
