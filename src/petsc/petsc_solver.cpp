@@ -78,6 +78,18 @@ PetscErrorCode gather(Context& ctx, Vec x, Vec full) {
   PetscFunctionReturn(0);
 }
 
+// Gathers x into `full` on every rank and hands `use` all classes of it.
+template <typename Use>
+PetscErrorCode with_all_classes(Context& ctx, Vec x, Vec full, Use&& use) {
+  PetscFunctionBeginUser;
+  PetscCall(gather(ctx, x, full));
+  const PetscScalar* a;
+  PetscCall(VecGetArrayRead(full, &a));
+  use(std::span<const double>(a, ctx.n));
+  PetscCall(VecRestoreArrayRead(full, &a));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode local_copy(const std::vector<double>& full, Vec out) {
   PetscFunctionBeginUser;
   PetscInt lo, hi;
@@ -92,11 +104,7 @@ PetscErrorCode local_copy(const std::vector<double>& full, Vec out) {
 PetscErrorCode ifunction(TS, PetscReal t, Vec u, Vec udot, Vec F, void* p) {
   PetscFunctionBeginUser;
   auto& ctx = *static_cast<Context*>(p);
-  PetscCall(gather(ctx, u, ctx.full_u));
-  const PetscScalar* full;
-  PetscCall(VecGetArrayRead(ctx.full_u, &full));
-  ctx.evaluator.rhs(t, {full, ctx.n}, ctx.f);
-  PetscCall(VecRestoreArrayRead(ctx.full_u, &full));
+  PetscCall(with_all_classes(ctx, u, ctx.full_u, [&](std::span<const double> m) { ctx.evaluator.rhs(t, m, ctx.f); }));
   ++ctx.rhs_evaluations;
   PetscInt lo, hi;
   PetscCall(VecGetOwnershipRange(F, &lo, &hi));
@@ -113,11 +121,8 @@ PetscErrorCode ifunction(TS, PetscReal t, Vec u, Vec udot, Vec F, void* p) {
 // Remembers the linearisation point and the shift for the shell matrix and preconditioner.
 PetscErrorCode remember_linearisation(Context& ctx, PetscReal t, Vec u, PetscReal a) {
   PetscFunctionBeginUser;
-  PetscCall(gather(ctx, u, ctx.full_u));
-  const PetscScalar* full;
-  PetscCall(VecGetArrayRead(ctx.full_u, &full));
-  ctx.m_lin.assign(full, full + ctx.n);
-  PetscCall(VecRestoreArrayRead(ctx.full_u, &full));
+  PetscCall(with_all_classes(ctx, u, ctx.full_u,
+                             [&](std::span<const double> m) { ctx.m_lin.assign(m.begin(), m.end()); }));
   ctx.shift = a;
   ctx.time_s = t;
   PetscFunctionReturn(0);
@@ -181,13 +186,11 @@ PetscErrorCode shell_mult(Mat A, Vec x, Vec y) {
   PetscFunctionBeginUser;
   Context* ctx;
   PetscCall(MatShellGetContext(A, &ctx));
-  PetscCall(gather(*ctx, x, ctx->full_r));
-  const PetscScalar* full;
-  PetscCall(VecGetArrayRead(ctx->full_r, &full));
   std::vector<double> jx(ctx->n);
-  ctx->evaluator.jacobian_times(ctx->time_s, ctx->m_lin, {full, ctx->n}, jx);
-  for (std::size_t i = 0; i < ctx->n; ++i) jx[i] = ctx->shift * full[i] - jx[i];
-  PetscCall(VecRestoreArrayRead(ctx->full_r, &full));
+  PetscCall(with_all_classes(*ctx, x, ctx->full_r, [&](std::span<const double> xf) {
+    ctx->evaluator.jacobian_times(ctx->time_s, ctx->m_lin, xf, jx);
+    for (std::size_t i = 0; i < ctx->n; ++i) jx[i] = ctx->shift * xf[i] - jx[i];
+  }));
   PetscCall(local_copy(jx, y));
   PetscFunctionReturn(0);
 }
@@ -197,11 +200,8 @@ PetscErrorCode shell_pc_apply(PC pc, Vec r, Vec y) {
   PetscFunctionBeginUser;
   Context* ctx;
   PetscCall(PCShellGetContext(pc, &ctx));
-  PetscCall(gather(*ctx, r, ctx->full_r));
-  const PetscScalar* full;
-  PetscCall(VecGetArrayRead(ctx->full_r, &full));
-  std::vector<double> c(full, full + ctx->n);
-  PetscCall(VecRestoreArrayRead(ctx->full_r, &full));
+  std::vector<double> c;
+  PetscCall(with_all_classes(*ctx, r, ctx->full_r, [&](std::span<const double> rf) { c.assign(rf.begin(), rf.end()); }));
   for (double& v : c) v /= ctx->shift;
   ctx->evaluator.solve_newton(ctx->time_s, 1.0 / ctx->shift, ctx->m_lin, c, ctx->y);
   ++ctx->linear_solves;
