@@ -43,6 +43,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(fmt REQUIRED)
 find_package(Ceres REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_package(MPI REQUIRED COMPONENTS C)  # headers for parallel HDF5; linked only by the PETSc plugin
 if(MILLPBM_WITH_PETSC)
@@ -56,9 +57,12 @@ target_include_directories(millpbm_hdf5 SYSTEM INTERFACE ${HDF5_C_INCLUDE_DIRS} 
 target_link_libraries(millpbm_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
 target_compile_definitions(millpbm_hdf5 INTERFACE ${HDF5_C_DEFINITIONS} H5_USE_110_API OMPI_SKIP_MPICXX)
 
-# Data flows one way: dem (impacts, spectra) -> src (rates, PBM) -> estimation -> CLI.
+# Layers that only point down (the folder include graph has no cycle, tests/layering_test.sh):
+# src/common <- dem <- src/rates <- src/pbm <- estimation <- src/cli.
+add_subdirectory(src/common)
 add_subdirectory(dem)
-add_subdirectory(src)
+add_subdirectory(src/rates)
+add_subdirectory(src/pbm)
 add_subdirectory(estimation)
 add_subdirectory(src/cli)
 

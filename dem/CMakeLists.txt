@@ -1,13 +1,19 @@
-# DEM of a ball mill (issue 3): engine, impacts, spectra, VTK, checkpoints. See dem/README.md.
+# DEM of a ball mill: engine, impacts, spectra, VTK, checkpoints. See dem/README.md.
+# millpbm_spectra is what the layers above read (the spectra and spectra.h5); millpbm_dem is the
+# engine, which only the `dem` command and the DEM tests link.
+add_library(millpbm_spectra SHARED spectra.cpp)
+target_include_directories(millpbm_spectra PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(millpbm_spectra PUBLIC millpbm_common PRIVATE millpbm_warnings millpbm_hdf5 fmt::fmt)
+
 add_library(millpbm_dem
   mill_config.cpp
   timestep.cpp
   simulation.cpp
-  spectra.cpp
+  spectra_recording.cpp
   vtk_writer.cpp
   mill_run.cpp
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem
-  PUBLIC fmt::fmt OpenMP::OpenMP_CXX
+  PUBLIC millpbm_spectra millpbm_common fmt::fmt OpenMP::OpenMP_CXX
   PRIVATE millpbm_warnings tomlplusplus::tomlplusplus millpbm_hdf5)

@@ -8,7 +8,7 @@
 #include <numbers>
 #include <set>
 
-#include "src/input_error.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::dem {
 namespace {

@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "dem/simulation.h"
-#include "dem/spectra.h"
+#include "dem/spectra_recording.h"
 #include "dem/vtk_writer.h"
 
 namespace millpbm::dem {

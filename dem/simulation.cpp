@@ -15,7 +15,7 @@
 #include <omp.h>
 #endif
 
-#include "src/input_error.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::dem {
 namespace {

@@ -8,11 +8,8 @@
 #include <vector>
 
 #include "dem/impact.h"
-#include "dem/mill_config.h"
 
 namespace millpbm::dem {
-
-class Simulation;
 
 struct ClassSpectrum {
   double upper_m = 0.0, lower_m = 0.0, representative_m = 0.0;  // class edges and mean diameter
@@ -48,13 +45,6 @@ struct Spectra {
   double torque_N_m() const { return drum_speed_rad_per_s > 0 ? power_W() / drum_speed_rad_per_s : 0.0; }
   std::vector<Impact> raw_impacts;  // only when SpectraOptions::raw_impacts
 };
-
-// Class edges of the feed classes: geometric midpoints between neighbouring diameters, the top
-// and bottom edges a half class step beyond (a factor sqrt(2) for a single class).
-void feed_class_edges(const std::vector<SizeClass>& feed, std::vector<double>& upper_m, std::vector<double>& lower_m);
-
-// Builds the spectra from a simulation that has just stopped recording.
-Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mechanical_energy_change_J);
 
 // Writes spectra.h5 atomically (a temporary file in the same folder, then rename).
 void write_spectra_h5(const Spectra& s, const std::string& path);

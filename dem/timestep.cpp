@@ -6,7 +6,7 @@
 #include <numbers>
 
 #include "dem/contact_model.h"
-#include "src/input_error.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::dem {
 

@@ -7,8 +7,8 @@
 #include <optional>
 
 #include "dem/spectra.h"
-#include "src/input_error.h"
-#include "src/vogel_peukert_rates.h"
+#include "src/common/input_error.h"
+#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::estimation {
 namespace {

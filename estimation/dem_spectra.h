@@ -9,8 +9,8 @@
 
 #include "dem/spectra.h"
 #include "estimation/parametrised_model.h"
-#include "src/dem_selection.h"
-#include "src/size_grid.h"
+#include "src/pbm/dem_selection.h"
+#include "src/common/size_grid.h"
 
 namespace millpbm::estimation {
 

@@ -15,7 +15,7 @@
 #include <random>
 
 #include "estimation/student_t.h"
-#include "src/input_error.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::estimation {
 namespace {

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "src/breakage.h"
-#include "src/input_error.h"
-#include "src/kinetics.h"
-#include "src/selection.h"
+#include "src/pbm/breakage.h"
+#include "src/common/input_error.h"
+#include "src/pbm/kinetics.h"
+#include "src/pbm/selection.h"
 
 namespace millpbm::estimation {
 namespace {

@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "src/batch_grinding.h"
-#include "src/size_grid.h"
+#include "src/pbm/batch_grinding.h"
+#include "src/common/size_grid.h"
 
 namespace millpbm::estimation {
 

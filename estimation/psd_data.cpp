@@ -11,7 +11,7 @@
 #include <optional>
 #include <sstream>
 
-#include "src/input_error.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::estimation {
 namespace {

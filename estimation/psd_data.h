@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "src/size_grid.h"
+#include "src/common/size_grid.h"
 
 namespace millpbm::estimation {
 

@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <limits>
 
-#include "src/hdf5_writer.h"
-#include "src/input_error.h"
+#include "src/common/hdf5_file.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::estimation {
 namespace {
@@ -32,12 +32,10 @@ std::string html_escape(const std::string& s) {
 }
 
 void write_text(const std::filesystem::path& target, const std::string& text) {
-  write_atomically(target, [&](const std::filesystem::path& tmp) {
-    std::FILE* f = std::fopen(tmp.c_str(), "wb");
-    if (!f) throw InputError(target.string() + ": cannot write");
-    const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-    if (std::fclose(f) != 0 || !ok) throw InputError(target.string() + ": write failed (disk full?)");
-  });
+  std::FILE* f = std::fopen(target.c_str(), "wb");
+  if (!f) throw InputError(target.string() + ": cannot write");
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok) throw InputError(target.string() + ": write failed (disk full?)");
 }
 
 // A log-x (and optionally log-y) SVG chart of several series; points and/or lines.
@@ -388,17 +386,13 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
 
 void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
                const FitResult& r, const DemRates* dem) {
-  std::error_code ec;
-  std::filesystem::create_directories(out_dir, ec);
-  if (ec || !std::filesystem::is_directory(out_dir))
-    throw InputError(out_dir.string() + ": cannot create the output folder (" + ec.message() + ")");
   try {
     write_text(out_dir / "params.csv", params_csv(r));
     write_text(out_dir / "rates.csv", rates_csv(r, dem));
     write_text(out_dir / "psd_fit.csv", psd_fit_csv(r));
     write_text(out_dir / "report.html", report_html(data, options, r, dem));
-    write_atomically(out_dir / "fit.h5", [&](const std::filesystem::path& tmp) {
-      Hdf5File h5(tmp);
+    {
+      Hdf5File h5(out_dir / "fit.h5");
       h5.attribute("/", "format", "millpbm fit 1");
       h5.attribute("/", "data_file", data.source.string());
       h5.attribute("/", "model", r.model);
@@ -485,7 +479,7 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.attribute("/solver", "relative_tolerance", options.integration.relative_tolerance);
       h5.attribute("/solver", "absolute_tolerance", options.integration.absolute_tolerance);
       if (!r.warnings.empty()) h5.write_strings("/solver/warnings", r.warnings);
-    });
+    }
   } catch (const std::runtime_error& e) {
     if (dynamic_cast<const InputError*>(&e)) throw;
     throw InputError(out_dir.string() + ": " + e.what());

@@ -11,8 +11,9 @@
 
 namespace millpbm::estimation {
 
-// Creates `out_dir` if needed and writes the four files, each atomically. Throws InputError when
-// the folder cannot be created or written.
+// Writes params.csv, rates.csv, psd_fit.csv, report.html and fit.h5 into `out_dir`, which exists:
+// the staging folder of the command's OutputSet (src/common/output_set.h). Throws InputError when
+// the folder cannot be written.
 // `dem` (may be null) adds the DEM-predicted k_i to rates.csv and the report.
 void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
                const FitResult& result, const DemRates* dem = nullptr);

@@ -7,8 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "src/cvode_session.h"
-#include "src/cvode_vector_ops.h"
+#include "src/pbm/cvode_session.h"
+#include "src/pbm/cvode_vector_ops.h"
 
 namespace millpbm::estimation {
 namespace {

@@ -12,7 +12,7 @@
 #include <span>
 #include <vector>
 
-#include "src/batch_grinding.h"
+#include "src/pbm/batch_grinding.h"
 
 namespace millpbm::estimation {
 

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "estimation/fit.h"
-#include "src/solver.h"
+#include "src/pbm/solver.h"
 #include "tests/estimation/synthetic.h"  // the same synthetic data as the tests
 
 using namespace millpbm;

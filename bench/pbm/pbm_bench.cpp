@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "src/solver.h"
+#include "src/pbm/solver.h"
 
 using namespace millpbm;
 

@@ -9,8 +9,9 @@
 #include "dem/mill_run.h"
 #include "dem/spectra.h"
 #include "src/cli/commands.h"
-#include "src/input_error.h"
-#include "src/vogel_peukert_rates.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::cli {
 namespace {
@@ -27,16 +28,6 @@ struct RatesArguments {
   bool no_threshold = false;
   bool quiet = false;
 };
-
-// The output folder is created only after all input has been validated.
-void make_out_dir(const std::string& dir) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw InputError(fmt::format("--out {}: exists and is not a folder", dir));
-  fs::create_directories(dir, ec);
-  if (ec) throw InputError(fmt::format("--out {}: cannot create the folder: {}", dir, ec.message()));
-}
 
 void check_out_dir_usable(const std::string& dir) {
   namespace fs = std::filesystem;
@@ -68,9 +59,9 @@ void run_rates(const RatesArguments& a) {
   opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
   opt.threshold = !a.no_threshold;
   const auto rates = vogel_peukert_rates(spectra, material, opt);
-  make_out_dir(a.out_dir);
-  const std::string path = (std::filesystem::path(a.out_dir) / "rates.csv").string();
-  write_rates_csv(rates, path);
+  OutputSet outputs(a.out_dir, "rates");
+  write_rates_csv(rates, outputs.path("rates.csv").string());
+  outputs.commit();
   if (a.quiet) return;
   fmt::print("millpbm rates: {} ({} energy, form {}, {}), f_Mat = {:g} kg/(J m), x W_min = {:g} J m/kg\n",
              a.spectra_file, a.energy, a.form, opt.threshold ? "with threshold" : "no threshold",
@@ -83,7 +74,7 @@ void run_rates(const RatesArguments& a) {
         i + 1, r.representative_m * 1e3, r.collision_freq_per_s, r.above_threshold_freq_per_s,
         100.0 * r.share_impacts_above, 100.0 * r.share_energy_above, r.rate_per_s);
   }
-  fmt::print("wrote {}\n", path);
+  fmt::print("wrote {}\n", (std::filesystem::path(a.out_dir) / "rates.csv").string());
 }
 
 }  // namespace

@@ -12,8 +12,9 @@
 #include "estimation/psd_data.h"
 #include "estimation/report.h"
 #include "src/cli/commands.h"
-#include "src/input_error.h"
-#include "src/vogel_peukert_rates.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::cli {
 namespace {
@@ -131,7 +132,9 @@ void run_fit(const FitArguments& a) {
     dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy,
                                 outside);
   }
-  estimation::write_fit(a.out_dir, data, o, result, dem ? &*dem : nullptr);
+  OutputSet outputs(a.out_dir, "fit");
+  estimation::write_fit(outputs.staging(), data, o, result, dem ? &*dem : nullptr);
+  outputs.commit();
   if (a.quiet) return;
   fmt::print("{}", estimation::summary_text(result));
   fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);

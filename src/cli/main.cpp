@@ -7,9 +7,12 @@
 
 #include "src/cli/commands.h"
 #include "src/cli/petsc_arguments.h"
-#include "src/input_error.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
 
 int main(int argc, char** argv) {
+  // Ctrl-C or SIGTERM removes the staging folders of unfinished output sets (src/common/output_set.h).
+  millpbm::install_interrupt_cleanup();
   // PETSc options (-ts_type bdf, -ts_monitor, ...) are taken out before CLI11 sees the command
   // line and passed through to the PETSc back end untouched.
   std::vector<std::string> args(argv + 1, argv + argc);

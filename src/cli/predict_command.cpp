@@ -4,12 +4,14 @@
 #include <cstdlib>
 #include <fstream>
 
-#include "src/case_file.h"
+#include "src/pbm/case_file.h"
+#include "src/pbm/params_file.h"
 #include "src/cli/commands.h"
 #include "src/cli/petsc_arguments.h"
-#include "src/input_error.h"
-#include "src/psd_output.h"
-#include "src/solver.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+#include "src/pbm/psd_output.h"
+#include "src/pbm/solver.h"
 
 namespace millpbm::cli {
 namespace {
@@ -25,29 +27,6 @@ struct PredictArguments {
   bool normalize_feed = false;
   bool quiet = false;
 };
-
-// name,value,... rows of a params.csv written by `millpbm fit` (the first two columns are used).
-std::vector<std::pair<std::string, double>> read_params_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open the parameter file for reading");
-  std::string line;
-  std::getline(in, line);
-  if (line.rfind("name,value", 0) != 0) throw InputError(path + ":1: expected the header name,value,std_error,...");
-  std::vector<std::pair<std::string, double>> out;
-  for (int number = 2; std::getline(in, line); ++number) {
-    if (line.empty()) continue;
-    const auto comma = line.find(',');
-    const auto next = line.find(',', comma + 1);
-    if (comma == std::string::npos) throw InputError(path + ":" + std::to_string(number) + ": expected name,value");
-    const std::string value_text = line.substr(comma + 1, next == std::string::npos ? std::string::npos : next - comma - 1);
-    char* end = nullptr;
-    const double value = std::strtod(value_text.c_str(), &end);
-    if (value_text.empty() || *end != '\0' || !std::isfinite(value))
-      throw InputError(path + ":" + std::to_string(number) + ": column value: expected a finite number, found '" + value_text + "'");
-    out.emplace_back(line.substr(0, comma), value);
-  }
-  return out;
-}
 
 void run_predict(const PredictArguments& a) {
   // Everything is read and checked before the output folder is touched.
@@ -75,7 +54,9 @@ void run_predict(const PredictArguments& a) {
     throw InputError(a.case_file + ": " + e.what());
   }
   if (!result.writes_output) return;
-  write_prediction(a.out_dir, grinding_case, result, options);
+  OutputSet outputs(a.out_dir, "predict");
+  write_prediction(outputs.staging(), grinding_case, result, options);
+  outputs.commit();
   if (a.quiet) return;
   const auto& last = result.mass_fraction.back();
   double mass = 0.0, lowest = 0.0;

@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "src/vogel_peukert_rates.h"
+#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm {
 namespace {

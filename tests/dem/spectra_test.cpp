@@ -1,6 +1,6 @@
 // spectra.h5 round trip and the histogram / frequency bookkeeping on a short lab-mill run, then
 // rates from the file agree with rates from memory.
-#include "dem/spectra.h"
+#include "dem/spectra_recording.h"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 
 #include "dem/simulation.h"
 #include "dem_test_util.h"
-#include "src/vogel_peukert_rates.h"
+#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::dem {
 namespace {

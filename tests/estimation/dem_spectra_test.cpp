@@ -9,8 +9,8 @@
 
 #include "dem/spectra.h"
 #include "estimation/fit.h"
-#include "src/dem_selection.h"
-#include "src/input_error.h"
+#include "src/pbm/dem_selection.h"
+#include "src/common/input_error.h"
 #include "tests/estimation/synthetic.h"
 
 namespace millpbm::estimation {

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <string>
 
-#include "src/input_error.h"
+#include "src/common/input_error.h"
 
 namespace millpbm::estimation {
 namespace {
@@ -125,7 +125,7 @@ TEST(PsdImportErrors, HeaderProblems) {
 
 #include <filesystem>
 
-#include "src/hdf5_writer.h"
+#include "src/common/hdf5_file.h"
 
 namespace millpbm::estimation {
 namespace {

@@ -11,7 +11,7 @@
 #include "dem/spectra.h"
 #include "estimation/parametrised_model.h"
 #include "estimation/psd_data.h"
-#include "src/solver.h"
+#include "src/pbm/solver.h"
 
 namespace millpbm::estimation::testing {
 

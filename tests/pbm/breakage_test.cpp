@@ -1,4 +1,4 @@
-#include "src/breakage.h"
+#include "src/pbm/breakage.h"
 
 #include <gtest/gtest.h>
 

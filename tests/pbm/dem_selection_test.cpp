@@ -1,5 +1,5 @@
 // DEM spectra as a selection function on a PBM grid (src/dem_selection.h).
-#include "src/dem_selection.h"
+#include "src/pbm/dem_selection.h"
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,7 @@
 #include <gtest/gtest.h>
 #include <mpi.h>
 
-#include "src/solver.h"
+#include "src/pbm/solver.h"
 #include "tests/pbm/test_support.h"
 
 using namespace millpbm;

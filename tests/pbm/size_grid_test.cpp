@@ -1,4 +1,4 @@
-#include "src/size_grid.h"
+#include "src/common/size_grid.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // The forward solvers against the exact solution and against each other (issue 2).
-#include "src/solver.h"
+#include "src/pbm/solver.h"
 
 #include <gtest/gtest.h>
 

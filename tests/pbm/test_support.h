@@ -6,7 +6,7 @@
 #include <memory>
 #include <vector>
 
-#include "src/batch_grinding.h"
+#include "src/pbm/batch_grinding.h"
 
 namespace millpbm::test {
 

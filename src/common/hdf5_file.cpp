@@ -1,0 +1,96 @@
+#include "src/common/hdf5_file.h"
+
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <stdexcept>
+
+namespace millpbm {
+namespace {
+
+hid_t check(hid_t id, const std::string& what) {
+  if (id < 0) throw std::runtime_error("HDF5: cannot " + what);
+  return id;
+}
+
+void set_string_attribute(hid_t obj, const std::string& name, const std::string& value) {
+  const hid_t type = check(H5Tcopy(H5T_C_S1), "copy a string type");
+  H5Tset_size(type, value.empty() ? 1 : value.size());
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = check(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name);
+  H5Awrite(attr, type, value.empty() ? "" : value.c_str());
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+}  // namespace
+
+Hdf5File::Hdf5File(const std::filesystem::path& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr noise
+  id_ = check(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + path.string());
+}
+
+Hdf5File::~Hdf5File() { H5Fclose(static_cast<hid_t>(id_)); }
+
+void Hdf5File::create_group(const std::string& name) {
+  H5Gclose(check(H5Gcreate2(static_cast<hid_t>(id_), name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name));
+}
+
+void Hdf5File::write(const std::string& name, const std::vector<double>& data, const std::string& unit, std::size_t rows,
+                     std::size_t cols) {
+  hsize_t dims[2] = {rows ? rows : data.size(), cols};
+  if (rows && rows * cols != data.size()) throw std::logic_error("HDF5 write: shape does not match data for " + name);
+  const hid_t space = H5Screate_simple(rows ? 2 : 1, dims, nullptr);
+  const hid_t set = check(H5Dcreate2(static_cast<hid_t>(id_), name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT,
+                                     H5P_DEFAULT, H5P_DEFAULT), "create dataset " + name);
+  if (!data.empty()) H5Dwrite(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+  if (!unit.empty()) set_string_attribute(set, "unit", unit);
+  H5Dclose(set);
+  H5Sclose(space);
+}
+
+void Hdf5File::write_ints(const std::string& name, const std::vector<long long>& data) {
+  hsize_t dims[1] = {data.size()};
+  const hid_t space = H5Screate_simple(1, dims, nullptr);
+  const hid_t set = check(H5Dcreate2(static_cast<hid_t>(id_), name.c_str(), H5T_NATIVE_LLONG, space, H5P_DEFAULT,
+                                     H5P_DEFAULT, H5P_DEFAULT), "create dataset " + name);
+  if (!data.empty()) H5Dwrite(set, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+  H5Dclose(set);
+  H5Sclose(space);
+}
+
+void Hdf5File::write_strings(const std::string& name, const std::vector<std::string>& data) {
+  std::vector<const char*> ptrs;
+  for (const auto& s : data) ptrs.push_back(s.c_str());
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  hsize_t dims[1] = {data.size()};
+  const hid_t space = H5Screate_simple(1, dims, nullptr);
+  const hid_t set = check(H5Dcreate2(static_cast<hid_t>(id_), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT,
+                                     H5P_DEFAULT), "create dataset " + name);
+  if (!data.empty()) H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data());
+  H5Dclose(set);
+  H5Sclose(space);
+  H5Tclose(type);
+}
+
+void Hdf5File::attribute(const std::string& object, const std::string& name, const std::string& value) {
+  const hid_t obj = check(H5Oopen(static_cast<hid_t>(id_), object.c_str(), H5P_DEFAULT), "open " + object);
+  set_string_attribute(obj, name, value);
+  H5Oclose(obj);
+}
+
+void Hdf5File::attribute(const std::string& object, const std::string& name, double value) {
+  const hid_t obj = check(H5Oopen(static_cast<hid_t>(id_), object.c_str(), H5P_DEFAULT), "open " + object);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = check(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name);
+  H5Awrite(attr, H5T_NATIVE_DOUBLE, &value);
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Oclose(obj);
+}
+
+}  // namespace millpbm

@@ -1,0 +1,28 @@
+# The PBM library: selection and breakage functions, kinetics, the batch grinding model, the
+# forward solvers, case files and result files. Shared, so that the PETSc plugin and the executable
+# use one copy of it. It links the Vogel–Peukert rates (a selection function), never the DEM engine.
+add_library(millpbm_core SHARED
+  austin_selection.cpp
+  table_selection.cpp
+  breakage.cpp
+  kinetics.cpp
+  batch_grinding.cpp
+  solver.cpp
+  reid_solver.cpp
+  cvode_solver.cpp
+  cvode_vector_ops.cpp
+  cvode_session.cpp
+  case_file.cpp
+  params_file.cpp
+  dem_selection.cpp
+  psd_output.cpp
+)
+target_include_directories(millpbm_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(millpbm_core
+  PUBLIC Eigen3::Eigen millpbm_common millpbm_rates millpbm_hdf5
+  PRIVATE millpbm_warnings SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+          SUNDIALS::sunlinsolklu_shared SUNDIALS::sunmatrixsparse_shared tomlplusplus::tomlplusplus fmt::fmt ${CMAKE_DL_LIBS})
+
+if(MILLPBM_WITH_PETSC)
+  add_subdirectory(petsc)
+endif()

@@ -1,0 +1,67 @@
+// The batch grinding equation of SCIENCE.md §3,
+//   dm_i/dt = κ(m) [ −k_i(t) m_i + Σ_{j<i} b_ij k_j(t) m_j ],
+// as a model (what the equation is) separate from the time integrators (src/solver.h).
+#pragma once
+
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "src/pbm/breakage.h"
+#include "src/pbm/kinetics.h"
+#include "src/pbm/selection.h"
+#include "src/common/size_grid.h"
+
+namespace millpbm {
+
+class BatchGrindingModel {
+ public:
+  BatchGrindingModel(SizeGrid grid, std::shared_ptr<const SelectionFunction> selection, BreakageDistribution breakage,
+                     PopulationKinetics kinetics = {});
+
+  std::size_t size() const { return grid_.size(); }
+  const SizeGrid& grid() const { return grid_; }
+  const SelectionFunction& selection() const { return *selection_; }
+  const BreakageDistribution& breakage() const { return breakage_; }
+  const PopulationKinetics& kinetics() const { return kinetics_; }
+  // Constant k and first-order kinetics: the linear, time-invariant case the Reid solution covers.
+  bool linear_time_invariant() const { return !selection_->time_variant() && kinetics_.first_order(); }
+
+ private:
+  SizeGrid grid_;
+  std::shared_ptr<const SelectionFunction> selection_;
+  BreakageDistribution breakage_;
+  PopulationKinetics kinetics_;
+};
+
+// Evaluates the right-hand side and solves the Newton systems of an implicit integrator, with the
+// scratch space and the rate cache of one integration (not thread-safe; one per solve).
+class ModelEvaluator {
+ public:
+  explicit ModelEvaluator(const BatchGrindingModel& model);
+
+  const BatchGrindingModel& model() const { return model_; }
+  // k(t) in 1/s, cached: a constant selection function is evaluated once per integration.
+  std::span<const double> rates_per_s(double time_s);
+  // dm/dt at (t, m).
+  void rhs(double time_s, std::span<const double> m, std::span<double> dmdt);
+  // Solves (I − γ J(t, m_lin)) y = c with J = ∂f/∂m = κ A + (A m_lin)(∇κ)ᵀ, A = (B − I) diag(k(t)):
+  // one O(n) forward substitution for first-order kinetics, two plus Sherman–Morrison otherwise.
+  // y may alias c.
+  void solve_newton(double time_s, double gamma, std::span<const double> m_lin, std::span<const double> c,
+                    std::span<double> y);
+  // out = A(t) m = (B − I) diag(k(t)) m, without κ: the column of the rank-one term of J, and the
+  // right-hand side of first-order kinetics. out must not alias m.
+  void apply_rate_matrix(double time_s, std::span<const double> m, std::span<double> out);
+  // y = J(t, m_lin) x (for matrix-free Krylov methods and for checks).
+  void jacobian_times(double time_s, std::span<const double> m_lin, std::span<const double> x, std::span<double> y);
+
+ private:
+  const BatchGrindingModel& model_;
+  std::vector<double> rate_per_s_;
+  double rate_time_s_;
+  bool rates_valid_ = false;
+  std::vector<double> scratch_a_, scratch_b_, scratch_c_;
+};
+
+}  // namespace millpbm

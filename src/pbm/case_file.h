@@ -1,0 +1,44 @@
+// Case files (TOML) for forward predictions: grid, selection, breakage, kinetics, feed, output
+// times. The format is documented in README.md ("Case files"). Every error is an InputError that
+// names the file, the key and its line, and what was expected.
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "src/pbm/batch_grinding.h"
+
+namespace millpbm {
+
+struct CaseReadOptions {
+  // Rescale a feed that does not sum to 1 instead of refusing it.
+  bool normalize_feed = false;
+  // Parameter values that replace the case file's (names as in params.csv of `millpbm fit`:
+  // a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min, kinetics_c, and the
+  // keys of the selection table such as f_mat_kg_per_J_m). k_<i>_per_min turn the selection into a
+  // rate table. `overrides_source` names their file in messages.
+  std::vector<std::pair<std::string, double>> parameter_overrides;
+  std::string overrides_source;
+};
+
+struct GrindingCase {
+  std::filesystem::path source;
+  std::string source_text;                      // the case file as read, stored with the results
+  std::shared_ptr<const BatchGrindingModel> model;
+  std::vector<double> feed_mass_fraction;       // one per class, sums to 1
+  std::vector<double> times_s;                  // output times, the first is the start
+  // Optional sieve grid ([output] sieve_upper_um) that the prediction is also aggregated onto.
+  std::optional<SizeGrid> sieve_grid;
+  // Parameters as the user gave them (name, value, unit), for the results file.
+  std::vector<std::tuple<std::string, double, std::string>> parameters;
+  std::string selection_model, breakage_model, kinetics_model;
+};
+
+GrindingCase read_case_file(const std::filesystem::path& path, const CaseReadOptions& options = {});
+// The same from text already in memory; `path` is used in messages only.
+GrindingCase parse_case(const std::string& text, const std::filesystem::path& path, const CaseReadOptions& options = {});
+
+}  // namespace millpbm

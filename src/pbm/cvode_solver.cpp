@@ -1,0 +1,139 @@
+// CVODES (variable-order BDF) with the structured Newton solve of SCIENCE.md §9 behind SUNDIALS'
+// linear-solver interface (CvodeSession's matrix-embedded solver): (I − γJ) x = b in O(n), exactly,
+// with no matrix ever formed; or, on request, the assembled sparse Jacobian with KLU.
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+#include <sunlinsol/sunlinsol_klu.h>
+#include <sunmatrix/sunmatrix_sparse.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "src/pbm/cvode_session.h"
+#include "src/pbm/cvode_vector_ops.h"
+#include "src/pbm/solver.h"
+
+namespace millpbm {
+namespace {
+
+struct CvodeContext {
+  ModelEvaluator evaluator;
+  ErrorWeightTolerances tolerances{};
+  long linear_solves = 0;
+};
+
+int rhs_callback(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+  auto* ctx = static_cast<CvodeContext*>(user_data);
+  const std::size_t n = static_cast<std::size_t>(N_VGetLength(y));
+  ctx->evaluator.rhs(t, {N_VGetArrayPointer(y), n}, {N_VGetArrayPointer(ydot), n});
+  return 0;
+}
+
+// The error weights CVodeSStolerances would give, in one pass (CVODES computes them every step).
+int ewt_callback(N_Vector y, N_Vector ewt, void* user_data) {
+  return error_weights(y, ewt, &static_cast<CvodeContext*>(user_data)->tolerances);
+}
+
+// ∂f/∂m in compressed sparse columns for KLU: column j holds κ(b_ij k_j) below the diagonal and
+// −κ k_j on it, plus, for the fine classes j, the rank-one term (A m)_i κ'(F).
+int klu_jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user_data, N_Vector, N_Vector, N_Vector) {
+  auto* ctx = static_cast<CvodeContext*>(user_data);
+  const BatchGrindingModel& model = ctx->evaluator.model();
+  const std::size_t n = model.size();
+  const auto k = ctx->evaluator.rates_per_s(t);
+  const std::span<const double> m(N_VGetArrayPointer(y), n);
+  const PopulationKinetics& kin = model.kinetics();
+  const double f = kin.first_order() ? 0.0 : kin.finer_fraction(m);
+  const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
+  const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
+  std::vector<double> am(n, 0.0), column(n);
+  if (!kin.first_order()) ctx->evaluator.apply_rate_matrix(t, m, am);
+  sunindextype* colptr = SUNSparseMatrix_IndexPointers(J);
+  sunindextype* rowval = SUNSparseMatrix_IndexValues(J);
+  sunrealtype* data = SUNSparseMatrix_Data(J);
+  sunindextype nz = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    colptr[j] = nz;
+    model.breakage().column(j, column);
+    const bool fine = !kin.first_order() && j >= kin.first_fine_class;
+    for (std::size_t i = fine ? 0 : j; i < n; ++i) {
+      double value = i == j ? -kappa * k[j] : kappa * column[i] * k[j];
+      if (fine) value += am[i] * dkappa;
+      if (value == 0.0 && i != j) continue;
+      if (nz >= SUNSparseMatrix_NNZ(J)) return -1;
+      rowval[nz] = static_cast<sunindextype>(i);
+      data[nz++] = value;
+    }
+  }
+  colptr[n] = nz;
+  return 0;
+}
+
+class CvodeSolver final : public ForwardSolver {
+ public:
+  std::string name() const override { return "cvode"; }
+
+  Trajectory solve(const BatchGrindingModel& model, std::span<const double> initial, std::span<const double> times_s,
+                   const SolverOptions& options) override {
+    const auto start = std::chrono::steady_clock::now();
+    const std::size_t n = model.size();
+    if (initial.size() != n) throw std::invalid_argument("initial state has the wrong size");
+    Trajectory out;
+    out.stats.solver = "cvode";
+    out.stats.method = "CVODES BDF, structured O(n) Newton solve";
+    if (times_s.empty()) return out;
+
+    CvodeContext ctx{ModelEvaluator(model)};
+    ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
+    CvodeSession session(initial, times_s[0], rhs_callback, &ctx);
+    session.set_tolerances(options.relative_tolerance, options.absolute_tolerance, ewt_callback);
+    const bool klu = options.linear_solver == "klu";
+    if (!klu && options.linear_solver != "structured")
+      throw std::invalid_argument("unknown linear solver '" + options.linear_solver + "'; expected structured or klu");
+    if (klu) {
+      // Worst case: the full lower triangle, plus full columns for the fine classes under κ(m).
+      const std::size_t fine = model.kinetics().first_order() ? 0 : n - model.kinetics().first_fine_class;
+      const std::size_t nnz = n * (n + 1) / 2 + fine * n;
+      SUNMatrix jacobian = SUNSparseMatrix(static_cast<sunindextype>(n), static_cast<sunindextype>(n),
+                                           static_cast<sunindextype>(nnz), CSC_MAT, session.context());
+      session.use_linear_solver(SUNLinSol_KLU(session.state_vector(), jacobian, session.context()), jacobian);
+      CvodeSession::check(CVodeSetJacFn(session.memory(), klu_jacobian), "CVodeSetJacFn");
+      out.stats.method = "CVODES BDF, assembled sparse Jacobian, KLU";
+    } else {
+      session.use_newton_solve([&ctx, n](double t, double gamma, const double* prediction, const double* b, double* x) {
+        ctx.evaluator.solve_newton(t, gamma, {prediction, n}, {b, n}, {x, n});
+        ++ctx.linear_solves;
+        return 0;
+      });
+    }
+    for (double tout : times_s) {
+      const auto m = tout > times_s[0] ? session.advance(tout) : session.state();
+      out.times_s.push_back(tout);
+      out.mass_fraction.emplace_back(m.begin(), m.end());
+    }
+    void* mem = session.memory();
+    long steps = 0, rhs = 0, etf = 0, ncf = 0, newton_iterations = 0;
+    CVodeGetNumSteps(mem, &steps);
+    CVodeGetNumRhsEvals(mem, &rhs);
+    CVodeGetNumErrTestFails(mem, &etf);
+    CVodeGetNumNonlinSolvConvFails(mem, &ncf);
+    CVodeGetNumNonlinSolvIters(mem, &newton_iterations);
+    out.stats.steps = steps;
+    out.stats.rhs_evaluations = rhs;
+    out.stats.error_test_failures = etf;
+    out.stats.nonlinear_failures = ncf;
+    out.stats.linear_solves = klu ? newton_iterations : ctx.linear_solves;
+    out.stats.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return out;
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<ForwardSolver> make_cvode_solver() { return std::make_unique<CvodeSolver>(); }
+
+}  // namespace millpbm

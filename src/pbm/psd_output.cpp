@@ -1,0 +1,83 @@
+#include "src/pbm/psd_output.h"
+
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "src/common/hdf5_file.h"
+#include "src/common/input_error.h"
+
+namespace millpbm {
+
+void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& grinding_case, const Trajectory& trajectory,
+                      const SolverOptions& options) {
+  const SizeGrid& grid = grinding_case.model->grid();
+  const std::size_t n = grid.size();
+
+  // fmt's {} is the shortest representation that reads back exactly, so a CSV round trip is exact.
+  auto write_csv = [&](const std::string& name, const SizeGrid& g, const std::vector<std::vector<double>>& mass) {
+    {
+      const std::filesystem::path path = out_dir / name;
+      std::FILE* f = std::fopen(path.c_str(), "wb");
+      if (!f) throw InputError(out_dir.string() + ": cannot write into the output folder");
+      fmt::print(f, "time_s,class,upper_m,lower_m,mass_fraction\n");
+      for (std::size_t t = 0; t < trajectory.times_s.size(); ++t)
+        for (std::size_t i = 0; i < g.size(); ++i)
+          fmt::print(f, "{},{},{},{},{}\n", trajectory.times_s[t], i + 1, g.upper_m(i), g.lower_m(i), mass[t][i]);
+      if (std::fclose(f) != 0) throw InputError(out_dir.string() + "/" + name + ": write failed (disk full?)");
+    }
+  };
+  try {
+    write_csv("psd.csv", grid, trajectory.mass_fraction);
+    if (grinding_case.sieve_grid) {
+      std::vector<std::vector<double>> sieve_mass;
+      for (const auto& m : trajectory.mass_fraction) sieve_mass.push_back(grid.aggregate(m, *grinding_case.sieve_grid));
+      write_csv("psd_sieve.csv", *grinding_case.sieve_grid, sieve_mass);
+    }
+
+    {
+      Hdf5File h5(out_dir / "psd.h5");
+      h5.attribute("/", "format", "millpbm prediction 1");
+      h5.attribute("/", "case_file", grinding_case.source.string());
+      h5.attribute("/", "case_text", grinding_case.source_text);
+      h5.create_group("/grid");
+      std::vector<double> upper(n), lower(n), rep(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        upper[i] = grid.upper_m(i);
+        lower[i] = grid.lower_m(i);
+        rep[i] = grid.representative_m(i);
+      }
+      h5.write("/grid/upper_m", upper, "m");
+      h5.write("/grid/lower_m", lower, "m");
+      h5.write("/grid/representative_m", rep, "m");
+      h5.write("/times_s", trajectory.times_s, "s");
+      std::vector<double> flat;
+      flat.reserve(trajectory.times_s.size() * n);
+      for (const auto& row : trajectory.mass_fraction) flat.insert(flat.end(), row.begin(), row.end());
+      h5.write("/mass_fraction", flat, "1", trajectory.times_s.size(), n);
+      std::vector<double> k(n);
+      grinding_case.model->selection().rates_per_s(0.0, k);
+      h5.write("/rate_per_s", k, "1/s");
+      h5.create_group("/parameters");
+      h5.attribute("/parameters", "selection_model", grinding_case.selection_model);
+      h5.attribute("/parameters", "breakage_model", grinding_case.breakage_model);
+      h5.attribute("/parameters", "kinetics_model", grinding_case.kinetics_model);
+      for (const auto& [name, value, unit] : grinding_case.parameters) h5.attribute("/parameters", name, value);
+      h5.create_group("/solver");
+      const SolverStats& s = trajectory.stats;
+      h5.attribute("/solver", "name", s.solver);
+      h5.attribute("/solver", "method", s.method);
+      h5.attribute("/solver", "relative_tolerance", options.relative_tolerance);
+      h5.attribute("/solver", "absolute_tolerance", options.absolute_tolerance);
+      h5.attribute("/solver", "steps", static_cast<double>(s.steps));
+      h5.attribute("/solver", "rhs_evaluations", static_cast<double>(s.rhs_evaluations));
+      h5.attribute("/solver", "solve_seconds", s.solve_seconds);
+    }
+  } catch (const std::runtime_error& e) {
+    if (dynamic_cast<const InputError*>(&e)) throw;
+    throw InputError(out_dir.string() + ": " + e.what());
+  }
+}
+
+}  // namespace millpbm

@@ -1,0 +1,73 @@
+// Forward solvers of the batch grinding equation behind one interface, chosen by name:
+//   "cvode" SUNDIALS CVODES BDF with the structured O(n) Newton solve behind SUNDIALS' linear-solver
+//           interface (src/cvode_solver.cpp);
+//   "petsc" PETSc TS, loaded as a plugin on first use so that other runs never load PETSc or MPI
+//           (src/petsc/);
+//   "reid"  the exact solution for constant rates (src/reid_solver.cpp), the reference for the others.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "src/pbm/batch_grinding.h"
+
+namespace millpbm {
+
+struct SolverOptions {
+  // Relative and absolute local error tolerances of the adaptive integrators (reid ignores them).
+  double relative_tolerance = 1e-8;
+  double absolute_tolerance = 1e-12;
+  // Extra arguments for the back end: PETSc's options database (-ts_type bdf -ts_monitor ...).
+  std::vector<std::string> backend_arguments;
+  // cvode only: "structured" (the O(n) solve, default) or "klu" (the assembled sparse Jacobian,
+  // KLU direct solve; O(nnz) per Jacobian, for cross-checks and for small tabulated cases).
+  std::string linear_solver = "structured";
+};
+
+struct SolverStats {
+  std::string solver;
+  std::string method;  // e.g. "BDF (CVODES), structured O(n) Newton solve"
+  long steps = 0;
+  long rhs_evaluations = 0;
+  long linear_solves = 0;
+  long error_test_failures = 0;
+  long nonlinear_failures = 0;
+  double solve_seconds = 0.0;  // wall time inside the integrator, set-up included
+};
+
+// Mass fractions at the requested times: mass_fraction[t][i].
+struct Trajectory {
+  std::vector<double> times_s;
+  std::vector<std::vector<double>> mass_fraction;
+  SolverStats stats;
+  // False on the MPI ranks other than 0 of a distributed run, which must write nothing.
+  bool writes_output = true;
+};
+
+class ForwardSolver {
+ public:
+  virtual ~ForwardSolver() = default;
+  virtual std::string name() const = 0;
+  // Integrates from m(times_s[0]) = initial to every time in times_s (non-decreasing). Throws
+  // std::runtime_error with the integrator's own message if it fails.
+  virtual Trajectory solve(const BatchGrindingModel& model, std::span<const double> initial,
+                           std::span<const double> times_s, const SolverOptions& options) = 0;
+};
+
+// The names make_solver accepts.
+std::vector<std::string> solver_names();
+// Throws std::invalid_argument for an unknown name, std::runtime_error if the PETSc plugin cannot
+// be loaded.
+std::unique_ptr<ForwardSolver> make_solver(const std::string& name);
+
+std::unique_ptr<ForwardSolver> make_cvode_solver();
+std::unique_ptr<ForwardSolver> make_reid_solver();
+
+// Entry point the PETSc plugin exports (C linkage keeps its name unmangled for dlsym).
+using CreateSolverFunction = ForwardSolver* (*)();
+inline constexpr const char* kPetscPluginSymbol = "millpbm_create_petsc_solver";
+
+}  // namespace millpbm

@@ -1,0 +1,120 @@
+#include "src/rates/vogel_peukert_rates.h"
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+#include "src/common/input_error.h"
+
+namespace millpbm {
+
+VogelPeukertMaterial load_vogel_peukert_material(const std::string& path) {
+  toml::table t;
+  try {
+    t = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw InputError(fmt::format("{}: line {}: {}", path, e.source().begin.line, e.description()));
+  }
+  auto get = [&](const char* key, bool positive) {
+    const toml::node* n = t.get(key);
+    if (!n) throw InputError(fmt::format("{}: key '{}': missing; expected a number", path, key));
+    auto v = n->value<double>();
+    if (!v || !std::isfinite(*v)) throw InputError(fmt::format("{}: key '{}': expected a number", path, key));
+    if (positive ? !(*v > 0.0) : *v < 0.0)
+      throw InputError(
+          fmt::format("{}: key '{}': expected a number {} 0, got {}", path, key, positive ? ">" : ">=", *v));
+    return *v;
+  };
+  VogelPeukertMaterial m;
+  m.f_mat_kg_per_J_m = get("f_mat_kg_per_J_m", true);
+  m.x_w_min_J_m_per_kg = get("x_w_min_J_m_per_kg", false);
+  for (const auto& [k, v] : t) {
+    const std::string key(k.str());
+    if (key != "f_mat_kg_per_J_m" && key != "x_w_min_J_m_per_kg" && key != "name" && key != "source")
+      throw InputError(
+          fmt::format("{}: key '{}': unknown key (expected f_mat_kg_per_J_m, x_w_min_J_m_per_kg)", path, key));
+  }
+  return m;
+}
+
+ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial& material, const RateOptions& options) {
+  ClassRate r;
+  r.upper_m = in.upper_m;
+  r.lower_m = in.lower_m;
+  r.representative_m = in.representative_m;
+  r.particles = in.particles;
+  if (in.particles <= 0 || in.window_s <= 0.0) return r;
+  const double exposure = static_cast<double>(in.particles) * in.window_s;  // N_i T
+  const double xwmin = options.threshold ? material.x_w_min_J_m_per_kg : 0.0;
+  double sum = 0.0, energy_total = 0.0, energy_above = 0.0;
+  std::size_t above = 0;
+  for (std::size_t k = 0; k < in.energy_J_per_kg.size(); ++k) {
+    const double e = in.energy_J_per_kg[k];
+    const double x = in.diameter_m[k];
+    const double excess = e - xwmin / x;
+    energy_total += e;
+    if (excess > 0.0) {
+      ++above;
+      energy_above += e;
+      sum += options.form == RateForm::kA ? material.f_mat_kg_per_J_m * x * excess
+                                          : -std::expm1(-material.f_mat_kg_per_J_m * x * excess);
+    }
+  }
+  const std::size_t n = in.energy_J_per_kg.size();
+  r.collision_freq_per_s = static_cast<double>(n) / exposure;
+  r.above_threshold_freq_per_s = static_cast<double>(above) / exposure;
+  // nu_i <g>_i = (n / N T) (sum / n) = sum / (N T).
+  r.rate_per_s = sum / exposure;
+  r.share_impacts_above = n > 0 ? static_cast<double>(above) / static_cast<double>(n) : 0.0;
+  r.share_energy_above = energy_total > 0.0 ? energy_above / energy_total : 0.0;
+  return r;
+}
+
+std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const VogelPeukertMaterial& material,
+                                           const RateOptions& options) {
+  std::vector<ClassRate> out;
+  for (const auto& c : spectra.classes) {
+    ClassImpacts in;
+    in.upper_m = c.upper_m;
+    in.lower_m = c.lower_m;
+    in.representative_m = c.representative_m;
+    in.particles = c.particles;
+    in.window_s = spectra.window_s;
+    in.energy_J_per_kg = options.energy == ImpactEnergy::kWork ? std::span<const double>(c.contact_work_J_per_kg)
+                                                               : std::span<const double>(c.onset_J_per_kg);
+    in.diameter_m = c.diameter_m;
+    out.push_back(vogel_peukert_rate(in, material, options));
+  }
+  return out;
+}
+
+double exponential_spectrum_rate_A_per_s(double x_m, double f_mat, double w_min, double theta, double nu) {
+  return f_mat * x_m * nu * theta * std::exp(-w_min / theta);
+}
+
+double exponential_spectrum_rate_B_per_s(double x_m, double f_mat, double w_min, double theta, double nu) {
+  const double a = f_mat * x_m * theta;
+  return nu * std::exp(-w_min / theta) * a / (1.0 + a);
+}
+
+void write_rates_csv(const std::vector<ClassRate>& rates, const std::string& path) {
+  {
+    std::ofstream os(path, std::ios::trunc);
+    if (!os) throw std::runtime_error("cannot write " + path);
+    os << "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_"
+          "s\n";
+    for (std::size_t i = 0; i < rates.size(); ++i) {
+      const auto& r = rates[i];
+      os << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.9g}\n", i + 1, r.upper_m, r.lower_m,
+                        r.representative_m, r.particles, r.collision_freq_per_s, r.above_threshold_freq_per_s,
+                        r.rate_per_s);
+    }
+    if (!os) throw std::runtime_error("error writing " + path);
+  }
+}
+
+}  // namespace millpbm
