@@ -33,9 +33,6 @@ if(MILLPBM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# PETSc links the OpenMPI build of HDF5; everything in this process must use the same one.
-set(HDF5_PREFER_PARALLEL TRUE)
-find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(SUNDIALS 6 REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
@@ -45,17 +42,38 @@ find_package(Ceres REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
-find_package(MPI REQUIRED COMPONENTS C)  # headers for parallel HDF5; linked only by the PETSc plugin
+find_package(MPI REQUIRED COMPONENTS C)  # linked only by the PETSc plugin and its tests
 if(MILLPBM_WITH_PETSC)
   pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET petsc)
 endif()
 
-# HDF5 as one imported target, so that every module links the same (parallel) library.
+# Start-up is part of every command's time (a `--help` or a cvode `predict` answers in a few ms):
+# what Debian ships as static archives is linked statically, fmt is used header-only and toml++ is
+# compiled once into src/common (toml_impl.cpp), so the executable loads only the C and C++
+# runtimes and OpenMP. Ceres and its ~20 libraries are loaded by `fit` alone (src/cli/fit module).
+add_library(millpbm_toml INTERFACE)
+target_compile_definitions(millpbm_toml INTERFACE TOML_HEADER_ONLY=0 TOML_SHARED_LIB=0)
+set(MILLPBM_LIBDIR /usr/lib/x86_64-linux-gnu)
+add_library(millpbm_klu INTERFACE)  # SUNDIALS' KLU linear solver with SuiteSparse's KLU, static
+target_link_libraries(millpbm_klu INTERFACE ${MILLPBM_LIBDIR}/libsundials_sunlinsolklu.a
+                      ${MILLPBM_LIBDIR}/libsundials_sunmatrixsparse.a ${MILLPBM_LIBDIR}/libklu.a ${MILLPBM_LIBDIR}/libamd.a
+                      ${MILLPBM_LIBDIR}/libcolamd.a ${MILLPBM_LIBDIR}/libbtf.a ${MILLPBM_LIBDIR}/libsuitesparseconfig.a m)
+target_include_directories(millpbm_klu SYSTEM INTERFACE /usr/include/suitesparse)
+
+# HDF5: the serial library, linked statically, so that a `predict` or `fit` loads no MPI, PMIx,
+# curl or gnutls (the OpenMPI build of HDF5 and Debian's shared serial one bring ~40 shared
+# libraries, ~20 ms of start-up). Debian's libhdf5.a is not position-independent, so it lives in the
+# executable alone: `millpbm` links it whole and exports its H5* symbols, and the modules it opens
+# (the `fit` module) take HDF5 from there ($<TARGET_PROPERTY:TYPE> leaves it off their link line).
+# The PETSc plugin brings PETSc's own OpenMPI HDF5, which PETSc does not use here (no HDF5 viewer).
+find_library(MILLPBM_HDF5_STATIC NAMES libhdf5.a PATHS /usr/lib/x86_64-linux-gnu/hdf5/serial NO_DEFAULT_PATH REQUIRED)
+find_path(MILLPBM_HDF5_INCLUDE hdf5.h PATHS /usr/include/hdf5/serial NO_DEFAULT_PATH REQUIRED)
+set(MILLPBM_HDF5_LIBRARIES ${MILLPBM_HDF5_STATIC} ${MILLPBM_LIBDIR}/libsz.a ${MILLPBM_LIBDIR}/libaec.a ${MILLPBM_LIBDIR}/libz.a)
 add_library(millpbm_hdf5 INTERFACE)
-target_include_directories(millpbm_hdf5 SYSTEM INTERFACE ${HDF5_C_INCLUDE_DIRS} ${HDF5_INCLUDE_DIRS}
-                           ${MPI_C_INCLUDE_DIRS})
-target_link_libraries(millpbm_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
-target_compile_definitions(millpbm_hdf5 INTERFACE ${HDF5_C_DEFINITIONS} H5_USE_110_API OMPI_SKIP_MPICXX)
+target_include_directories(millpbm_hdf5 SYSTEM INTERFACE ${MILLPBM_HDF5_INCLUDE})
+target_link_libraries(millpbm_hdf5 INTERFACE
+  "$<$<NOT:$<STREQUAL:$<TARGET_PROPERTY:TYPE>,MODULE_LIBRARY>>:${MILLPBM_HDF5_LIBRARIES}>" ${CMAKE_DL_LIBS} m)
+target_compile_definitions(millpbm_hdf5 INTERFACE H5_USE_110_API)
 
 # Layers that only point down (the folder include graph has no cycle, tests/layering_test.sh):
 # src/common <- dem <- src/rates <- src/pbm <- estimation <- src/cli.

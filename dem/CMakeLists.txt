@@ -1,9 +1,9 @@
 # DEM of a ball mill: engine, impacts, spectra, VTK, checkpoints. See dem/README.md.
 # millpbm_spectra is what the layers above read (the spectra and spectra.h5); millpbm_dem is the
 # engine, which only the `dem` command and the DEM tests link.
-add_library(millpbm_spectra SHARED spectra.cpp)
+add_library(millpbm_spectra STATIC spectra.cpp)
 target_include_directories(millpbm_spectra PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(millpbm_spectra PUBLIC millpbm_common PRIVATE millpbm_warnings millpbm_hdf5 fmt::fmt)
+target_link_libraries(millpbm_spectra PUBLIC millpbm_common PRIVATE millpbm_warnings millpbm_hdf5 fmt::fmt-header-only)
 
 add_library(millpbm_dem
   mill_config.cpp
@@ -15,5 +15,5 @@ add_library(millpbm_dem
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem
-  PUBLIC millpbm_spectra millpbm_common fmt::fmt OpenMP::OpenMP_CXX
-  PRIVATE millpbm_warnings tomlplusplus::tomlplusplus millpbm_hdf5)
+  PUBLIC millpbm_spectra millpbm_common fmt::fmt-header-only OpenMP::OpenMP_CXX
+  PRIVATE millpbm_warnings millpbm_toml millpbm_hdf5)

@@ -4,7 +4,7 @@
 set -euo pipefail
 packages=(
   build-essential cmake pkg-config
-  petsc-dev libsundials-dev libceres-dev libeigen3-dev libhdf5-openmpi-dev libsuitesparse-dev
+  petsc-dev libsundials-dev libceres-dev libeigen3-dev libhdf5-dev libhdf5-openmpi-dev libsuitesparse-dev
   libcli11-dev libtomlplusplus-dev libfmt-dev libgtest-dev libbenchmark-dev
   openmpi-bin python3-numpy python3-scipy python3-h5py python3-matplotlib
 )

@@ -30,7 +30,8 @@ inline const CLI::Validator kNonNegative = number_above(0.0, true, "a number >= 
 void register_predict_command(CLI::App& app);
 // `millpbm dem` and `millpbm rates`: DEM of a ball mill and DEM-predicted rates (dem/, src/).
 void register_dem_commands(CLI::App& app);
-// `millpbm fit`: estimation from measured PSDs (estimation/).
+// `millpbm fit`: estimation from measured PSDs (estimation/), in the fit module (main.cpp).
 void register_fit_command(CLI::App& app);
+inline constexpr const char* kFitDescription = "Fit the PBM to measured size distributions over grinding time (Ceres)";
 
 }  // namespace millpbm::cli

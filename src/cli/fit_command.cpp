@@ -144,7 +144,7 @@ void run_fit(const FitArguments& a) {
 
 void register_fit_command(CLI::App& app) {
   auto args = std::make_shared<FitArguments>();
-  CLI::App* cmd = app.add_subcommand("fit", "Fit the PBM to measured size distributions over grinding time (Ceres)");
+  CLI::App* cmd = app.add_subcommand("fit", kFitDescription);
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
       ->required();
   cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, psd_fit.csv, fit.h5, report.html")->required();

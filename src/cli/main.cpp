@@ -1,7 +1,10 @@
 // millpbm: the command-line shell over the library. Exit codes: 0 success, 2 bad input (a clear
 // one-line message naming the file and key), 1 anything else (a solver failure, a bug).
+#include <dlfcn.h>
+
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -9,6 +12,32 @@
 #include "src/cli/petsc_arguments.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
+#include "src/common/plugin.h"
+
+namespace {
+
+// The subcommand the command line names: its first argument that is not an option.
+std::string named_subcommand(const std::vector<std::string>& args) {
+  for (const std::string& a : args)
+    if (!a.empty() && a[0] != '-') return a;
+  return {};
+}
+
+// `fit` lives in a module of its own (Ceres brings ~20 shared libraries); it is opened only when
+// the command line names it. Otherwise a placeholder with the same description keeps `--help`
+// complete.
+void register_fit_command(CLI::App& app, bool load) {
+  if (!load) {
+    app.add_subcommand("fit", millpbm::cli::kFitDescription)->allow_extras()->prefix_command();
+    return;
+  }
+  constexpr const char* kModule = "libmillpbm_fit_command.so";
+  void* handle = millpbm::open_plugin(kModule, RTLD_NOW | RTLD_LOCAL);
+  using Register = void (*)(CLI::App*);
+  reinterpret_cast<Register>(millpbm::plugin_symbol(handle, "millpbm_register_fit_command", kModule))(&app);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   // Ctrl-C or SIGTERM removes the staging folders of unfinished output sets (src/common/output_set.h).
@@ -22,13 +51,9 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "millpbm 0.1.0");
   millpbm::cli::register_predict_command(app);
-#ifdef MILLPBM_HAVE_DEM_COMMAND
   millpbm::cli::register_dem_commands(app);
-#endif
-#ifdef MILLPBM_HAVE_FIT_COMMAND
-  millpbm::cli::register_fit_command(app);
-#endif
   try {
+    register_fit_command(app, named_subcommand(args) == "fit");
     std::vector<std::string> reversed(args.rbegin(), args.rend());
     app.parse(reversed);
   } catch (const CLI::CallForHelp& e) {

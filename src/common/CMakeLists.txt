@@ -1,12 +1,14 @@
 # The bottom layer, shared by every module: input errors, the TOML reader with file:line:key
 # messages, size grids (SCIENCE.md §2), HDF5 result files, atomic output sets and units.
-add_library(millpbm_common SHARED
+add_library(millpbm_common STATIC
   hdf5_file.cpp
   toml_reader.cpp
+  toml_impl.cpp
   output_set.cpp
+  plugin.cpp
   size_grid.cpp
 )
 target_include_directories(millpbm_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_common
-  PUBLIC millpbm_hdf5 tomlplusplus::tomlplusplus
-  PRIVATE millpbm_warnings fmt::fmt Threads::Threads)
+  PUBLIC millpbm_hdf5 millpbm_toml
+  PRIVATE millpbm_warnings fmt::fmt-header-only)

@@ -1,19 +1,17 @@
 #include "src/common/output_set.h"
 
 #include <fcntl.h>
-#include <pthread.h>
+#include <limits.h>
 #include <signal.h>
 #include <stdio.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
-#include <algorithm>
-#include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
-#include <mutex>
 #include <set>
 #include <stdexcept>
-#include <thread>
 
 #include "src/common/input_error.h"
 
@@ -22,51 +20,98 @@ namespace fs = std::filesystem;
 namespace millpbm {
 namespace {
 
-// Staging folders and temporary files to remove when the process is interrupted. The mutex also
-// keeps an interrupt from acting in the middle of a commit.
-struct Pending {
-  std::mutex mutex;
-  std::vector<fs::path> paths;
-};
-
-Pending& pending() {
-  static Pending* p = new Pending;  // never destroyed: the signal thread may use it at exit
-  return *p;
-}
+// Paths to remove when the process is interrupted, kept in fixed storage that a signal handler may
+// read: a slot is filled, then marked used; the handler only reads used slots.
+constexpr int kSlots = 32;
+char g_paths[kSlots][PATH_MAX];
+volatile sig_atomic_t g_used[kSlots];
+volatile sig_atomic_t g_committing = 0;  // a signal now is deferred until the commit is done
+volatile sig_atomic_t g_deferred = 0;
 
 void register_path(const fs::path& p) {
-  std::lock_guard lock(pending().mutex);
-  pending().paths.push_back(p);
+  const std::string& s = p.native();
+  if (s.size() >= PATH_MAX) return;
+  for (int i = 0; i < kSlots; ++i)
+    if (!g_used[i]) {
+      std::memcpy(g_paths[i], s.c_str(), s.size() + 1);
+      g_used[i] = 1;
+      return;
+    }
 }
 
 void unregister_path(const fs::path& p) {
-  std::lock_guard lock(pending().mutex);
-  auto& v = pending().paths;
-  v.erase(std::remove(v.begin(), v.end(), p), v.end());
+  for (int i = 0; i < kSlots; ++i)
+    if (g_used[i] && p.native() == g_paths[i]) g_used[i] = 0;
 }
 
-sigset_t interrupt_signals() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  return set;
-}
-
-void wait_for_interrupt() {
-  const sigset_t set = interrupt_signals();
-  int sig = 0;
-  if (sigwait(&set, &sig) != 0) return;
-  std::lock_guard lock(pending().mutex);
-  for (const fs::path& p : pending().paths) {
-    std::error_code ignored;
-    fs::remove_all(p, ignored);
+bool same_name(const char* a, const char* b) {
+  for (; *a && *a == *b; ++a, ++b) {
   }
-  const char* name = sig == SIGINT ? "SIGINT" : "SIGTERM";
-  std::fprintf(stderr, "\nmillpbm: interrupted (%s): the output folder is left as it was before this run\n", name);
-  std::fflush(stderr);
+  return *a == *b;
+}
+
+// Removes `name` under `dirfd` and everything below it, with async-signal-safe calls only.
+void remove_tree(int dirfd, const char* name) {
+  if (::unlinkat(dirfd, name, 0) == 0) return;  // a file (or a link)
+  const int fd = ::openat(dirfd, name, O_RDONLY | O_DIRECTORY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return;
+  struct Entry {  // struct linux_dirent64
+    std::uint64_t ino;
+    std::int64_t off;
+    unsigned short reclen;
+    unsigned char type;
+    char name[1];
+  };
+  alignas(8) char buffer[4096];
+  for (bool removed_any = true; removed_any;) {
+    // Entries are removed while the folder is read, so read it again from the start until a
+    // pass removes nothing.
+    removed_any = false;
+    ::lseek(fd, 0, SEEK_SET);
+    for (long n; (n = ::syscall(SYS_getdents64, fd, buffer, sizeof buffer)) > 0;)
+      for (long offset = 0; offset < n;) {
+        const auto* e = reinterpret_cast<const Entry*>(buffer + offset);
+        offset += e->reclen;
+        if (same_name(e->name, ".") || same_name(e->name, "..")) continue;
+        remove_tree(fd, e->name);
+        removed_any = true;
+      }
+  }
+  ::close(fd);
+  ::unlinkat(dirfd, name, AT_REMOVEDIR);
+}
+
+void say(const char* text) {
+  std::size_t n = 0;
+  while (text[n]) ++n;
+  [[maybe_unused]] const ssize_t ignored = ::write(2, text, n);
+}
+
+[[noreturn]] void end_interrupted(int sig) {
+  say(sig == SIGINT ? "\nmillpbm: interrupted (SIGINT)" : "\nmillpbm: interrupted (SIGTERM)");
+  say(": the output folder is left as it was before this run, or complete\n");
   ::_exit(128 + sig);
 }
+
+void on_interrupt(int sig) {
+  if (g_committing) {
+    g_deferred = sig;
+    return;
+  }
+  for (int i = 0; i < kSlots; ++i)
+    if (g_used[i]) remove_tree(AT_FDCWD, g_paths[i]);
+  end_interrupted(sig);
+}
+
+// Marks a commit: a signal that arrives meanwhile waits for its end, then ends the process.
+class CommitGuard {
+ public:
+  CommitGuard() { g_committing = 1; }
+  ~CommitGuard() {
+    g_committing = 0;
+    if (g_deferred) end_interrupted(g_deferred);
+  }
+};
 
 std::string manifest_name(const std::string& command) { return ".millpbm-" + command + ".files"; }
 
@@ -109,17 +154,13 @@ fs::path normalised(const fs::path& dir) {
 }  // namespace
 
 void install_interrupt_cleanup() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    const sigset_t set = interrupt_signals();
-    pthread_sigmask(SIG_BLOCK, &set, nullptr);
-    std::thread(wait_for_interrupt).detach();
-  });
-}
-
-void unblock_interrupts_in_child() {
-  const sigset_t set = interrupt_signals();
-  pthread_sigmask(SIG_UNBLOCK, &set, nullptr);
+  struct sigaction action {};
+  action.sa_handler = on_interrupt;
+  sigemptyset(&action.sa_mask);
+  sigaddset(&action.sa_mask, SIGINT);
+  sigaddset(&action.sa_mask, SIGTERM);
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
 }
 
 OutputSet::OutputSet(fs::path dir, std::string command) : dir_(normalised(dir)), command_(std::move(command)) {
@@ -149,7 +190,7 @@ OutputSet::~OutputSet() {
 }
 
 void OutputSet::commit() {
-  std::lock_guard lock(pending().mutex);  // an interrupt now waits until the set is in place
+  const CommitGuard guard;  // an interrupt now waits until the set is in place
   const std::string manifest = manifest_name(command_);
   std::set<std::string> names;
   for (const auto& entry : fs::directory_iterator(staging_)) names.insert(entry.path().filename().string());
@@ -178,8 +219,7 @@ void OutputSet::commit() {
     fs::remove_all(staging_, ec);
   }
   committed_ = true;
-  auto& v = pending().paths;
-  v.erase(std::remove(v.begin(), v.end(), staging_), v.end());
+  unregister_path(staging_);
 }
 
 void write_file_atomically(const fs::path& target, const std::function<void(const fs::path&)>& write) {
@@ -190,10 +230,9 @@ void write_file_atomically(const fs::path& target, const std::function<void(cons
   register_path(tmp);
   try {
     write(tmp);
-    std::lock_guard lock(pending().mutex);
+    const CommitGuard guard;
     fs::rename(tmp, target);
-    auto& v = pending().paths;
-    v.erase(std::remove(v.begin(), v.end(), tmp), v.end());
+    unregister_path(tmp);
   } catch (...) {
     std::error_code ignored;
     fs::remove(tmp, ignored);

@@ -10,7 +10,8 @@
 //
 // SIGINT and SIGTERM (install_interrupt_cleanup()) remove every staging folder and exit with
 // 130 / 143, so DIR stays as it was before the run; a signal during commit() waits until the set
-// is complete. Single files outside a set (a checkpoint beside DIR) use write_file_atomically().
+// is complete and then exits. Single files outside a set (a checkpoint beside DIR) use
+// write_file_atomically(), whose temporary file is removed the same way.
 #pragma once
 
 #include <filesystem>
@@ -20,13 +21,10 @@
 
 namespace millpbm {
 
-// Blocks SIGINT and SIGTERM in the calling thread (and so in every thread started after it) and
-// starts one thread that waits for them, removes the registered staging folders and ends the
-// process. Call once, early in main(), before any other thread exists. Child processes inherit
-// the blocked mask: unblock_interrupts_in_child() before exec.
+// Installs handlers for SIGINT and SIGTERM that remove the registered staging folders and
+// temporary files (with async-signal-safe system calls only) and end the process with 128 + the
+// signal. Call once, early in main(); it costs two system calls and starts no thread.
 void install_interrupt_cleanup();
-// Restores the default mask (for a child process between fork and exec).
-void unblock_interrupts_in_child();
 
 class OutputSet {
  public:

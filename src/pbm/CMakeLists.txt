@@ -1,7 +1,8 @@
 # The PBM library: selection and breakage functions, kinetics, the batch grinding model, the
-# forward solvers, case files and result files. Shared, so that the PETSc plugin and the executable
-# use one copy of it. It links the Vogel–Peukert rates (a selection function), never the DEM engine.
-add_library(millpbm_core SHARED
+# forward solvers, case files and result files. Static, like every millpbm library: an executable
+# maps one file and relocates little (start-up in milliseconds). The PETSc plugin links the parts it
+# needs itself. It links the Vogel–Peukert rates (a selection function), never the DEM engine.
+add_library(millpbm_core STATIC
   austin_selection.cpp
   table_selection.cpp
   breakage.cpp
@@ -20,8 +21,8 @@ add_library(millpbm_core SHARED
 target_include_directories(millpbm_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_core
   PUBLIC Eigen3::Eigen millpbm_common millpbm_rates millpbm_hdf5
-  PRIVATE millpbm_warnings SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
-          SUNDIALS::sunlinsolklu_shared SUNDIALS::sunmatrixsparse_shared tomlplusplus::tomlplusplus fmt::fmt ${CMAKE_DL_LIBS})
+  PRIVATE millpbm_warnings SUNDIALS::cvodes_static SUNDIALS::nvecserial_static
+          millpbm_klu millpbm_toml fmt::fmt-header-only ${CMAKE_DL_LIBS})
 
 if(MILLPBM_WITH_PETSC)
   add_subdirectory(petsc)

@@ -1,5 +1,7 @@
 #include "src/pbm/solver.h"
 
+#include "src/common/plugin.h"
+
 #include <dlfcn.h>
 
 #include <stdexcept>
@@ -7,14 +9,10 @@
 namespace millpbm {
 namespace {
 
-// The plugin sits in lib/ beside the executable's directory or is found through the RPATH of
-// libmillpbm_core; dlopen searches both with the bare name.
+// The plugin sits in lib/ beside the executable (src/common/plugin.h).
 std::unique_ptr<ForwardSolver> load_petsc_solver() {
-  void* handle = dlopen("libmillpbm_petsc.so", RTLD_NOW | RTLD_GLOBAL);
-  if (!handle) throw std::runtime_error(std::string("cannot load the PETSc back end: ") + dlerror());
-  auto create = reinterpret_cast<CreateSolverFunction>(dlsym(handle, kPetscPluginSymbol));
-  if (!create) throw std::runtime_error(std::string("PETSc back end has no entry point: ") + dlerror());
-  // The handle is never closed: PETSc and MPI must stay loaded until their finalisers have run.
+  void* handle = open_plugin("libmillpbm_petsc.so", RTLD_NOW | RTLD_GLOBAL);
+  auto create = reinterpret_cast<CreateSolverFunction>(plugin_symbol(handle, kPetscPluginSymbol, "libmillpbm_petsc.so"));
   return std::unique_ptr<ForwardSolver>(create());
 }
 

@@ -9,6 +9,7 @@ set_tests_properties(pbm.interleaved_kernels_portable PROPERTIES ENVIRONMENT MIL
 if(MILLPBM_WITH_PETSC)
   add_executable(pbm_petsc_tests petsc_solver_test.cpp)
   target_link_libraries(pbm_petsc_tests PRIVATE millpbm_core GTest::gtest_main MPI::MPI_C millpbm_warnings)
+  target_compile_definitions(pbm_petsc_tests PRIVATE OMPI_SKIP_MPICXX)
   add_dependencies(pbm_petsc_tests millpbm_petsc)
   add_test(NAME pbm_petsc_serial COMMAND pbm_petsc_tests)
   # The same checks with the classes distributed over two MPI ranks.

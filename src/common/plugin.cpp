@@ -1,0 +1,30 @@
+#include "src/common/plugin.h"
+
+#include <dlfcn.h>
+
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <system_error>
+
+namespace millpbm {
+
+void* open_plugin(const char* file_name, int flags) {
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path candidate = exe.parent_path() / "lib" / file_name;
+    if (std::filesystem::exists(candidate, ec))
+      if (void* handle = dlopen(candidate.c_str(), flags)) return handle;
+  }
+  if (void* handle = dlopen(file_name, flags)) return handle;  // the loader's own search path
+  throw std::runtime_error(std::string("cannot load ") + file_name + ": " + dlerror());
+}
+
+void* plugin_symbol(void* handle, const char* name, const char* plugin_file_name) {
+  void* symbol = dlsym(handle, name);
+  if (!symbol) throw std::runtime_error(std::string(plugin_file_name) + " has no entry point " + name);
+  return symbol;
+}
+
+}  // namespace millpbm

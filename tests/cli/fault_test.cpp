@@ -1,0 +1,136 @@
+// Outputs that survive faults, through the millpbm executable: SIGINT or SIGTERM during a large
+// prediction leaves DIR exactly as before (or complete), never half; no staging folder is left; a
+// rerun into a used folder leaves no file of the earlier run.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string case_text(int classes, bool sieve) {
+  std::string s = "[grid]\ntop_um = 4000\nclasses_per_octave = " + std::to_string(sieve ? 1 : 8000) +
+                  "\nclasses = " + std::to_string(classes) +
+                  "\n[selection]\nmodel = \"austin\"\na_per_min = 0.8\nalpha = 1.2\nmu_um = 2500\nlambda = 3.0\n"
+                  "[breakage]\nmodel = \"austin\"\nphi = 0.55\ngamma = 0.85\nbeta = 4.5\n"
+                  "[feed]\nmass_fraction = [0.7, 0.3]\n[output]\ntimes_min = [0, 1, 5]\n";
+  if (sieve) s += "sieve_upper_um = [4000, 1000, 250]\n";
+  return s;
+}
+
+// name -> contents of every file under dir (recursively).
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  if (!fs::exists(dir)) return out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (!e.is_regular_file()) continue;
+    std::ifstream in(e.path(), std::ios::binary);
+    out[fs::relative(e.path(), dir).string()] = std::string(std::istreambuf_iterator<char>(in), {});
+  }
+  return out;
+}
+
+class FaultTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    root_ = fs::temp_directory_path() /
+            ("millpbm_fault_" + std::to_string(::getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(root_);
+    fs::create_directories(root_);
+    std::ofstream(root_ / "small.toml") << case_text(20, true);
+    std::ofstream(root_ / "large.toml") << case_text(200000, false);
+  }
+  void TearDown() override { fs::remove_all(root_); }
+
+  // Starts millpbm predict; returns the pid.
+  pid_t start(const std::string& case_name, const fs::path& out) const {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const std::string case_path = (root_ / case_name).string(), out_path = out.string();
+      const int devnull = ::open("/dev/null", O_WRONLY);
+      ::dup2(devnull, 1);
+      ::dup2(devnull, 2);
+      ::execl(MILLPBM_EXECUTABLE, MILLPBM_EXECUTABLE, "predict", case_path.c_str(), "--out", out_path.c_str(),
+              static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    return pid;
+  }
+  static int wait_exit(pid_t pid) {
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+  int run(const std::string& case_name, const fs::path& out) const { return wait_exit(start(case_name, out)); }
+  std::vector<std::string> leftovers() const {
+    std::vector<std::string> out;
+    for (const auto& e : fs::directory_iterator(root_))
+      if (e.path().filename().string().find(".partial-") != std::string::npos) out.push_back(e.path().string());
+    return out;
+  }
+  fs::path root_;
+};
+
+TEST_F(FaultTest, InterruptedPredictLeavesTheFolderAsBeforeOrComplete) {
+  const fs::path out = root_ / "out";
+  ASSERT_EQ(run("small.toml", out), 0);
+  const auto before = snapshot(out);
+  ASSERT_TRUE(before.count("psd_sieve.csv"));
+  int interrupted = 0, completed = 0;
+  for (int delay_ms : {30, 150, 400, 800, 1500}) {
+    for (int sig : {SIGINT, SIGTERM}) {
+      const pid_t pid = start("large.toml", out);
+      std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+      ::kill(pid, sig);
+      const int code = wait_exit(pid);
+      const auto after = snapshot(out);
+      if (code == 0) {
+        ++completed;  // finished before the signal: the whole new set, nothing of the old one
+        EXPECT_FALSE(after.count("psd_sieve.csv"));
+        EXPECT_TRUE(after.count("psd.csv") && after.count("psd.h5"));
+        ASSERT_EQ(run("small.toml", out), 0);  // back to the reference set for the next round
+        EXPECT_EQ(snapshot(out).size(), before.size());
+      } else {
+        ++interrupted;
+        EXPECT_EQ(code, 128 + sig) << "delay " << delay_ms << " ms";
+        EXPECT_TRUE(after == before) << "the folder changed after a signal at " << delay_ms << " ms";
+      }
+      EXPECT_TRUE(leftovers().empty()) << leftovers().front();
+    }
+  }
+  EXPECT_GT(interrupted, 0) << "no run was interrupted: the large case is too small to test this";
+}
+
+TEST_F(FaultTest, RerunIntoAUsedFolderLeavesNoFileOfTheEarlierRun) {
+  const fs::path out = root_ / "out";
+  ASSERT_EQ(run("small.toml", out), 0);
+  ASSERT_TRUE(fs::exists(out / "psd_sieve.csv"));
+  std::ofstream(root_ / "nosieve.toml") << case_text(20, false);
+  ASSERT_EQ(run("nosieve.toml", out), 0);
+  EXPECT_FALSE(fs::exists(out / "psd_sieve.csv"));
+  EXPECT_TRUE(fs::exists(out / "psd.csv"));
+  EXPECT_TRUE(leftovers().empty());
+}
+
+TEST_F(FaultTest, FailedRunLeavesThePreviousSet) {
+  const fs::path out = root_ / "out";
+  ASSERT_EQ(run("small.toml", out), 0);
+  const auto before = snapshot(out);
+  std::ofstream(root_ / "bad.toml") << case_text(20, true) << "unknown_key = 1\n";
+  EXPECT_EQ(run("bad.toml", out), 2);
+  EXPECT_TRUE(snapshot(out) == before);
+  EXPECT_TRUE(leftovers().empty());
+}
+
+}  // namespace
