@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# The README's test command: installs what is missing, builds with warnings as errors, runs every
-# test, then rebuilds the fast tests under AddressSanitizer + UndefinedBehaviorSanitizer and runs them.
+# The README's test command: installs what is missing, builds with warnings as errors, runs
+# clang-tidy (on the sources changed in the last 4 hours; on all of them in CI), runs every test,
+# then rebuilds the fast tests under AddressSanitizer + UndefinedBehaviorSanitizer and runs them.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
@@ -8,6 +9,7 @@ jobs=${MILLPBM_JOBS:-$(nproc)}
 bash scripts/install-deps.sh
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DMILLPBM_WERROR=ON
 cmake --build build -j "$jobs"
+if [[ "${MILLPBM_SKIP_TIDY:-0}" != 1 ]]; then bash scripts/tidy.sh build; fi
 ctest --test-dir build --output-on-failure -j "$jobs"
 if [[ "${MILLPBM_SKIP_SANITIZERS:-0}" != 1 ]]; then
   # PETSc/MPI and the benchmarks stay out of the sanitizer build: OpenMPI's own leaks and

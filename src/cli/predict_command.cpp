@@ -10,6 +10,7 @@
 #include "src/cli/petsc_arguments.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
+#include "src/common/units.h"
 #include "src/pbm/psd_output.h"
 #include "src/pbm/solver.h"
 
@@ -41,8 +42,8 @@ void run_predict(const PredictArguments& a) {
   options.relative_tolerance = a.rtol;
   options.absolute_tolerance = a.atol;
   options.backend_arguments = petsc_arguments();
-  options.linear_solver = a.linear_solver;
-  if (a.linear_solver != "structured" && a.solver != "cvode")
+  StringToLinearSolver(a.linear_solver, &options.linear_solver);  // CLI11 checked the name
+  if (options.linear_solver != LinearSolver::kStructured && a.solver != "cvode")
     throw InputError("command line: --linear-solver " + a.linear_solver + " needs --solver cvode");
   if (!options.backend_arguments.empty() && a.solver != "petsc")
     throw InputError("command line: PETSc options (" + options.backend_arguments.front() + " ...) need --solver petsc");
@@ -65,7 +66,7 @@ void run_predict(const PredictArguments& a) {
     lowest = std::min(lowest, v);
   }
   fmt::print("millpbm predict: {} classes, {} output times up to {:g} min, solver {} ({})\n", grinding_case.model->size(),
-             result.times_s.size(), result.times_s.back() / 60.0, result.stats.solver, result.stats.method);
+             result.times_s.size(), units::s_to_minutes(result.times_s.back()), result.stats.solver, result.stats.method);
   if (result.stats.steps > 0)
     fmt::print("  {} steps, {} right-hand sides, {} linear solves, {} error-test failures\n", result.stats.steps,
                result.stats.rhs_evaluations, result.stats.linear_solves, result.stats.error_test_failures);

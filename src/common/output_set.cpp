@@ -163,7 +163,7 @@ void install_interrupt_cleanup() {
   ::sigaction(SIGTERM, &action, nullptr);
 }
 
-OutputSet::OutputSet(fs::path dir, std::string command) : dir_(normalised(dir)), command_(std::move(command)) {
+OutputSet::OutputSet(const fs::path& dir, std::string command) : dir_(normalised(dir)), command_(std::move(command)) {
   std::error_code ec;
   if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec))
     throw InputError(dir.string() + ": exists and is not a folder; --out needs a folder");

@@ -30,7 +30,7 @@ class OutputSet {
  public:
   // `command` names the set ("predict", "fit", "dem", ...). Nothing under `dir` changes before
   // commit(). Throws InputError when the staging folder cannot be created beside `dir`.
-  OutputSet(std::filesystem::path dir, std::string command);
+  OutputSet(const std::filesystem::path& dir, std::string command);
   // Removes the staging folder unless the set was committed.
   ~OutputSet();
   OutputSet(const OutputSet&) = delete;

@@ -91,9 +91,7 @@ class CvodeSolver final : public ForwardSolver {
     ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
     CvodeSession session(initial, times_s[0], rhs_callback, &ctx);
     session.set_tolerances(options.relative_tolerance, options.absolute_tolerance, ewt_callback);
-    const bool klu = options.linear_solver == "klu";
-    if (!klu && options.linear_solver != "structured")
-      throw std::invalid_argument("unknown linear solver '" + options.linear_solver + "'; expected structured or klu");
+    const bool klu = options.linear_solver == LinearSolver::kKlu;
     if (klu) {
       // Worst case: the full lower triangle, plus full columns for the fine classes under κ(m).
       const std::size_t fine = model.kinetics().first_order() ? 0 : n - model.kinetics().first_fine_class;

@@ -18,6 +18,15 @@ std::unique_ptr<ForwardSolver> load_petsc_solver() {
 
 }  // namespace
 
+const char* LinearSolverToString(LinearSolver s) { return s == LinearSolver::kKlu ? "klu" : "structured"; }
+
+bool StringToLinearSolver(const std::string& text, LinearSolver* out) {
+  if (text == "structured") *out = LinearSolver::kStructured;
+  else if (text == "klu") *out = LinearSolver::kKlu;
+  else return false;
+  return true;
+}
+
 std::vector<std::string> solver_names() { return {"cvode", "petsc", "reid"}; }
 
 std::unique_ptr<ForwardSolver> make_solver(const std::string& name) {

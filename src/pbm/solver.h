@@ -16,15 +16,21 @@
 
 namespace millpbm {
 
+// cvode's Newton solve: the structured O(n) forward substitution, or the assembled sparse
+// Jacobian with SUNDIALS' KLU direct solve (O(nnz) per Jacobian; for cross-checks).
+enum class LinearSolver { kStructured, kKlu };
+const char* LinearSolverToString(LinearSolver s);
+// "structured" or "klu"; false for anything else.
+bool StringToLinearSolver(const std::string& text, LinearSolver* out);
+
 struct SolverOptions {
   // Relative and absolute local error tolerances of the adaptive integrators (reid ignores them).
   double relative_tolerance = 1e-8;
   double absolute_tolerance = 1e-12;
   // Extra arguments for the back end: PETSc's options database (-ts_type bdf -ts_monitor ...).
   std::vector<std::string> backend_arguments;
-  // cvode only: "structured" (the O(n) solve, default) or "klu" (the assembled sparse Jacobian,
-  // KLU direct solve; O(nnz) per Jacobian, for cross-checks and for small tabulated cases).
-  std::string linear_solver = "structured";
+  // cvode only (default: the structured solve).
+  LinearSolver linear_solver = LinearSolver::kStructured;
 };
 
 struct SolverStats {

@@ -142,7 +142,7 @@ TEST(CvodeSolver, TimeVariantRatesMatchFineRungeKutta) {
   auto sel = std::shared_ptr<const SelectionFunction>(make_time_table_selection(g, {0.0, 300.0, 600.0}, {k0, k1, k1}));
   auto model = std::make_shared<BatchGrindingModel>(g, sel, BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0}));
   const std::vector<double> times = {0.0, 150.0, 300.0, 450.0, 900.0};
-  auto cv = make_cvode_solver()->solve(*model, coarse_feed(12), times, {1e-10, 1e-14, {}, "structured"});
+  auto cv = make_cvode_solver()->solve(*model, coarse_feed(12), times, {1e-10, 1e-14, {}, LinearSolver::kStructured});
   auto ref = millpbm::test::rk4_reference(*model, coarse_feed(12), times, 0.05);
   EXPECT_LT(max_abs_difference(cv.mass_fraction, ref), 1e-7);
   // and it is not the constant-rate answer
@@ -161,7 +161,7 @@ TEST_P(NonFirstOrder, MatchesFineRungeKuttaAndConservesMass) {
                                  : std::shared_ptr<const EffectivenessFactor>(make_power_factor(1.5));
   auto model = austin_model(16, 2.0, make_population_kinetics(g, f, 1e-3));
   const std::vector<double> times = {0.0, 60.0, 300.0, 900.0};
-  auto cv = make_cvode_solver()->solve(*model, coarse_feed(16), times, {1e-10, 1e-14, {}, "structured"});
+  auto cv = make_cvode_solver()->solve(*model, coarse_feed(16), times, {1e-10, 1e-14, {}, LinearSolver::kStructured});
   auto ref = millpbm::test::rk4_reference(*model, coarse_feed(16), times, 0.05);
   EXPECT_LT(max_abs_difference(cv.mass_fraction, ref), 1e-7);
   double mass = 0;
@@ -230,7 +230,7 @@ TEST(CvodeSolver, KluPathWithAssembledJacobianAgreesWithReidAndStructuredPath) {
   for (auto [n, q] : {std::pair<std::size_t, double>{20, 2.0}, std::pair<std::size_t, double>{60, 4.0}}) {
     auto model = austin_model(n, q);
     SolverOptions klu;
-    klu.linear_solver = "klu";
+    klu.linear_solver = LinearSolver::kKlu;
     auto exact = make_reid_solver()->solve(*model, coarse_feed(n), benchmark_times(), {});
     auto sol = make_cvode_solver()->solve(*model, coarse_feed(n), benchmark_times(), klu);
     EXPECT_NE(sol.stats.method.find("KLU"), std::string::npos);
@@ -239,8 +239,8 @@ TEST(CvodeSolver, KluPathWithAssembledJacobianAgreesWithReidAndStructuredPath) {
   // non-first-order: the assembled Jacobian carries the rank-one term
   SizeGrid g = SizeGrid::per_octave(4e-3, 2.0, 16);
   auto model = austin_model(16, 2.0, make_population_kinetics(g, make_power_factor(1.5), 1e-3));
-  SolverOptions klu{1e-10, 1e-14, {}, "klu"};
+  SolverOptions klu{1e-10, 1e-14, {}, LinearSolver::kKlu};
   auto a = make_cvode_solver()->solve(*model, coarse_feed(16), benchmark_times(), klu);
-  auto b = make_cvode_solver()->solve(*model, coarse_feed(16), benchmark_times(), {1e-10, 1e-14, {}, "structured"});
+  auto b = make_cvode_solver()->solve(*model, coarse_feed(16), benchmark_times(), {1e-10, 1e-14, {}, LinearSolver::kStructured});
   EXPECT_LT(max_abs_difference(a.mass_fraction, b.mass_fraction), 1e-8);
 }
