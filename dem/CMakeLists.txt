@@ -8,6 +8,11 @@ target_link_libraries(millpbm_spectra PUBLIC millpbm_common PRIVATE millpbm_warn
 add_library(millpbm_dem
   mill_config.cpp
   timestep.cpp
+  insertion.cpp
+  neighbour_list.cpp
+  drum_walls.cpp
+  contact_ledger.cpp
+  checkpoint.cpp
   simulation.cpp
   spectra_recording.cpp
   vtk_writer.cpp

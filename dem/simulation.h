@@ -1,7 +1,10 @@
 // The DEM engine: soft spheres in a rotating drum, velocity Verlet, Hertz–Mindlin contacts
-// (dem/contact_model.h), linked cells with a Verlet skin, OpenMP with per-thread force buffers that
-// are reduced in thread order (so a run is deterministic for a seed and a thread count), impact
-// recording on feed particles (dem/impact.h) and the drum power / dissipation balance.
+// (dem/contact_model.h), OpenMP with per-thread force buffers that are reduced in thread order
+// (so a run is deterministic for a seed and a thread count), and the drum power / dissipation
+// balance. It owns the state and the step loop; the concepts it uses live in their own files:
+// the charge (dem/insertion.h), the neighbour list (dem/neighbour_list.h), the wall geometry
+// (dem/drum_walls.h), the impact ledger (dem/contact_ledger.h) and the checkpoint format
+// (dem/checkpoint.h).
 #pragma once
 
 #include <array>
@@ -9,26 +12,16 @@
 #include <string>
 #include <vector>
 
+#include "dem/contact_history.h"
+#include "dem/contact_ledger.h"
 #include "dem/contact_model.h"
+#include "dem/drum_walls.h"
 #include "dem/impact.h"
+#include "dem/insertion.h"
 #include "dem/mill_config.h"
+#include "dem/neighbour_list.h"
 
 namespace millpbm::dem {
-
-// Initial state of one particle.
-struct ParticleInit {
-  double x_m = 0, y_m = 0, z_m = 0;
-  double vx = 0, vy = 0, vz = 0;  // m/s
-  double wx = 0, wy = 0, wz = 0;  // rad/s
-  double diameter_m = 0;
-  int material = 0;
-  bool feed = false;
-  int size_class = -1;  // feed class (0-based, coarsest first); -1 for balls
-};
-
-// Random non-overlapping insertion of the configured charge into the drum: balls first, then the
-// feed classes coarsest first. Throws InputError (key balls.count / feed) if they do not fit.
-std::vector<ParticleInit> insert_charge(const MillConfig& cfg);
 
 // Mechanical energy split, for the conservation tests and the balance.
 struct EnergyState {
@@ -80,7 +73,7 @@ class Simulation {
   double accumulated_energy_J_per_kg(std::size_t i) const { return accumulated_energy_[i]; }
 
   // Impacts recorded in the current window (incomplete ones have complete = 0).
-  const std::vector<Impact>& impacts() const { return impacts_; }
+  const std::vector<Impact>& impacts() const { return ledger_.impacts(); }
   // Work done by the drum (shell, end walls, lifters) on the charge in the window [J].
   double drum_work_J() const { return drum_work_J_; }
   // Energy dissipated in all contacts in the window [J]: minus the work of the contact forces on
@@ -97,34 +90,24 @@ class Simulation {
   // Bytes held by the engine (particle arrays, neighbour lists, contact history, cells).
   std::size_t memory_bytes() const;
   std::uint64_t neighbour_rebuilds() const { return rebuilds_; }
+  // Contacts whose overlap is positive now (pairs and wall slots).
   std::size_t active_contacts() const;
 
-  // Checkpoint: the full state (particles, contact history, neighbour lists, recording window), so
-  // that a restarted single-thread run continues bit-identically.
+  // Checkpoint (dem/checkpoint.cpp): the full state (particles, contact history, neighbour
+  // lists, recording window), so that a restarted run with the same mill file and thread count
+  // continues bit-identically. save_checkpoint writes `path` directly (the caller decides where:
+  // inside an output set's staging folder, or through write_file_atomically); load_checkpoint
+  // throws InputError naming the file when it does not fit this engine.
   void save_checkpoint(const std::string& path) const;
   void load_checkpoint(const std::string& path);
 
  private:
-  struct ActiveEvent {
-    std::int32_t record_i = -1, record_j = -1;  // impact records of the two sides (-1: not feed)
-    std::uint64_t start_step = 0;
-    double delta_prev_m = 0.0, fn_prev_N = 0.0, work_J = 0.0, peak_N = 0.0, dissipated_J = 0.0;
-    std::int32_t loading = 1;
-    std::int32_t next_free = -1;
-  };
-  struct Pending {            // a contact onset or end found in the (parallel) force loop
-    std::int32_t i, partner;  // partner: particle id or wall id
-    std::int64_t slot;        // pair index, or 4 * i + wall slot
-    double vn, vt, delta, fn, vrel2;
-    std::int32_t event;  // for ends
-    std::uint8_t is_end;
-  };
   struct ForceView {
     double *fx, *fy, *fz, *tx, *ty, *tz;
   };
   struct ThreadScratch {
     std::vector<double> f;  // 6 N: fx fy fz tx ty tz
-    std::vector<Pending> pending;
+    std::vector<PendingContact> pending;
     double drum_work = 0.0, dissipated = 0.0;
   };
 
@@ -132,21 +115,21 @@ class Simulation {
   void rebuild_neighbours();
   void pair_forces(std::size_t i_begin, std::size_t i_end, const ForceView& f, ThreadScratch& s);
   void wall_forces(std::size_t c_begin, std::size_t c_end, const ForceView& f, ThreadScratch& s);
-  void wall_contact(std::size_t i, int slot, std::int32_t wall_id, double nx, double ny, double nz, double overlap,
-                    double cx, double cy, double cz, const ForceView& f, ThreadScratch& s);
+  void wall_contact(std::size_t i, int slot, std::int32_t wall_id, const WallTouch& touch, const ForceView& f,
+                    ThreadScratch& s);
   void process_pending(ThreadScratch& s);
-  std::int32_t new_event();
-  void update_event(ActiveEvent& ev, double delta, double fn, double dissipated);
-  void finish_event(std::int32_t ev, bool complete);
-  bool is_candidate_near_wall(std::size_t i) const;
+  LedgerParticles ledger_particles();
+  // One field list for save_checkpoint and load_checkpoint (dem/checkpoint.cpp).
+  template <class Self, class Archive>
+  static void checkpoint_fields(Self& self, Archive& archive);
 
   // Configuration.
   MillConfig cfg_;
   double dt_s_;
   bool walls_;
+  DrumWalls drum_;
   double omega_drum_ = 0.0;
-  double radius_drum_m_, length_m_, facet_plane_m_, skin_m_, gravity_;
-  int facets_;
+  double skin_m_, cell_size_m_, gravity_;  // skin: half the smallest diameter; cells: d_max + skin
   int nthreads_;
   std::vector<PairConstants> pair_constants_;  // material a * nm + b
   int n_materials_;
@@ -159,29 +142,15 @@ class Simulation {
   std::vector<std::int32_t> material_, size_class_;
   std::vector<std::uint8_t> feed_;
 
-  // Half neighbour list (j > i) in CSR form, each row sorted, with the contact history per pair.
-  std::vector<std::uint32_t> pair_start_, pair_j_;
-  std::vector<double> pair_shear_;  // 3 per pair
-  std::vector<double> pair_fprev_;  // 6 per pair: last step's force and rolling torque on i (power balance)
-  std::vector<std::int32_t> pair_event_;
-  std::vector<std::uint8_t> pair_contact_;
-  std::vector<std::size_t> thread_i_begin_;  // row ranges per thread, balanced by pair count
-  // Wall contacts: 4 slots per particle (shell, low cap, high cap, lifter).
-  std::vector<double> wall_shear_, wall_fprev_;
-  std::vector<std::int32_t> wall_event_;
-  std::vector<std::uint8_t> wall_contact_;
-  std::vector<std::uint32_t> wall_candidates_;
-  std::vector<std::int32_t> facet_of_;         // last facet under each particle (search start)
-  std::vector<double> facet_cos_, facet_sin_;  // facet normals in the drum frame
-  // Linked cells (rebuilt with the list).
-  std::vector<std::uint32_t> cell_start_, cell_particles_;
-  int cells_x_ = 0, cells_y_ = 0, cells_z_ = 0;
-  double cell_size_m_ = 0.0;
+  // Half neighbour list with the contact history of every listed pair.
+  NeighbourList neighbours_;
+  // Wall contacts: kWallSlots slots per particle (shell, low cap, high cap, lifter), 4 i + slot.
+  ContactHistory wall_history_;
+  std::vector<std::uint32_t> wall_candidates_;  // particles within reach of a wall (rebuilt with the list)
+  std::vector<std::int32_t> facet_of_;          // last facet under each particle (search start)
 
   std::vector<ThreadScratch> scratch_;
-  std::vector<ActiveEvent> events_;
-  std::int32_t free_event_ = -1;
-  std::vector<Impact> impacts_;
+  ContactLedger ledger_;
 
   std::uint64_t step_ = 0, window_steps_ = 0, rebuilds_ = 0;
   bool recording_ = false;

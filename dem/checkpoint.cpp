@@ -1,0 +1,101 @@
+// Checkpoint I/O: the file format (dem/checkpoint.h) and the engine's save and restart.
+#include "dem/checkpoint.h"
+
+#include <fmt/format.h>
+
+#include <cstring>
+#include <stdexcept>
+
+#include "dem/simulation.h"
+#include "src/common/input_error.h"
+
+namespace millpbm::dem {
+
+CheckpointWriter::CheckpointWriter(const std::string& path)
+    : path_(path), os_(path, std::ios::binary | std::ios::trunc) {
+  if (!os_) throw std::runtime_error("cannot write checkpoint " + path_);
+  os_.write(kCheckpointMagic, sizeof kCheckpointMagic);
+}
+
+void CheckpointWriter::close() {
+  os_.close();
+  if (!os_) throw std::runtime_error("error writing checkpoint " + path_);
+}
+
+CheckpointReader::CheckpointReader(const std::string& path) : path_(path), is_(path, std::ios::binary) {
+  if (!is_) throw InputError(path_ + ": cannot open checkpoint");
+  char magic[16] = {};
+  is_.read(magic, sizeof magic);
+  if (!is_ || std::memcmp(magic, kCheckpointMagic, sizeof magic) != 0)
+    throw InputError(path_ + ": not a millpbm DEM checkpoint (bad magic)");
+}
+
+void CheckpointReader::check_complete() const {
+  if (!is_) throw InputError(path_ + ": truncated checkpoint");
+}
+
+void CheckpointReader::check_length(std::uint64_t n) const {
+  if (!is_ || n > (std::uint64_t{1} << 34)) throw InputError(path_ + ": corrupt checkpoint");
+}
+
+// Everything after the header (particle count, dt, thread count), in file order. The order is
+// that of the checkpoints written before the engine was split into files, so they still load.
+template <class Self, class Archive>
+void Simulation::checkpoint_fields(Self& self, Archive& ar) {
+  ar.value(self.step_);
+  ar.value(self.window_steps_);
+  ar.value(self.rebuilds_);
+  ar.flag(self.recording_);
+  ar.value(self.drum_work_J_);
+  ar.value(self.dissipated_J_);
+  ar.value(self.window_start_energy_J_);
+  ar.value(self.max_disp2_);
+  ar.value(self.ledger_.free_event());
+  for (auto* v : self.double_arrays()) ar.array(*v);
+  ar.array(self.material_);
+  ar.array(self.size_class_);
+  ar.array(self.feed_);
+  ar.array(self.neighbours_.start);
+  ar.array(self.neighbours_.j);
+  ar.array(self.neighbours_.history.event);
+  ar.array(self.neighbours_.history.contact);
+  ar.array(self.wall_history_.event);
+  ar.array(self.wall_history_.contact);
+  ar.array(self.wall_candidates_);
+  ar.array(self.facet_of_);
+  ar.array(self.neighbours_.row_begin);
+  ar.array(self.ledger_.events());
+  ar.array(self.ledger_.impact_records());
+}
+
+void Simulation::save_checkpoint(const std::string& path) const {
+  CheckpointWriter w(path);
+  w.value(static_cast<std::uint64_t>(size()));
+  w.value(dt_s_);
+  w.value(nthreads_);
+  checkpoint_fields(*this, w);
+  w.close();
+}
+
+void Simulation::load_checkpoint(const std::string& path) {
+  CheckpointReader r(path);
+  std::uint64_t n = 0;
+  r.value(n);
+  double dt = 0.0;
+  r.value(dt);
+  int threads = 0;
+  r.value(threads);
+  r.check_complete();
+  if (n != size())
+    throw InputError(fmt::format("{}: checkpoint has {} particles, the mill file gives {}", path, n, size()));
+  if (dt != dt_s_) throw InputError(fmt::format("{}: checkpoint dt {} s differs from the run's {} s", path, dt, dt_s_));
+  if (threads != nthreads_)
+    throw InputError(
+        fmt::format("{}: checkpoint was written with {} threads, this run uses {} (results would "
+                    "not continue bit-identically)",
+                    path, threads, nthreads_));
+  checkpoint_fields(*this, r);
+  r.check_complete();
+}
+
+}  // namespace millpbm::dem

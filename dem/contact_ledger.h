@@ -1,0 +1,115 @@
+// The impact ledger (SCIENCE.md §5): one bookkeeping for every contact of a feed particle, with a
+// ball, another feed particle or a wall. At the onset it makes the impact records (approach
+// speed, m*, the three onset energies); while the overlap grows it integrates the contact work
+// ∫ F_n dδ (trapezoid rule); at contact end it completes the records with the work, the
+// dissipated energy, the duration and the peak force.
+//
+// The force loops run in parallel, so they only note onsets and ends in their thread's list
+// (note_onset, note_end) and update the events of contacts that are already open (update); the
+// records are made after the loops, serially and in thread order (process), so that the impact
+// list is deterministic for a thread count.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "dem/contact_history.h"
+#include "dem/impact.h"
+
+namespace millpbm::dem {
+
+// An open contact of a feed particle. Stored raw in checkpoints: keep the layout.
+struct ContactEvent {
+  std::int32_t record_i = -1, record_j = -1;  // impact records of the two sides (-1: not feed)
+  std::uint64_t start_step = 0;
+  double delta_prev_m = 0.0, fn_prev_N = 0.0, work_J = 0.0, peak_N = 0.0, dissipated_J = 0.0;
+  std::int32_t loading = 1;     // 1 until the overlap first stops growing
+  std::int32_t next_free = -1;  // free-list link once finished
+};
+
+// A contact onset or end found in a (parallel) force loop.
+struct PendingContact {
+  std::int32_t i, partner;  // partner: particle id, or a kWall* id (< 0)
+  std::int64_t slot;        // pair index, or 4 * i + wall slot
+  double vn, vt, delta, fn, vrel2;
+  std::int32_t event;  // for ends
+  std::uint8_t is_end;
+};
+
+// The per-particle fields the records need (the engine's arrays).
+struct LedgerParticles {
+  const std::uint8_t* feed;
+  const std::int32_t* size_class;
+  const double* radius_m;
+  const double* mass_kg;
+  const double* inv_mass_per_kg;
+  double* accumulated_energy_J_per_kg;  // sum of the default onset energies received
+};
+
+class ContactLedger {
+ public:
+  // A new contact of i with `partner` in contact slot `slot`, with the surface velocity of i
+  // relative to the partner (vrx, vry, vrz) at the contact, the unit normal from the partner to
+  // i, the overlap and the normal force of its first step.
+  static void note_onset(std::vector<PendingContact>& out, std::int32_t i, std::int32_t partner, std::int64_t slot,
+                         double vrx, double vry, double vrz, double nx, double ny, double nz, double delta_m,
+                         double normal_N) {
+    const double vn = vrx * nx + vry * ny + vrz * nz;
+    const double vr2 = vrx * vrx + vry * vry + vrz * vrz;
+    out.push_back({i, partner, slot, vn, std::sqrt(std::max(0.0, vr2 - vn * vn)), delta_m, normal_N, vr2, -1, 0});
+  }
+  // The contact that held `event` has ended.
+  static void note_end(std::vector<PendingContact>& out, std::int32_t i, std::int32_t partner, std::int64_t slot,
+                       std::int32_t event) {
+    out.push_back({i, partner, slot, 0, 0, 0, 0, 0, event, 1});
+  }
+
+  // One more step of an open contact: overlap, normal force and the energy it lost this step.
+  // Only touches the event itself, so threads may update different events at once.
+  void update(std::int32_t event, double delta_m, double normal_N, double dissipated_J) {
+    ContactEvent& ev = events_[event];
+    if (ev.loading) {
+      if (delta_m > ev.delta_prev_m) {
+        // Trapezoid rule for the loading work: F_n is sampled at the overlaps of consecutive steps.
+        ev.work_J += 0.5 * (normal_N + ev.fn_prev_N) * (delta_m - ev.delta_prev_m);
+        ev.delta_prev_m = delta_m;
+        ev.fn_prev_N = normal_N;
+      } else {
+        ev.loading = 0;
+      }
+    }
+    ev.peak_N = std::max(ev.peak_N, normal_N);
+    ev.dissipated_J += dissipated_J;
+  }
+
+  // Turns the onsets and ends of one thread's list into records and events (then clears it).
+  // The events of new contacts are stored in `pairs` (partner >= 0) or `walls`.
+  void process(std::vector<PendingContact>& pending, std::uint64_t step, double dt_s, const LedgerParticles& p,
+               ContactHistory& pairs, ContactHistory& walls);
+  // Completes the records of an event and frees it; `complete` = false for a contact still open
+  // at the end of the window.
+  void finish(std::int32_t event, bool complete, std::uint64_t step, double dt_s, const double* inv_mass_per_kg);
+  // Forgets every record and event (a new window).
+  void clear();
+
+  const std::vector<Impact>& impacts() const { return impacts_; }
+
+  // The raw state, for checkpoints and the memory count.
+  std::vector<ContactEvent>& events() { return events_; }
+  const std::vector<ContactEvent>& events() const { return events_; }
+  std::vector<Impact>& impact_records() { return impacts_; }
+  const std::vector<Impact>& impact_records() const { return impacts_; }
+  std::int32_t& free_event() { return free_event_; }
+  std::int32_t free_event() const { return free_event_; }
+
+ private:
+  std::int32_t new_event();
+
+  std::vector<ContactEvent> events_;
+  std::int32_t free_event_ = -1;
+  std::vector<Impact> impacts_;
+};
+
+}  // namespace millpbm::dem
