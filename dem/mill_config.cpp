@@ -5,10 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <numbers>
 #include <set>
 
 #include "src/common/input_error.h"
+#include "src/common/toml_reader.h"
 
 namespace millpbm::dem {
 namespace {
@@ -17,123 +19,376 @@ namespace {
 // J and U are fractions of the drum volume / of the bed voids at porosity 0.4).
 constexpr double kBedPorosity = 0.4;
 
-[[noreturn]] void fail(const std::string& file, const std::string& key, const std::string& what) {
-  throw InputError(fmt::format("{}: key '{}': {}", file, key, what));
-}
-
-// Reads tables strictly: every key is consumed or reported as unknown, so typos do not pass silently.
-class Reader {
- public:
-  Reader(std::string file, const toml::table& table, std::string prefix)
-      : file_(std::move(file)), table_(table), prefix_(std::move(prefix)) {}
-
-  std::string key(const std::string& k) const { return prefix_.empty() ? k : prefix_ + "." + k; }
-  bool has(const std::string& k) const { return table_.contains(k); }
-
-  double number(const std::string& k, std::optional<double> fallback = std::nullopt) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n) {
-      if (fallback) return *fallback;
-      fail(file_, key(k), "missing; expected a number");
-    }
-    if (auto v = n->value<double>()) {
-      if (!std::isfinite(*v)) fail(file_, key(k), "expected a finite number");
-      return *v;
-    }
-    fail(file_, key(k), "expected a number");
-  }
-  double positive(const std::string& k, std::optional<double> fallback = std::nullopt) {
-    const double v = number(k, fallback);
-    if (!(v > 0.0)) fail(file_, key(k), fmt::format("expected a positive number, got {}", v));
-    return v;
-  }
-  double non_negative(const std::string& k, std::optional<double> fallback = std::nullopt) {
-    const double v = number(k, fallback);
-    if (v < 0.0) fail(file_, key(k), fmt::format("expected a number >= 0, got {}", v));
-    return v;
-  }
-  std::int64_t integer(const std::string& k, std::optional<std::int64_t> fallback = std::nullopt) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n) {
-      if (fallback) return *fallback;
-      fail(file_, key(k), "missing; expected an integer");
-    }
-    if (auto v = n->as_integer()) return v->get();
-    fail(file_, key(k), "expected an integer");
-  }
-  std::string string(const std::string& k, std::optional<std::string> fallback = std::nullopt) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n) {
-      if (fallback) return *fallback;
-      fail(file_, key(k), "missing; expected a string");
-    }
-    if (auto v = n->value<std::string>()) return *v;
-    fail(file_, key(k), "expected a string");
-  }
-  bool boolean(const std::string& k, bool fallback) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n) return fallback;
-    if (auto v = n->value<bool>()) return *v;
-    fail(file_, key(k), "expected true or false");
-  }
-  // A number or an array of numbers.
-  std::vector<double> numbers(const std::string& k) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n) fail(file_, key(k), "missing; expected a number or an array of numbers");
-    std::vector<double> out;
-    if (auto v = n->value<double>()) {
-      out.push_back(*v);
-    } else if (const toml::array* a = n->as_array()) {
-      for (const auto& e : *a) {
-        auto v2 = e.value<double>();
-        if (!v2) fail(file_, key(k), "expected an array of numbers");
-        out.push_back(*v2);
-      }
-    } else {
-      fail(file_, key(k), "expected a number or an array of numbers");
-    }
-    if (out.empty()) fail(file_, key(k), "expected at least one value");
-    return out;
-  }
-  const toml::table* subtable(const std::string& k) {
-    used_.insert(k);
-    const toml::node* n = table_.get(k);
-    if (!n) return nullptr;
-    if (const toml::table* t = n->as_table()) return t;
-    fail(file_, key(k), "expected a table");
-  }
-  void mark_used(const std::string& k) { used_.insert(k); }
-  void finish() const {
-    for (const auto& [k, v] : table_) {
-      const std::string name(k.str());
-      if (!used_.count(name)) fail(file_, key(name), "unknown key (misspelt?)");
-    }
-  }
-
- private:
-  std::string file_;
-  const toml::table& table_;
-  std::string prefix_;
-  std::set<std::string> used_;
-};
-
 double sphere_volume_m3(double d) { return std::numbers::pi / 6.0 * d * d * d; }
 
-void read_box(Reader& r, const std::string& file, InsertionBox& box) {
+// The keys a table must have, checked before any is read, so that a missing key is reported as
+// "file:line: key 'drum.length_m': missing" (the key first, as the mill file always reported it)
+// rather than TableReader's "missing key '...'".
+void require(const TableReader& r, std::initializer_list<const char*> keys) {
+  for (const char* k : keys)
+    if (!r.has(k)) r.fail(k, "missing (required)");
+}
+
+// Marks an optional key as read (one that is read later, from another reader of the table).
+void skip(TableReader& r, const char* key) {
+  if (r.has(key)) r.node(key);
+}
+
+// Refuses every key of `table` that `r` has not read, in the mill file's form
+// "file:line: key 'drum.facet': unknown key (misspelt?)". TableReader::finish() finds the key but
+// words it "unknown key '...'"; on that error path the key is found again by probing each one.
+void finish(const TableReader& r, const toml::table* table) {
+  try {
+    r.finish();
+    return;
+  } catch (const InputError&) {
+    if (!table) throw;
+  }
+  for (const auto& [key, node] : *table) {
+    TableReader probe = r;
+    for (const auto& [other, node2] : *table)
+      if (other != key) probe.node(std::string(other.str()));
+    try {
+      probe.finish();
+    } catch (const InputError&) {
+      r.fail(std::string(key.str()), "unknown key (misspelt?)");
+    }
+  }
+  r.finish();  // not reached: one of the keys above is the unread one
+}
+
+// A number or an array of at least one number (`diameter_m = 0.001` is one class).
+std::vector<double> number_list(TableReader& r, const std::string& key) {
+  if (r.node(key)->is_number()) return {r.number(key)};
+  std::vector<double> v = r.numbers(key);
+  if (v.empty()) r.fail(key, "expected at least one value");
+  return v;
+}
+
+// The index of the material named by `key` (or `fallback` when the key is absent and a fallback
+// is given); refused when [materials] does not define it.
+int material_of(TableReader& r, const MillConfig& cfg, const std::string& key, const char* fallback) {
+  if (!fallback) require(r, {key.c_str()});
+  const std::string name = fallback ? r.text_or(key, fallback) : r.text(key);
+  const int idx = cfg.material_index(name);
+  if (idx < 0) r.fail(key, "material '" + name + "' is not defined in [materials]");
+  return idx;
+}
+
+// The raw table behind a key of `parent` (null when absent or not a table), for finish().
+const toml::table* raw(const toml::table* parent, const char* key) {
+  return parent ? parent->get_as<toml::table>(key) : nullptr;
+}
+
+void read_box(TableReader& r, InsertionBox& box) {
   const char* keys[3] = {"insert_x_m", "insert_y_m", "insert_z_m"};
   for (int d = 0; d < 3; ++d) {
     if (!r.has(keys[d])) continue;
-    const std::vector<double> v = r.numbers(keys[d]);
-    if (v.size() != 2 || !(v[0] < v[1])) fail(file, r.key(keys[d]), "expected [lo, hi] with lo < hi");
+    const std::vector<double> v = number_list(r, keys[d]);
+    if (v.size() != 2 || !(v[0] < v[1])) r.fail(keys[d], "expected [lo, hi] with lo < hi");
     box.lo_m[d] = v[0];
     box.hi_m[d] = v[1];
   }
   if (r.has("insert_max_radius_m")) box.max_radius_m = r.positive("insert_max_radius_m");
+}
+
+// [materials.NAME]: density_kg_m3, youngs_modulus_Pa, poisson_ratio; at least one.
+void read_materials(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  TableReader mats = top.table("materials");
+  if (!mats.present()) top.fail("materials", "missing table [materials]");
+  for (const auto& [name, node] : *root.get_as<toml::table>("materials")) {
+    const std::string n(name.str());
+    TableReader r = mats.table(n);
+    require(r, {"density_kg_m3", "youngs_modulus_Pa", "poisson_ratio"});
+    Material m;
+    m.name = n;
+    m.density_kg_m3 = r.positive("density_kg_m3");
+    m.youngs_modulus_Pa = r.positive("youngs_modulus_Pa");
+    m.poisson_ratio = r.number("poisson_ratio");
+    if (m.poisson_ratio <= -1.0 || m.poisson_ratio >= 0.5)
+      r.fail("poisson_ratio", fmt::format("expected -1 < nu < 0.5, got {}", m.poisson_ratio));
+    finish(r, node.as_table());
+    cfg.materials.push_back(m);
+  }
+  if (cfg.materials.empty()) top.fail("materials", "expected at least one material");
+  const std::size_t nm = cfg.materials.size();
+  cfg.pair_table.assign(nm, std::vector<Interaction>(nm));
+  cfg.pair_defined.assign(nm, std::vector<bool>(nm, false));
+}
+
+// [[interactions]]: pair = ["a", "b"], restitution, friction, rolling_friction (default 0).
+void read_interactions(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  if (!top.has("interactions")) top.fail("interactions", "missing; expected [[interactions]] tables");
+  std::vector<TableReader> tables = top.tables("interactions");
+  const toml::array& raw_tables = *root.get_as<toml::array>("interactions");
+  for (std::size_t t = 0; t < tables.size(); ++t) {
+    TableReader& r = tables[t];
+    const toml::array* pair = r.has("pair") ? r.node("pair")->as_array() : nullptr;
+    if (!pair || pair->size() != 2 || !(*pair)[0].is_string() || !(*pair)[1].is_string())
+      r.fail("pair", "expected two material names, e.g. pair = [\"steel\", \"glass\"]");
+    const std::string a = *(*pair)[0].value<std::string>(), b = *(*pair)[1].value<std::string>();
+    const int ia = cfg.material_index(a), ib = cfg.material_index(b);
+    if (ia < 0) r.fail("pair", "material '" + a + "' is not defined in [materials]");
+    if (ib < 0) r.fail("pair", "material '" + b + "' is not defined in [materials]");
+    require(r, {"restitution", "friction"});
+    Interaction in;
+    in.restitution = r.number("restitution");
+    if (!(in.restitution > 0.0 && in.restitution <= 1.0))
+      r.fail("restitution", fmt::format("expected 0 < e <= 1, got {}", in.restitution));
+    in.friction = r.non_negative("friction");
+    in.rolling_friction = r.non_negative_or("rolling_friction", 0.0);
+    finish(r, raw_tables[t].as_table());
+    cfg.pair_table[ia][ib] = cfg.pair_table[ib][ia] = in;
+    cfg.pair_defined[ia][ib] = cfg.pair_defined[ib][ia] = true;
+  }
+}
+
+// [drum] without the speed (which needs the ball diameter): diameter_m, length_m, facets
+// (default 64), material (default "steel" when defined), [drum.lifters].
+void read_drum_geometry(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  TableReader r = top.table("drum");
+  if (!r.present()) top.fail("drum", "missing table [drum]");
+  require(r, {"diameter_m", "length_m"});
+  cfg.drum.diameter_m = r.positive("diameter_m");
+  cfg.drum.length_m = r.positive("length_m");
+  cfg.drum.facets = static_cast<int>(r.integer_or("facets", 64));
+  if (cfg.drum.facets != 0 && cfg.drum.facets < 8)
+    r.fail("facets", fmt::format("expected 0 (exact cylinder) or >= 8, got {}", cfg.drum.facets));
+  cfg.drum.material = material_of(r, cfg, "material", cfg.material_index("steel") >= 0 ? "steel" : nullptr);
+  const toml::table* raw_drum = raw(&root, "drum");
+  TableReader lr = r.table("lifters");
+  if (lr.present()) {
+    require(lr, {"count"});
+    cfg.drum.lifters.count = static_cast<int>(lr.integer("count", 0));
+    if (cfg.drum.lifters.count > 0) {
+      require(lr, {"height_m", "width_m"});
+      cfg.drum.lifters.height_m = lr.positive("height_m");
+      cfg.drum.lifters.width_m = lr.positive("width_m");
+      if (cfg.drum.lifters.height_m >= 0.5 * cfg.drum.diameter_m)
+        lr.fail("height_m", "expected less than the drum radius");
+    }
+    finish(lr, raw(raw_drum, "lifters"));
+  }
+  skip(r, "speed_fraction_critical");
+  skip(r, "speed_rpm");
+  finish(r, raw_drum);
+}
+
+double drum_volume_m3(const DrumConfig& d) { return std::numbers::pi / 4.0 * d.diameter_m * d.diameter_m * d.length_m; }
+
+// [balls] (optional): material, diameter_m, count or filling_J, insertion box. Returns the ball
+// bed's filling J (0 without balls), which U of [feed] refers to.
+double read_balls(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  TableReader r = top.table("balls");
+  if (!r.present()) return 0.0;
+  cfg.ball_material = material_of(r, cfg, "material", nullptr);
+  require(r, {"diameter_m"});
+  cfg.balls.diameter_m = r.positive("diameter_m");
+  if (cfg.balls.diameter_m >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
+    r.fail("diameter_m", fmt::format("a ball of {} m cannot fit in a drum of diameter {} m and length {} m",
+                                     cfg.balls.diameter_m, cfg.drum.diameter_m, cfg.drum.length_m));
+  const double vball = sphere_volume_m3(cfg.balls.diameter_m);
+  const double vdrum = drum_volume_m3(cfg.drum);
+  if (r.has("count") == r.has("filling_J")) top.fail("balls", "expected exactly one of count or filling_J");
+  if (r.has("count")) {
+    cfg.balls.count = static_cast<std::size_t>(r.integer("count", 0));
+  } else {
+    const double j = r.positive("filling_J");
+    if (j > 1.0) r.fail("filling_J", fmt::format("filling above 100 %: J = {} (expected 0 < J <= 1)", j));
+    cfg.balls.count = static_cast<std::size_t>(std::llround(j * vdrum * (1.0 - kBedPorosity) / vball));
+  }
+  read_box(r, cfg.ball_box);
+  const double filling_J = static_cast<double>(cfg.balls.count) * vball / ((1.0 - kBedPorosity) * vdrum);
+  if (filling_J > 1.0)
+    r.fail("count", fmt::format("{} balls of {} m fill {:.0f} % of the drum as a bed (expected <= 100 %)",
+                                cfg.balls.count, cfg.balls.diameter_m, 100.0 * filling_J));
+  finish(r, raw(&root, "balls"));
+  return filling_J;
+}
+
+// [drum] speed_fraction_critical or speed_rpm (exactly one); n_c uses the ball diameter.
+void read_drum_speed(TableReader& top, MillConfig& cfg) {
+  TableReader r = top.table("drum");
+  const bool has_frac = r.has("speed_fraction_critical"), has_rpm = r.has("speed_rpm");
+  if (has_frac == has_rpm) top.fail("drum", "expected exactly one of speed_fraction_critical or speed_rpm");
+  const double ball_d = cfg.balls.count > 0 ? cfg.balls.diameter_m : 0.0;
+  const double nc = critical_speed_rev_per_s(cfg.drum.diameter_m, ball_d, 9.81);
+  if (has_frac) {
+    cfg.drum.speed_fraction_critical = r.non_negative("speed_fraction_critical");
+    cfg.drum.speed_rev_per_s = cfg.drum.speed_fraction_critical * nc;
+  } else {
+    cfg.drum.speed_rev_per_s = r.non_negative("speed_rpm") / 60.0;
+    cfg.drum.speed_fraction_critical = cfg.drum.speed_rev_per_s / nc;
+  }
+}
+
+// [feed] particle_diameters_m grouped by class_edges_m (coarsest first).
+void read_feed_diameter_list(TableReader& r, MillConfig& cfg) {
+  const std::vector<double> list = number_list(r, "particle_diameters_m");
+  if (!r.has("class_edges_m"))
+    r.fail("class_edges_m", "missing; expected class edges [e0 > e1 > ... > en] for particle_diameters_m");
+  const std::vector<double> edges = number_list(r, "class_edges_m");
+  if (edges.size() < 2) r.fail("class_edges_m", "expected at least two edges");
+  for (std::size_t i = 0; i + 1 < edges.size(); ++i)
+    if (!(edges[i + 1] < edges[i]) || !(edges[i + 1] > 0.0))
+      r.fail("class_edges_m", "expected positive, strictly decreasing edges");
+  for (const char* k : {"diameter_m", "mass_fraction", "count", "mass_kg", "powder_filling_U"})
+    if (r.has(k)) r.fail(k, "not allowed together with particle_diameters_m");
+  cfg.feed.resize(edges.size() - 1);
+  for (std::size_t c = 0; c + 1 < edges.size(); ++c) {
+    cfg.feed[c].upper_m = edges[c];
+    cfg.feed[c].lower_m = edges[c + 1];
+  }
+  for (double d : list) {
+    std::size_t c = 0;
+    while (c < cfg.feed.size() && !(d >= cfg.feed[c].lower_m && d < cfg.feed[c].upper_m)) ++c;
+    if (!(d > 0.0) || c == cfg.feed.size())
+      r.fail("particle_diameters_m",
+             fmt::format("diameter {} m lies outside the class edges [{}, {})", d, edges.back(), edges.front()));
+    if (d >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
+      r.fail("particle_diameters_m", "a feed particle does not fit in the drum");
+    cfg.feed[c].particle_diameters_m.push_back(d);
+  }
+  double total_mass = 0.0;
+  for (auto& sc : cfg.feed) {
+    sc.count = sc.particle_diameters_m.size();
+    if (sc.count == 0) r.fail("class_edges_m", "a class without particles (remove the edge)");
+    sc.diameter_m = *std::min_element(sc.particle_diameters_m.begin(), sc.particle_diameters_m.end());
+    double m = 0.0;
+    for (double d : sc.particle_diameters_m) m += sphere_volume_m3(d);
+    sc.mass_fraction = m;
+    total_mass += m;
+  }
+  for (auto& sc : cfg.feed) sc.mass_fraction /= total_mass;
+}
+
+// [feed] monosized classes: diameter_m (coarsest first), mass_fraction (default equal), and
+// exactly one of count, mass_kg or powder_filling_U.
+void read_feed_classes(TableReader& top, TableReader& r, MillConfig& cfg, double ball_filling_J) {
+  require(r, {"diameter_m"});
+  std::vector<double> d = number_list(r, "diameter_m");
+  std::vector<double> w = r.has("mass_fraction") ? number_list(r, "mass_fraction")
+                                                 : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
+  if (w.size() != d.size())
+    r.fail("mass_fraction", fmt::format("expected {} values (one per diameter_m), got {}", d.size(), w.size()));
+  double wsum = 0.0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (!(d[i] > 0.0)) r.fail("diameter_m", "expected positive diameters");
+    if (i > 0 && !(d[i] < d[i - 1])) r.fail("diameter_m", "expected strictly decreasing diameters (coarsest first)");
+    if (w[i] < 0.0) r.fail("mass_fraction", "expected mass fractions >= 0");
+    wsum += w[i];
+  }
+  if (std::abs(wsum - 1.0) > 1e-6) r.fail("mass_fraction", fmt::format("expected fractions summing to 1, got {}", wsum));
+  if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
+    r.fail("diameter_m", "a feed particle does not fit in the drum");
+  const double rho = cfg.materials[cfg.feed_material].density_kg_m3;
+  const int nspec = int(r.has("count")) + int(r.has("mass_kg")) + int(r.has("powder_filling_U"));
+  if (nspec != 1) top.fail("feed", "expected exactly one of count, mass_kg or powder_filling_U");
+  // Number per class follows the mass fractions: n_i proportional to w_i / d_i^3.
+  double total_mass = 0.0;
+  if (r.has("count")) {
+    const auto c = r.integer("count", 1);
+    double sum_w_over_v = 0.0;
+    for (std::size_t i = 0; i < d.size(); ++i) sum_w_over_v += w[i] / sphere_volume_m3(d[i]);
+    total_mass = static_cast<double>(c) / sum_w_over_v * rho;
+  } else if (r.has("mass_kg")) {
+    total_mass = r.positive("mass_kg");
+  } else {
+    const double u = r.positive("powder_filling_U");
+    if (u > 1.0) r.fail("powder_filling_U", fmt::format("filling above 100 %: U = {} (expected 0 < U <= 1)", u));
+    if (ball_filling_J <= 0.0) r.fail("powder_filling_U", "U needs balls (it is a fraction of the ball-bed voids)");
+    total_mass = u * kBedPorosity * ball_filling_J * drum_volume_m3(cfg.drum) * (1.0 - kBedPorosity) * rho;
+  }
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    SizeClass sc;
+    sc.diameter_m = d[i];
+    sc.mass_fraction = w[i];
+    sc.count = static_cast<std::size_t>(std::llround(total_mass * w[i] / (rho * sphere_volume_m3(d[i]))));
+    if (w[i] > 0.0 && sc.count == 0) sc.count = 1;
+    cfg.feed.push_back(sc);
+  }
+}
+
+// [feed] (optional): material, insertion box, and the classes in one of two forms.
+void read_feed(TableReader& top, const toml::table& root, MillConfig& cfg, double ball_filling_J) {
+  TableReader r = top.table("feed");
+  if (!r.present()) return;
+  cfg.feed_material = material_of(r, cfg, "material", nullptr);
+  read_box(r, cfg.feed_box);
+  if (r.has("particle_diameters_m"))
+    read_feed_diameter_list(r, cfg);
+  else
+    read_feed_classes(top, r, cfg, ball_filling_J);
+  finish(r, raw(&root, "feed"));
+}
+
+// Every pair that can meet must be defined: ball, feed and drum materials with each other.
+void check_pairs_defined(TableReader& top, const MillConfig& cfg) {
+  std::set<int> used{cfg.drum.material};
+  if (cfg.balls.count > 0) used.insert(cfg.ball_material);
+  if (!cfg.feed.empty()) used.insert(cfg.feed_material);
+  for (int a : used)
+    for (int b : used)
+      if (!cfg.pair_defined[a][b])
+        top.fail("interactions",
+                 fmt::format("pair [\"{}\", \"{}\"] is not defined", cfg.materials[a].name, cfg.materials[b].name));
+}
+
+// Solid volume: random insertion jams well below random close packing.
+void check_charge_fits(TableReader& top, const MillConfig& cfg) {
+  double solid = static_cast<double>(cfg.balls.count) * sphere_volume_m3(cfg.balls.diameter_m);
+  for (const auto& c : cfg.feed) {
+    if (c.particle_diameters_m.empty())
+      solid += static_cast<double>(c.count) * sphere_volume_m3(c.diameter_m);
+    else
+      for (double d : c.particle_diameters_m) solid += sphere_volume_m3(d);
+  }
+  const double vdrum = drum_volume_m3(cfg.drum);
+  if (solid > 0.35 * vdrum) {
+    TableReader where = cfg.balls.count > 0 ? top.table("balls") : top;
+    where.fail(cfg.balls.count > 0 ? "count" : "feed",
+               fmt::format("the charge's solid volume is {:.0f} % of the drum volume; random insertion needs <= 35 %",
+                           100.0 * solid / vdrum));
+  }
+}
+
+// [run] (optional): schedule, time step, seed, threads, output intervals, gravity.
+void read_run(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  TableReader r = top.table("run");
+  if (!r.present()) return;
+  cfg.run.settle_s = r.non_negative_or("settle_s", 0.5);
+  cfg.run.record_s = r.positive_or("record_s", 1.0);
+  if (r.has("dt_s")) {
+    if (auto s = r.node("dt_s")->value<std::string>()) {
+      if (*s != "auto") r.fail("dt_s", "expected a positive number or \"auto\"");
+    } else {
+      cfg.run.dt_s = r.positive("dt_s");
+    }
+  }
+  cfg.run.seed = static_cast<std::uint64_t>(r.integer_or("seed", 1, 0));
+  cfg.run.max_impact_speed_m_per_s = r.non_negative_or("max_impact_speed_m_per_s", 0.0);
+  cfg.run.threads = static_cast<int>(r.integer_or("threads", 1, 1));
+  cfg.run.vtk_interval_s = r.non_negative_or("vtk_interval_s", 0.0);
+  cfg.run.checkpoint_interval_s = r.non_negative_or("checkpoint_interval_s", 0.0);
+  cfg.run.progress_interval_s = r.non_negative_or("progress_interval_s", 2.0);
+  cfg.gravity_m_s2 = r.non_negative_or("gravity_m_s2", 9.81);
+  finish(r, raw(&root, "run"));
+}
+
+// [spectra] (optional): histogram range and bins, raw impacts, onset convention.
+void read_spectra(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  TableReader r = top.table("spectra");
+  if (!r.present()) return;
+  cfg.spectra.energy_min_J_per_kg = r.positive_or("energy_min_J_per_kg", 1e-8);
+  cfg.spectra.energy_max_J_per_kg = r.positive_or("energy_max_J_per_kg", 10.0);
+  if (cfg.spectra.energy_max_J_per_kg <= cfg.spectra.energy_min_J_per_kg)
+    r.fail("energy_max_J_per_kg", "expected energy_max_J_per_kg > energy_min_J_per_kg");
+  cfg.spectra.bins_per_decade = static_cast<int>(r.integer_or("bins_per_decade", 4));
+  if (cfg.spectra.bins_per_decade < 1 || cfg.spectra.bins_per_decade > 100)
+    r.fail("bins_per_decade", "expected 1 ... 100");
+  cfg.spectra.raw_impacts = r.flag_or("raw_impacts", false);
+  cfg.spectra.onset_convention = r.choice("onset_convention", {"reduced_mass", "pfm", "musen"}, "reduced_mass");
+  finish(r, raw(&root, "spectra"));
 }
 
 }  // namespace
@@ -149,324 +404,24 @@ double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, 
 }
 
 MillConfig load_mill_config(const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}: line {}: {}", path, e.source().begin.line, e.description()));
-  }
+  const toml::table root = read_toml_file(path);
   MillConfig cfg;
   cfg.source_path = path;
-  Reader top(path, root, "");
-
-  auto require_table = [&](const std::string& k) -> const toml::table& {
-    const toml::table* t = top.subtable(k);
-    if (!t) fail(path, k, "missing table [" + k + "]");
-    return *t;
-  };
-
-  // Materials first: the other sections refer to them by name.
-  {
-    const toml::table& mats = require_table("materials");
-    for (const auto& [name, node] : mats) {
-      const std::string n(name.str());
-      const toml::table* t = node.as_table();
-      if (!t) fail(path, "materials." + n, "expected a table [materials." + n + "]");
-      Reader r(path, *t, "materials." + n);
-      Material m;
-      m.name = n;
-      m.density_kg_m3 = r.positive("density_kg_m3");
-      m.youngs_modulus_Pa = r.positive("youngs_modulus_Pa");
-      m.poisson_ratio = r.number("poisson_ratio");
-      if (m.poisson_ratio <= -1.0 || m.poisson_ratio >= 0.5)
-        fail(path, r.key("poisson_ratio"), fmt::format("expected -1 < nu < 0.5, got {}", m.poisson_ratio));
-      r.finish();
-      cfg.materials.push_back(m);
-    }
-    if (cfg.materials.empty()) fail(path, "materials", "expected at least one material");
-  }
-  const std::size_t nm = cfg.materials.size();
-  cfg.pair_table.assign(nm, std::vector<Interaction>(nm));
-  cfg.pair_defined.assign(nm, std::vector<bool>(nm, false));
-  auto material_of = [&](Reader& r, const std::string& k, std::optional<std::string> fallback) {
-    const std::string name = r.string(k, fallback);
-    const int idx = cfg.material_index(name);
-    if (idx < 0) fail(path, r.key(k), "material '" + name + "' is not defined in [materials]");
-    return idx;
-  };
-
-  {
-    top.mark_used("interactions");
-    const toml::array* arr = root["interactions"].as_array();
-    if (!arr) fail(path, "interactions", "missing; expected [[interactions]] tables");
-    int idx = 0;
-    for (const auto& node : *arr) {
-      ++idx;
-      const toml::table* t = node.as_table();
-      const std::string prefix = fmt::format("interactions[{}]", idx);
-      if (!t) fail(path, prefix, "expected a table");
-      Reader r(path, *t, prefix);
-      r.mark_used("pair");
-      const toml::array* pair = t->get_as<toml::array>("pair");
-      if (!pair || pair->size() != 2 || !(*pair)[0].is_string() || !(*pair)[1].is_string())
-        fail(path, r.key("pair"), "expected two material names, e.g. pair = [\"steel\", \"glass\"]");
-      const std::string a = *(*pair)[0].value<std::string>(), b = *(*pair)[1].value<std::string>();
-      const int ia = cfg.material_index(a), ib = cfg.material_index(b);
-      if (ia < 0) fail(path, r.key("pair"), "material '" + a + "' is not defined in [materials]");
-      if (ib < 0) fail(path, r.key("pair"), "material '" + b + "' is not defined in [materials]");
-      Interaction in;
-      in.restitution = r.number("restitution");
-      if (!(in.restitution > 0.0 && in.restitution <= 1.0))
-        fail(path, r.key("restitution"), fmt::format("expected 0 < e <= 1, got {}", in.restitution));
-      in.friction = r.non_negative("friction");
-      in.rolling_friction = r.non_negative("rolling_friction", 0.0);
-      r.finish();
-      cfg.pair_table[ia][ib] = cfg.pair_table[ib][ia] = in;
-      cfg.pair_defined[ia][ib] = cfg.pair_defined[ib][ia] = true;
-    }
-  }
-
-  // Balls.
-  double ball_bulk_fraction_J = 0.0;
-  double drum_volume_m3 = 0.0;
-  {
-    const toml::table& d = require_table("drum");
-    Reader r(path, d, "drum");
-    cfg.drum.diameter_m = r.positive("diameter_m");
-    cfg.drum.length_m = r.positive("length_m");
-    cfg.drum.facets = static_cast<int>(r.integer("facets", 64));
-    if (cfg.drum.facets != 0 && cfg.drum.facets < 8)
-      fail(path, r.key("facets"), fmt::format("expected 0 (exact cylinder) or >= 8, got {}", cfg.drum.facets));
-    const int steel = cfg.material_index("steel");
-    cfg.drum.material =
-        material_of(r, "material", steel >= 0 ? std::optional<std::string>("steel") : std::optional<std::string>());
-    if (const toml::table* lt = r.subtable("lifters")) {
-      Reader lr(path, *lt, "drum.lifters");
-      cfg.drum.lifters.count = static_cast<int>(lr.integer("count"));
-      if (cfg.drum.lifters.count < 0) fail(path, lr.key("count"), "expected >= 0");
-      if (cfg.drum.lifters.count > 0) {
-        cfg.drum.lifters.height_m = lr.positive("height_m");
-        cfg.drum.lifters.width_m = lr.positive("width_m");
-        if (cfg.drum.lifters.height_m >= 0.5 * cfg.drum.diameter_m)
-          fail(path, lr.key("height_m"), "expected less than the drum radius");
-      }
-      lr.finish();
-    }
-    // The speed needs the ball diameter (critical speed); read it after [balls].
-    r.mark_used("speed_fraction_critical");
-    r.mark_used("speed_rpm");
-    r.finish();
-    drum_volume_m3 = std::numbers::pi / 4.0 * cfg.drum.diameter_m * cfg.drum.diameter_m * cfg.drum.length_m;
-  }
-  if (const toml::table* b = top.subtable("balls")) {
-    Reader r(path, *b, "balls");
-    cfg.ball_material = material_of(r, "material", std::nullopt);
-    cfg.balls.diameter_m = r.positive("diameter_m");
-    if (cfg.balls.diameter_m >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
-      fail(path, r.key("diameter_m"),
-           fmt::format("a ball of {} m cannot fit in a drum of diameter {} m and length {} m", cfg.balls.diameter_m,
-                       cfg.drum.diameter_m, cfg.drum.length_m));
-    const double vball = sphere_volume_m3(cfg.balls.diameter_m);
-    if (r.has("count") == r.has("filling_J")) fail(path, "balls", "expected exactly one of count or filling_J");
-    if (r.has("count")) {
-      const auto c = r.integer("count");
-      if (c < 0) fail(path, r.key("count"), "expected >= 0");
-      cfg.balls.count = static_cast<std::size_t>(c);
-    } else {
-      const double j = r.positive("filling_J");
-      if (j > 1.0) fail(path, r.key("filling_J"), fmt::format("filling above 100 %: J = {} (expected 0 < J <= 1)", j));
-      cfg.balls.count = static_cast<std::size_t>(std::llround(j * drum_volume_m3 * (1.0 - kBedPorosity) / vball));
-    }
-    read_box(r, path, cfg.ball_box);
-    ball_bulk_fraction_J = static_cast<double>(cfg.balls.count) * vball / ((1.0 - kBedPorosity) * drum_volume_m3);
-    if (ball_bulk_fraction_J > 1.0)
-      fail(path, r.key("count"),
-           fmt::format("{} balls of {} m fill {:.0f} % of the drum as a bed (expected <= 100 %)", cfg.balls.count,
-                       cfg.balls.diameter_m, 100.0 * ball_bulk_fraction_J));
-    r.finish();
-  }
-  {
-    const toml::table& d = require_table("drum");
-    Reader r(path, d, "drum");
-    const bool has_frac = r.has("speed_fraction_critical"), has_rpm = r.has("speed_rpm");
-    if (has_frac == has_rpm) fail(path, "drum", "expected exactly one of speed_fraction_critical or speed_rpm");
-    const double ball_d = cfg.balls.count > 0 ? cfg.balls.diameter_m : 0.0;
-    const double nc = critical_speed_rev_per_s(cfg.drum.diameter_m, ball_d, 9.81);
-    if (has_frac) {
-      cfg.drum.speed_fraction_critical = r.non_negative("speed_fraction_critical");
-      cfg.drum.speed_rev_per_s = cfg.drum.speed_fraction_critical * nc;
-    } else {
-      cfg.drum.speed_rev_per_s = r.non_negative("speed_rpm") / 60.0;
-      cfg.drum.speed_fraction_critical = cfg.drum.speed_rev_per_s / nc;
-    }
-  }
-  if (const toml::table* f = top.subtable("feed")) {
-    Reader r(path, *f, "feed");
-    cfg.feed_material = material_of(r, "material", std::nullopt);
-    read_box(r, path, cfg.feed_box);
-    if (r.has("particle_diameters_m")) {
-      // A list of diameters, grouped into classes by explicit edges (coarsest first).
-      const std::vector<double> list = r.numbers("particle_diameters_m");
-      if (!r.has("class_edges_m"))
-        fail(path, r.key("class_edges_m"),
-             "missing; expected class edges [e0 > e1 > ... > en] for particle_diameters_m");
-      const std::vector<double> edges = r.numbers("class_edges_m");
-      if (edges.size() < 2) fail(path, r.key("class_edges_m"), "expected at least two edges");
-      for (std::size_t i = 0; i + 1 < edges.size(); ++i)
-        if (!(edges[i + 1] < edges[i]) || !(edges[i + 1] > 0.0))
-          fail(path, r.key("class_edges_m"), "expected positive, strictly decreasing edges");
-      for (const char* k : {"diameter_m", "mass_fraction", "count", "mass_kg", "powder_filling_U"})
-        if (r.has(k)) fail(path, r.key(k), "not allowed together with particle_diameters_m");
-      cfg.feed.resize(edges.size() - 1);
-      for (std::size_t c = 0; c + 1 < edges.size(); ++c) {
-        cfg.feed[c].upper_m = edges[c];
-        cfg.feed[c].lower_m = edges[c + 1];
-      }
-      for (double d : list) {
-        std::size_t c = 0;
-        while (c < cfg.feed.size() && !(d >= cfg.feed[c].lower_m && d < cfg.feed[c].upper_m)) ++c;
-        if (!(d > 0.0) || c == cfg.feed.size())
-          fail(path, r.key("particle_diameters_m"),
-               fmt::format("diameter {} m lies outside the class edges [{}, {})", d, edges.back(), edges.front()));
-        if (d >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
-          fail(path, r.key("particle_diameters_m"), "a feed particle does not fit in the drum");
-        cfg.feed[c].particle_diameters_m.push_back(d);
-      }
-      double total_mass = 0.0;
-      for (auto& sc : cfg.feed) {
-        sc.count = sc.particle_diameters_m.size();
-        if (sc.count == 0) fail(path, r.key("class_edges_m"), "a class without particles (remove the edge)");
-        sc.diameter_m = *std::min_element(sc.particle_diameters_m.begin(), sc.particle_diameters_m.end());
-        double m = 0.0;
-        for (double d : sc.particle_diameters_m) m += sphere_volume_m3(d);
-        sc.mass_fraction = m;
-        total_mass += m;
-      }
-      for (auto& sc : cfg.feed) sc.mass_fraction /= total_mass;
-      r.finish();
-    } else {
-      std::vector<double> d = r.numbers("diameter_m");
-      std::vector<double> w = r.has("mass_fraction")
-                                  ? r.numbers("mass_fraction")
-                                  : std::vector<double>(d.size(), 1.0 / static_cast<double>(d.size()));
-      if (w.size() != d.size())
-        fail(path, r.key("mass_fraction"),
-             fmt::format("expected {} values (one per diameter_m), got {}", d.size(), w.size()));
-      double wsum = 0.0;
-      for (std::size_t i = 0; i < d.size(); ++i) {
-        if (!(d[i] > 0.0)) fail(path, r.key("diameter_m"), "expected positive diameters");
-        if (i > 0 && !(d[i] < d[i - 1]))
-          fail(path, r.key("diameter_m"), "expected strictly decreasing diameters (coarsest first)");
-        if (w[i] < 0.0) fail(path, r.key("mass_fraction"), "expected mass fractions >= 0");
-        wsum += w[i];
-      }
-      if (std::abs(wsum - 1.0) > 1e-6)
-        fail(path, r.key("mass_fraction"), fmt::format("expected fractions summing to 1, got {}", wsum));
-      if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
-        fail(path, r.key("diameter_m"), "a feed particle does not fit in the drum");
-      const double rho = cfg.materials[cfg.feed_material].density_kg_m3;
-      const int nspec = int(r.has("count")) + int(r.has("mass_kg")) + int(r.has("powder_filling_U"));
-      if (nspec != 1) fail(path, "feed", "expected exactly one of count, mass_kg or powder_filling_U");
-      // Number per class follows the mass fractions: n_i proportional to w_i / d_i^3.
-      double total_mass = 0.0;
-      if (r.has("count")) {
-        const auto c = r.integer("count");
-        if (c <= 0) fail(path, r.key("count"), "expected a positive count");
-        double sum_w_over_v = 0.0;
-        for (std::size_t i = 0; i < d.size(); ++i) sum_w_over_v += w[i] / sphere_volume_m3(d[i]);
-        total_mass = static_cast<double>(c) / sum_w_over_v * rho;
-      } else if (r.has("mass_kg")) {
-        total_mass = r.positive("mass_kg");
-      } else {
-        const double u = r.positive("powder_filling_U");
-        if (u > 1.0)
-          fail(path, r.key("powder_filling_U"), fmt::format("filling above 100 %: U = {} (expected 0 < U <= 1)", u));
-        if (ball_bulk_fraction_J <= 0.0)
-          fail(path, r.key("powder_filling_U"), "U needs balls (it is a fraction of the ball-bed voids)");
-        total_mass = u * kBedPorosity * ball_bulk_fraction_J * drum_volume_m3 * (1.0 - kBedPorosity) * rho;
-      }
-      for (std::size_t i = 0; i < d.size(); ++i) {
-        SizeClass sc;
-        sc.diameter_m = d[i];
-        sc.mass_fraction = w[i];
-        sc.count = static_cast<std::size_t>(std::llround(total_mass * w[i] / (rho * sphere_volume_m3(d[i]))));
-        if (w[i] > 0.0 && sc.count == 0) sc.count = 1;
-        cfg.feed.push_back(sc);
-      }
-      r.finish();
-    }
-  }
-  if (cfg.balls.count == 0 && cfg.feed.empty()) fail(path, "balls", "expected [balls] or [feed]");
-
-  // Every pair that can meet must be defined: ball, feed and drum materials with each other.
-  {
-    std::set<int> used{cfg.drum.material};
-    if (cfg.balls.count > 0) used.insert(cfg.ball_material);
-    if (!cfg.feed.empty()) used.insert(cfg.feed_material);
-    for (int a : used)
-      for (int b : used)
-        if (!cfg.pair_defined[a][b])
-          fail(path, "interactions",
-               fmt::format("pair [\"{}\", \"{}\"] is not defined", cfg.materials[a].name, cfg.materials[b].name));
-  }
-
-  // Solid volume: random insertion jams well below random close packing.
-  {
-    double solid = static_cast<double>(cfg.balls.count) * sphere_volume_m3(cfg.balls.diameter_m);
-    for (const auto& c : cfg.feed) {
-      if (c.particle_diameters_m.empty())
-        solid += static_cast<double>(c.count) * sphere_volume_m3(c.diameter_m);
-      else
-        for (double d : c.particle_diameters_m) solid += sphere_volume_m3(d);
-    }
-    if (solid > 0.35 * drum_volume_m3)
-      fail(path, cfg.balls.count > 0 ? "balls.count" : "feed",
-           fmt::format("the charge's solid volume is {:.0f} % of the drum volume; random insertion needs <= 35 %",
-                       100.0 * solid / drum_volume_m3));
-  }
-
-  if (const toml::table* t = top.subtable("run")) {
-    Reader r(path, *t, "run");
-    cfg.run.settle_s = r.non_negative("settle_s", 0.5);
-    cfg.run.record_s = r.positive("record_s", 1.0);
-    if (r.has("dt_s")) {
-      const toml::node* n = t->get("dt_s");
-      r.mark_used("dt_s");
-      if (auto s = n->value<std::string>()) {
-        if (*s != "auto") fail(path, r.key("dt_s"), "expected a positive number or \"auto\"");
-      } else {
-        cfg.run.dt_s = r.positive("dt_s");
-      }
-    }
-    const auto seed = r.integer("seed", 1);
-    if (seed < 0) fail(path, r.key("seed"), "expected a seed >= 0");
-    cfg.run.seed = static_cast<std::uint64_t>(seed);
-    cfg.run.max_impact_speed_m_per_s = r.non_negative("max_impact_speed_m_per_s", 0.0);
-    cfg.run.threads = static_cast<int>(r.integer("threads", 1));
-    if (cfg.run.threads < 1) fail(path, r.key("threads"), "expected >= 1");
-    cfg.run.vtk_interval_s = r.non_negative("vtk_interval_s", 0.0);
-    cfg.run.checkpoint_interval_s = r.non_negative("checkpoint_interval_s", 0.0);
-    cfg.run.progress_interval_s = r.non_negative("progress_interval_s", 2.0);
-    cfg.gravity_m_s2 = r.non_negative("gravity_m_s2", 9.81);
-    r.finish();
-  }
-  if (const toml::table* t = top.subtable("spectra")) {
-    Reader r(path, *t, "spectra");
-    cfg.spectra.energy_min_J_per_kg = r.positive("energy_min_J_per_kg", 1e-8);
-    cfg.spectra.energy_max_J_per_kg = r.positive("energy_max_J_per_kg", 10.0);
-    if (cfg.spectra.energy_max_J_per_kg <= cfg.spectra.energy_min_J_per_kg)
-      fail(path, r.key("energy_max_J_per_kg"), "expected energy_max_J_per_kg > energy_min_J_per_kg");
-    cfg.spectra.bins_per_decade = static_cast<int>(r.integer("bins_per_decade", 4));
-    if (cfg.spectra.bins_per_decade < 1 || cfg.spectra.bins_per_decade > 100)
-      fail(path, r.key("bins_per_decade"), "expected 1 ... 100");
-    cfg.spectra.raw_impacts = r.boolean("raw_impacts", false);
-    cfg.spectra.onset_convention = r.string("onset_convention", "reduced_mass");
-    if (cfg.spectra.onset_convention != "reduced_mass" && cfg.spectra.onset_convention != "pfm" &&
-        cfg.spectra.onset_convention != "musen")
-      fail(path, r.key("onset_convention"), "expected \"reduced_mass\", \"pfm\" or \"musen\"");
-    r.finish();
-  }
-  top.finish();
+  TableReader top(&root, "", path);
+  // Materials first: the other tables refer to them by name. The drum's speed needs the ball
+  // diameter (critical speed), so it is read after [balls].
+  read_materials(top, root, cfg);
+  read_interactions(top, root, cfg);
+  read_drum_geometry(top, root, cfg);
+  const double ball_filling_J = read_balls(top, root, cfg);
+  read_drum_speed(top, cfg);
+  read_feed(top, root, cfg, ball_filling_J);
+  if (cfg.balls.count == 0 && cfg.feed.empty()) top.fail("balls", "expected [balls] or [feed]");
+  check_pairs_defined(top, cfg);
+  check_charge_fits(top, cfg);
+  read_run(top, root, cfg);
+  read_spectra(top, root, cfg);
+  finish(top, &root);
   return cfg;
 }
 

@@ -1,0 +1,132 @@
+// The mill TOML file (dem/mill_config.h) on the shared reader: every refusal names the file, the
+// line and the dotted key; unknown keys are refused; the keys and defaults users' files rely on
+// keep their values.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <string>
+
+#include "dem/mill_config.h"
+#include "src/common/input_error.h"
+
+namespace millpbm::dem {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kLabMill = std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml";
+
+std::string read_text(const std::string& path) {
+  std::ifstream is(path);
+  std::ostringstream s;
+  s << is.rdbuf();
+  return s.str();
+}
+
+// The lab mill with one textual substitution, written to a temp file; `line` gets the 1-based
+// line where the substitution starts.
+std::string mutated(const std::string& name, const std::string& from, const std::string& to, int* line = nullptr) {
+  std::string text = read_text(kLabMill);
+  const auto pos = text.find(from);
+  EXPECT_NE(pos, std::string::npos) << from;
+  if (pos == std::string::npos) return "";
+  text.replace(pos, from.size(), to);
+  if (line) *line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<long>(pos), '\n'));
+  const fs::path dir = fs::temp_directory_path() / "millpbm_mill_config_test";
+  fs::create_directories(dir);
+  const std::string path = (dir / (name + ".toml")).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string refusal(const std::string& path) {
+  try {
+    load_mill_config(path);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << path << " was accepted";
+  return "";
+}
+
+TEST(MillConfig, BadValueNamesFileLineAndDottedKey) {
+  int line = 0;
+  const std::string path = mutated("negative_diameter", "diameter_m = 0.10", "diameter_m = -0.10", &line);
+  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line) +
+                               ": key 'drum.diameter_m': expected a positive number, found -0.1");
+}
+
+TEST(MillConfig, WrongTypeNamesFileLineAndDottedKey) {
+  int line = 0;
+  const std::string path = mutated("facets_text", "facets = 64", "facets = \"many\"", &line);
+  EXPECT_EQ(refusal(path),
+            path + ":" + std::to_string(line) + ": key 'drum.facets': expected a whole number, found a string");
+}
+
+TEST(MillConfig, BadValueInAnArrayOfTablesNamesTheElement) {
+  int line = 0;
+  const std::string path =
+      mutated("restitution", "restitution = 0.8", "restitution = 1.5", &line);  // the first [[interactions]]
+  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line) +
+                               ": key 'interactions[1].restitution': expected 0 < e <= 1, got 1.5");
+}
+
+TEST(MillConfig, UnknownKeyIsRefusedWithItsLine) {
+  int line = 0;
+  const std::string path = mutated("unknown", "facets = 64", "facets = 64\nfacet = 64", &line);
+  EXPECT_EQ(refusal(path),
+            path + ":" + std::to_string(line + 1) + ": key 'drum.facet': unknown key (misspelt?)");
+}
+
+TEST(MillConfig, UnknownKeyInANestedTableAndAnUnknownTableAreRefused) {
+  EXPECT_NE(refusal(mutated("unknown_feed", "count = 500", "count = 500\nmass_fraction_typo = 1")).find(
+                "key 'feed.mass_fraction_typo': unknown key"),
+            std::string::npos);
+  EXPECT_NE(refusal(mutated("unknown_table", "[run]", "[runs]\nx = 1\n[run]")).find("key 'runs': unknown key"),
+            std::string::npos);
+}
+
+TEST(MillConfig, MissingKeyNamesTheKeyAndTheTableLine) {
+  const std::string path = mutated("missing_length", "length_m = 0.05\n", "");
+  // [drum] is on line 4 of the lab mill.
+  EXPECT_EQ(refusal(path), path + ":4: key 'drum.length_m': missing (required)");
+}
+
+TEST(MillConfig, LabMillKeepsItsValuesAndTheDocumentedDefaults) {
+  const MillConfig c = load_mill_config(kLabMill);
+  EXPECT_EQ(c.drum.diameter_m, 0.10);
+  EXPECT_EQ(c.drum.facets, 64);
+  EXPECT_EQ(c.drum.material, c.material_index("steel"));  // default drum material
+  EXPECT_EQ(c.balls.count, 625u);
+  ASSERT_EQ(c.feed.size(), 1u);
+  EXPECT_EQ(c.feed[0].count, 500u);
+  EXPECT_EQ(c.run.settle_s, 0.5);
+  ASSERT_TRUE(c.run.dt_s.has_value());
+  EXPECT_EQ(*c.run.dt_s, 1.5e-6);
+  // Not in the file: the defaults of dem/mill_config.h.
+  EXPECT_EQ(c.run.threads, 1);
+  EXPECT_EQ(c.run.progress_interval_s, 2.0);
+  EXPECT_EQ(c.gravity_m_s2, 9.81);
+  EXPECT_EQ(c.spectra.bins_per_decade, 4);
+  EXPECT_EQ(c.spectra.onset_convention, "reduced_mass");
+  EXPECT_EQ(c.pair_table[0][1].rolling_friction, 0.01);
+  // 0.70 of n_c = sqrt(2 g / (D - d)) / 2π with the 6 mm balls.
+  EXPECT_NEAR(c.drum.speed_rev_per_s, 0.70 * std::sqrt(2.0 * 9.81 / 0.094) / (2.0 * std::numbers::pi), 1e-12);
+}
+
+TEST(MillConfig, OneFeedDiameterMayBeANumberOrAnArray) {
+  const MillConfig array = load_mill_config(kLabMill);
+  const MillConfig scalar =
+      load_mill_config(mutated("scalar_feed", "diameter_m = [0.001]\nmass_fraction = [1.0]", "diameter_m = 0.001"));
+  ASSERT_EQ(scalar.feed.size(), 1u);
+  EXPECT_EQ(scalar.feed[0].diameter_m, array.feed[0].diameter_m);
+  EXPECT_EQ(scalar.feed[0].count, array.feed[0].count);
+}
+
+}  // namespace
+}  // namespace millpbm::dem
