@@ -369,7 +369,7 @@ void read_run(TableReader& top, const toml::table& root, MillConfig& cfg) {
   cfg.run.max_impact_speed_m_per_s = r.non_negative_or("max_impact_speed_m_per_s", 0.0);
   cfg.run.threads = static_cast<int>(r.integer_or("threads", 1, 1));
   cfg.run.vtk_interval_s = r.non_negative_or("vtk_interval_s", 0.0);
-  cfg.run.checkpoint_interval_s = r.non_negative_or("checkpoint_interval_s", 0.0);
+  if (r.has("checkpoint_interval_s")) cfg.run.checkpoint_interval_s = r.non_negative("checkpoint_interval_s");
   cfg.run.progress_interval_s = r.non_negative_or("progress_interval_s", 2.0);
   cfg.gravity_m_s2 = r.non_negative_or("gravity_m_s2", 9.81);
   finish(r, raw(&root, "run"));

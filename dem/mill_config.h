@@ -73,6 +73,11 @@ struct SpectraOptions {
   std::string onset_convention = "reduced_mass";
 };
 
+// The default checkpoint interval as a fraction of the whole schedule (settle + record): ten
+// checkpoints per run, so an interruption loses at most a tenth of it, for ten writes of the
+// engine state (about 0.6 kB per particle plus ~100 bytes per impact recorded so far).
+inline constexpr double kDefaultCheckpointFraction = 0.1;
+
 struct RunConfig {
   double settle_s = 0.5;
   double record_s = 1.0;
@@ -83,8 +88,18 @@ struct RunConfig {
   double max_impact_speed_m_per_s = 0.0;
   int threads = 1;                     // OpenMP threads; results are deterministic per (seed, threads)
   double vtk_interval_s = 0.0;         // 0 = no VTK output
-  double checkpoint_interval_s = 0.0;  // 0 = a checkpoint only at the end
+  // Simulated seconds between the periodic checkpoints that `millpbm dem --out DIR` writes beside
+  // DIR (DIR.checkpoint.bin, to resume an interrupted run). Absent: every 10 % of
+  // settle_s + record_s (kDefaultCheckpointFraction); 0 = none during the run (the final
+  // checkpoint inside DIR is always written).
+  std::optional<double> checkpoint_interval_s;
   double progress_interval_s = 2.0;    // wall-clock seconds between progress lines
+
+  // The periodic checkpoint interval in simulated seconds (0 = none): checkpoint_interval_s or
+  // its default.
+  double checkpoint_every_s() const {
+    return checkpoint_interval_s ? *checkpoint_interval_s : kDefaultCheckpointFraction * (settle_s + record_s);
+  }
 };
 
 struct MillConfig {

@@ -10,6 +10,7 @@
 #include "dem/simulation.h"
 #include "dem/spectra_recording.h"
 #include "dem/vtk_writer.h"
+#include "src/common/output_set.h"
 
 namespace millpbm::dem {
 
@@ -19,6 +20,12 @@ PreparedRun prepare_mill_run(const std::string& mill_file) {
   p.limit = time_step_limit(p.config);
   p.dt_s = choose_time_step_s(p.config, p.limit);
   return p;
+}
+
+std::filesystem::path side_checkpoint_path(const std::string& out_dir) {
+  std::filesystem::path dir = std::filesystem::absolute(out_dir).lexically_normal();
+  if (dir.filename().empty()) dir = dir.parent_path();  // "DIR/"
+  return dir.parent_path() / (dir.filename().string() + ".checkpoint.bin");
 }
 
 MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
@@ -37,8 +44,9 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   Simulation sim(cfg, run.dt_s, insert_charge(cfg));
   if (!options.restart_file.empty()) sim.load_checkpoint(options.restart_file);
   namespace fs = std::filesystem;
-  const fs::path out(options.out_dir);
-  fs::create_directories(out);
+  // Everything is written into the staging folder; DIR changes only at commit().
+  OutputSet outputs(options.out_dir, "dem");
+  const fs::path side_checkpoint = side_checkpoint_path(options.out_dir);
 
   say(
       fmt::format("millpbm dem: {} ({} balls, {} feed particles in {} classes), drum {:.4g} m x {:.4g} m, "
@@ -59,11 +67,14 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const std::uint64_t total_steps = settle_steps + record_steps;
   const std::uint64_t vtk_every =
       cfg.run.vtk_interval_s > 0 ? std::max<std::uint64_t>(1, std::llround(cfg.run.vtk_interval_s / run.dt_s)) : 0;
+  const double checkpoint_every_s = cfg.run.checkpoint_every_s();
   const std::uint64_t ckpt_every =
-      cfg.run.checkpoint_interval_s > 0
-          ? std::max<std::uint64_t>(1, std::llround(cfg.run.checkpoint_interval_s / run.dt_s))
-          : 0;
-  if (vtk_every) fs::create_directories(out / "vtk");
+      checkpoint_every_s > 0 ? std::max<std::uint64_t>(1, std::llround(checkpoint_every_s / run.dt_s)) : 0;
+  if (ckpt_every)
+    say(fmt::format("  checkpoint every {:.4g} s of simulated time to {}; after an interruption continue with "
+                    "--restart {}",
+                    static_cast<double>(ckpt_every) * run.dt_s, side_checkpoint.string(), side_checkpoint.string()));
+  if (vtk_every) fs::create_directories(outputs.path("vtk"));
   const std::uint64_t first_step = sim.step_count();
   const auto t0 = std::chrono::steady_clock::now();
   auto last_print = t0;
@@ -78,10 +89,12 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
     sim.run(target - sim.step_count());
     const std::uint64_t s = sim.step_count();
     if (vtk_every && s % vtk_every == 0) {
-      write_particles_vtk(sim, (out / "vtk" / fmt::format("particles_{:09d}.vtk", s)).string());
-      write_drum_vtk(cfg, sim.drum_angle_rad(), (out / "vtk" / fmt::format("drum_{:09d}.vtk", s)).string());
+      write_particles_vtk(sim, (outputs.path("vtk") / fmt::format("particles_{:09d}.vtk", s)).string());
+      write_drum_vtk(cfg, sim.drum_angle_rad(), (outputs.path("vtk") / fmt::format("drum_{:09d}.vtk", s)).string());
     }
-    if (ckpt_every && s % ckpt_every == 0 && s < total_steps) sim.save_checkpoint((out / "checkpoint.bin").string());
+    // Beside DIR, not in the set: it must survive the interruption that discards the set.
+    if (ckpt_every && s % ckpt_every == 0 && s < total_steps)
+      write_file_atomically(side_checkpoint, [&](const fs::path& tmp) { sim.save_checkpoint(tmp.string()); });
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_print).count() >= cfg.run.progress_interval_s) {
       last_print = now;
@@ -98,8 +111,12 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   sim.stop_recording();
   const EnergyState e = sim.energy();
   const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J());
-  write_spectra_h5(spectra, (out / "spectra.h5").string());
-  sim.save_checkpoint((out / "checkpoint_final.bin").string());
+  write_spectra_h5(spectra, outputs.path("spectra.h5").string());
+  sim.save_checkpoint(outputs.path("checkpoint_final.bin").string());
+  outputs.commit();
+  // The final checkpoint is in the set now; the periodic one would only resume a finished run.
+  std::error_code ignored;
+  fs::remove(side_checkpoint, ignored);
 
   sum.particles = sim.size();
   sum.feed_particles = sim.feed_count();
@@ -134,7 +151,7 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
                                                                                 : "not yet steady: settle longer",
       closure));
   say(fmt::format("  memory {:.0f} bytes per particle; largest escape beyond the drum {:.3g} m; wrote {}",
-                  sum.memory_bytes_per_particle, sum.max_escape_m, (out / "spectra.h5").string()));
+                  sum.memory_bytes_per_particle, sum.max_escape_m, (outputs.dir() / "spectra.h5").string()));
   return sum;
 }
 

@@ -1,8 +1,18 @@
 // A whole DEM mill run as `millpbm dem` performs it: validate, insert, settle, record, write
-// spectra.h5 (+ VTK files and checkpoints), and report. The CLI is a thin shell over this.
+// spectra.h5 (+ VTK files and the final checkpoint), and report. The CLI is a thin shell over
+// this.
+//
+// Outputs survive faults: the set (spectra.h5, checkpoint_final.bin, vtk/) is written into a
+// staging folder beside DIR and moved into place at the end (millpbm::OutputSet), so an
+// interrupted or failed run leaves DIR as it was, and a rerun leaves no file of an earlier run.
+// During the run a checkpoint is written every run.checkpoint_every_s() of simulated time to
+// DIR.checkpoint.bin (side_checkpoint_path), beside DIR, atomically: after an interruption
+// `millpbm dem MILL --out DIR --restart DIR.checkpoint.bin` continues from it. A run that ends
+// normally removes it.
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <string>
 
@@ -12,7 +22,7 @@
 namespace millpbm::dem {
 
 struct MillRunOptions {
-  std::string out_dir;       // spectra.h5, checkpoint.bin, vtk/ go here
+  std::string out_dir;       // spectra.h5, checkpoint_final.bin, vtk/ go here
   std::string restart_file;  // empty = fresh start; else continue from this checkpoint
   bool quiet = false;
   // Progress and summary lines go here (stdout by default).
@@ -41,7 +51,11 @@ struct PreparedRun {
 };
 PreparedRun prepare_mill_run(const std::string& mill_file);
 
-// Runs the schedule and writes the outputs; creates out_dir once the charge has been inserted.
+// The periodic checkpoint of a run into `out_dir`: the folder's absolute path + ".checkpoint.bin".
+std::filesystem::path side_checkpoint_path(const std::string& out_dir);
+
+// Runs the schedule and writes the outputs (see above); nothing under out_dir changes before the
+// end of the run.
 MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options);
 
 }  // namespace millpbm::dem

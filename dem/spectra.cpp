@@ -138,11 +138,9 @@ struct Reader {
 }  // namespace
 
 void write_spectra_h5(const Spectra& s, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  std::remove(tmp.c_str());
   {
-    H5Id file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file.ok()) throw std::runtime_error("cannot create " + tmp);
+    H5Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    if (!file.ok()) throw std::runtime_error("cannot create " + path);
     attr_string(file, "format", "millpbm-dem-spectra");
     attr_int(file, "version", 1);
     attr_string(file, "mill_file", s.mill_file);
@@ -235,10 +233,6 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
       col("duration_s", [](const Impact& m) { return m.duration_s; });
       col("peak_normal_force_N", [](const Impact& m) { return m.peak_normal_force_N; });
     }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot rename " + tmp + " to " + path);
   }
 }
 

@@ -46,7 +46,8 @@ struct Spectra {
   std::vector<Impact> raw_impacts;  // only when SpectraOptions::raw_impacts
 };
 
-// Writes spectra.h5 atomically (a temporary file in the same folder, then rename).
+// Writes spectra.h5 to `path` directly. `millpbm dem` writes it into its output set's staging
+// folder (src/common/output_set.h), which makes the whole set appear at once.
 void write_spectra_h5(const Spectra& s, const std::string& path);
 // Reads spectra.h5 (all but the raw impact table). Throws millpbm::InputError naming the file and
 // the missing or malformed object.

@@ -14,17 +14,15 @@
 
 namespace millpbm::dem {
 namespace {
-void finish(std::ofstream& os, const std::string& tmp, const std::string& path) {
+void finish(std::ofstream& os, const std::string& path) {
   os.close();
-  if (!os) throw std::runtime_error("error writing " + tmp);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error("cannot rename " + tmp);
+  if (!os) throw std::runtime_error("error writing " + path);
 }
 }  // namespace
 
 void write_particles_vtk(const Simulation& sim, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream os(tmp, std::ios::trunc);
-  if (!os) throw std::runtime_error("cannot write " + tmp);
+  std::ofstream os(path, std::ios::trunc);
+  if (!os) throw std::runtime_error("cannot write " + path);
   const std::size_t n = sim.size();
   os << "# vtk DataFile Version 3.0\nmillpbm dem particles t=" << sim.time_s() << " s\nASCII\nDATASET POLYDATA\n";
   os << "POINTS " << n << " double\n";
@@ -41,13 +39,12 @@ void write_particles_vtk(const Simulation& sim, const std::string& path) {
   for (std::size_t i = 0; i < n; ++i) os << (sim.is_feed(i) ? 1 : 0) << "\n";
   os << "SCALARS accumulated_energy_J_per_kg double 1\nLOOKUP_TABLE default\n";
   for (std::size_t i = 0; i < n; ++i) os << fmt::format("{:.7g}\n", sim.accumulated_energy_J_per_kg(i));
-  finish(os, tmp, path);
+  finish(os, path);
 }
 
 void write_drum_vtk(const MillConfig& cfg, double angle_rad, const std::string& path) {
-  const std::string tmp = path + ".tmp";
-  std::ofstream os(tmp, std::ios::trunc);
-  if (!os) throw std::runtime_error("cannot write " + tmp);
+  std::ofstream os(path, std::ios::trunc);
+  if (!os) throw std::runtime_error("cannot write " + path);
   const int nseg = cfg.drum.facets > 0 ? cfg.drum.facets : 128;
   const double r = 0.5 * cfg.drum.diameter_m, len = cfg.drum.length_m;
   std::vector<std::array<double, 3>> pts;
@@ -91,7 +88,7 @@ void write_drum_vtk(const MillConfig& cfg, double angle_rad, const std::string& 
     for (int v : p) os << " " << v;
     os << "\n";
   }
-  finish(os, tmp, path);
+  finish(os, path);
 }
 
 }  // namespace millpbm::dem

@@ -1,5 +1,6 @@
 // Legacy-format VTK files for ParaView: the particles (velocity, diameter, class, accumulated
-// specific impact energy) and the drum surface at the current angle.
+// specific impact energy) and the drum surface at the current angle. Written directly to the path
+// given: `millpbm dem` writes them into its output set's staging folder.
 #pragma once
 
 #include <string>

@@ -42,7 +42,8 @@ void run_dem(const DemArguments& a) {
   if (a.threads > 0) run.config.run.threads = a.threads;
   if (!a.restart_file.empty() && !std::filesystem::exists(a.restart_file))
     throw InputError(fmt::format("--restart {}: no such file", a.restart_file));
-  // run_mill creates the folder only after the insertion, the last check that can refuse the input.
+  // run_mill stages the outputs beside DIR and moves them in at the end: a refused input, a
+  // failure or Ctrl-C leave DIR as it was.
   dem::MillRunOptions opt;
   opt.out_dir = a.out_dir;
   opt.restart_file = a.restart_file;
@@ -84,9 +85,16 @@ void register_dem_commands(CLI::App& app) {
   CLI::App* dem = app.add_subcommand("dem", "DEM of a ball mill: impact spectra per feed size class (spectra.h5)");
   dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")
       ->required();
-  dem->add_option("--out", d->out_dir, "Output folder for spectra.h5, checkpoint.bin, checkpoint_final.bin and vtk/")
+  dem->add_option("--out", d->out_dir,
+                  "Output folder for spectra.h5, checkpoint_final.bin and vtk/, moved into place when the run "
+                  "ends (an interrupted run leaves DIR as it was)")
+      ->type_name("DIR")
       ->required();
-  dem->add_option("--restart", d->restart_file, "Continue from a checkpoint.bin of the same mill file");
+  dem->add_option("--restart", d->restart_file,
+                  "Continue from a checkpoint of the same mill file and thread count: DIR.checkpoint.bin, "
+                  "written beside DIR every run.checkpoint_interval_s (default 10 % of settle_s + record_s) "
+                  "and left there after an interruption, or DIR/checkpoint_final.bin")
+      ->type_name("FILE");
   dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(kPositive);
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
   dem->callback([d] { run_dem(*d); });

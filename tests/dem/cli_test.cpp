@@ -1,13 +1,23 @@
 // `millpbm dem` and `millpbm rates` on bad input: exit code 2, a one-line message naming the file
-// and the key, and nothing written. Runs the real executable.
+// and the key, and nothing written; and `millpbm dem` under faults (Ctrl-C, a refused restart):
+// the output folder as it was, a side checkpoint that resumes the run. Runs the real executable.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <regex>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace {
 
@@ -148,6 +158,133 @@ TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("x_w_min_J_m_per_kg"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out2));
+}
+
+}  // namespace
+
+// Outputs that survive faults (issue 8): `millpbm dem` stages its set beside DIR and moves it in
+// at the end, and checkpoints beside DIR during the run.
+namespace {
+
+// The tiny mill of the end-to-end test with extra [run] lines.
+std::string tiny_mill(const std::string& name, double record_s, const std::string& run_lines) {
+  std::string text = read_file(kLabMill);
+  auto sub = [&](const std::string& from, const std::string& to) {
+    const auto pos = text.find(from);
+    EXPECT_NE(pos, std::string::npos) << from;
+    if (pos != std::string::npos) text.replace(pos, from.size(), to);
+  };
+  sub("count = 625", "count = 40");
+  sub("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
+      "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
+  sub("settle_s = 0.5", "settle_s = 0.03");
+  sub("record_s = 1.0", "record_s = " + std::to_string(record_s) + "\n" + run_lines);
+  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_faults";
+  fs::create_directories(dir);
+  const std::string mill = (dir / (name + ".toml")).string();
+  std::ofstream(mill) << text;
+  return mill;
+}
+
+// Every file and folder under `dir` with its bytes ("" for folders), by relative path.
+std::map<std::string, std::string> snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    const std::string rel = fs::relative(e.path(), dir).string();
+    out[rel] = e.is_directory() ? std::string() : read_file(e.path().string());
+  }
+  return out;
+}
+
+std::vector<std::string> partial_folders(const fs::path& parent) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(parent))
+    if (e.path().filename().string().find(".partial-") != std::string::npos) out.push_back(e.path().string());
+  return out;
+}
+
+// Starts `millpbm dem MILL --out OUT --quiet`, waits until `wait_for` exists, sends SIGINT and
+// returns the exit status (128 + signal for a clean interruption), or -1 if the run ended first.
+int interrupt_when_exists(const std::string& mill, const fs::path& out, const fs::path& wait_for) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    signal(SIGINT, SIG_DFL);  // a shell may start the test with SIGINT ignored
+    const int devnull = open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    dup2(devnull, 2);
+    execl(MILLPBM_EXE, MILLPBM_EXE, "dem", mill.c_str(), "--out", out.c_str(), "--quiet", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (!fs::exists(wait_for)) {
+    if (waitpid(pid, &status, WNOHANG) == pid) return -1;  // ended before the checkpoint appeared
+    if (std::chrono::steady_clock::now() > give_up) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  kill(pid, SIGINT);
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(DemFaults, InterruptLeavesDirAsItWasTheSideCheckpointResumesAndARerunLeavesNoEarlierFile) {
+  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_faults";
+  fs::remove_all(dir);
+  const fs::path out = dir / "out", side = dir / "out.checkpoint.bin";
+  // An earlier run's set, with VTK frames that the next run does not write, and a file of the user's.
+  const std::string earlier = tiny_mill("earlier", 0.02, "vtk_interval_s = 0.01");
+  Result r = run("dem " + earlier + " --out " + out.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_TRUE(fs::is_directory(out / "vtk"));
+  ASSERT_FALSE(fs::exists(side)) << "a finished run removes its side checkpoint";
+  std::ofstream(out / "notes.txt") << "the user's own file\n";
+  const auto before = snapshot(out);
+
+  // (a) Ctrl-C after the first periodic checkpoint: DIR byte-identical, no staging folder left.
+  const std::string mill = tiny_mill("long", 0.3, "checkpoint_interval_s = 0.02");
+  EXPECT_EQ(interrupt_when_exists(mill, out, side), 130);
+  EXPECT_EQ(snapshot(out), before);
+  EXPECT_TRUE(partial_folders(dir).empty());
+  ASSERT_TRUE(fs::exists(side)) << "the periodic checkpoint must survive the interruption";
+
+  // (b) Resume from the side checkpoint and finish: the same end state as an uninterrupted run.
+  r = run("dem " + mill + " --out " + out.string() + " --restart " + side.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(side));
+  const fs::path straight = dir / "straight";
+  r = run("dem " + mill + " --out " + straight.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_file((out / "checkpoint_final.bin").string()), read_file((straight / "checkpoint_final.bin").string()))
+      << "the resumed run must end bit-identical to the uninterrupted one";
+
+  // (c) The rerun replaced the earlier set: no VTK frames of the earlier run, new spectra; the
+  // user's file stays.
+  EXPECT_FALSE(fs::exists(out / "vtk"));
+  EXPECT_NE(read_file((out / "spectra.h5").string()), before.at("spectra.h5"));
+  EXPECT_TRUE(fs::exists(out / "notes.txt"));
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(out)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{".millpbm-dem.files", "checkpoint_final.bin", "notes.txt", "spectra.h5"}));
+  EXPECT_TRUE(partial_folders(dir).empty());
+}
+
+// A failing run (here: a restart file that does not fit the mill) leaves DIR untouched too.
+TEST(DemFaults, RefusedRestartLeavesDirAsItWas) {
+  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_faults_refused";
+  fs::remove_all(dir);
+  const fs::path out = dir / "out";
+  const std::string mill = tiny_mill("refused", 0.01, "");
+  Result r = run("dem " + mill + " --out " + out.string() + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto before = snapshot(out);
+  const std::string bogus = (dir / "bogus.bin").string();
+  std::ofstream(bogus) << "not a checkpoint";
+  r = run("dem " + mill + " --out " + out.string() + " --restart " + bogus);
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("not a millpbm DEM checkpoint"), std::string::npos) << r.output;
+  EXPECT_EQ(snapshot(out), before);
+  EXPECT_TRUE(partial_folders(dir).empty());
 }
 
 }  // namespace
