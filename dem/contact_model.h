@@ -1,38 +1,45 @@
-// Hertz–Mindlin contact with tangential history, restitution-based viscous damping and
+// The contact law: Hertz–Mindlin with tangential history, restitution-based viscous damping and
 // constant-torque rolling resistance (SCIENCE.md §7; the LIGGGHTS `gran model hertz tangential
-// history rolling_friction epsd2` model, so that the benchmark compares like with like).
+// history rolling_friction epsd2` model, so that the benchmark compares like with like), composed
+// as LIGGGHTS GRANULAR does from one sub-model per effect, each with its parameters and
+// references in its own header:
+//   normal      dem/contact_normal.h      HertzNormal            F_n,el = 4/3 Y* a δ
+//   damping     dem/contact_damping.h     RestitutionDamping     γ = −2 √(5/6) β √(S m*)
+//   tangential  dem/contact_tangential.h  HistoryTangential      S_t = 8 G* a, Coulomb cap
+//   rolling     dem/contact_rolling.h     ConstantTorqueRolling  |M| = μ_r R* F_n,el
+// on a ContactGeometry (dem/contact_geometry.h). The parts are plain structs called inline, so the
+// composition costs nothing in the force loops.
 //
 // Contact end: the contact lasts while the overlap is positive and the normal force is NOT
 // clamped at zero (a small attractive viscous force is allowed near the end). With this choice the
-// damping coefficient below gives exactly the pair's restitution e at any impact speed.
+// damping gives exactly the pair's restitution e at any impact speed.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 
+#include "dem/contact_damping.h"
+#include "dem/contact_geometry.h"
+#include "dem/contact_normal.h"
+#include "dem/contact_rolling.h"
+#include "dem/contact_tangential.h"
+
 namespace millpbm::dem {
 
-// Material-pair constants that do not depend on the two particles' sizes.
+// The sub-models' parameters for one material pair (they do not depend on the particles' sizes).
 struct PairConstants {
-  double youngs_star_Pa = 0.0;  // Y*: 1/Y* = (1 - nu_i^2)/Y_i + (1 - nu_j^2)/Y_j
-  double shear_star_Pa = 0.0;   // G*: 1/G* = 2(2 - nu_i)(1 + nu_i)/Y_i + ...
-  double damping_factor = 0.0;  // -2 sqrt(5/6) beta >= 0, beta = ln e / sqrt(ln^2 e + pi^2)
-  double friction = 0.0;
-  double rolling_friction = 0.0;
+  HertzNormal normal;
+  RestitutionDamping damping;
+  HistoryTangential tangential;
+  ConstantTorqueRolling rolling;
 };
 
 inline PairConstants make_pair_constants(double youngs_i_Pa, double poisson_i, double youngs_j_Pa, double poisson_j,
                                          double restitution, double friction, double rolling_friction) {
-  PairConstants c;
-  c.youngs_star_Pa = 1.0 / ((1.0 - poisson_i * poisson_i) / youngs_i_Pa + (1.0 - poisson_j * poisson_j) / youngs_j_Pa);
-  c.shear_star_Pa = 1.0 / (2.0 * (2.0 - poisson_i) * (1.0 + poisson_i) / youngs_i_Pa +
-                           2.0 * (2.0 - poisson_j) * (1.0 + poisson_j) / youngs_j_Pa);
-  const double ln_e = std::log(restitution);
-  const double beta = ln_e / std::sqrt(ln_e * ln_e + M_PI * M_PI);
-  c.damping_factor = -2.0 * std::sqrt(5.0 / 6.0) * beta;
-  c.friction = friction;
-  c.rolling_friction = rolling_friction;
-  return c;
+  return {HertzNormal::from_materials(youngs_i_Pa, poisson_i, youngs_j_Pa, poisson_j),
+          RestitutionDamping::from_restitution(restitution),
+          HistoryTangential::from_materials(youngs_i_Pa, poisson_i, youngs_j_Pa, poisson_j, friction),
+          ConstantTorqueRolling{rolling_friction}};
 }
 
 // Hertz contact time of a head-on elastic impact at speed v (SCIENCE.md §7).
@@ -68,81 +75,28 @@ struct ContactForce {
   double elastic_normal_N;  // Hertz part only
 };
 
-// Evaluates the contact. n: unit normal from the partner to i; overlap_m > 0; v_rel: velocity of
-// i's surface minus the partner's at the contact point; w_rel: angular velocity of i minus the
-// partner's (rolling). shear: the tangential history (spring elongation), updated in place.
-inline ContactForce hertz_mindlin(const PairConstants& c, double reduced_radius_m, double reduced_mass_kg, double nx,
-                                  double ny, double nz, double overlap_m, double vx, double vy, double vz, double wx,
-                                  double wy, double wz, double dt_s, double& sx, double& sy, double& sz) {
+// Evaluates the contact at one step: the normal spring and its damping, then the tangential
+// spring (capped by the signed normal force), then the rolling torque. `shear` is the contact's
+// tangential history (3 values), updated in place.
+inline ContactForce hertz_mindlin(const PairConstants& c, const ContactGeometry& g, double dt_s, double* shear) {
+  const HertzNormal::Result normal = c.normal.calculate(g);
+  const double vn = g.normal_speed_m_per_s();
+  const double fn = normal.elastic_N - c.damping.coefficient(normal.stiffness_N_per_m, g.reduced_mass_kg) * vn;
+  const HistoryTangential::Result t =
+      c.tangential.calculate(g, vn, normal.contact_radius_m, fn, c.damping, dt_s, shear);
+  const ConstantTorqueRolling::Result m = c.rolling.calculate(g, normal.elastic_N);
   ContactForce out;
-  const double a = std::sqrt(reduced_radius_m * overlap_m);
-  const double sn = 2.0 * c.youngs_star_Pa * a;
-  const double fn_el = (2.0 / 3.0) * sn * overlap_m;  // 4/3 Y* a delta
-  const double vn = vx * nx + vy * ny + vz * nz;
-  const double gamma_n = c.damping_factor * std::sqrt(sn * reduced_mass_kg);
-  const double fn = fn_el - gamma_n * vn;
-  // Tangential relative velocity and the history spring (LIGGGHTS tangential_model_history).
-  const double vtx = vx - vn * nx, vty = vy - vn * ny, vtz = vz - vn * nz;
-  // Keep the spring in the current tangent plane, preserving its length (the contact frame rotates).
-  const double s_old2 = sx * sx + sy * sy + sz * sz;
-  if (s_old2 > 0.0) {
-    const double sdn = sx * nx + sy * ny + sz * nz;
-    sx -= sdn * nx;
-    sy -= sdn * ny;
-    sz -= sdn * nz;
-    const double s_new2 = sx * sx + sy * sy + sz * sz;
-    if (s_new2 > 0.0) {
-      const double scale = std::sqrt(s_old2 / s_new2);
-      sx *= scale;
-      sy *= scale;
-      sz *= scale;
-    }
-  }
-  sx += vtx * dt_s;
-  sy += vty * dt_s;
-  sz += vtz * dt_s;
-  const double kt = 8.0 * c.shear_star_Pa * a;
-  double ftx = -kt * sx, fty = -kt * sy, ftz = -kt * sz;
-  const double ft_spring = std::sqrt(ftx * ftx + fty * fty + ftz * ftz);
-  // Coulomb limit on the compressive normal force only: near the end of a damped contact the
-  // normal force turns slightly attractive, and friction under tension would be unphysical.
-  const double ft_max = c.friction * std::max(fn, 0.0);
-  if (ft_spring > ft_max) {
-    // Gross sliding: the spring is cut back to the Coulomb limit and carries no damping.
-    if (ft_spring > 0.0) {
-      const double ratio = ft_max / ft_spring;
-      ftx *= ratio;
-      fty *= ratio;
-      ftz *= ratio;
-      sx = -ftx / kt;
-      sy = -fty / kt;
-      sz = -ftz / kt;
-    }
-  } else {
-    const double gamma_t = c.damping_factor * std::sqrt(kt * reduced_mass_kg);
-    ftx -= gamma_t * vtx;
-    fty -= gamma_t * vty;
-    ftz -= gamma_t * vtz;
-  }
-  out.ftx = ftx;
-  out.fty = fty;
-  out.ftz = ftz;
-  out.fx = fn * nx + ftx;
-  out.fy = fn * ny + fty;
-  out.fz = fn * nz + ftz;
+  out.ftx = t.fx;
+  out.fty = t.fy;
+  out.ftz = t.fz;
+  out.fx = fn * g.nx + t.fx;
+  out.fy = fn * g.ny + t.fy;
+  out.fz = fn * g.nz + t.fz;
   out.normal_N = fn;
-  out.elastic_normal_N = fn_el;
-  // Constant-torque rolling resistance (LIGGGHTS epsd2): |M| = mu_r R* F_n,el against w_rel.
-  out.mx = out.my = out.mz = 0.0;
-  if (c.rolling_friction > 0.0) {
-    const double w2 = wx * wx + wy * wy + wz * wz;
-    if (w2 > 0.0) {
-      const double m = c.rolling_friction * reduced_radius_m * fn_el / std::sqrt(w2);
-      out.mx = -m * wx;
-      out.my = -m * wy;
-      out.mz = -m * wz;
-    }
-  }
+  out.elastic_normal_N = normal.elastic_N;
+  out.mx = m.mx;
+  out.my = m.my;
+  out.mz = m.mz;
   return out;
 }
 

@@ -148,7 +148,7 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
       const PairConstants& c = pair_constants_[material_[i] * n_materials_ + material_[j]];
       double* sh = &hist.shear[3 * p];
       const ContactForce cf =
-          hertz_mindlin(c, rstar, mstar, nx, ny, nz, delta, vrx, vry, vrz, wrx, wry, wrz, dt, sh[0], sh[1], sh[2]);
+          hertz_mindlin(c, ContactGeometry{nx, ny, nz, delta, rstar, mstar, vrx, vry, vrz, wrx, wry, wrz}, dt, sh);
       f.fx[i] += cf.fx;
       f.fy[i] += cf.fy;
       f.fz[i] += cf.fz;
@@ -205,7 +205,7 @@ void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, con
   double* sh = &wall_history_.shear[3 * k];
   const PairConstants& c = pair_constants_[material_[i] * n_materials_ + cfg_.drum.material];
   const ContactForce cf =
-      hertz_mindlin(c, ri, mass_[i], nx, ny, nz, overlap, vrx, vry, vrz, wrx, wry, wrz, dt_s_, sh[0], sh[1], sh[2]);
+      hertz_mindlin(c, ContactGeometry{nx, ny, nz, overlap, ri, mass_[i], vrx, vry, vrz, wrx, wry, wrz}, dt_s_, sh);
   f.fx[i] += cf.fx;
   f.fy[i] += cf.fy;
   f.fz[i] += cf.fz;
@@ -432,18 +432,18 @@ EnergyState Simulation::energy() const {
       if (delta <= 0.0) continue;
       const PairConstants& c = pair_constants_[material_[i] * n_materials_ + material_[j]];
       e.elastic_J +=
-          hertz_elastic_energy_J(radius_[i] * radius_[j] / (radius_[i] + radius_[j]), c.youngs_star_Pa, delta);
+          hertz_elastic_energy_J(radius_[i] * radius_[j] / (radius_[i] + radius_[j]), c.normal.youngs_star_Pa, delta);
     }
   if (walls_) {
     const double length_m = drum_.length_m();
     for (std::size_t i = 0; i < n; ++i) {
       const PairConstants& c = pair_constants_[material_[i] * n_materials_ + cfg_.drum.material];
       const double r = radius_[i];
-      if (z_[i] < r) e.elastic_J += hertz_elastic_energy_J(r, c.youngs_star_Pa, r - z_[i]);
-      if (z_[i] > length_m - r) e.elastic_J += hertz_elastic_energy_J(r, c.youngs_star_Pa, r - (length_m - z_[i]));
+      if (z_[i] < r) e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, r - z_[i]);
+      if (z_[i] > length_m - r) e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, r - (length_m - z_[i]));
       if (drum_.facets() == 0) {
         const double ov = r - (drum_.radius_m() - std::sqrt(x_[i] * x_[i] + y_[i] * y_[i]));
-        if (ov > 0.0) e.elastic_J += hertz_elastic_energy_J(r, c.youngs_star_Pa, ov);
+        if (ov > 0.0) e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, ov);
       }
     }
   }
