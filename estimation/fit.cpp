@@ -16,6 +16,8 @@
 
 #include "estimation/student_t.h"
 #include "src/common/input_error.h"
+#include "src/common/units.h"
+#include "src/pbm/parameters.h"
 
 namespace millpbm::estimation {
 namespace {
@@ -176,7 +178,7 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   def.spectrum = options.spectrum;
   d.model = std::make_unique<ParametrisedModel>(def);
   d.parameters = d.model->default_parameters();
-  const std::size_t ns = data.classes(), n = d.model->grid().size();
+  const std::size_t ns = data.classes();
 
   auto lookup = [&](const std::string& name, const char* what) -> Parameter& {
     const std::size_t p = d.model->index_of(name);
@@ -202,24 +204,29 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   // Starting values from the data: the coarsest class only loses mass, so k_1 = ln(m_1(0)/m_1(t_1))/t_1
   // exactly (first order), and for a mono-size feed the Austin–Luckie BII estimate gives B_i1.
   const auto& feed = data.mass_fraction[0];
-  const double t1_min = data.times_s[1] / 60.0;
+  const double t1_min = units::s_to_minutes(data.times_s[1]);
   double k1_per_min = kNaN;
   if (feed[0] > 0.0 && data.mass_fraction[1][0] > 0.0 && data.mass_fraction[1][0] < feed[0])
     k1_per_min = std::log(feed[0] / data.mass_fraction[1][0]) / t1_min;
   d.mono_size_feed = feed[0] >= 0.999;
   const SizeGrid& grid = d.model->grid();
   if (std::isfinite(k1_per_min)) {
-    if (options.model == "austin" || options.model == "free-b") {
-      Parameter& a = d.parameters[0];
-      const double x = grid.representative_m(0) / 1e-3;
-      const double corr =
-          1.0 / (1.0 + std::pow(grid.representative_m(0) / (d.parameters[2].value * 1e-6), d.parameters[3].value));
-      a.value =
-          std::clamp(k1_per_min / (std::pow(x, d.parameters[1].value) * corr), a.lower * 1.0001, a.upper * 0.9999);
-    } else if (options.model == "free-k") {
-      for (std::size_t i = 0; i + 1 < n; ++i)
-        d.parameters[i].value = std::clamp(k1_per_min * grid.representative_m(i) / grid.representative_m(0),
-                                           d.parameters[i].lower * 1.0001, d.parameters[i].upper * 0.9999);
+    if (d.model->selection_model() == "austin") {
+      // k_1 = a (x̄_1/x0)^α / (1 + (x̄_1/μ)^Λ) at the default α, μ, Λ, solved for a.
+      Parameter& a = lookup("a_per_min", "start");
+      const double alpha = lookup("alpha", "start").value, mu_m = units::um_to_m(lookup("mu_um", "start").value),
+                   lambda = lookup("lambda", "start").value;
+      const double x = grid.representative_m(0);
+      const double corr = 1.0 / (1.0 + std::pow(x / mu_m, lambda));
+      a.value = std::clamp(k1_per_min / (std::pow(x / kAustinReferenceSize_m, alpha) * corr), a.lower * 1.0001,
+                           a.upper * 0.9999);
+    } else if (d.model->selection_model() == "table") {
+      // k_i scaled by x̄_i/x̄_1: the order of magnitude of a power law with α = 1.
+      const std::string& family = selection_declarations("table")[0].name;
+      for (Parameter& p : d.parameters)
+        if (const auto i = family_index(family, p.name))
+          p.value = std::clamp(k1_per_min * grid.representative_m(*i - 1) / grid.representative_m(0),
+                               p.lower * 1.0001, p.upper * 0.9999);
     }
   }
   if (d.mono_size_feed && options.austin_luckie_start) {
@@ -230,14 +237,15 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
       return s;
     };
     const double den = std::log((1.0 - passing(0, 1)) / (1.0 - passing(1, 1)));
-    if (options.model == "free-b" && options.refine == 1) {
+    if (d.model->breakage_model() == "free" && options.refine == 1) {
       // The BII values themselves start the nonparametric B, made non-increasing and positive.
+      const std::vector<ParameterSpec> cumulative = breakage_parameters("free", grid);  // B_3_1 .. B_n_1
       double previous = 1.0;
       for (std::size_t i = 2; i < ns; ++i) {
         double b = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i))) / den;
         if (!std::isfinite(b) || b <= 0.0) b = 1e-6 * previous;
         b = std::min(b, previous * (1.0 - 1e-9));
-        Parameter& q = d.parameters[d.model->index_of(fmt::format("B_{}_1", i + 1))];
+        Parameter& q = lookup(cumulative[i - 2].name, "start");
         q.value = std::clamp(b, q.lower * 1.0001, q.upper * 0.9999);
         previous = q.value;
       }
@@ -490,19 +498,22 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     inner.fixed.clear();
     // The power law (Λ = 0; μ then plays no part): five parameters, no flat μ–Λ valley to crawl along.
     inner.fixed["lambda"] = 0.0;
-    inner.fixed["mu_um"] = data.upper_edges_m[0] * 1e6;
+    inner.fixed["mu_um"] = units::m_to_um(data.upper_edges_m[0]);
     inner.on_start_done = {};
-    for (const char* name : {"phi", "gamma", "beta", "delta"})
-      if (auto it = options.fixed.find(name); it != options.fixed.end()) inner.fixed[name] = it->second;
+    // The breakage parameters are the same in both models: held where the user holds them, and
+    // the power law's values start the free-k fit.
+    for (const ParameterSpec& b : breakage_declarations("austin"))
+      if (auto it = options.fixed.find(b.name); it != options.fixed.end()) inner.fixed[b.name] = it->second;
     outer.austin_start_for_free_k = false;
     return fit_from_start_fit(data, inner, outer, "power-law", clock_start,
                               [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
-                                for (const auto& p : first.parameters)
-                                  if ((p.name == "phi" || p.name == "gamma" || p.name == "beta" || p.name == "delta") &&
-                                      !o.start.count(p.name))
-                                    o.start[p.name] = p.value;
-                                for (std::size_t i = 0; i + 1 < first.rate_per_min.size(); ++i) {
-                                  const std::string name = fmt::format("k_{}_per_min", i + 1);
+                                for (const ParameterSpec& b : breakage_declarations("austin"))
+                                  for (const auto& p : first.parameters)
+                                    if (p.name == b.name && !o.start.count(p.name)) o.start[p.name] = p.value;
+                                const std::vector<ParameterSpec> rates =
+                                    selection_parameters("table", probe.model().grid());
+                                for (std::size_t i = 0; i < rates.size() && i < first.rate_per_min.size(); ++i) {
+                                  const std::string& name = rates[i].name;
                                   const Parameter& q = probe.parameters()[probe.model().index_of(name)];
                                   if (!o.start.count(name))
                                     o.start[name] =
@@ -823,7 +834,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   for (std::size_t i = 0; i < grid.size(); ++i) {
     res.model_upper_edges_m.push_back(grid.upper_m(i));
     const double k = instance.rate_per_s[i];
-    res.rate_per_min.push_back(k * 60.0);
+    res.rate_per_min.push_back(units::per_s_to_per_minute(k));
     double var = 0.0;
     bool undetermined = false;
     if (k > 0.0) {
@@ -835,8 +846,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
       var = g.dot(cov_int * g);
     }
     const double half = undetermined || !std::isfinite(var) ? kNaN : t95 * std::sqrt(std::max(var, 0.0));
-    res.rate_ci95_low_per_min.push_back(k * 60.0 * std::exp(-half));
-    res.rate_ci95_high_per_min.push_back(k * 60.0 * std::exp(half));
+    res.rate_ci95_low_per_min.push_back(units::per_s_to_per_minute(k) * std::exp(-half));
+    res.rate_ci95_high_per_min.push_back(units::per_s_to_per_minute(k) * std::exp(half));
   }
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   return res;

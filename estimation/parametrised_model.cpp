@@ -5,76 +5,46 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "src/pbm/breakage.h"
 #include "src/common/input_error.h"
+#include "src/pbm/breakage.h"
 #include "src/pbm/kinetics.h"
+#include "src/pbm/parameters.h"
 #include "src/pbm/selection.h"
+#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::estimation {
 namespace {
 
-constexpr double kSecondsPerMinute = 60.0;
+// The registry's models (src/pbm/parameters.h) that make up each model a fit can choose.
+const char* selection_model_of(const std::string& model) {
+  if (model == "austin" || model == "free-b") return "austin";
+  if (model == "free-k") return "table";
+  if (model == "vogel-peukert") return "vogel-peukert";
+  throw InputError(fmt::format("unknown model '{}'; expected austin, free-k, vogel-peukert or free-b", model));
+}
 
-// Default bounds are wide on purpose: they keep the Latin-hypercube starts and the optimiser in the
-// region where the model is defined (Φ in [0, 1], positive exponents), not where we expect the answer.
-std::vector<Parameter> breakage_parameters() {
-  // γ and β are kept apart (γ ≤ 2.5 ≤ β): B is unchanged by swapping (Φ, γ) with (1 − Φ, β), so
-  // with overlapping ranges a fit can land on the mirror image, or stall against a bound on its way
-  // there. SCIENCE.md §4's typical ranges (γ 0.5–1.5, β 2.5–5) sit on either side.
-  return {{"phi", "1", 0.5, 0.0, 1.0, false},
-          {"gamma", "1", 1.0, 0.05, 2.5, false},
-          {"beta", "1", 4.0, 2.5, 12.0, false},
-          {"delta", "1", 0.0, -1.0, 1.0, false, true}};  // δ = 0 (normalisable B) unless freed
+const char* kinetics_model_of(KineticsForm form) {
+  return form == KineticsForm::cushioning ? "cushioning" : form == KineticsForm::power ? "power" : "first-order";
+}
+
+Parameter to_parameter(const ParameterSpec& s) {
+  return {s.name, s.unit, s.start, s.lower, s.upper, s.log_scale, s.fixed};
 }
 
 }  // namespace
-
-double kinetics_value(KineticsForm form, double c, double f) {
-  switch (form) {
-    case KineticsForm::cushioning:
-      return 1.0 / (1.0 + c * f);
-    case KineticsForm::power:
-      return std::pow(1.0 - f, c);
-    default:
-      return 1.0;
-  }
-}
-
-double kinetics_dc(KineticsForm form, double c, double f) {
-  switch (form) {
-    case KineticsForm::cushioning:
-      return -f / ((1.0 + c * f) * (1.0 + c * f));
-    case KineticsForm::power:
-      return f < 1.0 ? std::log(1.0 - f) * std::pow(1.0 - f, c) : 0.0;
-    default:
-      return 0.0;
-  }
-}
 
 ParametrisedModel::ParametrisedModel(ModelDefinition definition)
     : definition_(std::move(definition)), grid_(SizeGrid::from_upper_edges(definition_.upper_edges_m)) {
   const std::size_t n = grid_.size();
   const std::string& m = definition_.model;
-  if (m == "austin") {
-    const double top_um = grid_.upper_m(0) * 1e6;
-    defaults_ = {{"a_per_min", "1/min", 1.0, 1e-4, 1e3, true},
-                 {"alpha", "1", 1.0, 0.0, 3.0, false},
-                 {"mu_um", "um", 0.5 * top_um, 1e-3 * top_um, 1e3 * top_um, true},
-                 {"lambda", "1", 2.0, 0.0, 10.0, false}};
-  } else if (m == "free-k") {
-    for (std::size_t i = 0; i + 1 < n; ++i)
-      defaults_.push_back({fmt::format("k_{}_per_min", i + 1), "1/min", 0.1, 1e-8, 1e3, true});
-  } else if (m == "vogel-peukert") {
-    if (definition_.spectrum.frequency_per_s.size() < n - 1 || definition_.spectrum.energies_J_per_kg.size() < n - 1)
-      throw InputError("model vogel-peukert: the DEM spectrum must cover every breaking class (--spectra)");
-    defaults_ = {{"f_mat_kg_per_J_m", "kg/(J m)", 1.0, 1e-4, 1e4, true},
-                 {"x_w_min_J_m_per_kg", "J m/kg", 0.01, 1e-8, 10.0, true}};
-  } else if (m == "free-b") {
-    const double top_um = grid_.upper_m(0) * 1e6;
-    defaults_ = {{"a_per_min", "1/min", 1.0, 1e-4, 1e3, true},
-                 {"alpha", "1", 1.0, 0.0, 3.0, false},
-                 {"mu_um", "um", 0.5 * top_um, 1e-3 * top_um, 1e3 * top_um, true},
-                 {"lambda", "1", 2.0, 0.0, 10.0, false}};
+  selection_model_ = selection_model_of(m);
+  breakage_model_ = m == "free-b" ? "free" : "austin";
+  if (m == "vogel-peukert" &&
+      (definition_.spectrum.frequency_per_s.size() < n - 1 || definition_.spectrum.energies_J_per_kg.size() < n - 1))
+    throw InputError("model vogel-peukert: the DEM spectrum must cover every breaking class (--spectra)");
+  if (m == "free-b") {
+    if (definition_.kinetics != KineticsForm::first_order)
+      throw InputError("model free-b: non-first-order kinetics are not supported with a free B");
     // b_ij = b_{i−j+1,1} needs the same ratio between every pair of edges (the pan excluded).
     for (std::size_t i = 1; i + 1 < n; ++i) {
       const double r0 = grid_.upper_m(0) / grid_.upper_m(1), ri = grid_.upper_m(i) / grid_.upper_m(i + 1);
@@ -85,28 +55,16 @@ ParametrisedModel::ParametrisedModel(ModelDefinition definition)
                         "grid; class {} has edge ratio {:.6g}, class 1 {:.6g}",
                         i + 1, ri, r0));
     }
-  } else {
-    throw InputError(fmt::format("unknown model '{}'; expected austin, free-k, vogel-peukert or free-b", m));
   }
+  // Selection, breakage, then kinetics: each block as its registry declares it.
+  for (const ParameterSpec& s : selection_parameters(selection_model_, grid_)) defaults_.push_back(to_parameter(s));
   breakage_first_ = defaults_.size();
-  if (m == "free-b") {
-    // Cumulative B_i1, i = 3..n, fitted as logarithms (positive); B_21 = 1 by the convention of
-    // SCIENCE.md §4. Start: the Austin B with the default Φ, γ, β; the fit may replace it by the
-    // Austin–Luckie BII estimate. Monotonicity (b_ij >= 0) is enforced by the model, which refuses
-    // an increasing B, so the optimiser never steps there.
-    for (std::size_t i = 2; i < n; ++i) {
-      const double rho = grid_.upper_m(i) / grid_.upper_m(1);
-      defaults_.push_back(
-          {fmt::format("B_{}_1", i + 1), "1", 0.5 * std::pow(rho, 1.0) + 0.5 * std::pow(rho, 4.0), 1e-12, 1.0, true});
-    }
-  } else {
-    for (auto& p : breakage_parameters()) defaults_.push_back(p);
-  }
+  for (const ParameterSpec& s : breakage_parameters(breakage_model_, grid_)) defaults_.push_back(to_parameter(s));
+  breakage_count_ = defaults_.size() - breakage_first_;
   if (definition_.kinetics != KineticsForm::first_order) {
-    if (definition_.kinetics == KineticsForm::cushioning)
-      defaults_.push_back({"kinetics_c", "1", 0.1, 0.0, 50.0, false});
-    else
-      defaults_.push_back({"kinetics_c", "1", 0.1, 0.0, 20.0, false});
+    kinetics_parameter_ = defaults_.size();
+    for (const ParameterSpec& s : kinetics_parameters(kinetics_model_of(definition_.kinetics)))
+      defaults_.push_back(to_parameter(s));
   }
 }
 
@@ -122,121 +80,71 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   for (std::size_t p = 0; p < np; ++p)
     if (!std::isfinite(v[p])) throw std::invalid_argument(defaults_[p].name + " is not finite");
   ModelInstance out;
-  out.rate_per_s.assign(n, 0.0);
   out.drate_per_s.assign(np, std::vector<double>(n, 0.0));
+  const std::span<const double> selection_values = v.subspan(0, breakage_first_);
+  const std::span<const double> breakage_values = v.subspan(breakage_first_, breakage_count_);
   std::shared_ptr<const SelectionFunction> selection;
-  const std::string& m = definition_.model;
-  if (m == "austin" || m == "free-b") {
-    const double a_per_min = v[0], alpha = v[1], mu_um = v[2], lambda = v[3];
-    AustinSelectionParams sp{a_per_min / kSecondsPerMinute, alpha, mu_um * 1e-6, lambda};
-    selection = make_austin_selection(grid_, sp);
-    selection->rates_per_s(0.0, out.rate_per_s);
-    // k = a (x/x0)^α / (1 + u), u = (x/μ)^Λ: the derivatives below are of exactly that expression
-    // (and of the Λ = 0 power law the selection function switches to).
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      const double x = grid_.representative_m(i), k = out.rate_per_s[i];
-      out.drate_per_s[0][i] = k / a_per_min;
-      out.drate_per_s[1][i] = k * std::log(x / kAustinReferenceSize_m);
-      if (lambda > 0.0) {
-        const double u = std::pow(x / (mu_um * 1e-6), lambda);
-        out.drate_per_s[2][i] = k * lambda * u / (mu_um * (1.0 + u));
-        out.drate_per_s[3][i] = -k * u * std::log(x / (mu_um * 1e-6)) / (1.0 + u);
-      }
-    }
-  } else if (m == "free-k") {
-    std::vector<double> k(n, 0.0);
-    for (std::size_t i = 0; i + 1 < n; ++i) {
-      k[i] = v[i] / kSecondsPerMinute;
-      out.drate_per_s[i][i] = 1.0 / kSecondsPerMinute;
-    }
-    out.rate_per_s = k;
-    selection = make_table_selection(grid_, k);
-  } else {
-    // Vogel–Peukert form A (SCIENCE.md §6): k_i = f_Mat x̄_i ν_i ⟨(E − W_min,i)⁺⟩, W_min,i = xW_min / x̄_i.
-    const double f_mat = v[0], xw = v[1];
-    std::vector<double> k(n, 0.0);
-    // With each impact's own diameter x_p: k_i = f_Mat ν_i ⟨(x_p E − xW_min)⁺⟩, so
-    // ∂k/∂f_Mat = k/f_Mat and ∂k/∂(xW_min) = −f_Mat ν_i P(x_p E > xW_min).
+  if (selection_model_ == "vogel-peukert") {
+    // Form A (SCIENCE.md §6) from src/rates, with each impact's own diameter where the spectrum has them.
+    const VogelPeukertMaterial material{selection_values[0], selection_values[1]};
     const auto& sp = definition_.spectrum;
+    out.rate_per_s.assign(n, 0.0);
     for (std::size_t i = 0; i + 1 < n; ++i) {
       const auto& e = sp.energies_J_per_kg[i];
-      const bool own = i < sp.diameters_m.size() && sp.diameters_m[i].size() == e.size();
-      double excess = 0.0, above = 0.0;
-      for (std::size_t q = 0; q < e.size(); ++q) {
-        const double x = own ? sp.diameters_m[i][q] : grid_.representative_m(i);
-        const double ex = x * e[q] - xw;
-        if (ex > 0.0) {
-          excess += ex;
-          above += 1.0;
-        }
-      }
-      const double count = e.empty() ? 1.0 : static_cast<double>(e.size());
-      const double nu = sp.frequency_per_s[i];
-      k[i] = f_mat * nu * excess / count;
-      out.drate_per_s[0][i] = nu * excess / count;
-      out.drate_per_s[1][i] = -f_mat * nu * above / count;
+      const std::span<const double> own =
+          i < sp.diameters_m.size() && sp.diameters_m[i].size() == e.size() ? std::span<const double>(sp.diameters_m[i])
+                                                                             : std::span<const double>();
+      // ν_i / impacts: the weight of one impact (1/(N T) in the rates module's terms).
+      const double weight = sp.frequency_per_s[i] / (e.empty() ? 1.0 : static_cast<double>(e.size()));
+      const FormARate r = vogel_peukert_form_a(e, own, grid_.representative_m(i), weight, material);
+      out.rate_per_s[i] = r.rate_per_s;
+      out.drate_per_s[0][i] = r.d_rate_d_f_mat;
+      out.drate_per_s[1][i] = r.d_rate_d_x_w_min;
     }
-    out.rate_per_s = k;
-    selection = make_table_selection(grid_, k);
+    selection = make_table_selection(grid_, out.rate_per_s);
+  } else {
+    SelectionWithDerivatives sel = selection_with_derivatives(selection_model_, grid_, selection_values);
+    selection = std::move(sel.selection);
+    out.rate_per_s = std::move(sel.rate_per_s);
+    for (std::size_t p = 0; p < sel.d_rate_per_s.size(); ++p) out.drate_per_s[p] = std::move(sel.d_rate_per_s[p]);
   }
 
-  const std::size_t b0 = breakage_first_;
-  out.breakage_first = b0;
-  if (m == "free-b") {
-    // b_ij = B(i−j) − B(i−j+1) (distance d = i − j, B(1) = 1), the pan b_nj = B(n−j).
+  out.breakage_first = breakage_first_;
+  out.breakage_count = breakage_count_;
+  BreakageDistribution breakage = breakage_from_parameters(breakage_model_, grid_, breakage_values);
+  if (breakage_model_ == "free") {
     out.free_b = true;
-    out.breakage_count = n - 2;
-    auto cum = [&](std::size_t d) { return d == 1 ? 1.0 : (d < n ? v[b0 + d - 2] : 0.0); };
-    std::vector<std::vector<double>> b(n, std::vector<double>(n, 0.0));
-    for (std::size_t j = 0; j + 1 < n; ++j)
-      for (std::size_t i = j + 1; i < n; ++i) b[i][j] = i + 1 < n ? cum(i - j) - cum(i - j + 1) : cum(i - j);
-    for (std::size_t j = 0; j + 1 < n; ++j)
-      for (std::size_t i = j + 1; i < n; ++i)
-        if (b[i][j] < 0.0)
-          throw std::invalid_argument(fmt::format("B_{}_1 > B_{}_1: B must not increase", i - j + 2, i - j + 1));
-    BreakageDistribution breakage = BreakageDistribution::tabulated(grid_, b);
     out.model =
         std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), PopulationKinetics{});
-    if (definition_.kinetics != KineticsForm::first_order)
-      throw InputError("model free-b: non-first-order kinetics are not supported with a free B");
     return out;
   }
-  AustinBreakageParams bp{v[b0], v[b0 + 1], v[b0 + 2], v[b0 + 3]};
-  BreakageDistribution breakage = BreakageDistribution::austin(grid_, bp);
-  out.gamma = bp.gamma;
-  out.beta = bp.beta;
-  out.phi_j.assign(n, 0.0);
-  out.dphi_j_dphi.assign(n, 0.0);
-  out.dphi_j_ddelta.assign(n, 0.0);
+  const double phi = breakage_values[0], gamma = breakage_values[1], beta = breakage_values[2],
+               delta = breakage_values[3];
+  out.gamma = gamma;
+  out.beta = beta;
+  AustinColumnWeights weights = austin_column_weights(grid_, phi, delta);
+  out.phi_j = std::move(weights.phi_j);
+  out.dphi_j_dphi = std::move(weights.dphi_j_dphi);
+  out.dphi_j_ddelta = std::move(weights.dphi_j_ddelta);
   out.one_minus_phi_j.assign(n, 0.0);
+  for (std::size_t j = 0; j + 1 < n; ++j) out.one_minus_phi_j[j] = 1.0 - out.phi_j[j];
   out.decay_gamma.assign(n, 0.0);
   out.decay_beta.assign(n, 0.0);
   out.log_rho.assign(n, 0.0);
   for (std::size_t i = 0; i + 1 < n; ++i) {
     const double rho = grid_.upper_m(i + 1) / grid_.upper_m(i);
-    out.decay_gamma[i] = std::pow(rho, bp.gamma);
-    out.decay_beta[i] = std::pow(rho, bp.beta);
+    out.decay_gamma[i] = std::pow(rho, gamma);
+    out.decay_beta[i] = std::pow(rho, beta);
     out.log_rho[i] = std::log(rho);
-  }
-  for (std::size_t j = 0; j + 1 < n; ++j) {
-    // Φ_j = Φ (x̄_j/x0)^(−δ), SCIENCE.md §4.
-    const double scale_j =
-        bp.delta == 0.0 ? 1.0 : std::pow(grid_.representative_m(j) / kAustinReferenceSize_m, -bp.delta);
-    out.phi_j[j] = bp.phi * scale_j;
-    out.one_minus_phi_j[j] = 1.0 - out.phi_j[j];
-    out.dphi_j_dphi[j] = scale_j;
-    out.dphi_j_ddelta[j] = -out.phi_j[j] * std::log(grid_.representative_m(j) / kAustinReferenceSize_m);
   }
 
   PopulationKinetics kinetics;
   if (definition_.kinetics != KineticsForm::first_order) {
-    out.kinetics_parameter = b0 + 4;
-    out.kinetics_c = v[b0 + 4];
-    std::shared_ptr<const EffectivenessFactor> factor =
-        definition_.kinetics == KineticsForm::cushioning
-            ? std::shared_ptr<const EffectivenessFactor>(make_cushioning_factor(out.kinetics_c))
-            : std::shared_ptr<const EffectivenessFactor>(make_power_factor(out.kinetics_c));
-    kinetics = make_population_kinetics(grid_, std::move(factor), definition_.kinetics_reference_m);
+    out.kinetics_parameter = kinetics_parameter_;
+    out.kinetics_c = v[kinetics_parameter_];
+    kinetics = make_population_kinetics(
+        grid_, make_effectiveness_factor(kinetics_model_of(definition_.kinetics), out.kinetics_c),
+        definition_.kinetics_reference_m);
   }
   out.model =
       std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), std::move(kinetics));
@@ -333,10 +241,7 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
     for (std::size_t i = 0; i < n; ++i) out[i] += kappa * birth[i];
   }
   if (p == in.kinetics_parameter) {
-    // Which form: recover it from the factor's name, set by src/kinetics.cpp.
-    const KineticsForm form =
-        kin.factor->name().find("cushion") != std::string::npos ? KineticsForm::cushioning : KineticsForm::power;
-    const double dk_dc = kinetics_dc(form, in.kinetics_c, f);
+    const double dk_dc = kin.factor->derivative_c(f);
     for (std::size_t j = 0; j < n; ++j) v[j] = in.rate_per_s[j] * m[j];
     model.breakage().birth(v, birth);
     for (std::size_t i = 0; i < n; ++i) out[i] += dk_dc * (birth[i] - v[i]);
@@ -354,9 +259,6 @@ SensitivityKernel::SensitivityKernel(const ModelInstance& instance, std::vector<
   const std::size_t n = n_, w = width_;
   const PopulationKinetics& kin = instance.model->kinetics();
   if (!kin.first_order()) {
-    // Which form: from the factor's name, set by src/kinetics.cpp (as rhs_parameter_derivative).
-    kinetics_form_ =
-        kin.factor->name().find("cushion") != std::string::npos ? KineticsForm::cushioning : KineticsForm::power;
     for (std::size_t q = 0; q < parameters_.size(); ++q)
       if (parameters_[q] == instance.kinetics_parameter) kinetics_lane_ = q + 1;
     u_.assign(n, 0.0);
@@ -471,7 +373,7 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
     for (std::size_t b = 1; b < w; ++b) coef[b] += y[i * w + b];
   for (std::size_t b = 1; b < w; ++b) coef[b] *= dkappa;
   if (kinetics_lane_ > 0)
-    coef[kinetics_lane_] += kinetics_dc(kinetics_form_, instance_.kinetics_c, f) * scale_[kinetics_lane_ - 1];
+    coef[kinetics_lane_] += kin.factor->derivative_c(f) * scale_[kinetics_lane_ - 1];
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t b = 1; b < w; ++b) ydot[i * w + b] += u_[i] * coef[b];
 }

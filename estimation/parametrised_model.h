@@ -20,7 +20,8 @@
 
 namespace millpbm::estimation {
 
-// One named parameter in the unit of params.csv (per minute, µm, ...).
+// One named parameter in the unit of params.csv (per minute, µm, ...): its declaration in
+// src/pbm/parameters.h with the value and bounds a fit works with (after --fix, --start, --bound).
 struct Parameter {
   std::string name;
   std::string unit;
@@ -76,8 +77,12 @@ class ParametrisedModel {
 
   const ModelDefinition& definition() const { return definition_; }
   const SizeGrid& grid() const { return grid_; }
-  // The parameters with their default values, units and bounds, in a fixed order.
+  // The parameters with their default values, units and bounds, in a fixed order: the selection
+  // model's, the breakage model's, then kinetics_c, each block as src/pbm/parameters.h declares it.
   const std::vector<Parameter>& default_parameters() const { return defaults_; }
+  // The registry's models of the blocks ("austin", "table", "vogel-peukert"; "austin", "free").
+  const std::string& selection_model() const { return selection_model_; }
+  const std::string& breakage_model() const { return breakage_model_; }
   std::size_t index_of(const std::string& name) const;  // npos-like size() when unknown
 
   // Builds the model at `values` (one per parameter, in order). Throws std::invalid_argument when
@@ -100,7 +105,9 @@ class ParametrisedModel {
   ModelDefinition definition_;
   SizeGrid grid_;
   std::vector<Parameter> defaults_;
-  std::size_t breakage_first_ = 0;  // index of phi
+  std::string selection_model_, breakage_model_;
+  std::size_t breakage_first_ = 0, breakage_count_ = 0;                 // the breakage block
+  std::size_t kinetics_parameter_ = static_cast<std::size_t>(-1);      // kinetics_c, if present
 };
 
 // The forward sensitivity equations for a set of P parameters, with the state and the P
@@ -145,13 +152,8 @@ class SensitivityKernel {
   std::vector<double> u_, u_solved_;         // n each, κ(F) only: A m and S⁻¹ (A m)
   std::vector<double> per_lane_;             // width, κ(F) only: one number per vector
   std::size_t kinetics_lane_ = 0;            // lane of kinetics_c (0: not among the parameters)
-  KineticsForm kinetics_form_ = KineticsForm::first_order;
   std::vector<double> decay_log_rho_;        // 2 n: ρ_i^γ ln ρ_i, then ρ_i^β ln ρ_i
   std::vector<double> scratch_;              // max(5 n, 2 width)
 };
-
-// κ(F; c) and ∂κ/∂c for the two forms of src/kinetics.h (c appears only here and there).
-double kinetics_value(KineticsForm form, double c, double finer_fraction);
-double kinetics_dc(KineticsForm form, double c, double finer_fraction);
 
 }  // namespace millpbm::estimation

@@ -6,6 +6,7 @@ add_library(millpbm_core SHARED
   table_selection.cpp
   breakage.cpp
   kinetics.cpp
+  parameters.cpp
   batch_grinding.cpp
   solver.cpp
   reid_solver.cpp

@@ -1,5 +1,6 @@
 #include "src/pbm/case_file.h"
 
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -7,24 +8,24 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "src/pbm/dem_selection.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
+#include "src/common/units.h"
+#include "src/pbm/dem_selection.h"
+#include "src/pbm/parameters.h"
 
 namespace millpbm {
 namespace {
 
-constexpr double kMicrometre = 1e-6;
-constexpr double kMinute = 60.0;
 
 SizeGrid read_grid(TableReader& t) {
   try {
     if (t.has("upper_um")) {
       std::vector<double> upper = t.numbers("upper_um");
-      for (double& x : upper) x *= kMicrometre;
+      for (double& x : upper) x = units::um_to_m(x);
       return SizeGrid::from_upper_edges(std::move(upper));
     }
-    const double top_m = t.positive("top_um") * kMicrometre;
+    const double top_m = units::um_to_m(t.positive("top_um"));
     const std::size_t classes = t.count("classes");
     if (t.has("classes_per_octave")) return SizeGrid::per_octave(top_m, t.positive("classes_per_octave"), classes);
     const double ratio = t.number("ratio");
@@ -35,99 +36,142 @@ SizeGrid read_grid(TableReader& t) {
   }
 }
 
-// The parameter key an invalid_argument from a model constructor is about (its message starts with
-// the parameter's name), so that the error names the key the user must change.
-std::string key_of_message(const std::string& message, std::initializer_list<std::pair<const char*, const char*>> names,
-                           const std::string& fallback) {
-  for (const auto& [prefix, key] : names)
-    if (message.rfind(prefix, 0) == 0) return key;
-  return fallback;
+using ParameterList = std::vector<std::tuple<std::string, double, std::string>>;
+
+// The values of the registry's parameters (src/pbm/parameters.h) for one case: an override by name
+// (`--params`, a fit's params.csv) wins over the case file's key, and every override must name a
+// parameter of the case's models, or the run is refused naming the overrides' file.
+class ParameterValues {
+ public:
+  ParameterValues(const CaseReadOptions& options, ParameterList* record)
+      : source_(options.overrides_source.empty() ? std::string("parameter overrides") : options.overrides_source),
+        record_(record) {
+    for (const auto& [name, value] : options.parameter_overrides) {
+      if (!std::isfinite(value)) throw InputError(source_ + ": parameter '" + name + "' is not finite");
+      if (!overrides_.emplace(name, value).second) throw InputError(source_ + ": parameter '" + name + "' is given twice");
+    }
+  }
+
+  const std::string& source() const { return source_; }
+  bool overridden(const std::string& name) const { return taken_.count(name) > 0; }
+  // Whether an override belongs to the indexed family `declared` (k_<i>_per_min, B_<i>_1).
+  bool any_of_family(const ParameterSpec& declared) const {
+    for (const auto& entry : overrides_)
+      if (family_index(declared.name, entry.first)) return true;
+    return false;
+  }
+
+  // The value of `spec`, checked against its domain, recorded for the results file.
+  double read(TableReader& t, const ParameterSpec& spec) {
+    double v = 0.0;
+    if (auto it = overrides_.find(spec.name); it != overrides_.end()) {
+      v = it->second;
+      taken_.insert(spec.name);
+      if (t.has(spec.case_key)) t.node(spec.case_key);  // replaced, not unknown
+      const bool ok = spec.domain == ParameterDomain::kPositive      ? v > 0.0
+                      : spec.domain == ParameterDomain::kNonNegative ? v >= 0.0
+                                                                     : true;
+      if (!ok)
+        throw InputError(source_ + ": parameter '" + spec.name + "': expected " +
+                         (spec.domain == ParameterDomain::kPositive ? "a positive number" : "a number >= 0") +
+                         ", found " + TableReader::format(v));
+    } else if (!t.has(spec.case_key) && !std::isnan(spec.case_default)) {
+      v = spec.case_default;
+    } else {
+      v = spec.domain == ParameterDomain::kPositive      ? t.positive(spec.case_key)
+          : spec.domain == ParameterDomain::kNonNegative ? t.non_negative(spec.case_key)
+                                                         : t.number(spec.case_key);
+    }
+    record(spec, v);
+    return v;
+  }
+  void record(const ParameterSpec& spec, double value) { record_->emplace_back(spec.name, value, spec.unit); }
+  std::vector<double> read_all(TableReader& t, const std::vector<ParameterSpec>& specs) {
+    std::vector<double> v;
+    for (const ParameterSpec& s : specs) v.push_back(read(t, s));
+    return v;
+  }
+  // The expanded family `specs` from overrides alone (a fit's k_<i>_per_min or B_<i>_1): every
+  // member must be there, since a grid of n classes has exactly these.
+  std::vector<double> read_family(const ParameterSpec& declared, const std::vector<ParameterSpec>& specs,
+                                  std::size_t classes) {
+    std::vector<double> v;
+    for (const ParameterSpec& s : specs) {
+      if (!overrides_.count(s.name))
+        family_mismatch(declared, classes, s.name + " is missing; on this grid a fit gives " + specs.front().name +
+                                               " .. " + specs.back().name);
+      TableReader none(nullptr, "", source_);
+      v.push_back(read(none, s));
+    }
+    return v;
+  }
+
+  // A fit's indexed family made on another grid than the case's.
+  [[noreturn]] void family_mismatch(const ParameterSpec& declared, std::size_t classes, const std::string& detail) const {
+    const char* fit = declared.name.rfind("B_", 0) == 0 ? "free-b" : "free-k";
+    throw InputError(source_ + ": the " + declared.name + " of a " + fit + " fit do not fit the case's grid of " +
+                     std::to_string(classes) + " classes (" + detail + "); predict on the grid the fit was made on");
+  }
+
+  // Every override must have been used: one that names no parameter of the case's models is an
+  // error, not something to ignore (a free-k fit's k_i on a grid of another size, a typo).
+  void finish(std::size_t classes) const {
+    for (const auto& entry : overrides_) {
+      const std::string& name = entry.first;
+      if (taken_.count(name)) continue;
+      for (const ParameterSpec* family : {&selection_declarations("table")[0], &breakage_declarations("free")[0]})
+        if (family_index(family->name, name)) family_mismatch(*family, classes, name + " has no class here");
+      std::string known;
+      for (const auto& [known_name, value, unit] : *record_) known += (known.empty() ? "" : ", ") + known_name;
+      throw InputError(source_ + ": unknown parameter '" + name + "'; this case's models have " + known);
+    }
+  }
+
+ private:
+  std::string source_;
+  ParameterList* record_;
+  std::map<std::string, double> overrides_;
+  std::set<std::string> taken_;
+};
+
+// The registry parameter an invalid_argument from a model constructor is about: the message starts
+// with the parameter's symbol, the key up to its first '_' ("a must be ...", "Phi_j = ..."), so
+// that the error names the key the user must change.
+const ParameterSpec* parameter_of_message(const std::string& message, const std::vector<ParameterSpec>& specs) {
+  for (const ParameterSpec& s : specs) {
+    const std::string symbol = s.case_key.substr(0, s.case_key.find('_'));
+    if (symbol.empty() || message.size() <= symbol.size()) continue;
+    bool same = true;
+    for (std::size_t c = 0; c < symbol.size() && same; ++c)
+      same = std::tolower(static_cast<unsigned char>(message[c])) == symbol[c];
+    if (same && !std::isalnum(static_cast<unsigned char>(message[symbol.size()]))) return &s;
+  }
+  return nullptr;
 }
 
-// Writes fitted parameter values into the parsed case before it is read, so every check that
-// applies to the case file applies to them too.
-void apply_overrides(toml::table& root, const CaseReadOptions& options, const std::string& file) {
-  if (options.parameter_overrides.empty()) return;
-  static const std::set<std::string> selection_keys = {"a_per_min", "alpha", "mu_um", "lambda", "f_mat_kg_per_J_m",
-                                                       "x_w_min_J_m_per_kg"};
-  static const std::set<std::string> breakage_keys = {"phi", "gamma", "beta", "delta", "q"};
-  const std::string source = options.overrides_source.empty() ? "parameter overrides" : options.overrides_source;
-  auto table_of = [&](const char* name) -> toml::table& {
-    if (!root.contains(name)) root.insert(name, toml::table{});
-    toml::table* t = root[name].as_table();
-    if (!t) throw InputError(file + ": [" + std::string(name) + "] is not a table");
-    return *t;
-  };
-  std::vector<std::pair<std::size_t, double>> rates;
-  std::map<std::size_t, double> cumulative;  // free-b's B_<i>_1, i >= 3 (B_2_1 = 1)
-  for (const auto& [name, value] : options.parameter_overrides) {
-    if (!std::isfinite(value)) throw InputError(source + ": parameter '" + name + "' is not finite");
-    if (selection_keys.count(name)) {
-      table_of("selection").insert_or_assign(name, value);
-    } else if (breakage_keys.count(name)) {
-      table_of("breakage").insert_or_assign(name, value);
-    } else if (name == "kinetics_c") {
-      table_of("kinetics").insert_or_assign("c", value);
-    } else if (name.rfind("k_", 0) == 0 && name.size() > 9 && name.substr(name.size() - 8) == "_per_min") {
-      const std::string index = name.substr(2, name.size() - 10);
-      if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) == 0)
-        throw InputError(source + ": parameter '" + name + "': expected k_<class>_per_min with class counted from 1");
-      rates.emplace_back(std::stoul(index) - 1, value);
-    } else if (name.size() > 4 && name.rfind("B_", 0) == 0 && name.substr(name.size() - 2) == "_1") {
-      const std::string index = name.substr(2, name.size() - 4);
-      if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) < 3)
-        throw InputError(source + ": parameter '" + name + "': expected B_<i>_1 with i >= 3 (B_2_1 is 1)");
-      cumulative[std::stoul(index)] = value;
-    } else {
-      throw InputError(source + ": unknown parameter '" + name +
-                       "'; expected a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min, "
-                       "B_<i>_1 or kinetics_c");
-    }
-  }
-  if (!cumulative.empty()) {
-    // A free-b fit (estimation/): B_i1 for i = 3..n on a geometric grid, normalisable, so
-    // b_ij = B(i − j) − B(i − j + 1) with B(d) = B_(d+1),1, B(1) = 1, and the pan b_nj = B(n − j).
-    const std::size_t n = cumulative.rbegin()->first;
-    for (std::size_t i = 3; i <= n; ++i)
-      if (!cumulative.count(i)) throw InputError(source + ": B_" + std::to_string(i) + "_1 is missing");
-    auto cum = [&](std::size_t d) { return d == 1 ? 1.0 : (d + 1 <= n ? cumulative.at(d + 1) : 0.0); };
-    toml::array b;
-    for (std::size_t i = 0; i < n; ++i) {
-      toml::array row;
-      for (std::size_t j = 0; j < n; ++j)
-        row.push_back(j >= i ? 0.0 : (i + 1 < n ? cum(i - j) - cum(i - j + 1) : cum(i - j)));
-      b.push_back(std::move(row));
-    }
-    toml::table& brk = table_of("breakage");
-    brk.clear();
-    brk.insert("model", "table");
-    brk.insert("b", std::move(b));
-  }
-  if (!rates.empty()) {
-    std::size_t count = 0;
-    for (const auto& [i, v] : rates) count = std::max(count, i + 1);
-    std::vector<double> k(count, std::nan(""));
-    for (const auto& [i, v] : rates) k[i] = v;
-    toml::array arr;
-    for (std::size_t i = 0; i < count; ++i) {
-      if (std::isnan(k[i])) throw InputError(source + ": k_" + std::to_string(i + 1) + "_per_min is missing");
-      arr.push_back(k[i]);
-    }
-    toml::table& sel = table_of("selection");
-    sel.clear();
-    sel.insert("model", "table");
-    sel.insert("rate_per_min", std::move(arr));
-  }
+// Refuses a model built from registry values, naming the case key, or the overrides' file when the
+// value at fault came from it.
+[[noreturn]] void refuse(const TableReader& t, const ParameterValues& values, const std::vector<ParameterSpec>& specs,
+                         const std::string& message, const std::string& fallback_key) {
+  const ParameterSpec* s = parameter_of_message(message, specs);
+  if (s && values.overridden(s->name)) throw InputError(values.source() + ": parameter '" + s->name + "': " + message);
+  t.fail(s ? s->case_key : fallback_key, message);
+}
+
+// Marks every key of an optional table as read: a fit's k_<i>_per_min (or B_<i>_1) replace the
+// case's selection (or breakage) whatever model and keys it had.
+void skip_keys(TableReader& t, const toml::table& root, const char* name) {
+  if (const toml::table* table = root[name].as_table())
+    for (const auto& [key, node] : *table) t.node(std::string(key.str()));
 }
 
 // [selection] model = "vogel-peukert": DEM spectra (a path relative to the case file) and the two
 // material constants give k_i for every class (src/dem_selection.h).
-std::shared_ptr<const SelectionFunction> read_vogel_peukert_selection(
-    TableReader& sel, const SizeGrid& grid, const std::filesystem::path& case_path,
-    std::vector<std::tuple<std::string, double, std::string>>& params) {
-  VogelPeukertMaterial material;
-  material.f_mat_kg_per_J_m = sel.positive("f_mat_kg_per_J_m");
-  material.x_w_min_J_m_per_kg = sel.non_negative("x_w_min_J_m_per_kg");
+std::shared_ptr<const SelectionFunction> read_vogel_peukert_selection(TableReader& sel, const SizeGrid& grid,
+                                                                       const std::filesystem::path& case_path,
+                                                                       ParameterValues& values) {
+  const std::vector<double> v = values.read_all(sel, selection_parameters("vogel-peukert", grid));
+  const VogelPeukertMaterial material{v[0], v[1]};
   RateOptions options;
   options.form = sel.choice("form", {"A", "B"}, "A") == "A" ? RateForm::kA : RateForm::kB;
   options.energy = sel.choice("energy", {"work", "onset"}, "work") == "work" ? ImpactEnergy::kWork : ImpactEnergy::kOnset;
@@ -136,8 +180,6 @@ std::shared_ptr<const SelectionFunction> read_vogel_peukert_selection(
   std::filesystem::path spectra_path = sel.text("spectra");
   if (spectra_path.is_relative()) spectra_path = case_path.parent_path() / spectra_path;
   const dem::Spectra spectra = dem::read_spectra_h5(spectra_path.string());
-  params.insert(params.end(), {{"f_mat_kg_per_J_m", material.f_mat_kg_per_J_m, "kg/(J m)"},
-                               {"x_w_min_J_m_per_kg", material.x_w_min_J_m_per_kg, "J m/kg"}});
   try {
     return make_vogel_peukert_selection(grid, spectra, material, options,
                                         outside == "nearest" ? OutsideSpectrum::kNearest
@@ -148,12 +190,119 @@ std::shared_ptr<const SelectionFunction> read_vogel_peukert_selection(
   }
 }
 
+// [selection]: a model of the registry with its parameters, a rate table, a time table, or the
+// vogel-peukert rates. A fit's k_<i>_per_min in the overrides make it a rate table.
+std::shared_ptr<const SelectionFunction> read_selection(TableReader& sel, const toml::table& root, const SizeGrid& grid,
+                                                        const std::filesystem::path& path, ParameterValues& values,
+                                                        std::string& model) {
+  const std::size_t n = grid.size();
+  if (values.any_of_family(selection_declarations("table")[0])) {
+    skip_keys(sel, root, "selection");
+    model = "table";
+    const std::vector<double> k = values.read_family(selection_declarations("table")[0], selection_parameters("table", grid), n);
+    try {
+      return selection_with_derivatives("table", grid, k).selection;
+    } catch (const std::invalid_argument& e) {
+      throw InputError(values.source() + ": " + e.what());
+    }
+  }
+  model = sel.text("model");
+  if (model == "vogel-peukert") return read_vogel_peukert_selection(sel, grid, path, values);
+  if (model == "time-table") {
+    std::vector<double> times = sel.numbers("times_min");
+    for (double& v : times) v = units::minutes_to_s(v);
+    auto rows = sel.matrix("rate_per_min");
+    for (auto& row : rows)
+      for (double& v : row) v = units::per_minute_to_per_s(v);
+    try {
+      return make_time_table_selection(grid, std::move(times), std::move(rows));
+    } catch (const std::invalid_argument& e) {
+      sel.fail("rate_per_min", e.what());
+    }
+  }
+  if (model == "table") {
+    // n values with the pan's 0, or n − 1: the array form of k_<i>_per_min.
+    std::vector<double> k = sel.numbers("rate_per_min");
+    const std::vector<ParameterSpec> specs = selection_parameters("table", grid);
+    for (std::size_t i = 0; i < k.size(); ++i) {
+      if (i < specs.size()) values.record(specs[i], k[i]);
+      k[i] *= specs.front().to_si;
+    }
+    try {
+      return make_table_selection(grid, std::move(k));
+    } catch (const std::invalid_argument& e) {
+      sel.fail("rate_per_min", e.what());
+    }
+  }
+  if (model != "austin" && model != "power-law")
+    sel.fail("model", "unknown selection model '" + model +
+                          "'; expected austin, power-law, table, time-table or vogel-peukert");
+  const std::vector<ParameterSpec> specs = selection_parameters(model, grid);
+  const std::vector<double> v = values.read_all(sel, specs);
+  // μ may be left out without the hump (Λ = 0); with it, μ is required.
+  if (model == "austin" && v[3] > 0.0 && !values.overridden("mu_um") && !sel.has("mu_um")) sel.positive("mu_um");
+  try {
+    return selection_with_derivatives(model, grid, v).selection;
+  } catch (const std::invalid_argument& e) {
+    refuse(sel, values, specs, e.what(), "model");
+  }
+}
+
+// [breakage]: a model of the registry with its parameters, or a table. A free-b fit's B_<i>_1 in
+// the overrides make it that fit's normalisable B.
+BreakageDistribution read_breakage(TableReader& brk, const toml::table& root, const SizeGrid& grid,
+                                   ParameterValues& values, std::string& model) {
+  if (values.any_of_family(breakage_declarations("free")[0])) {
+    skip_keys(brk, root, "breakage");
+    model = "table";
+    const ParameterSpec& declared = breakage_declarations("free")[0];
+    const std::vector<double> b = values.read_family(declared, breakage_parameters("free", grid), grid.size());
+    try {
+      return breakage_from_parameters("free", grid, b);
+    } catch (const std::invalid_argument& e) {
+      values.family_mismatch(declared, grid.size(), e.what());
+    }
+  }
+  model = brk.text("model");
+  if (model == "table") {
+    try {
+      return BreakageDistribution::tabulated(grid, brk.matrix("b"));
+    } catch (const std::invalid_argument& e) {
+      brk.fail("b", e.what());
+    }
+  }
+  if (model != "austin" && model != "vogel")
+    brk.fail("model", "unknown breakage model '" + model + "'; expected austin, vogel or table");
+  const std::vector<ParameterSpec> specs = breakage_parameters(model, grid);
+  const std::vector<double> v = values.read_all(brk, specs);
+  try {
+    return breakage_from_parameters(model, grid, v);
+  } catch (const std::invalid_argument& e) {
+    refuse(brk, values, specs, e.what(), "model");
+  }
+}
+
+// [kinetics] (optional): first order, or a non-first-order factor with c and its reference size.
+PopulationKinetics read_kinetics(TableReader& kin, const SizeGrid& grid, ParameterValues& values, std::string& model) {
+  model = kin.present() ? kin.text("model") : "first-order";
+  if (model == "first-order") return {};
+  if (model != "cushioning" && model != "power")
+    kin.fail("model", "unknown kinetics model '" + model + "'; expected first-order, cushioning or power");
+  const std::vector<ParameterSpec>& specs = kinetics_declarations(model);  // kinetics_c, kinetics_reference_um
+  const double c = values.read(kin, specs[0]);
+  const double reference_m = values.read(kin, specs[1]) * specs[1].to_si;
+  try {
+    return make_population_kinetics(grid, make_effectiveness_factor(model, c), reference_m);
+  } catch (const std::invalid_argument& e) {
+    kin.fail("reference_um", e.what());
+  }
+}
+
 }  // namespace
 
 GrindingCase parse_case(const std::string& text, const std::filesystem::path& path, const CaseReadOptions& options) {
   const std::string file = path.string();
   toml::table root = parse_toml(text, file);
-  apply_overrides(root, options, file);
   GrindingCase out;
   out.source = path;
   out.source_text = text;
@@ -172,108 +321,18 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
   grid_t.finish();
   const std::size_t n = grid.size();
 
+  ParameterValues values(options, &params);
   TableReader sel = section("selection");
-  const std::string sel_model = sel.text("model");
-  std::shared_ptr<const SelectionFunction> selection;
-  try {
-    if (sel_model == "austin") {
-      AustinSelectionParams p;
-      p.a_per_s = sel.non_negative("a_per_min") / kMinute;
-      p.alpha = sel.number("alpha");
-      p.lambda = sel.has("lambda") ? sel.non_negative("lambda") : 0.0;
-      p.mu_m = p.lambda > 0.0 ? sel.positive("mu_um") * kMicrometre : (sel.has("mu_um") ? sel.positive("mu_um") * kMicrometre : 0.0);
-      params.insert(params.end(), {{"a_per_min", p.a_per_s * kMinute, "1/min"}, {"alpha", p.alpha, "1"},
-                                   {"mu_um", p.mu_m / kMicrometre, "um"}, {"lambda", p.lambda, "1"}});
-      selection = make_austin_selection(grid, p);
-    } else if (sel_model == "power-law") {
-      const double a = sel.non_negative("a_per_min");
-      const double alpha = sel.number("alpha");
-      params.insert(params.end(), {{"a_per_min", a, "1/min"}, {"alpha", alpha, "1"}});
-      selection = make_power_law_selection(grid, a / kMinute, alpha);
-    } else if (sel_model == "table") {
-      std::vector<double> k = sel.numbers("rate_per_min");
-      for (double& v : k) v /= kMinute;
-      for (std::size_t i = 0; i < k.size(); ++i) params.emplace_back("k_" + std::to_string(i + 1) + "_per_min", k[i] * kMinute, "1/min");
-      selection = make_table_selection(grid, std::move(k));
-    } else if (sel_model == "time-table") {
-      std::vector<double> times = sel.numbers("times_min");
-      for (double& v : times) v *= kMinute;
-      auto rows = sel.matrix("rate_per_min");
-      for (auto& row : rows)
-        for (double& v : row) v /= kMinute;
-      selection = make_time_table_selection(grid, std::move(times), std::move(rows));
-    } else if (sel_model == "vogel-peukert") {
-      selection = read_vogel_peukert_selection(sel, grid, path, params);
-    } else {
-      sel.fail("model", "unknown selection model '" + sel_model +
-                            "'; expected austin, power-law, table, time-table or vogel-peukert");
-    }
-  } catch (const std::invalid_argument& e) {
-    sel.fail(sel_model == "table" || sel_model == "time-table"
-                 ? "rate_per_min"
-                 : key_of_message(e.what(), {{"alpha", "alpha"}, {"a ", "a_per_min"}, {"lambda", "lambda"}, {"mu", "mu_um"}}, "model"),
-             e.what());
-  }
+  std::string sel_model, brk_model, kin_model;
+  std::shared_ptr<const SelectionFunction> selection = read_selection(sel, root, grid, path, values, sel_model);
   sel.finish();
-
   TableReader brk = section("breakage");
-  const std::string brk_model = brk.text("model");
-  std::optional<BreakageDistribution> breakage;
-  try {
-    if (brk_model == "austin") {
-      AustinBreakageParams p;
-      p.phi = brk.number("phi");
-      p.gamma = brk.number("gamma");
-      p.beta = brk.number("beta");
-      p.delta = brk.number_or("delta", 0.0);
-      params.insert(params.end(), {{"phi", p.phi, "1"}, {"gamma", p.gamma, "1"}, {"beta", p.beta, "1"}, {"delta", p.delta, "1"}});
-      breakage = BreakageDistribution::austin(grid, p);
-    } else if (brk_model == "vogel") {
-      const double q = brk.positive("q");
-      params.emplace_back("q", q, "1");
-      breakage = BreakageDistribution::vogel(grid, q);
-    } else if (brk_model == "table") {
-      breakage = BreakageDistribution::tabulated(grid, brk.matrix("b"));
-    } else {
-      brk.fail("model", "unknown breakage model '" + brk_model + "'; expected austin, vogel or table");
-    }
-  } catch (const std::invalid_argument& e) {
-    // A b rebuilt from a free-b fit's B_<i>_1 (apply_overrides): the fit, not the case, is at issue.
-    bool from_fit = false;
-    for (const auto& entry : options.parameter_overrides) from_fit = from_fit || entry.first.rfind("B_", 0) == 0;
-    if (from_fit)
-      throw InputError((options.overrides_source.empty() ? std::string("parameter overrides") : options.overrides_source) +
-                       ": the B_<i>_1 of a free-b fit do not fit the case's grid (" + e.what() +
-                       "); predict on the grid the fit was made on");
-    brk.fail(brk_model == "table"
-                 ? "b"
-                 : key_of_message(e.what(), {{"Phi", "phi"}, {"phi", "phi"}, {"gamma", "gamma"}, {"beta", "beta"},
-                                             {"delta", "delta"}, {"q ", "q"}}, "model"),
-             e.what());
-  }
+  BreakageDistribution breakage = read_breakage(brk, root, grid, values, brk_model);
   brk.finish();
-
-  PopulationKinetics kinetics;
-  std::string kin_model = "first-order";
-  if (root.contains("kinetics")) {
-    TableReader kin = section("kinetics");
-    kin_model = kin.text("model");
-    if (kin_model != "first-order") {
-      const double c = kin.non_negative("c");
-      const double ref_m = kin.positive("reference_um") * kMicrometre;
-      std::shared_ptr<const EffectivenessFactor> factor;
-      if (kin_model == "cushioning") factor = make_cushioning_factor(c);
-      else if (kin_model == "power") factor = make_power_factor(c);
-      else kin.fail("model", "unknown kinetics model '" + kin_model + "'; expected first-order, cushioning or power");
-      try {
-        kinetics = make_population_kinetics(grid, factor, ref_m);
-      } catch (const std::invalid_argument& e) {
-        kin.fail("reference_um", e.what());
-      }
-      params.insert(params.end(), {{"kinetics_c", c, "1"}, {"kinetics_reference_um", ref_m / kMicrometre, "um"}});
-    }
-    kin.finish();
-  }
+  TableReader kin = section("kinetics");
+  PopulationKinetics kinetics = read_kinetics(kin, grid, values, kin_model);
+  if (kin.present()) kin.finish();
+  values.finish(n);
 
   TableReader feed = section("feed");
   std::vector<double> m0 = feed.numbers("mass_fraction");
@@ -298,10 +357,10 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
     if (i > 0 && !(times[i] > times[i - 1]))
       output.fail("times_min", "times must increase strictly; element " + std::to_string(i + 1) + " is not above element " + std::to_string(i));
   }
-  for (double& t : times) t *= kMinute;
+  for (double& t : times) t = units::minutes_to_s(t);
   if (output.has("sieve_upper_um")) {
     std::vector<double> sieve = output.numbers("sieve_upper_um");
-    for (double& x : sieve) x *= kMicrometre;
+    for (double& x : sieve) x = units::um_to_m(x);
     try {
       SizeGrid sieve_grid = SizeGrid::from_upper_edges(std::move(sieve));
       grid.aggregation_map(sieve_grid);  // every sieve edge must be a model edge
@@ -319,7 +378,7 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
       throw InputError(file + ":" + std::to_string(node.source().begin.line) + ": unknown key or table '" +
                        std::string(key.str()) + "'; expected [grid], [selection], [breakage], [kinetics], [feed], [output]");
 
-  out.model = std::make_shared<BatchGrindingModel>(std::move(grid), std::move(selection), std::move(*breakage), std::move(kinetics));
+  out.model = std::make_shared<BatchGrindingModel>(std::move(grid), std::move(selection), std::move(breakage), std::move(kinetics));
   out.feed_mass_fraction = std::move(m0);
   out.times_s = std::move(times);
   out.selection_model = sel_model;

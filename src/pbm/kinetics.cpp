@@ -16,6 +16,7 @@ class CushioningFactor final : public EffectivenessFactor {
   std::string name() const override { return "cushioning"; }
   double value(double f) const override { return 1.0 / (1.0 + c_ * f); }
   double derivative(double f) const override { return -c_ / ((1.0 + c_ * f) * (1.0 + c_ * f)); }
+  double derivative_c(double f) const override { return -f / ((1.0 + c_ * f) * (1.0 + c_ * f)); }
 
  private:
   double c_;
@@ -32,6 +33,11 @@ class PowerFactor final : public EffectivenessFactor {
     if (c_ == 0.0) return 0.0;
     const double base = clamp(1.0 - f);
     return base > 0.0 ? -c_ * std::pow(base, c_ - 1.0) : (c_ >= 1.0 ? 0.0 : -INFINITY);
+  }
+  // ∂/∂c (1 − F)^c = ln(1 − F) (1 − F)^c; at F = 1, κ = 0 for every c > 0, so 0.
+  double derivative_c(double f) const override {
+    const double base = clamp(1.0 - f);
+    return base > 0.0 ? std::log(base) * std::pow(base, c_) : 0.0;
   }
 
  private:

@@ -20,6 +20,8 @@ class EffectivenessFactor {
   // κ(F) and dκ/dF for a finer fraction F in [0, 1].
   virtual double value(double finer_fraction) const = 0;
   virtual double derivative(double finer_fraction) const = 0;
+  // ∂κ/∂c at F: the parameter derivative the fit's sensitivities need (src/pbm/parameters.h).
+  virtual double derivative_c(double finer_fraction) const = 0;
 };
 
 // κ = 1 / (1 + c F): cushioning by fines (Bilgili & Scarlett 2005 style).

@@ -41,6 +41,26 @@ VogelPeukertMaterial load_vogel_peukert_material(const std::string& path) {
   return m;
 }
 
+FormARate vogel_peukert_form_a(std::span<const double> energy, std::span<const double> diameter_m, double class_size_m,
+                               double weight, const VogelPeukertMaterial& material) {
+  const double xw = material.x_w_min_J_m_per_kg;
+  const bool own = diameter_m.size() == energy.size();
+  double excess = 0.0, above = 0.0;
+  for (std::size_t p = 0; p < energy.size(); ++p) {
+    // (x E − xW_min)⁺ = x (E − W_min(x))⁺ with W_min(x) = xW_min / x (SCIENCE.md §6).
+    const double ex = (own ? diameter_m[p] : class_size_m) * energy[p] - xw;
+    if (ex > 0.0) {
+      excess += ex;
+      above += 1.0;
+    }
+  }
+  FormARate r;
+  r.rate_per_s = material.f_mat_kg_per_J_m * weight * excess;
+  r.d_rate_d_f_mat = weight * excess;
+  r.d_rate_d_x_w_min = -material.f_mat_kg_per_J_m * weight * above;
+  return r;
+}
+
 ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial& material, const RateOptions& options) {
   ClassRate r;
   r.upper_m = in.upper_m;
@@ -49,26 +69,30 @@ ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial&
   r.particles = in.particles;
   if (in.particles <= 0 || in.window_s <= 0.0) return r;
   const double exposure = static_cast<double>(in.particles) * in.window_s;  // N_i T
-  const double xwmin = options.threshold ? material.x_w_min_J_m_per_kg : 0.0;
-  double sum = 0.0, energy_total = 0.0, energy_above = 0.0;
+  VogelPeukertMaterial used = material;
+  if (!options.threshold) used.x_w_min_J_m_per_kg = 0.0;
+  const double xwmin = used.x_w_min_J_m_per_kg;
+  double sum_b = 0.0, energy_total = 0.0, energy_above = 0.0;
   std::size_t above = 0;
   for (std::size_t k = 0; k < in.energy_J_per_kg.size(); ++k) {
     const double e = in.energy_J_per_kg[k];
     const double x = in.diameter_m[k];
-    const double excess = e - xwmin / x;
+    const double excess = x * e - xwmin;  // the form of vogel_peukert_form_a, so both count the same impacts
     energy_total += e;
     if (excess > 0.0) {
       ++above;
       energy_above += e;
-      sum += options.form == RateForm::kA ? material.f_mat_kg_per_J_m * x * excess
-                                          : -std::expm1(-material.f_mat_kg_per_J_m * x * excess);
+      if (options.form == RateForm::kB) sum_b += -std::expm1(-material.f_mat_kg_per_J_m * excess);
     }
   }
   const std::size_t n = in.energy_J_per_kg.size();
   r.collision_freq_per_s = static_cast<double>(n) / exposure;
   r.above_threshold_freq_per_s = static_cast<double>(above) / exposure;
   // nu_i <g>_i = (n / N T) (sum / n) = sum / (N T).
-  r.rate_per_s = sum / exposure;
+  r.rate_per_s = options.form == RateForm::kA
+                     ? vogel_peukert_form_a(in.energy_J_per_kg, in.diameter_m, in.representative_m, 1.0 / exposure, used)
+                           .rate_per_s
+                     : sum_b / exposure;
   r.share_impacts_above = n > 0 ? static_cast<double>(above) / static_cast<double>(n) : 0.0;
   r.share_energy_above = energy_total > 0.0 ? energy_above / energy_total : 0.0;
   return r;

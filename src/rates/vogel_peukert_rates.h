@@ -57,6 +57,19 @@ struct ClassRate {
 ClassRate vogel_peukert_rate(const ClassImpacts& impacts, const VogelPeukertMaterial& material,
                              const RateOptions& options);
 
+// Form A of one class and its derivatives by the two material constants, the one place it is
+// written (the rates command, predict's vogel-peukert selection and the fit use it):
+//   k = f_Mat w Σ_p (x_p E_p − xW_min)⁺,  ∂k/∂f_Mat = k / f_Mat,  ∂k/∂(xW_min) = −f_Mat w #{x_p E_p > xW_min},
+// with w = 1/(N T) the weight of one impact (ν_i / impacts) and x_p the impacted particle's own
+// diameter (`diameter_m`, one per impact) or, when `diameter_m` is empty, `class_size_m` for all.
+struct FormARate {
+  double rate_per_s = 0.0;
+  double d_rate_d_f_mat = 0.0;    // 1/s per kg/(J m)
+  double d_rate_d_x_w_min = 0.0;  // 1/s per J m/kg (a step where an impact crosses the threshold)
+};
+FormARate vogel_peukert_form_a(std::span<const double> energy_J_per_kg, std::span<const double> diameter_m,
+                               double class_size_m, double impact_weight_per_s, const VogelPeukertMaterial& material);
+
 // Rates of every class of a spectra file, coarsest first.
 std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const VogelPeukertMaterial& material,
                                            const RateOptions& options);
