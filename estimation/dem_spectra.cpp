@@ -8,6 +8,7 @@
 
 #include "dem/spectra.h"
 #include "src/common/input_error.h"
+#include "src/common/units.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::estimation {
@@ -87,8 +88,8 @@ DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, 
       continue;
     }
     const ClassImpacts in = class_impacts_on_grid(s, grid, a, i, with.energy, storage);
-    out.rate_per_min.push_back(60.0 * vogel_peukert_rate(in, material, with).rate_per_s);
-    out.rate_no_threshold_per_min.push_back(60.0 * vogel_peukert_rate(in, material, without).rate_per_s);
+    out.rate_per_min.push_back(units::per_s_to_per_minute(vogel_peukert_rate(in, material, with).rate_per_s));
+    out.rate_no_threshold_per_min.push_back(units::per_s_to_per_minute(vogel_peukert_rate(in, material, without).rate_per_s));
   }
   return out;
 }
@@ -98,7 +99,7 @@ std::string borrowed_spectrum_note(const SizeGrid& grid, const std::vector<std::
   if (borrowed.empty()) return {};
   std::vector<std::string> names;
   for (std::size_t i : borrowed)
-    names.push_back(fmt::format("{} ({:g}-{:g} um)", i + 1, grid.lower_m(i) * 1e6, grid.upper_m(i) * 1e6));
+    names.push_back(fmt::format("{} ({:g}-{:g} um)", i + 1, units::m_to_um(grid.lower_m(i)), units::m_to_um(grid.upper_m(i))));
   return fmt::format(
       "model class(es) {} lie outside every DEM feed class of the spectra; {} (--spectra-outside)",
       fmt::join(names, ", "),

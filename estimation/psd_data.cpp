@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "src/common/input_error.h"
+#include "src/common/units.h"
 
 namespace millpbm::estimation {
 namespace {
@@ -332,8 +333,8 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
     if (any_sd) out.std_dev[t] = s;
   }
   out.upper_edges_m.resize(n);
-  for (std::size_t i = 0; i < n; ++i) out.upper_edges_m[i] = upper_um[i] * 1e-6;
-  for (double t : times_min) out.times_s.push_back(t * 60.0);
+  for (std::size_t i = 0; i < n; ++i) out.upper_edges_m[i] = units::um_to_m(upper_um[i]);
+  for (double t : times_min) out.times_s.push_back(units::minutes_to_s(t));
   return out;
 }
 
@@ -366,7 +367,7 @@ MeasuredPsd read_psd_hdf5(const std::filesystem::path& path, const PsdReadOption
   if (file < 0) throw InputError(path.string() + ": cannot open the HDF5 file");
   std::vector<hsize_t> dt, de, dm, ds;
   auto times = read_dataset(file, "times_s", dt);
-  double time_scale = 1.0 / 60.0;
+  double time_scale = units::s_to_minutes(1.0);
   if (!times) {
     times = read_dataset(file, "times_min", dt);
     time_scale = 1.0;
@@ -391,7 +392,7 @@ MeasuredPsd read_psd_hdf5(const std::filesystem::path& path, const PsdReadOption
     for (std::size_t t = 0; t < nt; ++t) text += fmt::format(",sd_t_{}_min", (*times)[t] * time_scale);
   text += "\n";
   for (std::size_t i = 0; i < n; ++i) {
-    text += fmt::format("{},{}", (*edges)[i] * 1e6, i + 1 < n ? (*edges)[i + 1] * 1e6 : 0.0);
+    text += fmt::format("{},{}", units::m_to_um((*edges)[i]), i + 1 < n ? units::m_to_um((*edges)[i + 1]) : 0.0);
     for (std::size_t t = 0; t < nt; ++t) {
       const double v = (*mass)[t * n + i];
       text += std::isnan(v) ? std::string(",") : fmt::format(",{}", v);

@@ -10,6 +10,7 @@
 
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
+#include "src/common/units.h"
 
 namespace millpbm::estimation {
 namespace {
@@ -137,9 +138,9 @@ std::string psd_fit_csv(const FitResult& r) {
   const std::size_t n = r.sieve_upper_edges_m.size();
   for (std::size_t t = 0; t < r.times_s.size(); ++t)
     for (std::size_t i = 0; i < n; ++i) {
-      const double lower_um = i + 1 < n ? r.sieve_upper_edges_m[i + 1] * 1e6 : 0.0;
-      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(r.times_s[t] / 60.0), i + 1,
-                         num(r.sieve_upper_edges_m[i] * 1e6), num(lower_um), num(r.measured[t][i]),
+      const double lower_um = i + 1 < n ? units::m_to_um(r.sieve_upper_edges_m[i + 1]) : 0.0;
+      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(units::s_to_minutes(r.times_s[t])), i + 1,
+                         num(units::m_to_um(r.sieve_upper_edges_m[i])), num(lower_um), num(r.measured[t][i]),
                          num(r.predicted[t][i]), num(r.predicted_ci95_low[t][i]), num(r.predicted_ci95_high[t][i]),
                          num(r.std_dev[t][i]), num(r.weighted_residual[t][i]));
     }
@@ -152,8 +153,8 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
   out += "\n";
   const std::size_t n = r.rate_per_min.size();
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    out += fmt::format("{},{},{},{},{},{}", i + 1, num(r.model_upper_edges_m[i] * 1e6),
-                       num(r.model_upper_edges_m[i + 1] * 1e6), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
+    out += fmt::format("{},{},{},{},{},{}", i + 1, num(units::m_to_um(r.model_upper_edges_m[i])),
+                       num(units::m_to_um(r.model_upper_edges_m[i + 1])), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
                        num(r.rate_ci95_high_per_min[i]));
     if (dem)
       out += fmt::format(",{},{},{},{}", num(dem->rate_per_min[i]), num(dem->rate_no_threshold_per_min[i]),
@@ -254,7 +255,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   h += "</p><h2>Measured (circles) and fitted (lines) size distributions</h2>";
   std::vector<Series> psd;
   for (std::size_t t = 0; t < r.times_s.size(); ++t) {
-    Series meas{fmt::format("{:g} min", r.times_s[t] / 60.0), kColors[t % 10], {}, {}, false};
+    Series meas{fmt::format("{:g} min", units::s_to_minutes(r.times_s[t])), kColors[t % 10], {}, {}, false};
     Series fit{"", kColors[t % 10], {}, {}, true};
     double pm = 0.0, pf = 0.0;
     // Cumulative passing at each upper edge, summed from the pan up.
@@ -266,9 +267,9 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
       cf[i] = pf;
     }
     for (std::size_t i = 0; i < data.classes(); ++i) {
-      meas.x.push_back(r.sieve_upper_edges_m[i] * 1e6);
+      meas.x.push_back(units::m_to_um(r.sieve_upper_edges_m[i]));
       meas.y.push_back(cm[i]);
-      fit.x.push_back(r.sieve_upper_edges_m[i] * 1e6);
+      fit.x.push_back(units::m_to_um(r.sieve_upper_edges_m[i]));
       fit.y.push_back(cf[i]);
     }
     psd.push_back(meas);
@@ -292,10 +293,10 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   h += "<h2>Weighted residuals</h2>";
   std::vector<Series> res;
   for (std::size_t t = 1; t < r.times_s.size(); ++t) {
-    Series s{fmt::format("{:g} min", r.times_s[t] / 60.0), kColors[t % 10], {}, {}, false};
+    Series s{fmt::format("{:g} min", units::s_to_minutes(r.times_s[t])), kColors[t % 10], {}, {}, false};
     for (std::size_t i = 0; i < data.classes(); ++i) {
       const double up = r.sieve_upper_edges_m[i], lo = i + 1 < data.classes() ? r.sieve_upper_edges_m[i + 1] : up / 2.0;
-      s.x.push_back(std::sqrt(up * lo) * 1e6);
+      s.x.push_back(units::m_to_um(std::sqrt(up * lo)));
       s.y.push_back(r.weighted_residual[t][i]);
     }
     res.push_back(s);
@@ -305,7 +306,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   Series k{"k fitted", "#1f77b4", {}, {}, true}, klo{"95 % low", "#9ecae1", {}, {}, true},
       khi{"95 % high", "#9ecae1", {}, {}, true};
   for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
-    const double x = std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]) * 1e6;
+    const double x = units::m_to_um(std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]));
     k.x.push_back(x);
     k.y.push_back(r.rate_per_min[i]);
     klo.x.push_back(x);
@@ -317,7 +318,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   if (dem) {
     Series d{"DEM (threshold)", "#d62728", {}, {}, false}, d0{"DEM, no threshold", "#ff7f0e", {}, {}, false};
     for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
-      const double x = std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]) * 1e6;
+      const double x = units::m_to_um(std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]));
       d.x.push_back(x);
       d.y.push_back(dem->rate_per_min[i]);
       d0.x.push_back(x);

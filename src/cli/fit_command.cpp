@@ -13,6 +13,7 @@
 #include "estimation/report.h"
 #include "src/cli/commands.h"
 #include "src/common/input_error.h"
+#include "src/common/units.h"
 #include "src/common/output_set.h"
 #include "src/rates/vogel_peukert_rates.h"
 
@@ -92,7 +93,7 @@ void run_fit(const FitArguments& a) {
   o.max_iterations = a.max_iterations;
   if (a.kinetics == "cushioning") o.kinetics = estimation::KineticsForm::cushioning;
   if (a.kinetics == "power") o.kinetics = estimation::KineticsForm::power;
-  o.kinetics_reference_m = a.kinetics_reference_um * 1e-6;
+  o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
   if (a.model == "vogel-peukert" && a.spectra.empty())
     throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");
   if (!a.material.empty() && a.spectra.empty()) throw InputError("command line: --material needs --spectra");

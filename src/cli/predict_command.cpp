@@ -9,6 +9,7 @@
 #include "src/cli/commands.h"
 #include "src/cli/petsc_arguments.h"
 #include "src/common/input_error.h"
+#include "src/common/units.h"
 #include "src/common/output_set.h"
 #include "src/pbm/psd_output.h"
 #include "src/pbm/solver.h"
@@ -65,7 +66,7 @@ void run_predict(const PredictArguments& a) {
     lowest = std::min(lowest, v);
   }
   fmt::print("millpbm predict: {} classes, {} output times up to {:g} min, solver {} ({})\n", grinding_case.model->size(),
-             result.times_s.size(), result.times_s.back() / 60.0, result.stats.solver, result.stats.method);
+             result.times_s.size(), units::s_to_minutes(result.times_s.back()), result.stats.solver, result.stats.method);
   if (result.stats.steps > 0)
     fmt::print("  {} steps, {} right-hand sides, {} linear solves, {} error-test failures\n", result.stats.steps,
                result.stats.rhs_evaluations, result.stats.linear_solves, result.stats.error_test_failures);

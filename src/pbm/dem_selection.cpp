@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "src/common/units.h"
+
 namespace millpbm {
 namespace {
 
@@ -38,7 +40,7 @@ SpectrumAssignment assign_spectra(const dem::Spectra& spectra, const SizeGrid& g
     if (found < 0) {
       a.outside[i] = true;
       if (outside == OutsideSpectrum::kError)
-        throw std::invalid_argument("model class " + std::to_string(i + 1) + " (x̄ = " + std::to_string(x * 1e6) +
+        throw std::invalid_argument("model class " + std::to_string(i + 1) + " (x̄ = " + std::to_string(units::m_to_um(x)) +
                                     " um) lies outside every DEM feed class of the spectra");
       if (outside == OutsideSpectrum::kZero) continue;
       // Nearest on a log scale: the DEM class whose edge is the smallest ratio away from x̄ (above
