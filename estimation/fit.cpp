@@ -476,8 +476,11 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     inner.kinetics = KineticsForm::first_order;
     inner.latin_hypercube_starts = 0;
     inner.on_start_done = {};
-    for (auto* m : {&inner.start, &inner.fixed}) m->erase("kinetics_c");
-    inner.bounds.erase("kinetics_c");
+    for (const ParameterSpec& k : kinetics_declarations(options.kinetics == KineticsForm::power ? "power" : "cushioning")) {
+      inner.start.erase(k.name);
+      inner.fixed.erase(k.name);
+      inner.bounds.erase(k.name);
+    }
     outer.first_order_start_for_kinetics = false;
     return fit_from_start_fit(data, inner, outer, "first-order", clock_start,
                               [](const FitResult& first, const FitProblem& probe, FitOptions& o) {

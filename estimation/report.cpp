@@ -11,6 +11,7 @@
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
+#include "src/pbm/params_file.h"
 
 namespace millpbm::estimation {
 namespace {
@@ -166,7 +167,7 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
 }
 
 std::string params_csv(const FitResult& r) {
-  std::string out = "name,value,std_error,ci95_low,ci95_high,unit\n";
+  std::string out = std::string(kParamsCsvHeader) + "\n";
   for (const auto& p : r.parameters)
     out += fmt::format("{},{},{},{},{},{}\n", p.name, num(p.value), num(p.std_error), num(p.ci95_low), num(p.ci95_high),
                        p.unit);

@@ -15,7 +15,8 @@ std::vector<std::pair<std::string, double>> parse_params_csv(const std::string& 
   std::istringstream in(text);
   std::string line;
   std::getline(in, line);
-  if (line.rfind("name,value", 0) != 0) throw InputError(path + ":1: expected the header name,value,std_error,...");
+  // Only name and value are used, so a hand-written name,value file is accepted too.
+  if (line.rfind("name,value", 0) != 0) throw InputError(path + ":1: expected the header " + std::string(kParamsCsvHeader));
   std::vector<std::pair<std::string, double>> out;
   for (int number = 2; std::getline(in, line); ++number) {
     if (line.empty()) continue;

@@ -3,10 +3,15 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
 namespace millpbm {
+
+// The header of params.csv, exactly (users' scripts read it). One row a parameter of the model,
+// named and in the unit src/pbm/parameters.h declares.
+inline constexpr std::string_view kParamsCsvHeader = "name,value,std_error,ci95_low,ci95_high,unit";
 
 // The (name, value) pairs of a params.csv; the other columns are not used. Throws InputError
 // naming the file and the line.
