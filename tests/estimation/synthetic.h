@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "dem/spectra.h"
+#include "estimation/fit.h"
 #include "estimation/parametrised_model.h"
 #include "estimation/psd_data.h"
 #include "src/pbm/solver.h"
@@ -47,6 +48,38 @@ inline std::vector<double> geometric_edges(double top_m, double ratio, std::size
   std::vector<double> e;
   for (std::size_t i = 0; i < classes; ++i) e.push_back(top_m / std::pow(ratio, static_cast<double>(i)));
   return e;
+}
+
+// The measured times of the estimation tests, minutes.
+inline const std::vector<double> kTimesMin{0.0, 0.5, 1.0, 2.0, 4.0, 8.0, 15.0};
+
+// Austin truth on a 20-class √2 series (datasets/cases/austin_20.toml's values): a_per_min, alpha,
+// mu_um, lambda, phi, gamma, beta, delta.
+struct AustinCase {
+  ModelDefinition def;
+  std::vector<double> truth;
+  std::vector<double> feed;
+  explicit AustinCase(double mu_um = 2500.0, std::size_t classes = 20) {
+    def.model = "austin";
+    def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), classes);
+    truth = {0.8, 1.2, mu_um, 3.0, 0.55, 0.85, 4.5, 0.0};
+    feed.assign(classes, 0.0);
+    feed[0] = 0.7;
+    feed[1] = 0.3;
+  }
+};
+
+// Options for noise-free recovery: integration and convergence far below the defaults, which are
+// set for noisy data; recovery to 1e-6 needs them.
+inline FitOptions tight_options(const std::string& model) {
+  FitOptions o;
+  o.model = model;
+  o.integration.relative_tolerance = 1e-11;
+  o.integration.absolute_tolerance = 1e-15;
+  o.function_tolerance = 1e-15;
+  o.gradient_tolerance = 1e-15;
+  o.parameter_tolerance = 1e-12;
+  return o;
 }
 
 // A synthetic spectrum on `grid`'s breaking classes: exponential contact-work energies (mean 30 J/kg,
