@@ -13,6 +13,7 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <string_view>
 
 #include "estimation/student_t.h"
 #include "src/common/input_error.h"
@@ -406,41 +407,52 @@ struct NumericResidual {
   }
 };
 
-ceres::LossFunction* make_loss(const FitOptions& o) {
-  if (o.loss == "none") return nullptr;
-  if (o.loss == "huber") return new ceres::HuberLoss(o.loss_scale);
-  if (o.loss == "cauchy") return new ceres::CauchyLoss(o.loss_scale);
-  if (o.loss == "soft_l1") return new ceres::SoftLOneLoss(o.loss_scale);
-  throw InputError(fmt::format("--loss {}: expected none, huber, cauchy or soft_l1", o.loss));
+// The robust loss of the options, owned by the caller until it hands it to a ceres::Problem
+// (which takes ownership); null for none.
+std::unique_ptr<ceres::LossFunction> make_loss(const FitOptions& o) {
+  switch (o.loss) {
+    case LossType::kHuber:
+      return std::make_unique<ceres::HuberLoss>(o.loss_scale);
+    case LossType::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(o.loss_scale);
+    case LossType::kSoftL1:
+      return std::make_unique<ceres::SoftLOneLoss>(o.loss_scale);
+    case LossType::kNone:
+      break;
+  }
+  return nullptr;
 }
 
-// Builds a Ceres problem over `x` (one block per free parameter), bounded in internal coordinates.
+// θ's bounds in the internal coordinates (ln θ for a log-scaled parameter).
+std::pair<double, double> internal_bounds(const Parameter& p) {
+  return p.log_scale ? std::pair{std::log(p.lower), std::log(p.upper)} : std::pair{p.lower, p.upper};
+}
+
+// Builds a Ceres problem over `x` (one block per free parameter), bounded in internal
+// coordinates. The problem owns the cost and the loss (Ceres' default ownership).
 void build_problem(ceres::Problem& problem, const FitProblem& fp, const FitOptions& options, std::vector<double>& x,
-                   bool numeric) {
+                   JacobianType jacobian) {
   std::vector<double*> blocks;
   for (double& v : x) blocks.push_back(&v);
-  ceres::CostFunction* cost = nullptr;
-  if (numeric) {
-    auto* dyn = new ceres::DynamicNumericDiffCostFunction<NumericResidual, ceres::CENTRAL>(new NumericResidual{&fp});
+  std::unique_ptr<ceres::CostFunction> cost;
+  if (jacobian == JacobianType::kNumeric) {
+    auto dyn = std::make_unique<ceres::DynamicNumericDiffCostFunction<NumericResidual, ceres::CENTRAL>>(
+        new NumericResidual{&fp});  // the cost function owns its functor
     for (std::size_t k = 0; k < x.size(); ++k) dyn->AddParameterBlock(1);
     dyn->SetNumResiduals(static_cast<int>(fp.residual_count()));
-    cost = dyn;
+    cost = std::move(dyn);
   } else {
-    cost = new SensitivityCost(fp);
+    cost = std::make_unique<SensitivityCost>(fp);
   }
-  problem.AddResidualBlock(cost, make_loss(options), blocks);
-  const auto& params = fp.parameters();
+  problem.AddResidualBlock(cost.release(), make_loss(options).release(), blocks);
   for (std::size_t k = 0; k < x.size(); ++k) {
-    const Parameter& p = params[fp.free_index()[k]];
-    const double lo = p.log_scale ? std::log(p.lower) : p.lower, hi = p.log_scale ? std::log(p.upper) : p.upper;
+    const auto [lo, hi] = internal_bounds(fp.parameters()[fp.free_index()[k]]);
     problem.SetParameterLowerBound(blocks[k], 0, lo);
     problem.SetParameterUpperBound(blocks[k], 0, hi);
   }
 }
 
-}  // namespace
-
-namespace {
+// ---- Start: the start fits and the starting points ------------------------------------------
 
 // Fits `inner` first, lets `take` turn its result into starting values of `outer`, then fits
 // `outer`: the result, timed from `clock_start`, records the start fit's time and name. Without a
@@ -464,80 +476,77 @@ FitResult fit_from_start_fit(const MeasuredPsd& data, const FitOptions& inner, F
   return res;
 }
 
-}  // namespace
+// Non-first-order kinetics: fits the first-order model (κ = 1 is c = 0) and starts from it, with
+// kinetics_c at its default start. From the one-class start alone the fit can slide to c = 0 with
+// the other parameters on their bounds (noise-free c = 2 data ended at R² 0.98).
+FitResult fit_from_first_order(const MeasuredPsd& data, const FitOptions& options,
+                               std::chrono::steady_clock::time_point clock_start) {
+  FitOptions inner = options, outer = options;
+  inner.kinetics = KineticsForm::first_order;
+  inner.latin_hypercube_starts = 0;
+  inner.on_start_done = {};
+  for (const ParameterSpec& k : kinetics_declarations(KineticsFormToString(options.kinetics))) {
+    inner.start.erase(k.name);
+    inner.fixed.erase(k.name);
+    inner.bounds.erase(k.name);
+  }
+  outer.first_order_start_for_kinetics = false;
+  return fit_from_start_fit(data, inner, outer, "first-order", clock_start,
+                            [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
+                              // Clamped: a value on a bound can come back a rounding outside it.
+                              for (const auto& p : first.parameters) {
+                                if (p.fixed || o.start.count(p.name)) continue;
+                                const Parameter& q = probe.parameters()[probe.model().index_of(p.name)];
+                                o.start[p.name] = std::clamp(p.value, q.lower, q.upper);
+                              }
+                            });
+}
 
-FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
-  const auto clock_start = std::chrono::steady_clock::now();
-  if (options.jacobian != "sensitivities" && options.jacobian != "numeric")
-    throw InputError(fmt::format("--jacobian {}: expected sensitivities or numeric", options.jacobian));
-  make_loss(options) == nullptr ? void() : void();  // validates the name before any work
-  if (options.kinetics != KineticsForm::first_order && options.first_order_start_for_kinetics) {
-    FitOptions inner = options, outer = options;
-    inner.kinetics = KineticsForm::first_order;
-    inner.latin_hypercube_starts = 0;
-    inner.on_start_done = {};
-    for (const ParameterSpec& k : kinetics_declarations(options.kinetics == KineticsForm::power ? "power" : "cushioning")) {
-      inner.start.erase(k.name);
-      inner.fixed.erase(k.name);
-      inner.bounds.erase(k.name);
-    }
-    outer.first_order_start_for_kinetics = false;
-    return fit_from_start_fit(data, inner, outer, "first-order", clock_start,
-                              [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
-                                // Clamped: a value on a bound can come back a rounding outside it.
-                                for (const auto& p : first.parameters) {
-                                  if (p.fixed || o.start.count(p.name)) continue;
-                                  const Parameter& q = probe.parameters()[probe.model().index_of(p.name)];
-                                  o.start[p.name] = std::clamp(p.value, q.lower, q.upper);
-                                }
-                              });
-  }
-  if (options.model == "free-k" && options.austin_start_for_free_k) {
-    FitOptions inner = options, outer = options;
-    inner.model = "austin";
-    inner.latin_hypercube_starts = 0;
-    inner.start.clear();
-    inner.bounds.clear();
-    inner.fixed.clear();
-    // The power law (Λ = 0; μ then plays no part): five parameters, no flat μ–Λ valley to crawl along.
-    inner.fixed["lambda"] = 0.0;
-    inner.fixed["mu_um"] = units::m_to_um(data.upper_edges_m[0]);
-    inner.on_start_done = {};
-    // The breakage parameters are the same in both models: held where the user holds them, and
-    // the power law's values start the free-k fit.
-    for (const ParameterSpec& b : breakage_declarations("austin"))
-      if (auto it = options.fixed.find(b.name); it != options.fixed.end()) inner.fixed[b.name] = it->second;
-    outer.austin_start_for_free_k = false;
-    return fit_from_start_fit(data, inner, outer, "power-law", clock_start,
-                              [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
-                                for (const ParameterSpec& b : breakage_declarations("austin"))
-                                  for (const auto& p : first.parameters)
-                                    if (p.name == b.name && !o.start.count(p.name)) o.start[p.name] = p.value;
-                                const std::vector<ParameterSpec> rates =
-                                    selection_parameters("table", probe.model().grid());
-                                for (std::size_t i = 0; i < rates.size() && i < first.rate_per_min.size(); ++i) {
-                                  const std::string& name = rates[i].name;
-                                  const Parameter& q = probe.parameters()[probe.model().index_of(name)];
-                                  if (!o.start.count(name))
-                                    o.start[name] =
-                                        std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
-                                }
-                              });
-  }
-  FitProblem fp(data, options);
-  fp.reuse_jacobians(options.jacobian == "sensitivities");
+// free-k: fits the power law (austin with Λ = 0; μ then plays no part: five parameters, no flat
+// μ–Λ valley to crawl along) and starts from its k_i and B, a far better start for the
+// many-parameter fit than the one-class estimate.
+FitResult fit_from_power_law(const MeasuredPsd& data, const FitOptions& options,
+                             std::chrono::steady_clock::time_point clock_start) {
+  FitOptions inner = options, outer = options;
+  inner.model = "austin";
+  inner.latin_hypercube_starts = 0;
+  inner.start.clear();
+  inner.bounds.clear();
+  inner.fixed.clear();
+  inner.fixed["lambda"] = 0.0;
+  inner.fixed["mu_um"] = units::m_to_um(data.upper_edges_m[0]);
+  inner.on_start_done = {};
+  // The breakage parameters are the same in both models: held where the user holds them, and the
+  // power law's values start the free-k fit.
+  for (const ParameterSpec& b : breakage_declarations("austin"))
+    if (auto it = options.fixed.find(b.name); it != options.fixed.end()) inner.fixed[b.name] = it->second;
+  outer.austin_start_for_free_k = false;
+  return fit_from_start_fit(data, inner, outer, "power-law", clock_start,
+                            [](const FitResult& first, const FitProblem& probe, FitOptions& o) {
+                              for (const ParameterSpec& b : breakage_declarations("austin"))
+                                for (const auto& p : first.parameters)
+                                  if (p.name == b.name && !o.start.count(p.name)) o.start[p.name] = p.value;
+                              const std::vector<ParameterSpec> rates = selection_parameters("table", probe.model().grid());
+                              for (std::size_t i = 0; i < rates.size() && i < first.rate_per_min.size(); ++i) {
+                                const std::string& name = rates[i].name;
+                                const Parameter& q = probe.parameters()[probe.model().index_of(name)];
+                                if (!o.start.count(name))
+                                  o.start[name] = std::clamp(first.rate_per_min[i], q.lower * 1.0001, q.upper * 0.9999);
+                              }
+                            });
+}
+
+// The default (data-informed) start, then a Latin hypercube over the bounds in internal
+// coordinates (log-uniform for log-scaled parameters), seeded.
+std::vector<std::vector<double>> starting_points(const FitProblem& fp, const FitOptions& options) {
   const auto& params = fp.parameters();
   const auto& free = fp.free_index();
-  const std::size_t nf = free.size();
+  const std::size_t nf = free.size(), ns = options.latin_hypercube_starts;
   std::vector<double> all(params.size());
   for (std::size_t p = 0; p < params.size(); ++p) all[p] = params[p].value;
-
-  // Starts: the default (data-informed) one, then a Latin hypercube over the bounds in internal
-  // coordinates (log-uniform for log-scaled parameters).
   std::vector<std::vector<double>> starts{fp.to_internal(all)};
   std::mt19937_64 rng(options.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
-  const std::size_t ns = options.latin_hypercube_starts;
   std::vector<std::vector<std::size_t>> strata(nf);
   for (auto& s : strata) {
     s.resize(ns);
@@ -547,196 +556,232 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   for (std::size_t s = 0; s < ns; ++s) {
     std::vector<double> x(nf);
     for (std::size_t k = 0; k < nf; ++k) {
-      const Parameter& p = params[free[k]];
-      const double lo = p.log_scale ? std::log(p.lower) : p.lower, hi = p.log_scale ? std::log(p.upper) : p.upper;
+      const auto [lo, hi] = internal_bounds(params[free[k]]);
       x[k] = lo + (hi - lo) * (static_cast<double>(strata[k][s]) + unit(rng)) / static_cast<double>(ns);
     }
     starts.push_back(std::move(x));
   }
+  return starts;
+}
 
-  FitResult res;
-  res.warnings = options.input_warnings;
-  if (options.refine == 1 && data.classes() > 2) {
-    // The PBM is discretised on the model grid; on a coarse sieve series its classes lump sizes that
-    // break at different rates, and the fitted parameters carry that discretisation error.
-    double ratio = 1.0;
-    for (std::size_t i = 0; i + 2 < data.classes(); ++i)
-      ratio = std::max(ratio, data.upper_edges_m[i] / data.upper_edges_m[i + 1]);
-    if (ratio > 1.5)
-      res.warnings.push_back(fmt::format(
-          "the sieve series is coarse (up to {:.3g}:1 between edges) and the model runs on it: its classes lump "
-          "sizes that break differently, so the parameters carry discretisation error; --refine 2 (or more) "
-          "puts the model on a finer grid",
-          ratio));
+// The PBM is discretised on the model grid; on a coarse sieve series its classes lump sizes that
+// break at different rates, and the fitted parameters carry that discretisation error.
+std::optional<std::string> coarse_grid_warning(const MeasuredPsd& data, const FitOptions& options) {
+  if (options.refine != 1 || data.classes() <= 2) return std::nullopt;
+  double ratio = 1.0;
+  for (std::size_t i = 0; i + 2 < data.classes(); ++i)
+    ratio = std::max(ratio, data.upper_edges_m[i] / data.upper_edges_m[i + 1]);
+  if (ratio <= 1.5) return std::nullopt;
+  return fmt::format(
+      "the sieve series is coarse (up to {:.3g}:1 between edges) and the model runs on it: its classes lump "
+      "sizes that break differently, so the parameters carry discretisation error; --refine 2 (or more) "
+      "puts the model on a finer grid",
+      ratio);
+}
+
+// ---- Solve and polish -----------------------------------------------------------------------
+
+ceres::Solver::Options solver_options(const FitOptions& options) {
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = options.max_iterations;
+  so.function_tolerance = options.function_tolerance;
+  so.gradient_tolerance = options.gradient_tolerance;
+  so.parameter_tolerance = options.parameter_tolerance;
+  so.logging_type = ceres::SILENT;
+  so.num_threads = 1;
+  return so;
+}
+
+// Where one start ended.
+struct StartOutcome {
+  std::vector<double> x;  // internal coordinates
+  double final_cost = 0.0;
+  int iterations = 0;
+  bool usable = false, converged = false;
+  double seconds = 0.0;  // Ceres' own time, the polish included
+  std::string message;
+};
+
+// Ceres projects its steps onto the bounds; when the unconstrained step points far out of the
+// box, the projected steps shrink and it can stop on its parameter tolerance short of the
+// constrained optimum (seen with kinetics_c against 0). Active set: hold the parameters that ended
+// on a bound there and solve for the others; keep that if it is better. Only after convergence:
+// an iteration limit is the user's to set.
+void polish_on_bounds(const FitProblem& fp, const FitOptions& options, const ceres::Solver::Options& so,
+                      StartOutcome& out) {
+  const auto& params = fp.parameters();
+  const auto& free = fp.free_index();
+  std::vector<std::size_t> on_bound;
+  for (std::size_t k = 0; k < free.size(); ++k) {
+    const auto [lo, hi] = internal_bounds(params[free[k]]);
+    const double tol = 1e-10 * std::max({1.0, std::abs(lo), std::abs(hi)});
+    if (out.x[k] <= lo + tol || out.x[k] >= hi - tol) on_bound.push_back(k);
   }
-  res.model = options.model;
-  res.jacobian = options.jacobian;
-  std::vector<double> best;
-  double best_cost = std::numeric_limits<double>::infinity();
-  std::size_t best_start = 0;
-  for (const auto& start : starts) {
-    std::vector<double> x = start;
-    ceres::Problem problem;
-    build_problem(problem, fp, options, x, options.jacobian == "numeric");
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = options.max_iterations;
-    so.function_tolerance = options.function_tolerance;
-    so.gradient_tolerance = options.gradient_tolerance;
-    so.parameter_tolerance = options.parameter_tolerance;
-    so.logging_type = ceres::SILENT;
-    so.num_threads = 1;
-    ceres::Solver::Summary summary;
-    ceres::Solve(so, &problem, &summary);
-    res.solver_seconds += summary.total_time_in_seconds;
-    int iterations = static_cast<int>(summary.iterations.size()) - 1;
-    std::string message = summary.message;
-    double seconds = summary.total_time_in_seconds;
-    // Ceres projects its steps onto the bounds; when the unconstrained step points far out of the
-    // box, the projected steps shrink and it can stop on its parameter tolerance short of the
-    // constrained optimum (seen with kinetics_c against 0). Active set: hold the parameters that
-    // ended on a bound there and solve for the others; keep that if it is better. Only after
-    // convergence: an iteration limit is the user's to set.
-    std::vector<std::size_t> on_bound;
-    for (std::size_t k = 0; k < nf; ++k) {
-      const Parameter& p = params[free[k]];
-      const double lo = p.log_scale ? std::log(p.lower) : p.lower, hi = p.log_scale ? std::log(p.upper) : p.upper;
-      const double tol = 1e-10 * std::max({1.0, std::abs(lo), std::abs(hi)});
-      if (x[k] <= lo + tol || x[k] >= hi - tol) on_bound.push_back(k);
-    }
-    if (summary.termination_type == ceres::CONVERGENCE && !on_bound.empty() && on_bound.size() < nf) {
-      std::vector<double> x2 = x;
-      ceres::Problem polish;
-      build_problem(polish, fp, options, x2, options.jacobian == "numeric");
-      std::vector<std::string> names;
-      for (std::size_t k : on_bound) {
-        polish.SetParameterBlockConstant(&x2[k]);
-        names.push_back(params[free[k]].name);
-      }
-      ceres::Solver::Summary second;
-      ceres::Solve(so, &polish, &second);
-      res.solver_seconds += second.total_time_in_seconds;
-      seconds += second.total_time_in_seconds;
-      if (second.IsSolutionUsable() && second.final_cost < summary.final_cost) {
-        x = x2;
-        iterations += static_cast<int>(second.iterations.size()) - 1;
-        std::string first = summary.message;
-        while (!first.empty() && (first.back() == '.' || first.back() == ' ')) first.pop_back();
-        message = fmt::format("{}; then, with {} held on the bound: {}", first, fmt::join(names, ", "), second.message);
-        summary.final_cost = second.final_cost;
-        summary.termination_type = second.termination_type;
-      }
-    }
-    StartSummary ss;
-    const std::vector<double> start_values = fp.to_values(start);
-    for (std::size_t p : free) ss.start.push_back(start_values[p]);
-    const std::vector<double> end_values = fp.to_values(x);
-    for (std::size_t p : free) ss.end.push_back(end_values[p]);
-    ss.final_cost = summary.final_cost;
-    ss.iterations = iterations;
-    ss.usable = summary.IsSolutionUsable();
-    ss.converged = summary.termination_type == ceres::CONVERGENCE;
-    ss.seconds = seconds;
-    ss.message = message;
-    res.starts.push_back(ss);
-    if (options.on_start_done) options.on_start_done(res.starts.size(), starts.size(), ss);
-    if (ss.usable && summary.final_cost < best_cost) {
-      best_cost = summary.final_cost;
-      best = x;
-      best_start = res.starts.size() - 1;
-    }
+  if (!out.converged || on_bound.empty() || on_bound.size() == free.size()) return;
+  std::vector<double> x = out.x;
+  ceres::Problem polish;
+  build_problem(polish, fp, options, x, options.jacobian);
+  std::vector<std::string> names;
+  for (std::size_t k : on_bound) {
+    polish.SetParameterBlockConstant(&x[k]);
+    names.push_back(params[free[k]].name);
   }
-  if (best.empty()) throw std::runtime_error("no start gave a usable solution: " + res.starts.front().message);
-  for (const StartSummary& ss : res.starts)
-    if (ss.usable && ss.final_cost <= best_cost * (1.0 + 1e-6) + 1e-300) ++res.starts_at_best;
-  res.iterations = res.starts[best_start].iterations;
-  res.termination = res.starts[best_start].message;
-  res.converged = res.starts[best_start].converged;
-  if (!res.converged) res.warnings.push_back("Ceres did not report convergence: " + res.termination);
+  ceres::Solver::Summary second;
+  ceres::Solve(so, &polish, &second);
+  out.seconds += second.total_time_in_seconds;
+  if (!second.IsSolutionUsable() || !(second.final_cost < out.final_cost)) return;
+  out.x = std::move(x);
+  out.iterations += static_cast<int>(second.iterations.size()) - 1;
+  std::string first = out.message;
+  while (!first.empty() && (first.back() == '.' || first.back() == ' ')) first.pop_back();
+  out.message = fmt::format("{}; then, with {} held on the bound: {}", first, fmt::join(names, ", "), second.message);
+  out.final_cost = second.final_cost;
+  out.converged = second.termination_type == ceres::CONVERGENCE;
+}
 
-  // Residuals and Jacobian at the optimum (always from the sensitivities: exact).
-  std::vector<double> r, jac;
-  if (!fp.evaluate(best, r, &jac)) throw std::runtime_error("the model cannot be evaluated at the optimum");
-  const std::size_t nr = r.size();
-  const std::vector<double> values = fp.to_values(best);
-  res.observations = nr;
-  res.degrees_of_freedom = nr - nf;
-  double ss_res = 0.0;
-  for (double v : r) ss_res += v * v;
-  res.cost = 0.5 * ss_res;
-  res.residual_variance = ss_res / static_cast<double>(res.degrees_of_freedom);
-  const double s = std::sqrt(res.residual_variance);
-  const double t95 = student_t_quantile(0.975, static_cast<double>(res.degrees_of_freedom));
+// One start: Ceres' Levenberg–Marquardt from `start`, then the active-set polish.
+StartOutcome solve_from(const FitProblem& fp, const FitOptions& options, const std::vector<double>& start) {
+  StartOutcome out;
+  out.x = start;
+  ceres::Problem problem;
+  build_problem(problem, fp, options, out.x, options.jacobian);
+  const ceres::Solver::Options so = solver_options(options);
+  ceres::Solver::Summary summary;
+  ceres::Solve(so, &problem, &summary);
+  out.final_cost = summary.final_cost;
+  out.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  out.usable = summary.IsSolutionUsable();
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  out.seconds = summary.total_time_in_seconds;
+  out.message = summary.message;
+  polish_on_bounds(fp, options, so, out);
+  return out;
+}
 
-  // Covariance of the internal coordinates, (JᵀJ)⁻¹ from Ceres scaled by s². DENSE_SVD with a
-  // pseudo-inverse (null_space_rank −1) survives a rank-deficient Jacobian; the directions it drops
-  // are reported below as non-identifiable.
-  Eigen::MatrixXd cov_int =
-      Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(nf), static_cast<Eigen::Index>(nf), kNaN);
-  {
-    std::vector<double> x = best;
-    ceres::Problem problem;
-    build_problem(problem, fp, options, x, false);
-    ceres::Covariance::Options co;
-    co.algorithm_type = ceres::DENSE_SVD;
-    co.null_space_rank = -1;
-    co.min_reciprocal_condition_number = 1e-14;
-    co.apply_loss_function = true;
-    ceres::Covariance covariance(co);
-    std::vector<const double*> blocks;
-    for (const double& v : x) blocks.push_back(&v);
-    if (covariance.Compute(blocks, &problem)) {
-      std::vector<double> c(nf * nf);
-      covariance.GetCovarianceMatrix(blocks, c.data());
-      for (std::size_t a = 0; a < nf; ++a)
-        for (std::size_t b = 0; b < nf; ++b)
-          cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = c[a * nf + b] * res.residual_variance;
-    } else {
-      res.warnings.push_back("ceres::Covariance could not be computed");
-    }
+StartSummary summarise(const FitProblem& fp, const std::vector<double>& start, const StartOutcome& o) {
+  StartSummary ss;
+  const std::vector<double> start_values = fp.to_values(start), end_values = fp.to_values(o.x);
+  for (std::size_t p : fp.free_index()) {
+    ss.start.push_back(start_values[p]);
+    ss.end.push_back(end_values[p]);
   }
+  ss.final_cost = o.final_cost;
+  ss.iterations = o.iterations;
+  ss.usable = o.usable;
+  ss.converged = o.converged;
+  ss.seconds = o.seconds;
+  ss.message = o.message;
+  return ss;
+}
 
-  // Identifiability from the SVD of the Jacobian with columns scaled to relative changes.
+// ---- Covariance ------------------------------------------------------------------------------
+
+// Covariance of the internal coordinates at `best`, (JᵀJ)⁻¹ from Ceres scaled by the residual
+// variance s². DENSE_SVD with a pseudo-inverse (null_space_rank −1) survives a rank-deficient
+// Jacobian; the directions it drops are reported as non-identifiable. NaN when it fails.
+Eigen::MatrixXd internal_covariance(const FitProblem& fp, const FitOptions& options, const std::vector<double>& best,
+                                    double residual_variance, std::vector<std::string>& warnings) {
+  const std::size_t nf = best.size();
+  const auto n = static_cast<Eigen::Index>(nf);
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Constant(n, n, kNaN);
+  std::vector<double> x = best;
+  ceres::Problem problem;
+  build_problem(problem, fp, options, x, JacobianType::kSensitivities);
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;
+  co.min_reciprocal_condition_number = 1e-14;
+  co.apply_loss_function = true;
+  ceres::Covariance covariance(co);
+  std::vector<const double*> blocks;
+  for (const double& v : x) blocks.push_back(&v);
+  if (!covariance.Compute(blocks, &problem)) {
+    warnings.push_back("ceres::Covariance could not be computed");
+    return cov;
+  }
+  std::vector<double> c(nf * nf);
+  covariance.GetCovarianceMatrix(blocks, c.data());
+  for (std::size_t a = 0; a < nf; ++a)
+    for (std::size_t b = 0; b < nf; ++b)
+      cov(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = c[a * nf + b] * residual_variance;
+  return cov;
+}
+
+// ---- Identifiability -------------------------------------------------------------------------
+
+struct Identifiability {
+  std::vector<double> singular_values;  // descending
+  std::vector<bool> identifiable;       // per free parameter
+  std::vector<std::string> sentences;   // what is not determined, and why
+};
+
+// The SVD of the weighted Jacobian `jac` (residuals × free, row-major) with its columns scaled to
+// relative changes (log parameters as they are, others times |θ|). A direction is undetermined
+// when it is numerically null, or when moving the parameters along it by 100 % (relative) stays
+// inside the 95 % interval of the noise (t·s/σ_k > 1); the parameters with weight v² > 0.1 in it
+// are named, alone or as a combination.
+Identifiability identifiability(const FitProblem& fp, const FitOptions& options, const std::vector<double>& values,
+                                const std::vector<double>& jac, double s, double t95) {
+  const auto& params = fp.parameters();
+  const auto& free = fp.free_index();
+  const std::size_t nf = free.size(), nr = jac.size() / std::max<std::size_t>(nf, 1);
   Eigen::MatrixXd js(static_cast<Eigen::Index>(nr), static_cast<Eigen::Index>(nf));
-  std::vector<double> column_scale(nf);
   for (std::size_t k = 0; k < nf; ++k) {
     const Parameter& p = params[free[k]];
-    column_scale[k] = p.log_scale ? 1.0 : (std::abs(values[free[k]]) > 1e-8 ? std::abs(values[free[k]]) : 1.0);
+    const double v = values[free[k]];
+    const double column_scale = p.log_scale ? 1.0 : (std::abs(v) > 1e-8 ? std::abs(v) : 1.0);
     for (std::size_t o = 0; o < nr; ++o)
-      js(static_cast<Eigen::Index>(o), static_cast<Eigen::Index>(k)) = jac[o * nf + k] * column_scale[k];
+      js(static_cast<Eigen::Index>(o), static_cast<Eigen::Index>(k)) = jac[o * nf + k] * column_scale;
   }
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
   const Eigen::VectorXd sv = svd.singularValues();
-  std::vector<bool> identifiable(nf, true);
-  for (Eigen::Index q = 0; q < sv.size(); ++q) res.singular_values.push_back(sv(q));
+  Identifiability out;
+  out.identifiable.assign(nf, true);
+  for (Eigen::Index q = 0; q < sv.size(); ++q) out.singular_values.push_back(sv(q));
   const double sv_max = sv.size() > 0 ? sv(0) : 0.0;
   for (Eigen::Index q = 0; q < sv.size(); ++q) {
-    // A direction is undetermined when it is numerically null, or when moving the parameters along
-    // it by 100 % (relative) stays inside the 95 % interval of the noise.
     const double half_width = sv(q) > 0.0 ? t95 * s / sv(q) : std::numeric_limits<double>::infinity();
-    if (sv(q) >= options.singular_value_floor * sv_max && half_width <= 1.0) continue;
+    const bool null = sv(q) < options.singular_value_floor * sv_max;
+    if (!null && half_width <= 1.0) continue;
     std::vector<std::string> terms, names;
     for (std::size_t k = 0; k < nf; ++k) {
       const double v = svd.matrixV()(static_cast<Eigen::Index>(k), q);
       if (v * v < 0.1) continue;
-      identifiable[k] = false;
+      out.identifiable[k] = false;
       names.push_back(params[free[k]].name);
       terms.push_back(fmt::format("{:+.2f}·{}{}", v, params[free[k]].log_scale ? "ln " : "", params[free[k]].name));
     }
     if (names.empty()) continue;
-    const std::string why = sv(q) < options.singular_value_floor * sv_max
-                                ? fmt::format("singular value {:.2e} of {:.2e}", sv(q), sv_max)
-                                : fmt::format("a 95 % change along it of {:.3g} (relative)", half_width);
+    const std::string why = null ? fmt::format("singular value {:.2e} of {:.2e}", sv(q), sv_max)
+                                 : fmt::format("a 95 % change along it of {:.3g} (relative)", half_width);
     if (names.size() == 1)
-      res.non_identifiable.push_back(
+      out.sentences.push_back(
           fmt::format("{} is not determined by the data ({}); fix it or measure sizes where it acts", names[0], why));
     else
-      res.non_identifiable.push_back(
-          fmt::format("the combination {} of {} is not determined by the data ({}); fix one of them",
-                      fmt::join(terms, " "), fmt::join(names, ", "), why));
+      out.sentences.push_back(fmt::format("the combination {} of {} is not determined by the data ({}); fix one of them",
+                                          fmt::join(terms, " "), fmt::join(names, ", "), why));
   }
+  return out;
+}
 
-  // Parameter table in file units (delta method for the log-scaled ones).
+// ---- Assembling the result -------------------------------------------------------------------
+
+// The chain-rule factor ∂θ/∂(internal) of each free parameter: θ for a log-scaled one, else 1.
+std::vector<double> chain_factors(const FitProblem& fp, const std::vector<double>& values) {
+  std::vector<double> chain;
+  for (std::size_t p : fp.free_index()) chain.push_back(fp.parameters()[p].log_scale ? values[p] : 1.0);
+  return chain;
+}
+
+// The parameter table in file units (delta method for the log-scaled ones, intervals built in the
+// internal coordinates so that they stay positive), the covariance and the correlation, and the
+// bound warnings.
+void assemble_parameters(const FitProblem& fp, const std::vector<double>& values, const Eigen::MatrixXd& cov_int,
+                         const std::vector<bool>& identifiable, double t95, FitResult& res) {
+  const auto& params = fp.parameters();
+  const auto& free = fp.free_index();
+  const std::size_t nf = free.size();
   for (std::size_t p = 0; p < params.size(); ++p) {
     ParameterEstimate e;
     e.name = params[p].name;
@@ -749,25 +794,21 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   res.free_index = free;
   res.covariance.assign(nf * nf, kNaN);
   res.correlation.assign(nf * nf, kNaN);
-  std::vector<double> chain(nf);
-  for (std::size_t k = 0; k < nf; ++k) chain[k] = params[free[k]].log_scale ? values[free[k]] : 1.0;
+  const std::vector<double> chain = chain_factors(fp, values);
+  auto cov = [&](std::size_t a, std::size_t b) { return cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)); };
   for (std::size_t a = 0; a < nf; ++a)
     for (std::size_t b = 0; b < nf; ++b) {
-      const double c = cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b));
-      res.covariance[a * nf + b] = c * chain[a] * chain[b];
-      const double ca = cov_int(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(a));
-      const double cb = cov_int(static_cast<Eigen::Index>(b), static_cast<Eigen::Index>(b));
-      res.correlation[a * nf + b] = c / std::sqrt(ca * cb);
+      res.covariance[a * nf + b] = cov(a, b) * chain[a] * chain[b];
+      res.correlation[a * nf + b] = cov(a, b) / std::sqrt(cov(a, a) * cov(b, b));
     }
   for (std::size_t k = 0; k < nf; ++k) {
     ParameterEstimate& e = res.parameters[free[k]];
     e.identifiable = identifiable[k];
     if (!identifiable[k]) continue;
-    const double se_int = std::sqrt(cov_int(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)));
+    const double se_int = std::sqrt(cov(k, k));
     if (!std::isfinite(se_int)) continue;
-    const Parameter& p = params[free[k]];
     e.std_error = se_int * chain[k];
-    if (p.log_scale) {
+    if (params[free[k]].log_scale) {
       e.ci95_low = e.value * std::exp(-t95 * se_int);
       e.ci95_high = e.value * std::exp(t95 * se_int);
     } else {
@@ -775,35 +816,44 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
       e.ci95_high = e.value + t95 * se_int;
     }
   }
-  for (std::size_t k = 0; k < nf; ++k)
-    if (res.parameters[free[k]].value <= params[free[k]].lower * (1 + 1e-9) + 1e-300 ||
-        res.parameters[free[k]].value >= params[free[k]].upper * (1 - 1e-9))
-      res.warnings.push_back(fmt::format("{} = {:g} is at a bound: its interval assumes it is not",
-                                         params[free[k]].name, res.parameters[free[k]].value));
+  for (std::size_t k = 0; k < nf; ++k) {
+    const Parameter& p = params[free[k]];
+    const double v = res.parameters[free[k]].value;
+    if (v <= p.lower * (1 + 1e-9) + 1e-300 || v >= p.upper * (1 - 1e-9))
+      res.warnings.push_back(fmt::format("{} = {:g} is at a bound: its interval assumes it is not", p.name, v));
+  }
+}
 
-  // Data, model and residuals on the sieve grid.
+// Data, model and residuals on the sieve grid, the model's 95 % interval at every measured point
+// (delta method, var = g Σ gᵀ with g = ∂model/∂internal = −sd ∂r/∂internal), and the goodness of
+// fit: RMSE and R² of the unweighted residuals, AIC and BIC of the weighted ones.
+void assemble_predictions(const MeasuredPsd& data, const FitProblem& fp, const std::vector<double>& values,
+                          const std::vector<double>& r, const std::vector<double>& jac, const Eigen::MatrixXd& cov_int,
+                          double t95, FitResult& res) {
+  const std::size_t nf = fp.free_index().size(), nt = data.times_s.size(), ns = data.classes();
   const auto predicted = fp.predict(values);
   res.times_s = data.times_s;
   res.sieve_upper_edges_m = data.upper_edges_m;
   res.measured = data.mass_fraction;
   res.predicted = predicted;
-  res.weighted_residual.assign(data.times_s.size(), std::vector<double>(data.classes(), kNaN));
-  res.std_dev.assign(data.times_s.size(), std::vector<double>(data.classes(), kNaN));
-  double sum_e2 = 0.0, mean_y = 0.0, ss_tot = 0.0;
+  res.weighted_residual.assign(nt, std::vector<double>(ns, kNaN));
+  res.std_dev.assign(nt, std::vector<double>(ns, kNaN));
+  res.predicted_ci95_low.assign(nt, std::vector<double>(ns, kNaN));
+  res.predicted_ci95_high = res.predicted_ci95_low;
+  double mean_y = 0.0;
   std::size_t count = 0;
-  for (std::size_t t = 1; t < data.times_s.size(); ++t)
-    for (std::size_t i = 0; i < data.classes(); ++i)
+  for (std::size_t t = 1; t < nt; ++t)
+    for (std::size_t i = 0; i < ns; ++i)
       if (!std::isnan(data.mass_fraction[t][i])) {
         mean_y += data.mass_fraction[t][i];
         ++count;
       }
   mean_y /= static_cast<double>(count);
-  res.predicted_ci95_low.assign(data.times_s.size(), std::vector<double>(data.classes(), kNaN));
-  res.predicted_ci95_high = res.predicted_ci95_low;
   const std::vector<double> sd = fp.residual_sd();
-  std::size_t o = 0;
-  for (std::size_t t = 1; t < data.times_s.size(); ++t)
-    for (std::size_t i = 0; i < data.classes(); ++i) {
+  double sum_e2 = 0.0, ss_tot = 0.0;
+  std::size_t o = 0;  // observations are in time-major, class-minor order (FitProblem)
+  for (std::size_t t = 1; t < nt; ++t)
+    for (std::size_t i = 0; i < ns; ++i) {
       const double y = data.mass_fraction[t][i];
       if (std::isnan(y)) continue;
       const double e = y - predicted[t][i];
@@ -811,7 +861,6 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
       ss_tot += (y - mean_y) * (y - mean_y);
       res.weighted_residual[t][i] = r[o];
       res.std_dev[t][i] = sd[o];
-      // r = (y − model)/sd, so ∂model/∂x = −sd ∂r/∂x.
       Eigen::VectorXd g(static_cast<Eigen::Index>(nf));
       for (std::size_t k = 0; k < nf; ++k) g(static_cast<Eigen::Index>(k)) = -sd[o] * jac[o * nf + k];
       const double var = g.dot(cov_int * g);
@@ -824,12 +873,19 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
     }
   res.rmse = std::sqrt(sum_e2 / static_cast<double>(count));
   res.r_squared = 1.0 - sum_e2 / ss_tot;
-  const double N = static_cast<double>(nr), P = static_cast<double>(nf);
-  const double log_term = N * std::log(std::max(ss_res / N, 1e-300));
+  const double N = static_cast<double>(r.size()), P = static_cast<double>(nf);
+  const double log_term = N * std::log(std::max(2.0 * res.cost / N, 1e-300));
   res.aic = log_term + 2.0 * P;
   res.bic = log_term + P * std::log(N);
+}
 
-  // Rates with intervals: var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i / ∂(internal).
+// Fitted rates per model class with 95 % intervals, var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i/∂(internal)
+// (NaN where a non-identifiable parameter moves k_i), and class 1's cumulative B for the report.
+void assemble_rates(const FitProblem& fp, const std::vector<double>& values, const Eigen::MatrixXd& cov_int,
+                    const std::vector<bool>& identifiable, double t95, FitResult& res) {
+  const auto& free = fp.free_index();
+  const std::size_t nf = free.size();
+  const std::vector<double> chain = chain_factors(fp, values);
   const ModelInstance instance = fp.model().instantiate(values);
   const SizeGrid& grid = fp.model().grid();
   for (std::size_t i = 0; i < grid.size(); ++i)
@@ -837,7 +893,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   for (std::size_t i = 0; i < grid.size(); ++i) {
     res.model_upper_edges_m.push_back(grid.upper_m(i));
     const double k = instance.rate_per_s[i];
-    res.rate_per_min.push_back(units::per_s_to_per_minute(k));
+    const double k_per_min = units::per_s_to_per_minute(k);
+    res.rate_per_min.push_back(k_per_min);
     double var = 0.0;
     bool undetermined = false;
     if (k > 0.0) {
@@ -849,9 +906,134 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
       var = g.dot(cov_int * g);
     }
     const double half = undetermined || !std::isfinite(var) ? kNaN : t95 * std::sqrt(std::max(var, 0.0));
-    res.rate_ci95_low_per_min.push_back(units::per_s_to_per_minute(k) * std::exp(-half));
-    res.rate_ci95_high_per_min.push_back(units::per_s_to_per_minute(k) * std::exp(half));
+    res.rate_ci95_low_per_min.push_back(k_per_min * std::exp(-half));
+    res.rate_ci95_high_per_min.push_back(k_per_min * std::exp(half));
   }
+}
+
+}  // namespace
+
+// ---- Options --------------------------------------------------------------------------------
+
+const char* JacobianTypeToString(JacobianType type) {
+  return type == JacobianType::kNumeric ? "numeric" : "sensitivities";
+}
+
+bool StringToJacobianType(std::string_view value, JacobianType* type) {
+  for (JacobianType t : {JacobianType::kSensitivities, JacobianType::kNumeric})
+    if (value == JacobianTypeToString(t)) {
+      *type = t;
+      return true;
+    }
+  return false;
+}
+
+const char* LossTypeToString(LossType type) {
+  switch (type) {
+    case LossType::kHuber:
+      return "huber";
+    case LossType::kCauchy:
+      return "cauchy";
+    case LossType::kSoftL1:
+      return "soft_l1";
+    case LossType::kNone:
+      break;
+  }
+  return "none";
+}
+
+bool StringToLossType(std::string_view value, LossType* type) {
+  for (LossType t : {LossType::kNone, LossType::kHuber, LossType::kCauchy, LossType::kSoftL1})
+    if (value == LossTypeToString(t)) {
+      *type = t;
+      return true;
+    }
+  return false;
+}
+
+bool FitOptions::Validate(std::string* error) const {
+  auto fail = [&](std::string message) {
+    if (error) *error = std::move(message);
+    return false;
+  };
+  if (refine < 1) return fail("--refine must be at least 1");
+  if (!(loss_scale > 0.0) || !std::isfinite(loss_scale)) return fail("--loss-scale must be positive");
+  if (!(relative_error >= 0.0) || !(absolute_error >= 0.0) || !std::isfinite(relative_error) ||
+      !std::isfinite(absolute_error))
+    return fail("--relative-error and --absolute-error must be finite and >= 0");
+  if (!(kinetics_reference_m >= 0.0) || !std::isfinite(kinetics_reference_m))
+    return fail("--kinetics-reference-um must be positive (or 0 for the default)");
+  if (max_iterations < 1) return fail("--max-iterations must be at least 1");
+  for (const auto& [name, value] : {std::pair{"--ftol", function_tolerance}, std::pair{"--gtol", gradient_tolerance},
+                                    std::pair{"--xtol", parameter_tolerance},
+                                    std::pair{"--rtol", integration.relative_tolerance},
+                                    std::pair{"--atol", integration.absolute_tolerance}})
+    if (!(value > 0.0) || !std::isfinite(value)) return fail(fmt::format("{} must be positive", name));
+  if (!(singular_value_floor > 0.0 && singular_value_floor < 1.0))
+    return fail("singular_value_floor must lie in (0, 1)");
+  return true;
+}
+
+// ---- The fit --------------------------------------------------------------------------------
+
+FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
+  const auto clock_start = std::chrono::steady_clock::now();
+  if (std::string error; !options.Validate(&error)) throw InputError(error);
+  if (options.kinetics != KineticsForm::first_order && options.first_order_start_for_kinetics)
+    return fit_from_first_order(data, options, clock_start);
+  if (options.model == "free-k" && options.austin_start_for_free_k) return fit_from_power_law(data, options, clock_start);
+
+  FitProblem fp(data, options);
+  fp.reuse_jacobians(options.jacobian == JacobianType::kSensitivities);
+  const std::size_t nf = fp.free_index().size();
+  FitResult res;
+  res.model = options.model;
+  res.jacobian = JacobianTypeToString(options.jacobian);
+  res.warnings = options.input_warnings;
+  if (auto warning = coarse_grid_warning(data, options)) res.warnings.push_back(*warning);
+
+  // Every start, the lowest final cost wins.
+  const std::vector<std::vector<double>> starts = starting_points(fp, options);
+  std::vector<double> best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  std::size_t best_start = 0;
+  for (const auto& start : starts) {
+    const StartOutcome outcome = solve_from(fp, options, start);
+    res.solver_seconds += outcome.seconds;
+    res.starts.push_back(summarise(fp, start, outcome));
+    if (options.on_start_done) options.on_start_done(res.starts.size(), starts.size(), res.starts.back());
+    if (outcome.usable && outcome.final_cost < best_cost) {
+      best_cost = outcome.final_cost;
+      best = outcome.x;
+      best_start = res.starts.size() - 1;
+    }
+  }
+  if (best.empty()) throw std::runtime_error("no start gave a usable solution: " + res.starts.front().message);
+  for (const StartSummary& ss : res.starts)
+    if (ss.usable && ss.final_cost <= best_cost * (1.0 + 1e-6) + 1e-300) ++res.starts_at_best;
+  res.iterations = res.starts[best_start].iterations;
+  res.termination = res.starts[best_start].message;
+  res.converged = res.starts[best_start].converged;
+  if (!res.converged) res.warnings.push_back("Ceres did not report convergence: " + res.termination);
+
+  // The statistics at the optimum, from the residuals and the (exact) sensitivity Jacobian there.
+  std::vector<double> r, jac;
+  if (!fp.evaluate(best, r, &jac)) throw std::runtime_error("the model cannot be evaluated at the optimum");
+  const std::vector<double> values = fp.to_values(best);
+  double ss_res = 0.0;
+  for (double v : r) ss_res += v * v;
+  res.observations = r.size();
+  res.degrees_of_freedom = r.size() - nf;
+  res.cost = 0.5 * ss_res;
+  res.residual_variance = ss_res / static_cast<double>(res.degrees_of_freedom);
+  const double t95 = student_t_quantile(0.975, static_cast<double>(res.degrees_of_freedom));
+  const Eigen::MatrixXd cov_int = internal_covariance(fp, options, best, res.residual_variance, res.warnings);
+  Identifiability id = identifiability(fp, options, values, jac, std::sqrt(res.residual_variance), t95);
+  res.singular_values = std::move(id.singular_values);
+  res.non_identifiable = std::move(id.sentences);
+  assemble_parameters(fp, values, cov_int, id.identifiable, t95, res);
+  assemble_predictions(data, fp, values, r, jac, cov_int, t95, res);
+  assemble_rates(fp, values, cov_int, id.identifiable, t95, res);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   return res;
 }

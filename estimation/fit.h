@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -30,62 +31,100 @@ struct StartSummary {
   std::string message;
 };
 
+// How the fit's Jacobian is computed.
+enum class JacobianType {
+  kSensitivities,  // CVODES forward sensitivities (estimation/sensitivities.h): exact, the default
+  kNumeric,        // Ceres central differences of the forward solve, for checking
+};
+// The robust loss ρ(r²) of the weighted residuals (Ceres' loss functions), with FitOptions::loss_scale.
+enum class LossType { kNone, kHuber, kCauchy, kSoftL1 };
+
+// The names of the command line and fit.h5 ("sensitivities", "numeric"; "none", "huber",
+// "cauchy", "soft_l1"). StringTo... returns false, leaving *type unchanged, for a name it does not
+// know. (KineticsForm's are beside it, in parametrised_model.h.)
+const char* JacobianTypeToString(JacobianType type);
+bool StringToJacobianType(std::string_view value, JacobianType* type);
+const char* LossTypeToString(LossType type);
+bool StringToLossType(std::string_view value, LossType* type);
+
 struct FitOptions {
-  // austin, free-k or vogel-peukert (estimation/parametrised_model.h).
+  // Returns false, with a sentence naming the option in *error, when a value is out of its range
+  // (fit() throws it as an InputError before any work). Names and bounds of parameters are
+  // checked against the model when the problem is built (FitProblem).
+  bool Validate(std::string* error) const;
+
+  // The model (estimation/parametrised_model.h): "austin" (default), "free-k", "vogel-peukert",
+  // "free-b". A name, not an enum: the parameters it has come from the registry by model name.
   std::string model = "austin";
   // Parameters held at a value (name -> value, in the unit of params.csv); all others are fitted.
+  // Default: none (δ is held at 0 by the registry unless freed).
   std::map<std::string, double> fixed;
-  // Parameters to free that are fixed by default (delta).
+  // Parameters to free that the registry fixes by default (delta). Default: none.
   std::vector<std::string> freed;
-  // Starting values and bounds overriding the defaults (name -> value; name -> [lower, upper]).
+  // Starting values and bounds overriding the registry's defaults (name -> value; name ->
+  // [lower, upper], lower < upper, positive for a log-scaled parameter). Default: none.
   std::map<std::string, double> start;
   std::map<std::string, std::pair<double, double>> bounds;
-  // Model classes per sieve class (each sieve class split geometrically; the pan stays one class).
+  // Model classes per sieve class (each sieve class split geometrically; the pan stays one
+  // class). Default 1: the model runs on the sieve grid. At least 1.
   std::size_t refine = 1;
+  // The non-first-order factor κ(F) and the size at or below which mass counts in F. Default:
+  // first order; reference 0 means the finest sieve edge above the pan.
   KineticsForm kinetics = KineticsForm::first_order;
-  double kinetics_reference_m = 0.0;  // default: the finest sieve above the pan
-  ImpactSpectrum spectrum;            // vogel-peukert
+  double kinetics_reference_m = 0.0;
+  ImpactSpectrum spectrum;  // vogel-peukert only: the DEM side of the rates (estimation/dem_spectra.h)
   // Warnings the caller found in the inputs (e.g. spectra extended to classes the DEM did not
-  // simulate); fit() reports them with its own.
+  // simulate); fit() reports them with its own. Default: none.
   std::vector<std::string> input_warnings;
-  // "sensitivities" (CVODES forward sensitivities, exact; the default) or "numeric" (Ceres central
-  // differences of the forward solve, for checking).
-  std::string jacobian = "sensitivities";
-  // Error model when the file gives no sd columns: sd = sqrt(absolute² + (relative·value)²);
-  // both 0 means unweighted residuals (sd = 1).
+  // Default: the exact sensitivity Jacobian.
+  JacobianType jacobian = JacobianType::kSensitivities;
+  // Error model when the file gives no sd columns: sd = sqrt(absolute² + (relative·value)²), with
+  // value floored at 1e-4 for a relative-only model; both 0 (the default) means unweighted
+  // residuals (sd = 1). Each >= 0.
   double relative_error = 0.0;
   double absolute_error = 0.0;
-  // Robust loss: "none", "huber", "cauchy", "soft_l1", with its scale in weighted-residual units.
-  std::string loss = "none";
+  // Robust loss and its scale in weighted-residual units (> 0). Default: none (least squares), 1.
+  LossType loss = LossType::kNone;
   double loss_scale = 1.0;
-  // Latin-hypercube starts in addition to the default start (0: the default start only).
+  // Latin-hypercube starts in addition to the default start, seeded by `seed`. Default 0: the
+  // default start only; seed 1.
   std::size_t latin_hypercube_starts = 0;
-  // Called after each start (1-based index, count): progress for long multistart fits.
-  std::function<void(std::size_t index, std::size_t count, const StartSummary&)> on_start_done;
   unsigned seed = 1;
-  // Austin–Luckie BII starting values for Φ, γ (and k_1) when the feed is mono-size (all in class 1).
+  // Called after each start (1-based index, count): progress for long multistart fits. Default: none.
+  std::function<void(std::size_t index, std::size_t count, const StartSummary&)> on_start_done;
+  // Austin–Luckie BII starting values for Φ, γ (and B_i1 for free-b) when the feed is mono-size
+  // (>= 99.9 % in class 1). Default: on.
   bool austin_luckie_start = true;
-  // Integration of the model and its sensitivities. The fit lets the state alone steer the steps
-  // (sensitivity_error_control false: the state meets the tolerances on its own; sensitivities within ~1e-6 relative of
-  // the error-controlled ones at rtol 1e-8); --sensitivity-error-control turns it back on.
-  // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose k_i and B are a far
-  // better start for the many-parameter fit than the one-class estimate; falls back to that if it fails.
+  // free-k: start from a power-law fit (austin with Λ = 0, 5 parameters) to the same data, whose
+  // k_i and B are a far better start for the many-parameter fit than the one-class estimate; falls
+  // back to that if it fails. Default: on.
   bool austin_start_for_free_k = true;
-  // Non-first-order kinetics: start from the first-order fit of the same model (κ = 1 is c = 0) with
-  // kinetics_c at its default start. From the one-class start alone, the fit can slide to c = 0
-  // with the other parameters on their bounds (noise-free c = 2 data ended at R² 0.98).
+  // Non-first-order kinetics: start from the first-order fit of the same model (κ = 1 is c = 0)
+  // with kinetics_c at its default start. From the one-class start alone, the fit can slide to
+  // c = 0 with the other parameters on their bounds (noise-free c = 2 data ended at R² 0.98).
+  // Default: on.
   bool first_order_start_for_kinetics = true;
+  // Integration of the model and its sensitivities (tolerances > 0). Default: rtol 1e-9, atol
+  // 1e-13, and the state alone steers the steps (sensitivity_error_control false: the state meets
+  // the tolerances on its own; sensitivities within ~1e-6 relative of the error-controlled ones
+  // at rtol 1e-8); --sensitivity-error-control turns it back on.
   SensitivityOptions integration = [] {
     SensitivityOptions s;
     s.sensitivity_error_control = false;
     return s;
   }();
+  // Ceres' stopping rules, per start (each > 0): stop after max_iterations Levenberg–Marquardt
+  // iterations; when |Δcost| < function_tolerance · cost; when the largest component of the
+  // projected gradient is below gradient_tolerance; when the step is below
+  // parameter_tolerance · (|x| + parameter_tolerance). Defaults 200, 1e-10, 1e-10, 1e-8: tighter
+  // than SciPy's 1e-8 on purpose; on noisy data the last iterations are cheap and settle the
+  // intervals.
   int max_iterations = 200;
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-8;
   // A direction of the scaled Jacobian whose singular value is below this fraction of the largest
-  // is numerically undeterminable even with perfect data.
+  // is numerically undeterminable even with perfect data. Default 1e-7; in (0, 1).
   double singular_value_floor = 1e-7;
 };
 
@@ -135,7 +174,7 @@ struct FitResult {
   double start_fit_seconds = 0.0;  // the fit that gives the start (free-k, non-first-order), 0 if none
   std::string start_fit;           // what that fit was: "power-law", "first-order"; empty if none
   std::size_t starts_at_best = 0;  // starts whose final cost is within 1e-6 (relative) of the best
-  std::string jacobian;
+  std::string jacobian;            // JacobianTypeToString of the option used
 };
 
 // The least-squares problem itself, for fits and for checks of its Jacobian.

@@ -23,15 +23,24 @@ const char* selection_model_of(const std::string& model) {
   throw InputError(fmt::format("unknown model '{}'; expected austin, free-k, vogel-peukert or free-b", model));
 }
 
-const char* kinetics_model_of(KineticsForm form) {
-  return form == KineticsForm::cushioning ? "cushioning" : form == KineticsForm::power ? "power" : "first-order";
-}
-
 Parameter to_parameter(const ParameterSpec& s) {
   return {s.name, s.unit, s.start, s.lower, s.upper, s.log_scale, s.fixed};
 }
 
 }  // namespace
+
+const char* KineticsFormToString(KineticsForm form) {
+  return form == KineticsForm::cushioning ? "cushioning" : form == KineticsForm::power ? "power" : "first-order";
+}
+
+bool StringToKineticsForm(std::string_view value, KineticsForm* form) {
+  for (KineticsForm f : {KineticsForm::first_order, KineticsForm::cushioning, KineticsForm::power})
+    if (value == KineticsFormToString(f)) {
+      *form = f;
+      return true;
+    }
+  return false;
+}
 
 ParametrisedModel::ParametrisedModel(ModelDefinition definition)
     : definition_(std::move(definition)), grid_(SizeGrid::from_upper_edges(definition_.upper_edges_m)) {
@@ -63,7 +72,7 @@ ParametrisedModel::ParametrisedModel(ModelDefinition definition)
   breakage_count_ = defaults_.size() - breakage_first_;
   if (definition_.kinetics != KineticsForm::first_order) {
     kinetics_parameter_ = defaults_.size();
-    for (const ParameterSpec& s : kinetics_parameters(kinetics_model_of(definition_.kinetics)))
+    for (const ParameterSpec& s : kinetics_parameters(KineticsFormToString(definition_.kinetics)))
       defaults_.push_back(to_parameter(s));
   }
 }
@@ -143,7 +152,7 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
     out.kinetics_parameter = kinetics_parameter_;
     out.kinetics_c = v[kinetics_parameter_];
     kinetics = make_population_kinetics(
-        grid_, make_effectiveness_factor(kinetics_model_of(definition_.kinetics), out.kinetics_c),
+        grid_, make_effectiveness_factor(KineticsFormToString(definition_.kinetics), out.kinetics_c),
         definition_.kinetics_reference_m);
   }
   out.model =

@@ -13,6 +13,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "src/pbm/batch_grinding.h"
@@ -34,6 +35,10 @@ struct Parameter {
 
 // Which non-first-order factor (src/kinetics.h), if any, the model carries.
 enum class KineticsForm { first_order, cushioning, power };
+// "first-order", "cushioning", "power": the command line's names, and the registry's kinetics
+// models (src/pbm/parameters.h). StringToKineticsForm returns false for another name.
+const char* KineticsFormToString(KineticsForm form);
+bool StringToKineticsForm(std::string_view value, KineticsForm* form);
 
 // The mill side of the Vogel–Peukert rate (SCIENCE.md §6, form A) per model class: the collision
 // frequency and the impact energies the class receives. Filled from DEM spectra.

@@ -77,8 +77,13 @@ void run_fit(const FitArguments& a) {
   }
   o.freed = a.free;
   o.refine = a.refine;
-  o.jacobian = a.jacobian;
-  o.loss = a.loss;
+  // CLI11 has checked the names; StringTo... turns them into the options' enums.
+  if (!estimation::StringToJacobianType(a.jacobian, &o.jacobian))
+    throw InputError("command line: --jacobian " + a.jacobian + ": expected sensitivities or numeric");
+  if (!estimation::StringToLossType(a.loss, &o.loss))
+    throw InputError("command line: --loss " + a.loss + ": expected none, huber, cauchy or soft_l1");
+  if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
+    throw InputError("command line: --kinetics " + a.kinetics + ": expected first-order, cushioning or power");
   o.loss_scale = a.loss_scale;
   o.relative_error = a.relative_error;
   o.absolute_error = a.absolute_error;
@@ -91,8 +96,6 @@ void run_fit(const FitArguments& a) {
   o.parameter_tolerance = a.xtol;
   o.gradient_tolerance = a.gtol;
   o.max_iterations = a.max_iterations;
-  if (a.kinetics == "cushioning") o.kinetics = estimation::KineticsForm::cushioning;
-  if (a.kinetics == "power") o.kinetics = estimation::KineticsForm::power;
   o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
   if (a.model == "vogel-peukert" && a.spectra.empty())
     throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");

@@ -125,7 +125,7 @@ TEST(Fit, NumericJacobianOptionReachesTheSameOptimum) {
   FitOptions o;
   o.relative_error = 0.01;
   const FitResult exact = fit(data, o);
-  o.jacobian = "numeric";
+  o.jacobian = JacobianType::kNumeric;
   const FitResult numeric = fit(data, o);
   for (std::size_t p = 0; p < c.truth.size(); ++p)
     EXPECT_NEAR(numeric.parameters[p].value, exact.parameters[p].value,
