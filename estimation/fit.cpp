@@ -356,11 +356,12 @@ void FitProblem::reuse_jacobians(bool on) { impl_->always_sensitivities = on; }
 
 std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values) const {
   const Impl& d = *impl_;
-  ModelInstance instance = d.model->instantiate(all_values);
   // An evaluation at these values already integrated the model (the optimum, evaluated by Ceres).
-  const std::vector<double> internal = to_internal(all_values);
+  // Compared as values, not as internal coordinates: ln(exp(x)) need not give x back, and then the
+  // cache missed or hit by the luck of the last bit (one more integration of the model).
   for (const auto& c : d.cache)
-    if (c.ok && !c.predicted.empty() && c.x == internal && d.to_values(internal) == all_values) return c.predicted;
+    if (c.ok && !c.predicted.empty() && d.to_values(c.x) == all_values) return c.predicted;
+  const ModelInstance instance = d.model->instantiate(all_values);
   SensitivityTrajectory traj =
       solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
   return d.to_sieve_grid(traj.mass_fraction);
