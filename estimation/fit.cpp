@@ -165,6 +165,160 @@ std::vector<double> model_grid_edges(const MeasuredPsd& data, std::size_t refine
   return refine_edges(data.upper_edges_m, std::max<std::size_t>(refine, 1));
 }
 
+namespace {
+
+// The parameter `name`, or an InputError naming the option and the parameters the model has.
+Parameter& parameter_named(const ParametrisedModel& model, std::vector<Parameter>& params, const std::string& name,
+                           const char* option) {
+  const std::size_t p = model.index_of(name);
+  if (p == params.size()) {
+    std::vector<std::string> names;
+    for (const auto& q : params) names.push_back(q.name);
+    throw InputError(fmt::format("{} {}: model {} has no such parameter; it has {}", option, name,
+                                 model.definition().model, fmt::join(names, ", ")));
+  }
+  return params[p];
+}
+
+// --free and --bound (before the data-informed start, which clamps to the bounds).
+void apply_freed_and_bounds(const ParametrisedModel& model, const FitOptions& options, std::vector<Parameter>& params) {
+  for (const auto& name : options.freed) parameter_named(model, params, name, "--free").fixed = false;
+  for (const auto& [name, range] : options.bounds) {
+    Parameter& p = parameter_named(model, params, name, "--bound");
+    if (!(range.first < range.second))
+      throw InputError(fmt::format("--bound {}: the lower bound must be below the upper", name));
+    if (p.log_scale && range.first <= 0.0)
+      throw InputError(fmt::format("--bound {}: a log-scaled parameter needs a positive lower bound", name));
+    p.lower = range.first;
+    p.upper = range.second;
+  }
+}
+
+// The coarsest class only loses mass, so k_1 = ln(m_1(0)/m_1(t_1))/t_1 exactly (first order): it
+// sets a (austin selection, at the default α, μ, Λ) or every k_i (a rate table, scaled by
+// x̄_i/x̄_1, the order of magnitude of a power law with α = 1).
+void start_rates_from_coarsest_class(const MeasuredPsd& data, const ParametrisedModel& model,
+                                     std::vector<Parameter>& params) {
+  const auto& feed = data.mass_fraction[0];
+  if (!(feed[0] > 0.0 && data.mass_fraction[1][0] > 0.0 && data.mass_fraction[1][0] < feed[0])) return;
+  const double k1_per_min = std::log(feed[0] / data.mass_fraction[1][0]) / units::s_to_minutes(data.times_s[1]);
+  if (!std::isfinite(k1_per_min)) return;
+  const SizeGrid& grid = model.grid();
+  if (model.selection_model() == "austin") {
+    Parameter& a = parameter_named(model, params, "a_per_min", "start");
+    const double alpha = parameter_named(model, params, "alpha", "start").value;
+    const double mu_m = units::um_to_m(parameter_named(model, params, "mu_um", "start").value);
+    const double lambda = parameter_named(model, params, "lambda", "start").value;
+    const double x = grid.representative_m(0);
+    const double corr = 1.0 / (1.0 + std::pow(x / mu_m, lambda));
+    a.value = std::clamp(k1_per_min / (std::pow(x / kAustinReferenceSize_m, alpha) * corr), a.lower * 1.0001,
+                         a.upper * 0.9999);
+  } else if (model.selection_model() == "table") {
+    const std::string& family = selection_declarations("table")[0].name;
+    for (Parameter& p : params)
+      if (const auto i = family_index(family, p.name))
+        p.value = std::clamp(k1_per_min * grid.representative_m(*i - 1) / grid.representative_m(0), p.lower * 1.0001,
+                             p.upper * 0.9999);
+  }
+}
+
+// For a mono-size feed, the Austin–Luckie BII estimate
+//   B_i1 ≈ ln[(1 − P_i(0))/(1 − P_i(t_1))] / ln[(1 − P_2(0))/(1 − P_2(t_1))], P_i passing x_i,
+// starts free-b's B_i1 (on the sieve grid) and, fitted at its fine end, Φ and γ.
+void start_breakage_from_bii(const MeasuredPsd& data, const ParametrisedModel& model, const FitOptions& options,
+                             std::vector<Parameter>& params) {
+  const std::size_t ns = data.classes();
+  auto passing = [&](std::size_t t, std::size_t i) {
+    double s = 0.0;
+    for (std::size_t l = i; l < ns; ++l) s += std::isnan(data.mass_fraction[t][l]) ? 0.0 : data.mass_fraction[t][l];
+    return s;
+  };
+  const double den = std::log((1.0 - passing(0, 1)) / (1.0 - passing(1, 1)));
+  if (model.breakage_model() == "free" && options.refine == 1) {
+    // The BII values themselves start the nonparametric B, made non-increasing and positive.
+    const std::vector<ParameterSpec> cumulative = breakage_parameters("free", model.grid());  // B_3_1 .. B_n_1
+    double previous = 1.0;
+    for (std::size_t i = 2; i < ns; ++i) {
+      double b = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i))) / den;
+      if (!std::isfinite(b) || b <= 0.0) b = 1e-6 * previous;
+      b = std::min(b, previous * (1.0 - 1e-9));
+      Parameter& q = parameter_named(model, params, cumulative[i - 2].name, "start");
+      q.value = std::clamp(b, q.lower * 1.0001, q.upper * 0.9999);
+      previous = q.value;
+    }
+  }
+  std::vector<double> lx, lb;
+  for (std::size_t i = 2; i < ns; ++i) {
+    const double rho = data.upper_edges_m[i] / data.upper_edges_m[1];
+    const double b = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i))) / den;
+    // Only the fine end, where (x_i/x_2)^β is negligible, is a straight line Φ ρ^γ.
+    if (rho < 0.3 && b > 0.0 && std::isfinite(b)) {
+      lx.push_back(std::log(rho));
+      lb.push_back(std::log(b));
+    }
+  }
+  if (lx.size() < 2) return;
+  const double mx = std::accumulate(lx.begin(), lx.end(), 0.0) / static_cast<double>(lx.size());
+  const double mb = std::accumulate(lb.begin(), lb.end(), 0.0) / static_cast<double>(lb.size());
+  double sxx = 0.0, sxb = 0.0;
+  for (std::size_t q = 0; q < lx.size(); ++q) {
+    sxx += (lx[q] - mx) * (lx[q] - mx);
+    sxb += (lx[q] - mx) * (lb[q] - mb);
+  }
+  const double gamma = sxb / sxx, phi = std::exp(mb - gamma * mx);
+  const std::size_t pg = model.index_of("gamma"), pp = model.index_of("phi");
+  if (std::isfinite(gamma) && std::isfinite(phi) && pg < params.size() && pp < params.size()) {
+    params[pg].value = std::clamp(gamma, 0.2, 2.5);
+    params[pp].value = std::clamp(phi, 0.05, 0.95);
+  }
+}
+
+// --start and --fix, then the checks of every value; returns the free parameters' indices.
+std::vector<std::size_t> apply_start_and_fixed(const ParametrisedModel& model, const FitOptions& options,
+                                               std::vector<Parameter>& params) {
+  for (const auto& [name, value] : options.start) parameter_named(model, params, name, "--start").value = value;
+  for (const auto& [name, value] : options.fixed) {
+    Parameter& p = parameter_named(model, params, name, "--fix");
+    p.value = value;
+    p.fixed = true;
+  }
+  std::vector<std::size_t> free;
+  for (std::size_t p = 0; p < params.size(); ++p) {
+    const Parameter& q = params[p];
+    if (!std::isfinite(q.value) || (q.log_scale && q.value <= 0.0))
+      throw InputError(fmt::format("parameter {}: invalid value {}", q.name, q.value));
+    if (q.fixed) continue;
+    if (q.value < q.lower || q.value > q.upper)
+      throw InputError(
+          fmt::format("parameter {}: start {} outside its bounds [{}, {}]", q.name, q.value, q.lower, q.upper));
+    free.push_back(p);
+  }
+  if (free.empty()) throw InputError("every parameter is fixed: nothing to fit");
+  return free;
+}
+
+// Every measured class at every time after the feed, weighted by the error model (FitOptions).
+std::vector<Observation> weighted_observations(const MeasuredPsd& data, const FitOptions& options) {
+  std::vector<Observation> out;
+  const bool have_sd = !data.std_dev.empty();
+  for (std::size_t t = 1; t < data.times_s.size(); ++t)
+    for (std::size_t i = 0; i < data.classes(); ++i) {
+      const double y = data.mass_fraction[t][i];
+      if (std::isnan(y)) continue;
+      double sd = 1.0;
+      if (have_sd) {
+        sd = data.std_dev[t][i];
+      } else if (options.relative_error > 0.0 || options.absolute_error > 0.0) {
+        const double rel = options.relative_error * std::max(y, options.absolute_error > 0.0 ? y : kRelativeErrorFloor);
+        sd = std::sqrt(options.absolute_error * options.absolute_error + rel * rel);
+      }
+      out.push_back({t, i, y, sd});
+    }
+  return out;
+}
+
+}  // namespace
+
 FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.data = data;
@@ -179,149 +333,23 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   def.spectrum = options.spectrum;
   d.model = std::make_unique<ParametrisedModel>(def);
   d.parameters = d.model->default_parameters();
-  const std::size_t ns = data.classes();
-
-  auto lookup = [&](const std::string& name, const char* what) -> Parameter& {
-    const std::size_t p = d.model->index_of(name);
-    if (p == d.parameters.size()) {
-      std::vector<std::string> names;
-      for (const auto& q : d.parameters) names.push_back(q.name);
-      throw InputError(fmt::format("{} {}: model {} has no such parameter; it has {}", what, name, options.model,
-                                   fmt::join(names, ", ")));
-    }
-    return d.parameters[p];
-  };
-  for (const auto& name : options.freed) lookup(name, "--free").fixed = false;
-  for (const auto& [name, range] : options.bounds) {
-    Parameter& p = lookup(name, "--bound");
-    if (!(range.first < range.second))
-      throw InputError(fmt::format("--bound {}: the lower bound must be below the upper", name));
-    if (p.log_scale && range.first <= 0.0)
-      throw InputError(fmt::format("--bound {}: a log-scaled parameter needs a positive lower bound", name));
-    p.lower = range.first;
-    p.upper = range.second;
-  }
-
-  // Starting values from the data: the coarsest class only loses mass, so k_1 = ln(m_1(0)/m_1(t_1))/t_1
-  // exactly (first order), and for a mono-size feed the Austin–Luckie BII estimate gives B_i1.
-  const auto& feed = data.mass_fraction[0];
-  const double t1_min = units::s_to_minutes(data.times_s[1]);
-  double k1_per_min = kNaN;
-  if (feed[0] > 0.0 && data.mass_fraction[1][0] > 0.0 && data.mass_fraction[1][0] < feed[0])
-    k1_per_min = std::log(feed[0] / data.mass_fraction[1][0]) / t1_min;
-  d.mono_size_feed = feed[0] >= 0.999;
-  const SizeGrid& grid = d.model->grid();
-  if (std::isfinite(k1_per_min)) {
-    if (d.model->selection_model() == "austin") {
-      // k_1 = a (x̄_1/x0)^α / (1 + (x̄_1/μ)^Λ) at the default α, μ, Λ, solved for a.
-      Parameter& a = lookup("a_per_min", "start");
-      const double alpha = lookup("alpha", "start").value, mu_m = units::um_to_m(lookup("mu_um", "start").value),
-                   lambda = lookup("lambda", "start").value;
-      const double x = grid.representative_m(0);
-      const double corr = 1.0 / (1.0 + std::pow(x / mu_m, lambda));
-      a.value = std::clamp(k1_per_min / (std::pow(x / kAustinReferenceSize_m, alpha) * corr), a.lower * 1.0001,
-                           a.upper * 0.9999);
-    } else if (d.model->selection_model() == "table") {
-      // k_i scaled by x̄_i/x̄_1: the order of magnitude of a power law with α = 1.
-      const std::string& family = selection_declarations("table")[0].name;
-      for (Parameter& p : d.parameters)
-        if (const auto i = family_index(family, p.name))
-          p.value = std::clamp(k1_per_min * grid.representative_m(*i - 1) / grid.representative_m(0),
-                               p.lower * 1.0001, p.upper * 0.9999);
-    }
-  }
-  if (d.mono_size_feed && options.austin_luckie_start) {
-    // BII: B_i1 ≈ ln[(1 − P_i(0))/(1 − P_i(t))] / ln[(1 − P_2(0))/(1 − P_2(t))], P_i passing x_i.
-    auto passing = [&](std::size_t t, std::size_t i) {
-      double s = 0.0;
-      for (std::size_t l = i; l < ns; ++l) s += std::isnan(data.mass_fraction[t][l]) ? 0.0 : data.mass_fraction[t][l];
-      return s;
-    };
-    const double den = std::log((1.0 - passing(0, 1)) / (1.0 - passing(1, 1)));
-    if (d.model->breakage_model() == "free" && options.refine == 1) {
-      // The BII values themselves start the nonparametric B, made non-increasing and positive.
-      const std::vector<ParameterSpec> cumulative = breakage_parameters("free", grid);  // B_3_1 .. B_n_1
-      double previous = 1.0;
-      for (std::size_t i = 2; i < ns; ++i) {
-        double b = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i))) / den;
-        if (!std::isfinite(b) || b <= 0.0) b = 1e-6 * previous;
-        b = std::min(b, previous * (1.0 - 1e-9));
-        Parameter& q = lookup(cumulative[i - 2].name, "start");
-        q.value = std::clamp(b, q.lower * 1.0001, q.upper * 0.9999);
-        previous = q.value;
-      }
-    }
-    std::vector<double> lx, lb;
-    for (std::size_t i = 2; i < ns; ++i) {
-      const double rho = data.upper_edges_m[i] / data.upper_edges_m[1];
-      const double num = std::log((1.0 - passing(0, i)) / (1.0 - passing(1, i)));
-      const double b = num / den;
-      // Only the fine end, where (x_i/x_2)^β is negligible, is a straight line Φ ρ^γ.
-      if (rho < 0.3 && b > 0.0 && std::isfinite(b)) {
-        lx.push_back(std::log(rho));
-        lb.push_back(std::log(b));
-      }
-    }
-    if (lx.size() >= 2) {
-      const double mx = std::accumulate(lx.begin(), lx.end(), 0.0) / static_cast<double>(lx.size());
-      const double mb = std::accumulate(lb.begin(), lb.end(), 0.0) / static_cast<double>(lb.size());
-      double sxx = 0.0, sxb = 0.0;
-      for (std::size_t q = 0; q < lx.size(); ++q) {
-        sxx += (lx[q] - mx) * (lx[q] - mx);
-        sxb += (lx[q] - mx) * (lb[q] - mb);
-      }
-      const double gamma = sxb / sxx, phi = std::exp(mb - gamma * mx);
-      const std::size_t pg = d.model->index_of("gamma"), pp = d.model->index_of("phi");
-      if (std::isfinite(gamma) && std::isfinite(phi) && pg < d.parameters.size() && pp < d.parameters.size()) {
-        d.parameters[pg].value = std::clamp(gamma, 0.2, 2.5);
-        d.parameters[pp].value = std::clamp(phi, 0.05, 0.95);
-      }
-    }
-  }
-  for (const auto& [name, value] : options.start) lookup(name, "--start").value = value;
-  for (const auto& [name, value] : options.fixed) {
-    Parameter& p = lookup(name, "--fix");
-    p.value = value;
-    p.fixed = true;
-  }
-  for (std::size_t p = 0; p < d.parameters.size(); ++p) {
-    Parameter& q = d.parameters[p];
-    if (!std::isfinite(q.value) || (q.log_scale && q.value <= 0.0))
-      throw InputError(fmt::format("parameter {}: invalid value {}", q.name, q.value));
-    if (!q.fixed) {
-      if (q.value < q.lower || q.value > q.upper)
-        throw InputError(
-            fmt::format("parameter {}: start {} outside its bounds [{}, {}]", q.name, q.value, q.lower, q.upper));
-      d.free.push_back(p);
-    }
-  }
-  if (d.free.empty()) throw InputError("every parameter is fixed: nothing to fit");
+  apply_freed_and_bounds(*d.model, options, d.parameters);
+  start_rates_from_coarsest_class(data, *d.model, d.parameters);
+  d.mono_size_feed = data.mass_fraction[0][0] >= 0.999;
+  if (d.mono_size_feed && options.austin_luckie_start) start_breakage_from_bii(data, *d.model, options, d.parameters);
+  d.free = apply_start_and_fixed(*d.model, options, d.parameters);
 
   // Model grid <-> sieve grid and the feed on the model grid (split evenly over a sieve class's
   // model classes: the data say nothing finer).
+  const std::size_t ns = data.classes();
   std::size_t first = 0;
   for (std::size_t i = 0; i < ns; ++i) {
     const std::size_t count = i + 1 < ns ? options.refine : 1;
     d.sieve_range.emplace_back(first, first + count);
-    for (std::size_t s = 0; s < count; ++s) d.feed.push_back(feed[i] / static_cast<double>(count));
+    for (std::size_t s = 0; s < count; ++s) d.feed.push_back(data.mass_fraction[0][i] / static_cast<double>(count));
     first += count;
   }
-
-  // Observations: every measured class at every time after the feed, weighted by the error model.
-  const bool have_sd = !data.std_dev.empty();
-  for (std::size_t t = 1; t < data.times_s.size(); ++t)
-    for (std::size_t i = 0; i < ns; ++i) {
-      const double y = data.mass_fraction[t][i];
-      if (std::isnan(y)) continue;
-      double sd = 1.0;
-      if (have_sd) {
-        sd = data.std_dev[t][i];
-      } else if (options.relative_error > 0.0 || options.absolute_error > 0.0) {
-        const double rel = options.relative_error * std::max(y, options.absolute_error > 0.0 ? y : kRelativeErrorFloor);
-        sd = std::sqrt(options.absolute_error * options.absolute_error + rel * rel);
-      }
-      d.observations.push_back({t, i, y, sd});
-    }
+  d.observations = weighted_observations(data, options);
   if (d.observations.size() <= d.free.size())
     throw InputError(fmt::format("{}: {} data points cannot determine {} free parameters", data.source.string(),
                                  d.observations.size(), d.free.size()));

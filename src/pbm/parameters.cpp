@@ -1,11 +1,11 @@
 #include "src/pbm/parameters.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "src/common/units.h"
 
@@ -22,8 +22,7 @@ using D = ParameterDomain;
 // region where the model is defined (Φ in [0, 1], positive exponents), not where we expect the
 // answer.
 ParameterSpec spec(std::string name, std::string case_key, std::string unit, double to_si, D domain,
-                   double case_default, double start, double lower, double upper, bool log_scale,
-                   std::string meaning) {
+                   double case_default, double start, double lower, double upper, bool log_scale, std::string meaning) {
   ParameterSpec s;
   s.name = std::move(name);
   s.case_key = std::move(case_key);
@@ -135,7 +134,8 @@ std::string expand(const std::string& pattern, std::size_t i) {
 
 std::vector<ParameterSpec> expanded(const std::vector<ParameterSpec>& declared, const SizeGrid& grid,
                                     std::string_view model, const char* component) {
-  if (&declared == &kNone) throw std::invalid_argument("unknown " + std::string(component) + " model '" + std::string(model) + "'");
+  if (&declared == &kNone)
+    throw std::invalid_argument("unknown " + std::string(component) + " model '" + std::string(model) + "'");
   const std::size_t n = grid.size();
   const double top_um = units::m_to_um(grid.upper_m(0));
   std::vector<ParameterSpec> out;
@@ -261,8 +261,7 @@ SelectionWithDerivatives selection_with_derivatives(std::string_view model, cons
   throw std::invalid_argument("no closed-form rates for selection model '" + std::string(model) + "'");
 }
 
-BreakageDistribution breakage_from_parameters(std::string_view model, const SizeGrid& grid,
-                                              std::span<const double> v) {
+BreakageDistribution breakage_from_parameters(std::string_view model, const SizeGrid& grid, std::span<const double> v) {
   if (model == "austin") {
     if (v.size() != 4) throw std::invalid_argument("wrong number of breakage parameters");
     return BreakageDistribution::austin(grid, {v[0], v[1], v[2], v[3]});
@@ -348,19 +347,21 @@ std::string parameter_table_markdown() {
       const std::string key = s.case_key.empty() ? "(params.csv only)"
                               : family           ? "`" + s.case_key + "` (array)"
                                                  : "`" + s.case_key + "`";
-      const std::string start = !s.fitted                           ? "-"
+      const std::string start = !s.fitted                              ? "-"
                                 : family && s.name.rfind("B_", 0) == 0 ? "Austin B"
-                                                                     : number(s.start, s.relative_to_top_size);
-      const std::string bounds =
-          s.fitted ? fmt::format("[{}, {}]", number(s.lower, s.relative_to_top_size), number(s.upper, s.relative_to_top_size))
-                   : "-";
-      const std::string as = !s.fitted ? "not fitted" : s.fixed ? (s.log_scale ? "ln θ, fixed" : "θ, fixed")
-                                                                : (s.log_scale ? "ln θ" : "θ");
+                                                                       : number(s.start, s.relative_to_top_size);
+      const std::string bounds = s.fitted ? fmt::format("[{}, {}]", number(s.lower, s.relative_to_top_size),
+                                                        number(s.upper, s.relative_to_top_size))
+                                          : "-";
+      const std::string as = !s.fitted ? "not fitted"
+                             : s.fixed ? (s.log_scale ? "ln θ, fixed" : "θ, fixed")
+                                       : (s.log_scale ? "ln θ" : "θ");
       out += fmt::format("| {} | {} | `{}` | {} | {} | {} | {} | {} | {} |\n", component, model, s.name, key, s.unit,
                          start, bounds, as, s.meaning);
     }
   };
-  for (const char* m : {"austin", "power-law", "table", "vogel-peukert"}) rows("selection", m, selection_declarations(m));
+  for (const char* m : {"austin", "power-law", "table", "vogel-peukert"})
+    rows("selection", m, selection_declarations(m));
   for (const char* m : {"austin", "vogel", "free"}) rows("breakage", m, breakage_declarations(m));
   for (const char* m : {"cushioning", "power"}) rows("kinetics", m, kinetics_declarations(m));
   return out;

@@ -33,8 +33,8 @@ struct ParameterSpec {
   // The key in the component's case-file table ([selection], [breakage], [kinetics]); an indexed
   // family is one array key (rate_per_min), or none (B_<i>_1 only come from a free-b fit).
   std::string case_key;
-  std::string unit;     // as written in files: "1/min", "um", "1", "kg/(J m)", "J m/kg"
-  double to_si = 1.0;   // SI value = file value × to_si (1/min → 1/s: 1/60; µm → m: 1e-6)
+  std::string unit;    // as written in files: "1/min", "um", "1", "kg/(J m)", "J m/kg"
+  double to_si = 1.0;  // SI value = file value × to_si (1/min → 1/s: 1/60; µm → m: 1e-6)
   ParameterDomain domain = ParameterDomain::kAny;
   // The value a case file may leave out (NaN: the key is required).
   double case_default = std::numeric_limits<double>::quiet_NaN();

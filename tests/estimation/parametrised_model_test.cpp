@@ -150,7 +150,6 @@ TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
   }
 }
 
-
 // The batched kernel (interleaved layout) against the per-parameter operators it replaces in the
 // fit: the model's right-hand side, Jacobian product and Newton solve with rhs_parameter_derivative.
 void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& model, const std::vector<double>& values) {
@@ -210,7 +209,8 @@ TEST(SensitivityKernel, EqualsThePerParameterOperatorsForEveryModel) {
   AustinCase c;
   {
     SCOPED_TRACE("austin, delta != 0");
-    expect_kernel_matches_per_parameter_operators(ParametrisedModel(c.def), {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05});
+    expect_kernel_matches_per_parameter_operators(ParametrisedModel(c.def),
+                                                  {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05});
   }
   {
     SCOPED_TRACE("free-k");
@@ -240,7 +240,6 @@ TEST(SensitivityKernel, EqualsThePerParameterOperatorsForEveryModel) {
     expect_kernel_matches_per_parameter_operators(model, v);
   }
 }
-
 
 // The kernel against the registry's closed forms (src/pbm/parameters.h), assembled densely:
 //   ∂f/∂θ_p = κ (B − I)(∂k/∂θ_p ∘ m) + κ (∂b/∂θ_p)(k ∘ m) + (∂κ/∂c)(B − I)(k ∘ m),

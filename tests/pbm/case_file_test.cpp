@@ -112,7 +112,8 @@ TEST(CaseFile, MuMayBeLeftOutOnlyWithoutTheHump) {
 
 TEST(CaseFile, ParamsOverridesReplaceParametersByRegistryName) {
   // The same case with the values written into it gives the same model, rate for rate.
-  const GrindingCase overridden = parse_case(kAustinCase, "case.toml", overrides({{"a_per_min", 1.6}, {"lambda", 0.0}}));
+  const GrindingCase overridden =
+      parse_case(kAustinCase, "case.toml", overrides({{"a_per_min", 1.6}, {"lambda", 0.0}}));
   const GrindingCase edited = parse_case(
       replace(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = 1.6"), "lambda = 3.0", "lambda = 0"), "case.toml");
   EXPECT_EQ(rates_per_min(overridden), rates_per_min(edited));

@@ -62,7 +62,8 @@ TEST(Kinetics, DerivativesByFAndByCAreThoseOfTheValue) {
 
 TEST(Kinetics, DerivativeByCVanishesWithoutFines) {
   // κ(0) = 1 for every c: c cannot be seen before fines are made (the fit's sensitivities start at 0).
-  for (const char* model : {"cushioning", "power"}) EXPECT_EQ(make_effectiveness_factor(model, 2.0)->derivative_c(0.0), 0.0);
+  for (const char* model : {"cushioning", "power"})
+    EXPECT_EQ(make_effectiveness_factor(model, 2.0)->derivative_c(0.0), 0.0);
   // The power form at F = 1 is 0 for every c > 0, so ∂κ/∂c is 0 there too (not ln 0 · 0).
   EXPECT_EQ(make_power_factor(2.0)->derivative_c(1.0), 0.0);
 }

@@ -27,9 +27,12 @@ const std::vector<const char*> kKinetics{"cushioning", "power"};
 
 std::vector<ParameterSpec> every_declaration() {
   std::vector<ParameterSpec> all;
-  for (const char* m : kSelection) for (const auto& s : selection_declarations(m)) all.push_back(s);
-  for (const char* m : kBreakage) for (const auto& s : breakage_declarations(m)) all.push_back(s);
-  for (const char* m : kKinetics) for (const auto& s : kinetics_declarations(m)) all.push_back(s);
+  for (const char* m : kSelection)
+    for (const auto& s : selection_declarations(m)) all.push_back(s);
+  for (const char* m : kBreakage)
+    for (const auto& s : breakage_declarations(m)) all.push_back(s);
+  for (const char* m : kKinetics)
+    for (const auto& s : kinetics_declarations(m)) all.push_back(s);
   return all;
 }
 
