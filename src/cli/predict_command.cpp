@@ -9,6 +9,7 @@
 #include "src/cli/commands.h"
 #include "src/cli/petsc_arguments.h"
 #include "src/common/input_error.h"
+#include "src/common/units.h"
 #include "src/common/output_set.h"
 #include "src/common/units.h"
 #include "src/pbm/psd_output.h"

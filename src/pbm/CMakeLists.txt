@@ -7,6 +7,7 @@ add_library(millpbm_core STATIC
   table_selection.cpp
   breakage.cpp
   kinetics.cpp
+  parameters.cpp
   batch_grinding.cpp
   solver.cpp
   reid_solver.cpp
