@@ -21,6 +21,12 @@
 
 namespace {
 
+// A folder of this test's own: ctest runs the tests of this file in parallel processes.
+std::filesystem::path unique_dir(const std::string& name) {
+  return std::filesystem::temp_directory_path() / (name + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+                                      std::to_string(::getpid()));
+}
+
 namespace fs = std::filesystem;
 
 struct Result {
@@ -51,7 +57,7 @@ std::string mutated(const std::string& name, const std::string& from, const std:
   const auto pos = text.find(from);
   EXPECT_NE(pos, std::string::npos) << from;
   if (pos != std::string::npos) text.replace(pos, from.size(), to);
-  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_test";
+  const fs::path dir = unique_dir("millpbm_dem_cli_test");
   fs::create_directories(dir);
   const std::string path = (dir / (name + ".toml")).string();
   std::ofstream(path) << text;
@@ -59,7 +65,7 @@ std::string mutated(const std::string& name, const std::string& from, const std:
 }
 
 void expect_refused(const std::string& mill, const std::string& key_pattern) {
-  const fs::path out = fs::temp_directory_path() / "millpbm_dem_cli_test" / "out_never";
+  const fs::path out = unique_dir("millpbm_dem_cli_test") / "out_never";
   fs::remove_all(out);
   const Result r = run("dem " + mill + " --out " + out.string());
   EXPECT_EQ(r.exit_code, 2) << r.output;
@@ -98,7 +104,7 @@ TEST(DemCli, TimeStepAboveStableLimitIsRefusedWithTheNumbers) {
 }
 
 TEST(RatesCli, MissingMaterialKeyIsRefused) {
-  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_test";
+  const fs::path dir = unique_dir("millpbm_dem_cli_test");
   fs::create_directories(dir);
   const std::string mat = (dir / "bad_material.toml").string();
   std::ofstream(mat) << "f_mat_kg_per_J_m = 1.0\n";
@@ -129,7 +135,7 @@ TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
       "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
   sub("settle_s = 0.5", "settle_s = 0.03");
   sub("record_s = 1.0", "record_s = 0.02");
-  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_test";
+  const fs::path dir = unique_dir("millpbm_dem_cli_test");
   fs::create_directories(dir);
   const std::string mill = (dir / "tiny.toml").string();
   std::ofstream(mill) << text;
@@ -179,7 +185,7 @@ std::string tiny_mill(const std::string& name, double record_s, const std::strin
       "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
   sub("settle_s = 0.5", "settle_s = 0.03");
   sub("record_s = 1.0", "record_s = " + std::to_string(record_s) + "\n" + run_lines);
-  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_faults";
+  const fs::path dir = unique_dir("millpbm_dem_cli_faults");
   fs::create_directories(dir);
   const std::string mill = (dir / (name + ".toml")).string();
   std::ofstream(mill) << text;
@@ -228,7 +234,7 @@ int interrupt_when_exists(const std::string& mill, const fs::path& out, const fs
 }
 
 TEST(DemFaults, InterruptLeavesDirAsItWasTheSideCheckpointResumesAndARerunLeavesNoEarlierFile) {
-  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_faults";
+  const fs::path dir = unique_dir("millpbm_dem_cli_faults");
   fs::remove_all(dir);
   const fs::path out = dir / "out", side = dir / "out.checkpoint.bin";
   // An earlier run's set, with VTK frames that the next run does not write, and a file of the user's.
@@ -271,7 +277,7 @@ TEST(DemFaults, InterruptLeavesDirAsItWasTheSideCheckpointResumesAndARerunLeaves
 
 // A failing run (here: a restart file that does not fit the mill) leaves DIR untouched too.
 TEST(DemFaults, RefusedRestartLeavesDirAsItWas) {
-  const fs::path dir = fs::temp_directory_path() / "millpbm_dem_cli_faults_refused";
+  const fs::path dir = unique_dir("millpbm_dem_cli_faults_refused");
   fs::remove_all(dir);
   const fs::path out = dir / "out";
   const std::string mill = tiny_mill("refused", 0.01, "");
