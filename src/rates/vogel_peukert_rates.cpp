@@ -1,7 +1,6 @@
 #include "src/rates/vogel_peukert_rates.h"
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include <cmath>
 #include <cstdio>
@@ -9,35 +8,19 @@
 #include <stdexcept>
 
 #include "src/common/input_error.h"
+#include "src/common/toml_reader.h"
 
 namespace millpbm {
 
 VogelPeukertMaterial load_vogel_peukert_material(const std::string& path) {
-  toml::table t;
-  try {
-    t = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw InputError(fmt::format("{}: line {}: {}", path, e.source().begin.line, e.description()));
-  }
-  auto get = [&](const char* key, bool positive) {
-    const toml::node* n = t.get(key);
-    if (!n) throw InputError(fmt::format("{}: key '{}': missing; expected a number", path, key));
-    auto v = n->value<double>();
-    if (!v || !std::isfinite(*v)) throw InputError(fmt::format("{}: key '{}': expected a number", path, key));
-    if (positive ? !(*v > 0.0) : *v < 0.0)
-      throw InputError(
-          fmt::format("{}: key '{}': expected a number {} 0, got {}", path, key, positive ? ">" : ">=", *v));
-    return *v;
-  };
+  const toml::table root = read_toml_file(path);
+  TableReader t(&root, "", path);
   VogelPeukertMaterial m;
-  m.f_mat_kg_per_J_m = get("f_mat_kg_per_J_m", true);
-  m.x_w_min_J_m_per_kg = get("x_w_min_J_m_per_kg", false);
-  for (const auto& [k, v] : t) {
-    const std::string key(k.str());
-    if (key != "f_mat_kg_per_J_m" && key != "x_w_min_J_m_per_kg" && key != "name" && key != "source")
-      throw InputError(
-          fmt::format("{}: key '{}': unknown key (expected f_mat_kg_per_J_m, x_w_min_J_m_per_kg)", path, key));
-  }
+  m.f_mat_kg_per_J_m = t.positive("f_mat_kg_per_J_m");
+  m.x_w_min_J_m_per_kg = t.non_negative("x_w_min_J_m_per_kg");
+  t.text_or("name", "");  // free text for the user, not used
+  t.text_or("source", "");
+  t.finish();
   return m;
 }
 

@@ -1,10 +1,15 @@
 // Vogel–Peukert rates (SCIENCE.md §6): the closed-form oracle for an exponential spectrum, for
 // both forms, and the threshold bookkeeping.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
 #include <vector>
 
+#include "src/common/input_error.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm {
@@ -80,3 +85,25 @@ TEST(VogelPeukertRates, EachImpactUsesItsOwnParticleDiameter) {
 
 }  // namespace
 }  // namespace millpbm
+
+// Material files go through the shared TOML reader: file, line and key in every message.
+TEST(MaterialFile, MessagesNameFileLineAndKey) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("millpbm_material_" + std::to_string(::getpid()) + ".toml");
+  auto message_for = [&](const std::string& text) -> std::string {
+    std::ofstream(path) << text;
+    try {
+      millpbm::load_vogel_peukert_material(path.string());
+    } catch (const millpbm::InputError& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  };
+  const std::string p = path.string();
+  EXPECT_EQ(message_for("name = \"glass\"\nf_mat_kg_per_J_m = -1\nx_w_min_J_m_per_kg = 1e-5\n"),
+            p + ":2: key 'f_mat_kg_per_J_m': expected a positive number, found -1");
+  EXPECT_EQ(message_for("f_mat_kg_per_J_m = 1\nx_w_min_J_m_per_kg = 1e-5\nx_wmin = 3\n"), p + ":3: unknown key 'x_wmin'");
+  EXPECT_EQ(message_for("f_mat_kg_per_J_m = 1\n"), p + ":1: missing key 'x_w_min_J_m_per_kg'");
+  EXPECT_EQ(message_for("f_mat_kg_per_J_m = 2.5\nx_w_min_J_m_per_kg = 0\nsource = \"illustrative\"\n"), "(accepted)");
+  std::filesystem::remove(path);
+}
