@@ -24,10 +24,6 @@ SpectrumAssignment assign(const std::filesystem::path& path, const dem::Spectra&
   }
 }
 
-ImpactEnergy to_rates_energy(SpectrumEnergy e) {
-  return e == SpectrumEnergy::contact_work ? ImpactEnergy::kWork : ImpactEnergy::kOnset;
-}
-
 }  // namespace
 
 SpectraFile load_spectra(const std::filesystem::path& path) {
@@ -41,14 +37,14 @@ SpectraFile load_spectra(const std::filesystem::path& path) {
   }
 }
 
-ImpactSpectrum impact_spectrum(const SpectraFile& file, const SizeGrid& grid, SpectrumEnergy energy,
+ImpactSpectrum impact_spectrum(const SpectraFile& file, const SizeGrid& grid, ImpactEnergy energy,
                                OutsideSpectrum outside) {
   const dem::Spectra& s = file.spectra;
   const SpectrumAssignment a = assign(file.path, s, grid, outside);
   ImpactSpectrum out;
   std::vector<double> storage;
   for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
-    const ClassImpacts in = class_impacts_on_grid(s, grid, a, i, to_rates_energy(energy), storage);
+    const ClassImpacts in = class_impacts_on_grid(s, grid, a, i, energy, storage);
     // ν_i counts the impacts whose energies are kept, so that ν_i ⟨·⟩ is the rates module's sum / (N T).
     const double exposure = static_cast<double>(in.particles) * in.window_s;
     out.frequency_per_s.push_back(exposure > 0.0 ? static_cast<double>(in.energy_J_per_kg.size()) / exposure : 0.0);
@@ -68,7 +64,7 @@ std::vector<std::size_t> classes_outside_spectra(const SpectraFile& file, const 
   return out;
 }
 
-DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, double xw, SpectrumEnergy energy,
+DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, double xw, ImpactEnergy energy,
                    OutsideSpectrum outside) {
   const dem::Spectra& s = file.spectra;
   const SpectrumAssignment a = assign(file.path, s, grid, outside);
@@ -78,7 +74,7 @@ DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, 
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const VogelPeukertMaterial material{f_mat, xw};
   RateOptions with, without;
-  with.energy = without.energy = to_rates_energy(energy);
+  with.energy = without.energy = energy;
   without.threshold = false;
   std::vector<double> storage;
   for (std::size_t i = 0; i < grid.size(); ++i) {

@@ -14,9 +14,6 @@
 
 namespace millpbm::estimation {
 
-// Which impact energy the spectra contribute (the rates module's default is the contact work).
-enum class SpectrumEnergy { contact_work, onset };
-
 // A spectra.h5 (of `millpbm dem`) as read, with its path for messages.
 struct SpectraFile {
   std::filesystem::path path;
@@ -32,7 +29,7 @@ SpectraFile load_spectra(const std::filesystem::path& path);
 // (kNearest), none (kZero: k_i = 0) or is refused (kError: InputError naming the file and the
 // class).
 ImpactSpectrum impact_spectrum(const SpectraFile& file, const SizeGrid& grid,
-                               SpectrumEnergy energy = SpectrumEnergy::contact_work,
+                               ImpactEnergy energy = ImpactEnergy::kWork,
                                OutsideSpectrum outside = OutsideSpectrum::kNearest);
 
 // The breaking classes of `grid` (0-based) whose x̄ lies in no DEM feed class of the spectra.
@@ -46,7 +43,7 @@ struct DemRates {
   double f_mat_kg_per_J_m = 0.0, x_w_min_J_m_per_kg = 0.0;
 };
 DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat_kg_per_J_m,
-                   double x_w_min_J_m_per_kg, SpectrumEnergy energy = SpectrumEnergy::contact_work,
+                   double x_w_min_J_m_per_kg, ImpactEnergy energy = ImpactEnergy::kWork,
                    OutsideSpectrum outside = OutsideSpectrum::kNearest);
 
 // "model class(es) 9 (...), ... lie outside ..." for classes_outside_spectra's list; empty when

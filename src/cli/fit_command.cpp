@@ -101,7 +101,7 @@ void run_fit(const FitArguments& a) {
     throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");
   if (!a.material.empty() && a.spectra.empty()) throw InputError("command line: --material needs --spectra");
   const auto energy =
-      a.spectrum_energy == "onset" ? estimation::SpectrumEnergy::onset : estimation::SpectrumEnergy::contact_work;
+      a.spectrum_energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
   const SizeGrid model_grid = SizeGrid::from_upper_edges(estimation::model_grid_edges(data, a.refine));
   const OutsideSpectrum outside = a.spectra_outside == "zero"    ? OutsideSpectrum::kZero
                                   : a.spectra_outside == "error" ? OutsideSpectrum::kError

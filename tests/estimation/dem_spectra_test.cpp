@@ -55,7 +55,7 @@ TEST(DemSpectra, AClassOutsideTheSpectraIsRefusedByNameUnderTheErrorRule) {
   const SizeGrid grid = SizeGrid::from_upper_edges(edges);
   const auto path = testing::write_synthetic_spectra(grid, 3, "millpbm_estimation_spectra_gap.h5");
   try {
-    impact_spectrum(load_spectra(path), grid, SpectrumEnergy::contact_work, OutsideSpectrum::kError);
+    impact_spectrum(load_spectra(path), grid, ImpactEnergy::kWork, OutsideSpectrum::kError);
     FAIL() << "no error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("model class 4 "), std::string::npos) << e.what();
@@ -79,14 +79,14 @@ TEST(DemSpectra, FitAndPredictMapSpectraOntoAGridByTheSameRule) {
     ModelDefinition def;
     def.model = "vogel-peukert";
     def.upper_edges_m = model_edges;
-    def.spectrum = impact_spectrum(file, grid, SpectrumEnergy::contact_work, rule);
+    def.spectrum = impact_spectrum(file, grid, ImpactEnergy::kWork, rule);
     const std::vector<double> values{material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, 0.5, 1.0, 4.0, 0.0};
     const ModelInstance fitted = ParametrisedModel(def).instantiate(values);
     const auto predicted = make_vogel_peukert_selection(grid, file.spectra, material, {}, rule);
     std::vector<double> k(grid.size());
     predicted->rates_per_s(0.0, k);
     const DemRates dem = dem_rates(file, grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
-                                   SpectrumEnergy::contact_work, rule);
+                                   ImpactEnergy::kWork, rule);
     for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
       EXPECT_NEAR(fitted.rate_per_s[i], k[i], 1e-12 * k[0]) << i;
       EXPECT_NEAR(dem.rate_per_min[i], 60.0 * k[i], 1e-12 * 60.0 * k[0]) << i;
