@@ -1,5 +1,5 @@
 // Damping sub-model of the contact law: viscous damping set by the coefficient of restitution e
-// (SCIENCE.md §7; LIGGGHTS tsuji/"viscoelastic" damping of the hertz model): for a spring of
+// (docs/science.md §7; LIGGGHTS tsuji/"viscoelastic" damping of the hertz model): for a spring of
 // stiffness S and a reduced mass m*, γ = −2 √(5/6) β √(S m*) with β = ln e / √(ln² e + π²).
 // With the Hertz spring and an unclamped normal force this gives exactly e at every impact
 // speed (ChungOoi.Test3… in tests/dem/contact_model_test.cpp). The same factor damps the

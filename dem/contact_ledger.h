@@ -1,4 +1,4 @@
-// The impact ledger (SCIENCE.md §5): one bookkeeping for every contact of a feed particle, with a
+// The impact ledger (docs/science.md §5): one bookkeeping for every contact of a feed particle, with a
 // ball, another feed particle or a wall. At the onset it makes the impact records (approach
 // speed, m*, the three onset energies); while the overlap grows it integrates the contact work
 // ∫ F_n dδ (trapezoid rule); at contact end it completes the records with the work, the

@@ -1,5 +1,5 @@
 // The contact law: Hertz–Mindlin with tangential history, restitution-based viscous damping and
-// constant-torque rolling resistance (SCIENCE.md §7; the LIGGGHTS `gran model hertz tangential
+// constant-torque rolling resistance (docs/science.md §7; the LIGGGHTS `gran model hertz tangential
 // history rolling_friction epsd2` model, so that the benchmark compares like with like), composed
 // as LIGGGHTS GRANULAR does from one sub-model per effect, each with its parameters and
 // references in its own header:
@@ -42,7 +42,7 @@ inline PairConstants make_pair_constants(double youngs_i_Pa, double poisson_i, d
           ConstantTorqueRolling{rolling_friction}};
 }
 
-// Hertz contact time of a head-on elastic impact at speed v (SCIENCE.md §7).
+// Hertz contact time of a head-on elastic impact at speed v (docs/science.md §7).
 inline double hertz_contact_time_s(double reduced_mass_kg, double reduced_radius_m, double youngs_star_Pa,
                                    double speed_m_per_s) {
   return 2.868 * std::pow(reduced_mass_kg * reduced_mass_kg /

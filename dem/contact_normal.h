@@ -1,4 +1,4 @@
-// Normal sub-model of the contact law: the Hertz spring (SCIENCE.md §7; LIGGGHTS
+// Normal sub-model of the contact law: the Hertz spring (docs/science.md §7; LIGGGHTS
 // normal_model_hertz). Contact radius a = sqrt(R* δ), normal stiffness S_n = dF/dδ = 2 Y* a,
 // elastic force F_n,el = 4/3 Y* a δ = 2/3 S_n δ (Johnson 1985, eq. 4.22).
 #pragma once

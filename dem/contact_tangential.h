@@ -1,5 +1,5 @@
 // Tangential sub-model of the contact law: the Mindlin history spring with Coulomb sliding
-// (SCIENCE.md §7; LIGGGHTS tangential_model_history). Stiffness S_t = 8 G* a on the accumulated
+// (docs/science.md §7; LIGGGHTS tangential_model_history). Stiffness S_t = 8 G* a on the accumulated
 // tangential displacement, which is kept in the current tangent plane with its length preserved
 // (the contact frame rotates); damped with the restitution damping while it sticks; capped at
 // μ max(F_n, 0), and then (gross sliding) cut back to the cap and undamped.

@@ -1,4 +1,4 @@
-// One impact on a feed particle (SCIENCE.md §5): created at the first step of a new contact,
+// One impact on a feed particle (docs/science.md §5): created at the first step of a new contact,
 // completed at contact end. A feed–feed contact gives one record per feed particle.
 #pragma once
 
@@ -27,7 +27,7 @@ struct Impact {
   double normal_speed_m_per_s = 0.0;      // approach speed at the first step in contact
   double tangential_speed_m_per_s = 0.0;  // tangential relative speed at that step
   double reduced_mass_kg = 0.0;           // m* (m_p for a wall)
-  // Mass-specific onset energies [J/kg], SCIENCE.md §5: default 1/2 m* v_n^2 / m_p; LIGGGHTS-PFM
+  // Mass-specific onset energies [J/kg], docs/science.md §5: default 1/2 m* v_n^2 / m_p; LIGGGHTS-PFM
   // 1/2 m* v_n^2 / (m_p + m_q) (m_p for walls); MUSEN 1/2 (2 m*) |v_rel|^2 / m_p.
   double onset_J_per_kg = 0.0;
   double onset_pfm_J_per_kg = 0.0;

@@ -10,7 +10,7 @@
 
 namespace millpbm::dem {
 
-// A solid material (SCIENCE.md §7).
+// A solid material (docs/science.md §7).
 struct Material {
   std::string name;
   double density_kg_m3 = 0.0;
@@ -36,7 +36,7 @@ struct DrumConfig {
   double diameter_m = 0.0;  // inner diameter D (the circle through the facet vertices)
   double length_m = 0.0;    // inner length L, end walls at z = 0 and z = L
   // Angular speed, counter-clockwise about +z (the rising side is +x). Given in the file as
-  // speed_rpm or speed_fraction_critical (n_c of SCIENCE.md §7 with the largest ball).
+  // speed_rpm or speed_fraction_critical (n_c of docs/science.md §7 with the largest ball).
   double speed_rev_per_s = 0.0;
   double speed_fraction_critical = 0.0;  // derived for the report when speed_rpm is given
   int facets = 64;                       // 0 = exact cylinder, else an n-gon of flat facets
@@ -69,7 +69,7 @@ struct SpectraOptions {
   int bins_per_decade = 4;
   bool raw_impacts = false;  // write every impact record to /impacts in spectra.h5
   // Onset-energy convention used for the histograms (all are stored in raw impacts):
-  // "reduced_mass" (default, SCIENCE.md §5), "pfm" (LIGGGHTS-PFM, / (m_p + m_q)), "musen" (2 m*).
+  // "reduced_mass" (default, docs/science.md §5), "pfm" (LIGGGHTS-PFM, / (m_p + m_q)), "musen" (2 m*).
   std::string onset_convention = "reduced_mass";
 };
 
@@ -125,7 +125,7 @@ struct MillConfig {
   const Interaction& interaction(int a, int b) const { return pair_table[a][b]; }
 };
 
-// Critical speed n_c = sqrt(2 g / (D - d)) / (2 pi) of SCIENCE.md §7, in rev/s.
+// Critical speed n_c = sqrt(2 g / (D - d)) / (2 pi) of docs/science.md §7, in rev/s.
 double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, double gravity_m_s2);
 
 // Reads and validates a mill TOML file. Throws millpbm::InputError (file, key, what was expected).

@@ -1,4 +1,4 @@
-// Impact spectra per feed size class and partner type over the recording window (SCIENCE.md §5),
+// Impact spectra per feed size class and partner type over the recording window (docs/science.md §5),
 // the drum power / dissipation balance, and their file form spectra.h5 (layout in dem/README.md).
 #pragma once
 

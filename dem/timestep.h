@@ -1,4 +1,4 @@
-// The time-step rule of SCIENCE.md §7: resolve the Hertz contact time at the largest expected impact
+// The time-step rule of docs/science.md §7: resolve the Hertz contact time at the largest expected impact
 // speed (dt <= t_c / 20) and the Rayleigh time (dt <= 0.2 t_R, the LIGGGHTS check/timestep/gran
 // criterion), over every pair of particle kinds and the walls that can meet.
 #pragma once
@@ -19,7 +19,7 @@ struct TimeStepLimit {
   std::string describe() const;
 };
 
-inline constexpr double kContactResolution = 20.0;  // steps per contact, SCIENCE.md §7
+inline constexpr double kContactResolution = 20.0;  // steps per contact, docs/science.md §7
 inline constexpr double kRayleighFraction = 0.2;    // of the Rayleigh time
 
 // Estimated largest impact speed: shell speed plus a free fall over the drum diameter.

@@ -39,7 +39,7 @@ std::vector<std::size_t> classes_outside_spectra(const SpectraFile& file, const 
 // form A with the given material constants, the spectra mapped onto `grid` as above.
 struct DemRates {
   std::vector<double> rate_per_min;               // with the threshold x W_min
-  std::vector<double> rate_no_threshold_per_min;  // x W_min = 0 (the analysis SCIENCE.md §1(b) calls wrong)
+  std::vector<double> rate_no_threshold_per_min;  // x W_min = 0 (the analysis docs/science.md §1(b) calls wrong)
   double f_mat_kg_per_J_m = 0.0, x_w_min_J_m_per_kg = 0.0;
 };
 DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat_kg_per_J_m,

@@ -1,4 +1,4 @@
-// Least-squares estimation of PBM parameters from measured PSDs with Ceres (SCIENCE.md §8):
+// Least-squares estimation of PBM parameters from measured PSDs with Ceres (docs/science.md §8):
 // residuals per sieve class and measured time (the model grid aggregated onto the sieve grid),
 // weighted by the error model, Jacobians from CVODES forward sensitivities (or Ceres numeric
 // differentiation for checking), Latin-hypercube multistart, and the uncertainty at the optimum.
@@ -158,7 +158,7 @@ struct FitResult {
   // Fitted rates per model class with 95 % intervals (delta method on ln k).
   std::vector<double> model_upper_edges_m, rate_per_min, rate_ci95_low_per_min, rate_ci95_high_per_min;
   // The fitted cumulative breakage function of the coarsest class, B_i1 per model class (1 for
-  // classes 1 and 2, SCIENCE.md §4), for the report's breakage chart.
+  // classes 1 and 2, docs/science.md §4), for the report's breakage chart.
   std::vector<double> breakage_cumulative_of_class_1;
   std::size_t observations = 0, degrees_of_freedom = 0;
   double cost = 0.0;               // ½ Σ r² (weighted), Ceres' convention

@@ -94,7 +94,7 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   const std::span<const double> breakage_values = v.subspan(breakage_first_, breakage_count_);
   std::shared_ptr<const SelectionFunction> selection;
   if (selection_model_ == "vogel-peukert") {
-    // Form A (SCIENCE.md §6) from src/rates, with each impact's own diameter where the spectrum has them.
+    // Form A (docs/science.md §6) from src/rates, with each impact's own diameter where the spectrum has them.
     const VogelPeukertMaterial material{selection_values[0], selection_values[1]};
     const auto& sp = definition_.spectrum;
     out.rate_per_s.assign(n, 0.0);
@@ -164,7 +164,7 @@ namespace {
 
 // Q(i) = Σ_{j<i} w_j (x_i/x_{j+1})^e v_j and L(i) = Σ_{j<i} w_j (x_i/x_{j+1})^e ln(x_i/x_{j+1}) v_j,
 // by Q(i+1) = ρ_i^e Q(i) + w_i v_i, L(i+1) = ρ_i^e (L(i) + ln ρ_i Q(i)), ρ_i = x_{i+1}/x_i: no power
-// of a ratio larger than 1 is ever formed, so nothing overflows (SCIENCE.md §9).
+// of a ratio larger than 1 is ever formed, so nothing overflows (docs/science.md §9).
 void running_sums(std::span<const double> decay, std::span<const double> log_rho, std::span<const double> w,
                   std::span<const double> v, std::span<double> q, std::span<double> l) {
   const std::size_t n = v.size();

@@ -1,4 +1,4 @@
-// The batch grinding model of SCIENCE.md §3 as a function of named parameters, with the partial
+// The batch grinding model of docs/science.md §3 as a function of named parameters, with the partial
 // derivatives of its right-hand side with respect to each one (the inhomogeneous terms of the
 // forward sensitivity equations). One class covers the models a fit can choose by name:
 //   austin         a_per_min, alpha, mu_um, lambda        + Austin B (phi, gamma, beta, delta)
@@ -40,12 +40,12 @@ enum class KineticsForm { first_order, cushioning, power };
 const char* KineticsFormToString(KineticsForm form);
 bool StringToKineticsForm(std::string_view value, KineticsForm* form);
 
-// The mill side of the Vogel–Peukert rate (SCIENCE.md §6, form A) per model class: the collision
+// The mill side of the Vogel–Peukert rate (docs/science.md §6, form A) per model class: the collision
 // frequency and the impact energies the class receives. Filled from DEM spectra.
 struct ImpactSpectrum {
   std::vector<double> frequency_per_s;                 // ν_i, one per class (the pan's ignored)
   std::vector<std::vector<double>> energies_J_per_kg;  // the impact energies of class i
-  // The impacted particle's own diameter per impact (SCIENCE.md §6: "use each particle's own
+  // The impacted particle's own diameter per impact (docs/science.md §6: "use each particle's own
   // diameter for x"); empty: x̄_i for every impact of class i.
   std::vector<std::vector<double>> diameters_m;
 };
@@ -95,7 +95,7 @@ class ParametrisedModel {
   ModelInstance instantiate(std::span<const double> values) const;
 
   // out_i = Σ_j (∂b_ij/∂p_p) v_j for a breakage parameter p (zero otherwise), in O(n) with the
-  // scaled running sums of SCIENCE.md §9 extended by their logarithmic companions. `scratch`: 4n.
+  // scaled running sums of docs/science.md §9 extended by their logarithmic companions. `scratch`: 4n.
   static void apply_breakage_derivative(const ModelInstance& instance, const SizeGrid& grid, std::size_t p,
                                         std::span<const double> v, std::span<double> out, std::span<double> scratch);
 

@@ -1,4 +1,4 @@
-// Measured particle size distributions over grinding time (SCIENCE.md §8): the data a fit is made
+// Measured particle size distributions over grinding time (docs/science.md §8): the data a fit is made
 // to. Two text layouts are read (both documented in estimation/README.md):
 //  - class table:  `# quantity: ...` then `upper_um,lower_um,t_<x>_min,...[,sd_t_<x>_min,...]`;
 //  - sieve table:  `# quantity: ...`, `# top_size_um: ...` then `aperture_um,t_<x>_min,...`, one row

@@ -336,7 +336,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
                      : "Fitted k_i (log axes); give --spectra for the DEM-predicted ones",
                  "class size (um)", "k (1/min)", rate_series, true);
   if (r.breakage_cumulative_of_class_1.size() > 2) {
-    // B_i1 against the size relative to the parent's lower edge (SCIENCE.md §4's reference).
+    // B_i1 against the size relative to the parent's lower edge (docs/science.md §4's reference).
     Series b{"B_i1 fitted", "#2ca02c", {}, {}, true};
     const double parent_lower = r.model_upper_edges_m[1];
     for (std::size_t i = 1; i + 1 < r.breakage_cumulative_of_class_1.size(); ++i) {

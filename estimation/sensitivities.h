@@ -1,4 +1,4 @@
-// Forward parameter sensitivities of the batch grinding equation with CVODES (SCIENCE.md §9):
+// Forward parameter sensitivities of the batch grinding equation with CVODES (docs/science.md §9):
 //   ds_p/dt = J(t, m) s_p + ∂f/∂θ_p,  s_p(0) = 0   (the feed does not depend on the parameters),
 // integrated with the state as one augmented ODE whose Newton matrix, block lower triangular with
 // I − γJ on the diagonal, is solved block by block in O(n) behind a matrix-embedded

@@ -7,7 +7,7 @@ usage: /usr/bin/python3 scripts/dem_spectra_plot.py SPECTRA.h5 OUT.png [--label 
 One panel per energy measure (onset energy, contact work), impacts per feed particle per second
 in each log bin, split by partner type (ball, wall, feed), summed over the size classes. With
 --ref a second file is drawn as a black outline for comparison; with --liggghts-report the E_m
-histogram of shared/bench/liggghts/spectra.py `report` is drawn on the onset panel (use a
+histogram of the LIGGGHTS reference post-processing (`report`, docs/lab_mill_reference.md) is drawn on the onset panel (use a
 spectra.h5 made with raw_impacts = true and bins_per_decade = 2, and --em, to compare like with like).
 """
 import argparse

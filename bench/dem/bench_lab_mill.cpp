@@ -1,4 +1,4 @@
-// Throughput of the built-in DEM on the lab mill of shared/bench/liggghts/case.md: settle, then
+// Throughput of the built-in DEM on the lab mill of docs/lab_mill_reference.md: settle, then
 // time steady milling with no output, at the configured thread counts. Prints particle-steps/s
 // and the engine's memory per particle, in the form bench/RESULTS.md records.
 #include <fmt/format.h>

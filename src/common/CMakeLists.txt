@@ -1,5 +1,5 @@
 # The bottom layer, shared by every module: input errors, the TOML reader with file:line:key
-# messages, size grids (SCIENCE.md §2), HDF5 result files, atomic output sets and units.
+# messages, size grids (docs/science.md §2), HDF5 result files, atomic output sets and units.
 add_library(millpbm_common STATIC
   hdf5_file.cpp
   toml_reader.cpp

@@ -1,4 +1,4 @@
-// Size classes of SCIENCE.md §2: coarsest first, class i holds [lower_m(i), upper_m(i)), the last
+// Size classes of docs/science.md §2: coarsest first, class i holds [lower_m(i), upper_m(i)), the last
 // class is the pan with lower edge 0 and never breaks.
 #pragma once
 
@@ -23,9 +23,9 @@ class SizeGrid {
   // Lower edge; 0 for the pan.
   double lower_m(std::size_t i) const { return i + 1 < size() ? upper_m_[i + 1] : 0.0; }
   // Geometric mean of the edges; for the pan x_n / sqrt(r) with r the ratio of the last two edges
-  // (SCIENCE.md §2), or x_n / sqrt(2) when the grid has a single class.
+  // (docs/science.md §2), or x_n / sqrt(2) when the grid has a single class.
   double representative_m(std::size_t i) const { return representative_m_[i]; }
-  // rho_i = x_{i+1} / x_i (0 for the pan): the factor the running sums of SCIENCE.md §9 use.
+  // rho_i = x_{i+1} / x_i (0 for the pan): the factor the running sums of docs/science.md §9 use.
   double lower_to_upper(std::size_t i) const { return i + 1 < size() ? upper_m_[i + 1] / upper_m_[i] : 0.0; }
 
   std::span<const double> upper_edges_m() const { return upper_m_; }

@@ -1,4 +1,4 @@
-// Austin selection function, SCIENCE.md §4 (Austin, Klimpel & Luckie, Process Engineering of Size
+// Austin selection function, docs/science.md §4 (Austin, Klimpel & Luckie, Process Engineering of Size
 // Reduction, 1984), and its Λ = 0 special case, the power law.
 #include <cmath>
 #include <stdexcept>

@@ -1,4 +1,4 @@
-// The batch grinding equation of SCIENCE.md §3,
+// The batch grinding equation of docs/science.md §3,
 //   dm_i/dt = κ(m) [ −k_i(t) m_i + Σ_{j<i} b_ij k_j(t) m_j ],
 // as a model (what the equation is) separate from the time integrators (src/solver.h).
 #pragma once

@@ -1,5 +1,5 @@
-// Breakage distributions b_ij of SCIENCE.md §3–4 (row i receives from column j, j < i), kept in
-// the form that makes the birth term and the implicit solve O(n) (SCIENCE.md §9):
+// Breakage distributions b_ij of docs/science.md §3–4 (row i receives from column j, j < i), kept in
+// the form that makes the birth term and the implicit solve O(n) (docs/science.md §9):
 //  - structured: B_ij = Σ_t w_t(j) (x_i / x_{j+1})^{e_t}, a sum of separable power laws (Austin,
 //    Vogel), evaluated with running sums; never stored as a matrix;
 //  - tabulated: a strictly lower-triangular sparse matrix (CSR), still solved by forward substitution.
@@ -13,7 +13,7 @@
 
 namespace millpbm {
 
-// Austin cumulative breakage function, SCIENCE.md §4:
+// Austin cumulative breakage function, docs/science.md §4:
 // B_ij = Φ_j (x_i/x_{j+1})^γ + (1 − Φ_j)(x_i/x_{j+1})^β,  Φ_j = Φ (x̄_j / 1 mm)^(−δ).
 struct AustinBreakageParams {
   double phi = 0.5;
@@ -28,7 +28,7 @@ class BreakageDistribution {
   // would not be monotone (a negative b_ij), which is an error, not something to clip.
   static BreakageDistribution austin(const SizeGrid& grid, const AustinBreakageParams& p);
   // Vogel-type fragment distribution B_ij = (x_i / x_{j+1})^q (Vogel & Peukert 2003): the tanh factor
-  // of their Q3 depends on the parent size only, so in the convention of SCIENCE.md §4 (everything
+  // of their Q3 depends on the parent size only, so in the convention of docs/science.md §4 (everything
   // broken leaves the class) it is part of k_j, not of b; see src/README.md.
   static BreakageDistribution vogel(const SizeGrid& grid, double exponent_q);
   // Tabulated b (n×n, row i receives from column j). Checks: entries finite and >= 0, zero on and

@@ -1,7 +1,7 @@
 // One CVODES BDF integration: owns the SUNDIALS context, the state vector (with the fast kernels of
 // cvode_vector_ops.h), the integrator memory and its linear solver, and frees them in order. The
 // usual linear solver is matrix-embedded: it hands CVODES' current t, γ and predicted state to a
-// NewtonSolve, which solves (I − γJ) x = b exactly (the O(n) structured solve, SCIENCE.md §9).
+// NewtonSolve, which solves (I − γJ) x = b exactly (the O(n) structured solve, docs/science.md §9).
 // Used by the forward solver (cvode_solver.cpp) and the sensitivities of estimation/.
 #pragma once
 

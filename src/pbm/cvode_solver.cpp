@@ -1,4 +1,4 @@
-// CVODES (variable-order BDF) with the structured Newton solve of SCIENCE.md §9 behind SUNDIALS'
+// CVODES (variable-order BDF) with the structured Newton solve of docs/science.md §9 behind SUNDIALS'
 // linear-solver interface (CvodeSession's matrix-embedded solver): (I − γJ) x = b in O(n), exactly,
 // with no matrix ever formed; or, on request, the assembled sparse Jacobian with KLU.
 #include <cvodes/cvodes.h>

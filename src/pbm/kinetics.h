@@ -1,7 +1,7 @@
-// Non-first-order kinetics (SCIENCE.md §3): a population-dependent effectiveness factor κ(m) that
+// Non-first-order kinetics (docs/science.md §3): a population-dependent effectiveness factor κ(m) that
 // multiplies every k_i. The forms here depend on m only through F, the mass fraction finer than a
 // reference size, so ∂κ/∂m_i = κ'(F) for the fine classes and 0 otherwise: a rank-one term in the
-// Jacobian (SCIENCE.md §9), handled by Sherman–Morrison on top of the O(n) triangular solve.
+// Jacobian (docs/science.md §9), handled by Sherman–Morrison on top of the O(n) triangular solve.
 #pragma once
 
 #include <cstddef>

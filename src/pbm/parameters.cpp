@@ -42,7 +42,7 @@ const std::vector<ParameterSpec>& austin_selection() {
   static const std::vector<ParameterSpec> specs = [] {
     std::vector<ParameterSpec> v{
         spec("a_per_min", "a_per_min", "1/min", kPerMinute, D::kNonNegative, kRequired, 1.0, 1e-4, 1e3, true,
-             "a: the rate k of a 1 mm particle without the hump (SCIENCE.md §4)"),
+             "a: the rate k of a 1 mm particle without the hump (docs/science.md §4)"),
         spec("alpha", "alpha", "1", 1.0, D::kAny, kRequired, 1.0, 0.0, 3.0, false,
              "α: the slope of ln k against ln x below the hump"),
         // Optional in a case file: without the hump (Λ = 0) μ plays no part.
@@ -70,7 +70,7 @@ const std::vector<ParameterSpec>& table_selection() {
 }
 
 const std::vector<ParameterSpec>& vogel_peukert_selection() {
-  // Vogel & Peukert's material constants (SCIENCE.md §6), also the keys of a MATERIAL.toml.
+  // Vogel & Peukert's material constants (docs/science.md §6), also the keys of a MATERIAL.toml.
   static const std::vector<ParameterSpec> specs{
       spec("f_mat_kg_per_J_m", "f_mat_kg_per_J_m", "kg/(J m)", 1.0, D::kPositive, kRequired, 1.0, 1e-4, 1e4, true,
            "f_Mat: the material's breakage propensity per unit size and specific energy"),
@@ -84,7 +84,7 @@ const std::vector<ParameterSpec>& austin_breakage() {
   static const std::vector<ParameterSpec> specs = [] {
     // γ and β are kept apart (γ ≤ 2.5 ≤ β): B is unchanged by swapping (Φ, γ) with (1 − Φ, β), so
     // with overlapping ranges a fit can land on the mirror image, or stall against a bound on its
-    // way there. SCIENCE.md §4's typical ranges (γ 0.5–1.5, β 2.5–5) sit on either side.
+    // way there. docs/science.md §4's typical ranges (γ 0.5–1.5, β 2.5–5) sit on either side.
     std::vector<ParameterSpec> v{
         spec("phi", "phi", "1", 1.0, D::kAny, kRequired, 0.5, 0.0, 1.0, false,
              "Φ: the share of the fine (γ) power in B at 1 mm"),
@@ -302,7 +302,7 @@ void cumulative_breakage_derivative(std::string_view model, const SizeGrid& grid
     out[0] = std::pow(rho, v[0]) * log_rho;
     return;
   }
-  // B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β, Φ_j = Φ (x̄_j/x0)^−δ, ρ = x_i/x_{j+1} (SCIENCE.md §4).
+  // B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β, Φ_j = Φ (x̄_j/x0)^−δ, ρ = x_i/x_{j+1} (docs/science.md §4).
   const double phi = v[0], gamma = v[1], beta = v[2], delta = v[3];
   const double log_size = std::log(grid.representative_m(j) / kAustinReferenceSize_m);
   const double scale = std::exp(-delta * log_size), phi_j = phi * scale;

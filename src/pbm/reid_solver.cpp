@@ -1,4 +1,4 @@
-// Exact solution of the linear, time-invariant batch grinding equation (Reid 1965, SCIENCE.md §3):
+// Exact solution of the linear, time-invariant batch grinding equation (Reid 1965, docs/science.md §3):
 // m_i(t) = Σ_{j<=i} a_ij exp(−k_j t). Where two rates coincide or Reid's coefficients grow so large
 // that cancellation would cost accuracy, it falls back to the matrix exponential (Eigen's
 // scaling-and-squaring Padé), which needs a dense n×n matrix and is therefore limited in size.

@@ -1,4 +1,4 @@
-// Selection functions (specific breakage rates k_i) of SCIENCE.md §4: one interface, small
+// Selection functions (specific breakage rates k_i) of docs/science.md §4: one interface, small
 // implementations chosen by name from a case file. All rates are per second inside the code.
 #pragma once
 

@@ -1,4 +1,4 @@
-# Vogel–Peukert rate models (SCIENCE.md §6): impact spectra of dem/spectra.h -> k_i per DEM class.
+# Vogel–Peukert rate models (docs/science.md §6): impact spectra of dem/spectra.h -> k_i per DEM class.
 # Depends on the spectra and common only: neither the DEM engine nor the PBM.
 add_library(millpbm_rates STATIC vogel_peukert_rates.cpp)
 target_include_directories(millpbm_rates PUBLIC ${PROJECT_SOURCE_DIR})

@@ -30,7 +30,7 @@ FormARate vogel_peukert_form_a(std::span<const double> energy, std::span<const d
   const bool own = diameter_m.size() == energy.size();
   double excess = 0.0, above = 0.0;
   for (std::size_t p = 0; p < energy.size(); ++p) {
-    // (x E − xW_min)⁺ = x (E − W_min(x))⁺ with W_min(x) = xW_min / x (SCIENCE.md §6).
+    // (x E − xW_min)⁺ = x (E − W_min(x))⁺ with W_min(x) = xW_min / x (docs/science.md §6).
     const double ex = (own ? diameter_m[p] : class_size_m) * energy[p] - xw;
     if (ex > 0.0) {
       excess += ex;

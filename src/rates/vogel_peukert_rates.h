@@ -1,4 +1,4 @@
-// DEM-predicted breakage rates from impact spectra (SCIENCE.md §6, Vogel & Peukert 2003): the
+// DEM-predicted breakage rates from impact spectra (docs/science.md §6, Vogel & Peukert 2003): the
 // selection function k_i of a size class from its collision frequency and energy distribution and
 // the two size-independent material constants f_Mat and x W_min.
 //
@@ -74,7 +74,7 @@ FormARate vogel_peukert_form_a(std::span<const double> energy_J_per_kg, std::spa
 std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const VogelPeukertMaterial& material,
                                            const RateOptions& options);
 
-// Closed forms for an exponential spectrum of mean theta (SCIENCE.md §6 oracle).
+// Closed forms for an exponential spectrum of mean theta (docs/science.md §6 oracle).
 double exponential_spectrum_rate_A_per_s(double x_m, double f_mat, double w_min_J_per_kg, double theta_J_per_kg,
                                          double nu_per_s);
 double exponential_spectrum_rate_B_per_s(double x_m, double f_mat, double w_min_J_per_kg, double theta_J_per_kg,

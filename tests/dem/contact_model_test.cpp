@@ -153,7 +153,7 @@ using testing::feed_particle;
 
 // A feed particle at rest, nipped between two balls closing at 0.5 m/s each: its onset energy
 // (approach speed of each ball, ½ v² = 0.125 J/kg) misses the balls' kinetic energy that the
-// particle absorbs while squeezed; the loading work carries it (SCIENCE.md §5). By symmetry the
+// particle absorbs while squeezed; the loading work carries it (docs/science.md §5). By symmetry the
 // grain stays at rest and both balls stop at the common maximum overlap, so the two loading works
 // add up to the balls' whole kinetic energy 2 x ½ m_b v² = 2.2e-4 J (1 % for the trapezoid rule).
 TEST(Impacts, NippedParticleContactWorkCarriesTheBallsEnergy) {

@@ -16,7 +16,7 @@ namespace millpbm::dem {
 namespace {
 
 // Lab drum (0.10 m x 0.05 m, 64 facets) with `balls` steel balls of 6 mm and `feed` glass
-// particles of 1 mm, reduced modulus 1e8 Pa (shared/bench/liggghts/case.md).
+// particles of 1 mm, reduced modulus 1e8 Pa (docs/lab_mill_reference.md).
 MillConfig lab_drum(std::size_t balls, std::size_t feed, double speed_fraction, int facets = 64) {
   MillConfig c;
   c.source_path = "lab_drum";

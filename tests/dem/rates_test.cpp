@@ -1,4 +1,4 @@
-// Vogel–Peukert rates (SCIENCE.md §6): the closed-form oracle for an exponential spectrum, for
+// Vogel–Peukert rates (docs/science.md §6): the closed-form oracle for an exponential spectrum, for
 // both forms, and the threshold bookkeeping.
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,7 +15,7 @@
 namespace millpbm {
 namespace {
 
-// Oracle numbers of SCIENCE.md §6: x = 1 mm, f_Mat = 1 kg/(J m), x W_min = 0.02 J m/kg (W_min =
+// Oracle numbers of docs/science.md §6: x = 1 mm, f_Mat = 1 kg/(J m), x W_min = 0.02 J m/kg (W_min =
 // 20 J/kg), theta = 10 J/kg, nu = 50 /s.
 constexpr double kX = 1e-3, kF = 1.0, kWmin = 20.0, kTheta = 10.0, kNu = 50.0;
 

@@ -75,7 +75,7 @@ namespace millpbm::dem {
 namespace {
 
 // [feed] particle_diameters_m with class_edges_m: particles of one class differ in size, each
-// impact keeps its own particle's diameter (SCIENCE.md §6), the class edges are the given ones and
+// impact keeps its own particle's diameter (docs/science.md §6), the class edges are the given ones and
 // the representative size is the mean diameter.
 TEST(Spectra, ListOfDiametersIsGroupedByTheGivenClassEdges) {
   std::ifstream is(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");

@@ -56,7 +56,7 @@ TEST(DemSelection, GridEqualToDemClassesGivesTheRatesOfTheRatesCommand) {
 
 TEST(DemSelection, RefinedClassesUseTheirOwnSizeInTheClosedFormSense) {
   // With every impact at x̄_i, form A gives k = f x ν <(E − xWmin/x)+>: for an exponential spectrum
-  // the oracle of SCIENCE.md §6, k = f x ν θ e^{−Wmin/θ}.
+  // the oracle of docs/science.md §6, k = f x ν θ e^{−Wmin/θ}.
   const double theta = 0.02;
   const auto spectra = synthetic_spectra(theta);
   const SizeGrid fine = SizeGrid::geometric(spectra.classes[0].upper_m, std::pow(2.0, 0.25), 5);  // 2 per DEM class + pan

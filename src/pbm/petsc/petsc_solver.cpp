@@ -7,7 +7,7 @@
 //    as many iterations as there are ranks because the matrix is block lower triangular);
 //  - matrix-free (larger n, or -millpbm_matrix_free; 50x faster than assembled at n = 200, since the
 //    Austin b fills the whole lower triangle and PETSc refactors it every Newton iteration): a MatShell for the product and a PCShell that
-//    applies the exact O(n) structured solve of SCIENCE.md §9 (KSPPREONLY by default).
+//    applies the exact O(n) structured solve of docs/science.md §9 (KSPPREONLY by default).
 // Classes are distributed over the ranks (VecMPI). The structured recurrences run coarsest first, so
 // each rank gathers the vector and does the O(n) work redundantly; the result is the same on every
 // rank count, bit for bit, and only rank 0 writes output.
