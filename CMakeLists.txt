@@ -15,6 +15,7 @@ option(MILLPBM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 option(MILLPBM_WITH_PETSC "Build the PETSc TS back end (a plugin loaded on demand)" ON)
 option(MILLPBM_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(MILLPBM_BUILD_TESTS "Build the tests in tests/" ON)
+option(MILLPBM_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh)" OFF)
 
 # Every executable and plugin lands in build/ itself, so scripts and docs can name ./build/millpbm.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
@@ -73,4 +74,7 @@ if(MILLPBM_BUILD_TESTS)
 endif()
 if(MILLPBM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(MILLPBM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -9,3 +9,15 @@ add_subdirectory(estimation)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layering COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering PROPERTIES LABELS sanitize)
+
+# The inputs the fuzz targets (tests/fuzz, scripts/fuzz.sh) once failed on, fed to the same readers
+# in the ordinary build: each must be accepted or refused with an InputError, never crash.
+add_executable(fuzz_regressions fuzz/regression_test.cpp fuzz/fuzz_util.cpp fuzz/case_target.cpp
+               fuzz/mill_target.cpp fuzz/material_target.cpp fuzz/psd_target.cpp fuzz/params_target.cpp
+               fuzz/spectra_target.cpp ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
+               ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp)
+target_link_libraries(fuzz_regressions PRIVATE millpbm_core millpbm_rates millpbm_spectra millpbm_common
+                      fmt::fmt tomlplusplus::tomlplusplus millpbm_hdf5)
+add_test(NAME fuzz_regressions COMMAND fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)
+set_tests_properties(fuzz_regressions PROPERTIES LABELS sanitize
+  ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp:print_suppressions=0;ASAN_OPTIONS=allocator_may_return_null=1:detect_leaks=1")
