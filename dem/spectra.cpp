@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <type_traits>
 #include <stdexcept>
 
 #include "src/common/input_error.h"
@@ -114,7 +116,9 @@ struct Reader {
     H5Id a(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
     H5Id t(H5Aget_type(a), H5Tclose);
     if (H5Tget_class(t) != H5T_STRING) fail(obj + "@" + name, "expected a string");
-    const std::size_t n = H5Tget_size(t) + 1;  // room for a terminator the file may not store
+    const std::size_t stored = H5Tget_size(t);
+    if (stored == 0 || stored > file_bytes) fail(obj + "@" + name, "string longer than the file (damaged file?)");
+    const std::size_t n = stored + 1;  // room for a terminator the file may not store
     std::string s(n, '\0');
     H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(mt, n);
@@ -122,13 +126,28 @@ struct Reader {
     s.erase(std::find(s.begin(), s.end(), '\0'), s.end());
     return s;
   }
+  // The file's size in bytes: no dataset of a spectra.h5 (uncompressed, as write_spectra_h5 writes
+  // it) holds more, so a larger claim is a damaged file, refused before HDF5 allocates for it.
+  std::uintmax_t file_bytes = 0;
   template <class T>
   std::vector<T> vec(hid_t loc, const std::string& obj, const std::string& name) const {
     if (H5Lexists(loc, name.c_str(), H5P_DEFAULT) <= 0) fail(obj + "/" + name, "missing dataset");
     H5Id set(H5Dopen2(loc, name.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!set.ok()) fail(obj + "/" + name, "not a readable dataset");
     H5Id space(H5Dget_space(set), H5Sclose);
     const hssize_t n = H5Sget_simple_extent_npoints(space);
-    std::vector<T> v(static_cast<std::size_t>(std::max<hssize_t>(0, n)));
+    if (n < 0) fail(obj + "/" + name, "unreadable dataspace");
+    // Only numbers of at most 8 bytes, of the expected kind, converted by HDF5 to T.
+    H5Id type(H5Dget_type(set), H5Tclose);
+    const H5T_class_t cls = type.ok() ? H5Tget_class(type) : H5T_NO_CLASS;
+    const std::size_t type_bytes = type.ok() ? H5Tget_size(type) : 0;
+    const H5T_class_t want = std::is_floating_point_v<T> ? H5T_FLOAT : H5T_INTEGER;
+    if (cls != want || type_bytes == 0 || type_bytes > 8)
+      fail(obj + "/" + name, std::is_floating_point_v<T> ? "expected floating-point numbers" : "expected integers");
+    if (static_cast<std::uintmax_t>(n) > file_bytes / type_bytes ||
+        H5Dget_storage_size(set) < static_cast<hsize_t>(n) * type_bytes)
+      fail(obj + "/" + name, fmt::format("{} values do not fit in the file's {} bytes (damaged file?)", n, file_bytes));
+    std::vector<T> v(static_cast<std::size_t>(n));
     if (n > 0 && H5Dread(set, native_type<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
       fail(obj + "/" + name, "unreadable dataset");
     return v;
@@ -245,6 +264,9 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
 Spectra read_spectra_h5(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become InputError messages, not HDF5 dumps
   Reader r{path};
+  std::error_code ec;
+  r.file_bytes = std::filesystem::file_size(path, ec);
+  if (ec) throw InputError(path + ": cannot open (" + ec.message() + ")");
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw InputError(path + ": not an HDF5 file (expected spectra.h5 from millpbm dem)");
   H5Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
