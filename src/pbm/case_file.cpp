@@ -16,6 +16,16 @@ namespace {
 
 constexpr double kMicrometre = 1e-6;
 constexpr double kMinute = 60.0;
+// More classes than any grid needs (the largest run so far has 200 000); a larger count is a typing
+// error, refused before the grid's vectors are allocated.
+constexpr std::size_t kMaxClasses = 10'000'000;
+
+// A class number of a parameter name (k_<i>_per_min, B_<i>_1): digits only, 1..kMaxClasses, else 0.
+std::size_t class_number(const std::string& digits) {
+  if (digits.empty() || digits.size() > 8 || digits.find_first_not_of("0123456789") != std::string::npos) return 0;
+  const std::size_t i = std::stoul(digits);
+  return i <= kMaxClasses ? i : 0;
+}
 
 SizeGrid read_grid(TableReader& t) {
   try {
@@ -26,6 +36,8 @@ SizeGrid read_grid(TableReader& t) {
     }
     const double top_m = t.positive("top_um") * kMicrometre;
     const std::size_t classes = t.count("classes");
+    if (classes > kMaxClasses)
+      t.fail("classes", "expected at most " + std::to_string(kMaxClasses) + " classes, found " + std::to_string(classes));
     if (t.has("classes_per_octave")) return SizeGrid::per_octave(top_m, t.positive("classes_per_octave"), classes);
     const double ratio = t.number("ratio");
     if (!(ratio > 1.0)) t.fail("ratio", "expected a ratio above 1 (x_i / x_{i+1}), found " + TableReader::format(ratio));
@@ -69,15 +81,17 @@ void apply_overrides(toml::table& root, const CaseReadOptions& options, const st
     } else if (name == "kinetics_c") {
       table_of("kinetics").insert_or_assign("c", value);
     } else if (name.rfind("k_", 0) == 0 && name.size() > 9 && name.substr(name.size() - 8) == "_per_min") {
-      const std::string index = name.substr(2, name.size() - 10);
-      if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) == 0)
-        throw InputError(source + ": parameter '" + name + "': expected k_<class>_per_min with class counted from 1");
-      rates.emplace_back(std::stoul(index) - 1, value);
+      const std::size_t index = class_number(name.substr(2, name.size() - 10));
+      if (index == 0)
+        throw InputError(source + ": parameter '" + name + "': expected k_<class>_per_min with class counted from 1 (at most " +
+                         std::to_string(kMaxClasses) + ")");
+      rates.emplace_back(index - 1, value);
     } else if (name.size() > 4 && name.rfind("B_", 0) == 0 && name.substr(name.size() - 2) == "_1") {
-      const std::string index = name.substr(2, name.size() - 4);
-      if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos || std::stoul(index) < 3)
-        throw InputError(source + ": parameter '" + name + "': expected B_<i>_1 with i >= 3 (B_2_1 is 1)");
-      cumulative[std::stoul(index)] = value;
+      const std::size_t index = class_number(name.substr(2, name.size() - 4));
+      if (index < 3)
+        throw InputError(source + ": parameter '" + name + "': expected B_<i>_1 with 3 <= i <= " + std::to_string(kMaxClasses) +
+                         " (B_2_1 is 1)");
+      cumulative[index] = value;
     } else {
       throw InputError(source + ": unknown parameter '" + name +
                        "'; expected a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min, "
@@ -104,14 +118,15 @@ void apply_overrides(toml::table& root, const CaseReadOptions& options, const st
     brk.insert("b", std::move(b));
   }
   if (!rates.empty()) {
-    std::size_t count = 0;
-    for (const auto& [i, v] : rates) count = std::max(count, i + 1);
-    std::vector<double> k(count, std::nan(""));
+    // By class, so that a missing class is found before anything is allocated for the largest.
+    std::map<std::size_t, double> k;
     for (const auto& [i, v] : rates) k[i] = v;
     toml::array arr;
-    for (std::size_t i = 0; i < count; ++i) {
-      if (std::isnan(k[i])) throw InputError(source + ": k_" + std::to_string(i + 1) + "_per_min is missing");
-      arr.push_back(k[i]);
+    std::size_t i = 0;
+    for (const auto& [index, v] : k) {
+      if (index != i) throw InputError(source + ": k_" + std::to_string(i + 1) + "_per_min is missing");
+      arr.push_back(v);
+      ++i;
     }
     toml::table& sel = table_of("selection");
     sel.clear();
