@@ -4,11 +4,13 @@
 #include "src/pbm/case_file.h"
 #include "tests/fuzz/fuzz_targets.h"
 
-void millpbm::fuzz::case_toml(const std::uint8_t* data, std::size_t size) {
+bool millpbm::fuzz::case_toml(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
+  bool refused = false;
   try {
     (void)millpbm::parse_case(text, "fuzz.toml");
   } catch (const millpbm::InputError&) {
+    refused = true;
   }
   // The same text with a rescaled feed takes the other branch of the feed check.
   try {
@@ -17,4 +19,5 @@ void millpbm::fuzz::case_toml(const std::uint8_t* data, std::size_t size) {
     (void)millpbm::parse_case(text, "fuzz.toml", o);
   } catch (const millpbm::InputError&) {
   }
+  return refused;
 }

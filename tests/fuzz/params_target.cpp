@@ -33,17 +33,19 @@ times_min = [0.0, 0.5, 2.0, 10.0]
 
 }  // namespace
 
-void millpbm::fuzz::params_csv(const std::uint8_t* data, std::size_t size) {
+bool millpbm::fuzz::params_csv(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   millpbm::CaseReadOptions options;
   try {
     options.parameter_overrides = millpbm::parse_params_csv(text, "fuzz.csv");
   } catch (const millpbm::InputError&) {
-    return;
+    return true;
   }
   options.overrides_source = "fuzz.csv";
   try {
     (void)millpbm::parse_case(kCase, "case.toml", options);
+    return false;
   } catch (const millpbm::InputError&) {
+    return true;
   }
 }

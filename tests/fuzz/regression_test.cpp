@@ -1,7 +1,8 @@
 // Feeds every file under tests/fuzz/regressions/<target>/ to its reader (the inputs the fuzzers
 // once crashed on, kept as regressions). A reader may accept the input or throw InputError; any
 // other exception fails the test, and a crash or a sanitizer report (the test is labelled
-// "sanitize") fails it too.
+// "sanitize") fails it too. A file whose name starts with "refused_" must be refused (InputError):
+// the bug was that the reader accepted it (e.g. wrapped a number).
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -21,7 +22,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: %s tests/fuzz/regressions\n", argv[0]);
     return 2;
   }
-  const std::map<std::string, void (*)(const std::uint8_t*, std::size_t)> targets = {
+  const std::map<std::string, bool (*)(const std::uint8_t*, std::size_t)> targets = {
       {"case", millpbm::fuzz::case_toml},   {"mill", millpbm::fuzz::mill_toml},
       {"material", millpbm::fuzz::material_toml}, {"psd", millpbm::fuzz::psd_csv},
       {"params", millpbm::fuzz::params_csv}, {"spectra", millpbm::fuzz::spectra_h5}};
@@ -38,7 +39,11 @@ int main(int argc, char** argv) {
       const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
       ++files;
       try {
-        run(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+        const bool refused = run(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
+        if (!refused && p.filename().string().rfind("refused_", 0) == 0) {
+          ++failures;
+          std::fprintf(stderr, "FAIL %s: %s: accepted, expected an InputError\n", name.c_str(), p.c_str());
+        }
       } catch (const std::exception& e) {
         ++failures;
         std::fprintf(stderr, "FAIL %s: %s: not an InputError: %s\n", name.c_str(), p.c_str(), e.what());

@@ -2,10 +2,12 @@
 #include "src/common/input_error.h"
 #include "tests/fuzz/fuzz_targets.h"
 
-void millpbm::fuzz::spectra_h5(const std::uint8_t* data, std::size_t size) {
+bool millpbm::fuzz::spectra_h5(const std::uint8_t* data, std::size_t size) {
   const std::string path = write_temp(data, size, "_spectra.h5");
   try {
     (void)millpbm::dem::read_spectra_h5(path);
+    return false;
   } catch (const millpbm::InputError&) {
+    return true;
   }
 }
