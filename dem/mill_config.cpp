@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <set>
 
@@ -62,6 +63,13 @@ class Reader {
     }
     if (auto v = n->as_integer()) return v->get();
     fail(file_, key(k), "expected an integer");
+  }
+  // An integer stored in an int (facets, lifters, threads, bins): out of range is refused, not wrapped.
+  int int32(const std::string& k, std::optional<std::int64_t> fallback = std::nullopt) {
+    const std::int64_t v = integer(k, fallback);
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      fail(file_, key(k), fmt::format("expected an integer of at most {}, got {}", std::numeric_limits<int>::max(), v));
+    return static_cast<int>(v);
   }
   std::string string(const std::string& k, std::optional<std::string> fallback = std::nullopt) {
     used_.insert(k);
@@ -234,7 +242,7 @@ MillConfig load_mill_config(const std::string& path) {
     Reader r(path, d, "drum");
     cfg.drum.diameter_m = r.positive("diameter_m");
     cfg.drum.length_m = r.positive("length_m");
-    cfg.drum.facets = static_cast<int>(r.integer("facets", 64));
+    cfg.drum.facets = r.int32("facets", 64);
     if (cfg.drum.facets != 0 && cfg.drum.facets < 8)
       fail(path, r.key("facets"), fmt::format("expected 0 (exact cylinder) or >= 8, got {}", cfg.drum.facets));
     const int steel = cfg.material_index("steel");
@@ -242,7 +250,7 @@ MillConfig load_mill_config(const std::string& path) {
         material_of(r, "material", steel >= 0 ? std::optional<std::string>("steel") : std::optional<std::string>());
     if (const toml::table* lt = r.subtable("lifters")) {
       Reader lr(path, *lt, "drum.lifters");
-      cfg.drum.lifters.count = static_cast<int>(lr.integer("count"));
+      cfg.drum.lifters.count = lr.int32("count");
       if (cfg.drum.lifters.count < 0) fail(path, lr.key("count"), "expected >= 0");
       if (cfg.drum.lifters.count > 0) {
         cfg.drum.lifters.height_m = lr.positive("height_m");
@@ -442,7 +450,7 @@ MillConfig load_mill_config(const std::string& path) {
     if (seed < 0) fail(path, r.key("seed"), "expected a seed >= 0");
     cfg.run.seed = static_cast<std::uint64_t>(seed);
     cfg.run.max_impact_speed_m_per_s = r.non_negative("max_impact_speed_m_per_s", 0.0);
-    cfg.run.threads = static_cast<int>(r.integer("threads", 1));
+    cfg.run.threads = r.int32("threads", 1);
     if (cfg.run.threads < 1) fail(path, r.key("threads"), "expected >= 1");
     cfg.run.vtk_interval_s = r.non_negative("vtk_interval_s", 0.0);
     cfg.run.checkpoint_interval_s = r.non_negative("checkpoint_interval_s", 0.0);
@@ -456,7 +464,7 @@ MillConfig load_mill_config(const std::string& path) {
     cfg.spectra.energy_max_J_per_kg = r.positive("energy_max_J_per_kg", 10.0);
     if (cfg.spectra.energy_max_J_per_kg <= cfg.spectra.energy_min_J_per_kg)
       fail(path, r.key("energy_max_J_per_kg"), "expected energy_max_J_per_kg > energy_min_J_per_kg");
-    cfg.spectra.bins_per_decade = static_cast<int>(r.integer("bins_per_decade", 4));
+    cfg.spectra.bins_per_decade = r.int32("bins_per_decade", 4);
     if (cfg.spectra.bins_per_decade < 1 || cfg.spectra.bins_per_decade > 100)
       fail(path, r.key("bins_per_decade"), "expected 1 ... 100");
     cfg.spectra.raw_impacts = r.boolean("raw_impacts", false);
