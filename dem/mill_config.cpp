@@ -151,7 +151,7 @@ void read_drum_geometry(TableReader& top, const toml::table& root, MillConfig& c
   require(r, {"diameter_m", "length_m"});
   cfg.drum.diameter_m = r.positive("diameter_m");
   cfg.drum.length_m = r.positive("length_m");
-  cfg.drum.facets = static_cast<int>(r.integer_or("facets", 64));
+  cfg.drum.facets = r.small_integer_or("facets", 64);
   if (cfg.drum.facets != 0 && cfg.drum.facets < 8)
     r.fail("facets", fmt::format("expected 0 (exact cylinder) or >= 8, got {}", cfg.drum.facets));
   cfg.drum.material = material_of(r, cfg, "material", cfg.material_index("steel") >= 0 ? "steel" : nullptr);
@@ -159,7 +159,7 @@ void read_drum_geometry(TableReader& top, const toml::table& root, MillConfig& c
   TableReader lr = r.table("lifters");
   if (lr.present()) {
     require(lr, {"count"});
-    cfg.drum.lifters.count = static_cast<int>(lr.integer("count", 0));
+    cfg.drum.lifters.count = lr.small_integer("count", 0);
     if (cfg.drum.lifters.count > 0) {
       require(lr, {"height_m", "width_m"});
       cfg.drum.lifters.height_m = lr.positive("height_m");
@@ -367,7 +367,7 @@ void read_run(TableReader& top, const toml::table& root, MillConfig& cfg) {
   }
   cfg.run.seed = static_cast<std::uint64_t>(r.integer_or("seed", 1, 0));
   cfg.run.max_impact_speed_m_per_s = r.non_negative_or("max_impact_speed_m_per_s", 0.0);
-  cfg.run.threads = static_cast<int>(r.integer_or("threads", 1, 1));
+  cfg.run.threads = r.small_integer_or("threads", 1, 1);
   cfg.run.vtk_interval_s = r.non_negative_or("vtk_interval_s", 0.0);
   if (r.has("checkpoint_interval_s")) cfg.run.checkpoint_interval_s = r.non_negative("checkpoint_interval_s");
   cfg.run.progress_interval_s = r.non_negative_or("progress_interval_s", 2.0);
@@ -383,7 +383,7 @@ void read_spectra(TableReader& top, const toml::table& root, MillConfig& cfg) {
   cfg.spectra.energy_max_J_per_kg = r.positive_or("energy_max_J_per_kg", 10.0);
   if (cfg.spectra.energy_max_J_per_kg <= cfg.spectra.energy_min_J_per_kg)
     r.fail("energy_max_J_per_kg", "expected energy_max_J_per_kg > energy_min_J_per_kg");
-  cfg.spectra.bins_per_decade = static_cast<int>(r.integer_or("bins_per_decade", 4));
+  cfg.spectra.bins_per_decade = r.small_integer_or("bins_per_decade", 4);
   if (cfg.spectra.bins_per_decade < 1 || cfg.spectra.bins_per_decade > 100)
     r.fail("bins_per_decade", "expected 1 ... 100");
   cfg.spectra.raw_impacts = r.flag_or("raw_impacts", false);

@@ -73,6 +73,12 @@ std::int64_t TableReader::integer(const std::string& key, std::int64_t lowest) {
   return *v;
 }
 
+int TableReader::small_integer(const std::string& key, std::int64_t lowest) {
+  const std::int64_t v = integer(key, lowest);
+  if (v > INT32_MAX) fail(key, "expected a whole number of at most " + std::to_string(INT32_MAX) + ", found " + std::to_string(v));
+  return static_cast<int>(v);
+}
+
 std::string TableReader::text(const std::string& key) {
   const toml::node* node = require(key);
   std::optional<std::string> v = node->value_exact<std::string>();

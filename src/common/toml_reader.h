@@ -46,6 +46,11 @@ class TableReader {
   std::int64_t integer_or(const std::string& key, std::int64_t fallback, std::int64_t lowest = INT64_MIN) {
     return has(key) ? integer(key, lowest) : fallback;
   }
+  // A whole number that fits an int (a count of facets, threads, bins): larger is refused, not wrapped.
+  int small_integer(const std::string& key, std::int64_t lowest = INT32_MIN);
+  int small_integer_or(const std::string& key, int fallback, std::int64_t lowest = INT32_MIN) {
+    return has(key) ? small_integer(key, lowest) : fallback;
+  }
   // A whole number >= 1.
   std::size_t count(const std::string& key) { return static_cast<std::size_t>(integer(key, 1)); }
   std::string text(const std::string& key);

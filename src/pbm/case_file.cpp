@@ -17,6 +17,10 @@
 namespace millpbm {
 namespace {
 
+// More classes than any grid needs (the largest run so far has 200 000); a larger count is a typing
+// error, refused before the grid's vectors are allocated (found by fuzzing).
+constexpr std::size_t kMaxClasses = 10'000'000;
+
 
 SizeGrid read_grid(TableReader& t) {
   try {
@@ -27,6 +31,8 @@ SizeGrid read_grid(TableReader& t) {
     }
     const double top_m = units::um_to_m(t.positive("top_um"));
     const std::size_t classes = t.count("classes");
+    if (classes > kMaxClasses)
+      t.fail("classes", "expected at most " + std::to_string(kMaxClasses) + " classes, found " + std::to_string(classes));
     if (t.has("classes_per_octave")) return SizeGrid::per_octave(top_m, t.positive("classes_per_octave"), classes);
     const double ratio = t.number("ratio");
     if (!(ratio > 1.0)) t.fail("ratio", "expected a ratio above 1 (x_i / x_{i+1}), found " + TableReader::format(ratio));
