@@ -19,7 +19,7 @@ add_executable(fuzz_regressions fuzz/regression_test.cpp fuzz/fuzz_util.cpp fuzz
                fuzz/spectra_target.cpp ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
                ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp)
 target_link_libraries(fuzz_regressions PRIVATE millpbm_core millpbm_rates millpbm_spectra millpbm_common
-                      fmt::fmt tomlplusplus::tomlplusplus millpbm_hdf5)
+                      fmt::fmt-header-only millpbm_toml millpbm_hdf5)
 add_test(NAME fuzz_regressions COMMAND fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)
 set_tests_properties(fuzz_regressions PROPERTIES LABELS sanitize
   ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/fuzz/lsan.supp:print_suppressions=0;ASAN_OPTIONS=allocator_may_return_null=1:detect_leaks=1")

@@ -15,11 +15,12 @@ function(millpbm_fuzz_library name)
   add_library(${name} STATIC ${ARGN})
   target_include_directories(${name} PUBLIC ${PROJECT_SOURCE_DIR})
   target_compile_options(${name} PRIVATE ${MILLPBM_FUZZ_FLAGS})
-  target_link_libraries(${name} PUBLIC millpbm_hdf5 tomlplusplus::tomlplusplus fmt::fmt Eigen3::Eigen)
+  target_link_libraries(${name} PUBLIC millpbm_hdf5 millpbm_toml fmt::fmt-header-only Eigen3::Eigen)
 endfunction()
 
 millpbm_fuzz_library(fuzzlib_common ${src}/src/common/toml_reader.cpp ${src}/src/common/size_grid.cpp
                      ${src}/src/common/hdf5_file.cpp ${src}/src/common/output_set.cpp
+                     ${src}/src/common/toml_impl.cpp ${src}/src/common/plugin.cpp
                      ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_util.cpp)
 millpbm_fuzz_library(fuzzlib_spectra ${src}/dem/spectra.cpp)
 target_link_libraries(fuzzlib_spectra PUBLIC fuzzlib_common)
@@ -34,7 +35,8 @@ target_link_libraries(fuzzlib_psd PUBLIC fuzzlib_common)
 # parse_case builds the model: selection, breakage and kinetics (not the solvers).
 millpbm_fuzz_library(fuzzlib_pbm ${src}/src/pbm/case_file.cpp ${src}/src/pbm/austin_selection.cpp
                      ${src}/src/pbm/table_selection.cpp ${src}/src/pbm/dem_selection.cpp
-                     ${src}/src/pbm/breakage.cpp ${src}/src/pbm/kinetics.cpp ${src}/src/pbm/batch_grinding.cpp)
+                     ${src}/src/pbm/breakage.cpp ${src}/src/pbm/kinetics.cpp ${src}/src/pbm/batch_grinding.cpp
+                     ${src}/src/pbm/parameters.cpp)
 target_link_libraries(fuzzlib_pbm PUBLIC fuzzlib_rates fuzzlib_params)
 
 set(MILLPBM_FUZZ_TARGETS "")
