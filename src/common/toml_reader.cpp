@@ -8,7 +8,81 @@
 
 namespace millpbm {
 
+namespace {
+
+// toml++ 3.3 (Debian 12) reaches __builtin_unreachable() -- undefined behaviour -- when it tests a
+// code point in U+00A1..U+0499 for whitespace (upstream issues #190 and #295, fixed after 3.3).
+// That happens only where TOML allows no non-ASCII character at all (outside strings and
+// comments), or after the line-ending backslash of a multi-line basic string. Both are refused
+// here, before toml++ sees the text (found by fuzzing, tests/fuzz).
+void refuse_what_toml_plus_plus_mishandles(const std::string& text, const std::string& file) {
+  enum class State { kNormal, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral } state = State::kNormal;
+  int line = 1;
+  auto fail = [&](const char* what) {
+    throw InputError(file + ":" + std::to_string(line) + ": not valid TOML: " + what);
+  };
+  const std::size_t n = text.size();
+  auto starts = [&](std::size_t i, const char* token) { return text.compare(i, std::char_traits<char>::length(token), token) == 0; };
+  for (std::size_t i = 0; i < n; ++i) {
+    const char c = text[i];
+    if (c == '\n') ++line;
+    switch (state) {
+      case State::kNormal:
+        if (c == '#') state = State::kComment;
+        else if (starts(i, "\"\"\"")) state = State::kMultiBasic, i += 2;
+        else if (c == '"') state = State::kBasic;
+        else if (starts(i, "'''")) state = State::kMultiLiteral, i += 2;
+        else if (c == '\'') state = State::kLiteral;
+        else if (static_cast<unsigned char>(c) >= 0x80 && !(i == 0 && starts(0, "\xEF\xBB\xBF")))
+          fail("a non-ASCII character outside a string or a comment");
+        else if (i == 0 && starts(0, "\xEF\xBB\xBF")) i += 2;  // a UTF-8 byte-order mark
+        break;
+      case State::kComment:
+        if (c == '\n') state = State::kNormal;
+        break;
+      case State::kBasic:
+        if (c == '\\') ++i;
+        else if (c == '"' || c == '\n') state = State::kNormal;
+        break;
+      case State::kLiteral:
+        if (c == '\'' || c == '\n') state = State::kNormal;
+        break;
+      case State::kMultiBasic:
+        if (c == '\\') {
+          std::size_t j = i + 1;
+          while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
+          if (j < n && (text[j] == '\n' || text[j] == '\r')) {  // a line-ending backslash
+            while (j < n && (text[j] == ' ' || text[j] == '\t' || text[j] == '\n' || text[j] == '\r')) {
+              if (text[j] == '\n') ++line;
+              ++j;
+            }
+            if (j < n && static_cast<unsigned char>(text[j]) >= 0x80)
+              fail("a line-ending backslash followed by a non-ASCII character (put an ASCII character first)");
+            i = j - 1;
+          } else {
+            ++i;  // an escape
+          }
+        } else if (starts(i, "\"\"\"")) {
+          i += 2;
+          while (i + 1 < n && text[i + 1] == '"') ++i;  // up to two quotes may end the string
+          state = State::kNormal;
+        }
+        break;
+      case State::kMultiLiteral:
+        if (starts(i, "'''")) {
+          i += 2;
+          while (i + 1 < n && text[i + 1] == '\'') ++i;
+          state = State::kNormal;
+        }
+        break;
+    }
+  }
+}
+
+}  // namespace
+
 toml::table parse_toml(const std::string& text, const std::string& file) {
+  refuse_what_toml_plus_plus_mishandles(text, file);
   try {
     return toml::parse(text, file);
   } catch (const toml::parse_error& e) {

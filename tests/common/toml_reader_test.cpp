@@ -84,3 +84,33 @@ TEST(TomlReader, AFolderIsNotAFile) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string parse_message(const std::string& text) {
+  try {
+    millpbm::parse_toml(text, "f.toml");
+  } catch (const millpbm::InputError& e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+// toml++ 3.3 reaches undefined behaviour on some non-ASCII characters where TOML allows none; the
+// reader refuses those texts itself and passes every valid one on.
+TEST(TomlReader, NonAsciiOnlyInStringsAndComments) {
+  EXPECT_EQ(parse_message("# diameters in \xc2\xb5m\na = \"\xc2\xb5m\" # \xc2\xa7 6\nb = '\xc2\xb0'\n"
+                          "c = \"\"\"\n\xc2\xb5 \"quoted\" \\\"\"\"\"\nd = '''\xc2\xb5''''\n"),
+            "(accepted)");
+  EXPECT_EQ(parse_message("\xef\xbb\xbf" "a = 1\n"), "(accepted)");  // a byte-order mark
+  EXPECT_EQ(parse_message("a = 1\nb = 1.5e3\xc2\xb5\n"),
+            "f.toml:2: not valid TOML: a non-ASCII character outside a string or a comment");
+  EXPECT_EQ(parse_message("[breakage\xc2\xa7]\n"),
+            "f.toml:1: not valid TOML: a non-ASCII character outside a string or a comment");
+  EXPECT_EQ(parse_message("s = \"\"\"\\\n\xc2\xa7\"\"\"\n"),
+            "f.toml:2: not valid TOML: a line-ending backslash followed by a non-ASCII character (put an ASCII "
+            "character first)");
+  EXPECT_EQ(parse_message("s = \"\"\"\\\n  x\xc2\xa7\"\"\"\n"), "(accepted)");
+}
+
+}  // namespace
