@@ -11,10 +11,10 @@
 namespace millpbm::dem {
 
 struct ContactHistory {
-  std::vector<double> shear;         // 3 per contact: accumulated tangential displacement [m]
-  std::vector<double> fprev;         // 6 per contact: last step's force [N] and rolling torque [N m] on i
-  std::vector<std::int32_t> event;   // open impact event in the ContactLedger, -1 for none
-  std::vector<std::uint8_t> contact; // 1 while the overlap is positive
+  std::vector<double> shear;          // 3 per contact: accumulated tangential displacement [m]
+  std::vector<double> fprev;          // 6 per contact: last step's force [N] and rolling torque [N m] on i
+  std::vector<std::int32_t> event;    // open impact event in the ContactLedger, -1 for none
+  std::vector<std::uint8_t> contact;  // 1 while the overlap is positive
 
   std::size_t size() const { return contact.size(); }
 

@@ -96,7 +96,8 @@ class DrumWalls {
         const double dist = facet_plane_m_ - pk;
         const double overlap = r - dist;
         if (overlap > 0.0)
-          on_touch(kSlotShell, kWallCylinder, WallTouch{-cphi, -sphi, 0.0, overlap, xi + dist * cphi, yi + dist * sphi, zi});
+          on_touch(kSlotShell, kWallCylinder,
+                   WallTouch{-cphi, -sphi, 0.0, overlap, xi + dist * cphi, yi + dist * sphi, zi});
       } else {
         const double overlap = r - (radius_m_ - rho);
         if (overlap > 0.0) {

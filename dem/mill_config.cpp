@@ -278,7 +278,8 @@ void read_feed_classes(TableReader& top, TableReader& r, MillConfig& cfg, double
     if (w[i] < 0.0) r.fail("mass_fraction", "expected mass fractions >= 0");
     wsum += w[i];
   }
-  if (std::abs(wsum - 1.0) > 1e-6) r.fail("mass_fraction", fmt::format("expected fractions summing to 1, got {}", wsum));
+  if (std::abs(wsum - 1.0) > 1e-6)
+    r.fail("mass_fraction", fmt::format("expected fractions summing to 1, got {}", wsum));
   if (d[0] >= std::min(cfg.drum.diameter_m, cfg.drum.length_m))
     r.fail("diameter_m", "a feed particle does not fit in the drum");
   const double rho = cfg.materials[cfg.feed_material].density_kg_m3;

@@ -86,14 +86,14 @@ struct RunConfig {
   // Largest impact speed the time-step rule must resolve; 0 = estimate as wall speed + free fall
   // over the drum diameter.
   double max_impact_speed_m_per_s = 0.0;
-  int threads = 1;                     // OpenMP threads; results are deterministic per (seed, threads)
-  double vtk_interval_s = 0.0;         // 0 = no VTK output
+  int threads = 1;              // OpenMP threads; results are deterministic per (seed, threads)
+  double vtk_interval_s = 0.0;  // 0 = no VTK output
   // Simulated seconds between the periodic checkpoints that `millpbm dem --out DIR` writes beside
   // DIR (DIR.checkpoint.bin, to resume an interrupted run). Absent: every 10 % of
   // settle_s + record_s (kDefaultCheckpointFraction); 0 = none during the run (the final
   // checkpoint inside DIR is always written).
   std::optional<double> checkpoint_interval_s;
-  double progress_interval_s = 2.0;    // wall-clock seconds between progress lines
+  double progress_interval_s = 2.0;  // wall-clock seconds between progress lines
 
   // The periodic checkpoint interval in simulated seconds (0 = none): checkpoint_interval_s or
   // its default.

@@ -71,7 +71,8 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const std::uint64_t ckpt_every =
       checkpoint_every_s > 0 ? std::max<std::uint64_t>(1, std::llround(checkpoint_every_s / run.dt_s)) : 0;
   if (ckpt_every)
-    say(fmt::format("  checkpoint every {:.4g} s of simulated time to {}; after an interruption continue with "
+    say(
+        fmt::format("  checkpoint every {:.4g} s of simulated time to {}; after an interruption continue with "
                     "--restart {}",
                     static_cast<double>(ckpt_every) * run.dt_s, side_checkpoint.string(), side_checkpoint.string()));
   if (vtk_every) fs::create_directories(outputs.path("vtk"));

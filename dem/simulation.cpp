@@ -127,7 +127,8 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
                         (fp[0] * vrx + fp[1] * vry + fp[2] * vrz + fp[3] * (wx_[i] - wx_[j]) +
                          fp[4] * (wy_[i] - wy_[j]) + fp[5] * (wz_[i] - wz_[j]));
           const std::int32_t ev = hist.release(p);
-          if (ev >= 0) ContactLedger::note_end(s.pending, static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), p, ev);
+          if (ev >= 0)
+            ContactLedger::note_end(s.pending, static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), p, ev);
         }
         continue;
       }
@@ -189,8 +190,8 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
   s.dissipated += dissipated;
 }
 
-void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, const WallTouch& touch,
-                              const ForceView& f, ThreadScratch& s) {
+void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, const WallTouch& touch, const ForceView& f,
+                              ThreadScratch& s) {
   const double nx = touch.nx, ny = touch.ny, nz = touch.nz, overlap = touch.overlap_m;
   const double cx = touch.cx, cy = touch.cy;  // the wall velocity has no z component
   const double ri = radius_[i];
@@ -259,7 +260,8 @@ void Simulation::wall_forces(std::size_t c_begin, std::size_t c_end, const Force
                          fp[4] * wy_[i] + fp[5] * (wz_[i] - omega_drum_));
         s.drum_work += 0.5 * dt_s_ * (fp[0] * vwx + fp[1] * vwy + fp[5] * omega_drum_);
         const std::int32_t ev = wall_history_.release(k);
-        if (ev >= 0) ContactLedger::note_end(s.pending, static_cast<std::int32_t>(i), 0, static_cast<std::int64_t>(k), ev);
+        if (ev >= 0)
+          ContactLedger::note_end(s.pending, static_cast<std::int32_t>(i), 0, static_cast<std::int64_t>(k), ev);
       }
     }
   }
@@ -440,7 +442,8 @@ EnergyState Simulation::energy() const {
       const PairConstants& c = pair_constants_[material_[i] * n_materials_ + cfg_.drum.material];
       const double r = radius_[i];
       if (z_[i] < r) e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, r - z_[i]);
-      if (z_[i] > length_m - r) e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, r - (length_m - z_[i]));
+      if (z_[i] > length_m - r)
+        e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, r - (length_m - z_[i]));
       if (drum_.facets() == 0) {
         const double ov = r - (drum_.radius_m() - std::sqrt(x_[i] * x_[i] + y_[i] * y_[i]));
         if (ov > 0.0) e.elastic_J += hertz_elastic_energy_J(r, c.normal.youngs_star_Pa, ov);
@@ -513,8 +516,8 @@ std::size_t Simulation::memory_bytes() const {
   const ContactHistory& ph = neighbours_.history;
   const ContactHistory& wh = wall_history_;
   total += neighbours_.memory_bytes() - b(ph.shear) - b(ph.fprev);
-  total += b(material_) + b(size_class_) + b(feed_) + b(wh.event) + b(wh.contact) + b(wall_candidates_) +
-           b(facet_of_) + b(ledger_.events());
+  total += b(material_) + b(size_class_) + b(feed_) + b(wh.event) + b(wh.contact) + b(wall_candidates_) + b(facet_of_) +
+           b(ledger_.events());
   for (const auto& s : scratch_) total += b(s.f) + b(s.pending);
   return total;
 }

@@ -1,17 +1,18 @@
 // The mill TOML file (dem/mill_config.h) on the shared reader: every refusal names the file, the
 // line and the dotted key; unknown keys are refused; the keys and defaults users' files rely on
 // keep their values.
+#include "dem/mill_config.h"
+
 #include <gtest/gtest.h>
 
-#include <filesystem>
-#include <fstream>
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <sstream>
 #include <string>
 
-#include "dem/mill_config.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::dem {
@@ -57,8 +58,8 @@ std::string refusal(const std::string& path) {
 TEST(MillConfig, BadValueNamesFileLineAndDottedKey) {
   int line = 0;
   const std::string path = mutated("negative_diameter", "diameter_m = 0.10", "diameter_m = -0.10", &line);
-  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line) +
-                               ": key 'drum.diameter_m': expected a positive number, found -0.1");
+  EXPECT_EQ(refusal(path),
+            path + ":" + std::to_string(line) + ": key 'drum.diameter_m': expected a positive number, found -0.1");
 }
 
 TEST(MillConfig, WrongTypeNamesFileLineAndDottedKey) {
@@ -72,20 +73,19 @@ TEST(MillConfig, BadValueInAnArrayOfTablesNamesTheElement) {
   int line = 0;
   const std::string path =
       mutated("restitution", "restitution = 0.8", "restitution = 1.5", &line);  // the first [[interactions]]
-  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line) +
-                               ": key 'interactions[1].restitution': expected 0 < e <= 1, got 1.5");
+  EXPECT_EQ(refusal(path),
+            path + ":" + std::to_string(line) + ": key 'interactions[1].restitution': expected 0 < e <= 1, got 1.5");
 }
 
 TEST(MillConfig, UnknownKeyIsRefusedWithItsLine) {
   int line = 0;
   const std::string path = mutated("unknown", "facets = 64", "facets = 64\nfacet = 64", &line);
-  EXPECT_EQ(refusal(path),
-            path + ":" + std::to_string(line + 1) + ": key 'drum.facet': unknown key (misspelt?)");
+  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line + 1) + ": key 'drum.facet': unknown key (misspelt?)");
 }
 
 TEST(MillConfig, UnknownKeyInANestedTableAndAnUnknownTableAreRefused) {
-  EXPECT_NE(refusal(mutated("unknown_feed", "count = 500", "count = 500\nmass_fraction_typo = 1")).find(
-                "key 'feed.mass_fraction_typo': unknown key"),
+  EXPECT_NE(refusal(mutated("unknown_feed", "count = 500", "count = 500\nmass_fraction_typo = 1"))
+                .find("key 'feed.mass_fraction_typo': unknown key"),
             std::string::npos);
   EXPECT_NE(refusal(mutated("unknown_table", "[run]", "[runs]\nx = 1\n[run]")).find("key 'runs': unknown key"),
             std::string::npos);
