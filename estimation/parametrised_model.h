@@ -6,7 +6,7 @@
 //   vogel-peukert  f_mat_kg_per_J_m, x_w_min_J_m_per_kg    + Austin B, the mill side from DEM spectra
 //   free-b         a_per_min, alpha, mu_um, lambda         + B_<i>_1 free (i = 3..n, B_21 = 1), for a
 //                  mono-size feed: a nonparametric B, normalisable (b_ij = b_{i−j+1,1}, geometric grid)
-// and optionally the non-first-order factor κ(F; c) of src/kinetics.h as parameter kinetics_c.
+// and optionally the non-first-order factor κ(F; c) of src/pbm/kinetics.h as parameter kinetics_c.
 #pragma once
 
 #include <cstddef>
@@ -33,7 +33,7 @@ struct Parameter {
   bool fixed = false;
 };
 
-// Which non-first-order factor (src/kinetics.h), if any, the model carries.
+// Which non-first-order factor (src/pbm/kinetics.h), if any, the model carries.
 enum class KineticsForm { first_order, cushioning, power };
 // "first-order", "cushioning", "power": the command line's names, and the registry's kinetics
 // models (src/pbm/parameters.h). StringToKineticsForm returns false for another name.

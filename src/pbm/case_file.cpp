@@ -17,7 +17,6 @@
 namespace millpbm {
 namespace {
 
-
 SizeGrid read_grid(TableReader& t) {
   try {
     if (t.has("upper_um")) {

@@ -16,10 +16,10 @@ namespace millpbm {
 struct CaseReadOptions {
   // Rescale a feed that does not sum to 1 instead of refusing it.
   bool normalize_feed = false;
-  // Parameter values that replace the case file's (names as in params.csv of `millpbm fit`:
-  // a_per_min, alpha, mu_um, lambda, phi, gamma, beta, delta, k_<i>_per_min, kinetics_c, and the
-  // keys of the selection table such as f_mat_kg_per_J_m). k_<i>_per_min turn the selection into a
-  // rate table. `overrides_source` names their file in messages.
+  // Parameter values that replace the case file's, by their registry names (src/pbm/parameters.h;
+  // params.csv of `millpbm fit`), in file units. A free-k fit's k_<i>_per_min turn the selection
+  // into a rate table, a free-b fit's B_<i>_1 the breakage into its normalisable B; a name that is
+  // no parameter of the case's models is an InputError naming `overrides_source`.
   std::vector<std::pair<std::string, double>> parameter_overrides;
   std::string overrides_source;
 };
