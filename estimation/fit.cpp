@@ -401,26 +401,31 @@ namespace {
 // forward sensitivities.
 class SensitivityCost final : public ceres::CostFunction {
  public:
-  explicit SensitivityCost(const FitProblem& problem) : problem_(problem) {
-    set_num_residuals(static_cast<int>(problem.residual_count()));
+  // Residuals [first, first + count) of the problem (all of them, or one observation).
+  SensitivityCost(const FitProblem& problem, std::size_t first, std::size_t count)
+      : problem_(problem), first_(first), count_(count) {
+    set_num_residuals(static_cast<int>(count));
     for (std::size_t k = 0; k < problem.free_index().size(); ++k) mutable_parameter_block_sizes()->push_back(1);
   }
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const std::size_t nf = problem_.free_index().size(), nr = problem_.residual_count();
+    const std::size_t nf = problem_.free_index().size();
     std::vector<double> internal(nf);
     for (std::size_t k = 0; k < nf; ++k) internal[k] = parameters[k][0];
+    // One integration serves every block at one point: FitProblem caches the last two.
     std::vector<double> r, jac;
     if (!problem_.evaluate(internal, r, jacobians ? &jac : nullptr)) return false;
-    std::copy(r.begin(), r.end(), residuals);
+    std::copy(r.begin() + static_cast<std::ptrdiff_t>(first_), r.begin() + static_cast<std::ptrdiff_t>(first_ + count_),
+              residuals);
     if (jacobians)
       for (std::size_t k = 0; k < nf; ++k)
         if (jacobians[k])
-          for (std::size_t o = 0; o < nr; ++o) jacobians[k][o] = jac[o * nf + k];
+          for (std::size_t o = 0; o < count_; ++o) jacobians[k][o] = jac[(first_ + o) * nf + k];
     return true;
   }
 
  private:
   const FitProblem& problem_;
+  std::size_t first_, count_;
 };
 
 struct NumericResidual {
@@ -458,22 +463,28 @@ std::pair<double, double> internal_bounds(const Parameter& p) {
 }
 
 // Builds a Ceres problem over `x` (one block per free parameter), bounded in internal
-// coordinates. The problem owns the cost and the loss (Ceres' default ownership).
+// coordinates. The problem owns the costs and the losses (Ceres' default ownership). Ceres applies
+// a loss to the squared norm of a whole residual block, so with a robust loss every observation
+// is its own block (ρ(r_o²) per observation; one block of all would only rescale the cost and
+// leave the optimum where least squares has it); without one, one block of all residuals.
 void build_problem(ceres::Problem& problem, const FitProblem& fp, const FitOptions& options, std::vector<double>& x,
                    JacobianType jacobian) {
   std::vector<double*> blocks;
   for (double& v : x) blocks.push_back(&v);
-  std::unique_ptr<ceres::CostFunction> cost;
+  const std::size_t nr = fp.residual_count();
   if (jacobian == JacobianType::kNumeric) {
     auto dyn = std::make_unique<ceres::DynamicNumericDiffCostFunction<NumericResidual, ceres::CENTRAL>>(
         new NumericResidual{&fp});  // the cost function owns its functor
     for (std::size_t k = 0; k < x.size(); ++k) dyn->AddParameterBlock(1);
-    dyn->SetNumResiduals(static_cast<int>(fp.residual_count()));
-    cost = std::move(dyn);
+    dyn->SetNumResiduals(static_cast<int>(nr));
+    problem.AddResidualBlock(dyn.release(), make_loss(options).release(), blocks);
+  } else if (options.loss == LossType::kNone) {
+    problem.AddResidualBlock(std::make_unique<SensitivityCost>(fp, 0, nr).release(), nullptr, blocks);
   } else {
-    cost = std::make_unique<SensitivityCost>(fp);
+    for (std::size_t o = 0; o < nr; ++o)
+      problem.AddResidualBlock(std::make_unique<SensitivityCost>(fp, o, 1).release(), make_loss(options).release(),
+                               blocks);
   }
-  problem.AddResidualBlock(cost.release(), make_loss(options).release(), blocks);
   for (std::size_t k = 0; k < x.size(); ++k) {
     const auto [lo, hi] = internal_bounds(fp.parameters()[fp.free_index()[k]]);
     problem.SetParameterLowerBound(blocks[k], 0, lo);
@@ -1000,6 +1011,10 @@ bool FitOptions::Validate(std::string* error) const {
     if (!(value > 0.0) || !std::isfinite(value)) return fail(fmt::format("{} must be positive", name));
   if (!(singular_value_floor > 0.0 && singular_value_floor < 1.0))
     return fail("singular_value_floor must lie in (0, 1)");
+  // A robust loss acts per observation, one residual block each (build_problem); central
+  // differences per block would integrate the model 2P times for every observation.
+  if (loss != LossType::kNone && jacobian == JacobianType::kNumeric)
+    return fail("--loss needs --jacobian sensitivities (a robust loss is applied per observation)");
   return true;
 }
 

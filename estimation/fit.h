@@ -83,7 +83,8 @@ struct FitOptions {
   // residuals (sd = 1). Each >= 0.
   double relative_error = 0.0;
   double absolute_error = 0.0;
-  // Robust loss and its scale in weighted-residual units (> 0). Default: none (least squares), 1.
+  // Robust loss, applied to each weighted residual (ρ(r_o²)), and its scale in weighted-residual
+  // units (> 0). Default: none (least squares), 1. Needs the sensitivity Jacobian.
   LossType loss = LossType::kNone;
   double loss_scale = 1.0;
   // Latin-hypercube starts in addition to the default start, seeded by `seed`. Default 0: the

@@ -6,6 +6,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
+#include <string>
+#include <utility>
+
+#include "src/common/input_error.h"
 
 #include "tests/estimation/synthetic.h"
 
@@ -188,6 +193,86 @@ TEST(Identifiability, MuAndLambdaWithNoSizeAboveMuAreFlaggedByName) {
   // The identifiable ones keep their error bars.
   EXPECT_TRUE(res.parameters[1].identifiable);
   EXPECT_TRUE(std::isfinite(res.parameters[1].std_error));
+}
+
+TEST(FitOptions, ChoicesRoundTripThroughTheirNamesAndUnknownNamesAreRefused) {
+  for (JacobianType t : {JacobianType::kSensitivities, JacobianType::kNumeric}) {
+    JacobianType back = t == JacobianType::kNumeric ? JacobianType::kSensitivities : JacobianType::kNumeric;
+    ASSERT_TRUE(StringToJacobianType(JacobianTypeToString(t), &back));
+    EXPECT_EQ(back, t);
+  }
+  for (LossType t : {LossType::kNone, LossType::kHuber, LossType::kCauchy, LossType::kSoftL1}) {
+    LossType back = LossType::kNone;
+    ASSERT_TRUE(StringToLossType(LossTypeToString(t), &back));
+    EXPECT_EQ(back, t);
+  }
+  for (KineticsForm f : {KineticsForm::first_order, KineticsForm::cushioning, KineticsForm::power}) {
+    KineticsForm back = KineticsForm::first_order;
+    ASSERT_TRUE(StringToKineticsForm(KineticsFormToString(f), &back));
+    EXPECT_EQ(back, f);
+  }
+  LossType loss = LossType::kCauchy;
+  EXPECT_FALSE(StringToLossType("l2", &loss));
+  EXPECT_EQ(loss, LossType::kCauchy);  // unchanged
+  JacobianType jacobian = JacobianType::kNumeric;
+  EXPECT_FALSE(StringToJacobianType("analytic", &jacobian));
+  EXPECT_EQ(jacobian, JacobianType::kNumeric);
+}
+
+TEST(FitOptions, ValidateNamesTheOptionOutOfRange) {
+  EXPECT_TRUE(FitOptions{}.Validate(nullptr));
+  std::string error;
+  EXPECT_TRUE(FitOptions{}.Validate(&error)) << error;
+  const std::vector<std::pair<std::function<void(FitOptions&)>, std::string>> cases{
+      {[](FitOptions& o) { o.refine = 0; }, "--refine"},
+      {[](FitOptions& o) { o.loss_scale = 0.0; }, "--loss-scale"},
+      {[](FitOptions& o) { o.relative_error = -0.01; }, "--relative-error"},
+      {[](FitOptions& o) { o.max_iterations = 0; }, "--max-iterations"},
+      {[](FitOptions& o) { o.function_tolerance = 0.0; }, "--ftol"},
+      {[](FitOptions& o) { o.parameter_tolerance = NAN; }, "--xtol"},
+      {[](FitOptions& o) { o.integration.relative_tolerance = -1.0; }, "--rtol"},
+      {[](FitOptions& o) { o.singular_value_floor = 1.0; }, "singular_value_floor"},
+      {[](FitOptions& o) {
+         o.loss = LossType::kHuber;
+         o.jacobian = JacobianType::kNumeric;
+       },
+       "--loss needs --jacobian sensitivities"},
+  };
+  for (const auto& [spoil, option] : cases) {
+    FitOptions o;
+    spoil(o);
+    error.clear();
+    EXPECT_FALSE(o.Validate(&error)) << option;
+    EXPECT_NE(error.find(option), std::string::npos) << error;
+  }
+  // fit() refuses them before any work, as an input error.
+  AustinCase c;
+  const MeasuredPsd data = synthetic_psd(ParametrisedModel(c.def), c.truth, c.feed, kTimesMin);
+  FitOptions bad;
+  bad.loss_scale = -1.0;
+  EXPECT_THROW(fit(data, bad), InputError);
+}
+
+TEST(Fit, ARobustLossDownweightsAGrossOutlier) {
+  // One measured value 50 % off (50 sd at 1 % relative error) pulls the least-squares fit; Huber's
+  // loss (quadratic up to 1 sd, linear beyond) gives it the weight of a few sd and keeps the fit
+  // near the noise-free truth. The loss is owned by the Ceres problem (no leak under ASan).
+  AustinCase c;
+  MeasuredPsd data = synthetic_psd(ParametrisedModel(c.def), c.truth, c.feed, kTimesMin);
+  data.mass_fraction[2][1] *= 1.5;
+  FitOptions o;
+  o.relative_error = 0.01;
+  const FitResult plain = fit(data, o);
+  o.loss = LossType::kHuber;
+  const FitResult robust = fit(data, o);
+  double plain_error = 0.0, robust_error = 0.0;
+  for (std::size_t p = 0; p < 7; ++p) {
+    plain_error = std::max(plain_error, std::abs(plain.parameters[p].value / c.truth[p] - 1.0));
+    robust_error = std::max(robust_error, std::abs(robust.parameters[p].value / c.truth[p] - 1.0));
+  }
+  EXPECT_LT(robust_error, 0.5 * plain_error) << "least squares " << plain_error << ", huber " << robust_error;
+  RecordProperty("largest_relative_error_least_squares", std::to_string(plain_error));
+  RecordProperty("largest_relative_error_huber", std::to_string(robust_error));
 }
 
 TEST(Fit, NoiseFreeFreeBMonoSizeDataGiveBackTheAustinCumulativeBreakageFunction) {
