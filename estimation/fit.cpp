@@ -775,7 +775,7 @@ Identifiability identifiability(const FitProblem& fp, const FitOptions& options,
       js(static_cast<Eigen::Index>(o), static_cast<Eigen::Index>(k)) = jac[o * nf + k] * column_scale;
   }
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const Eigen::VectorXd& sv = svd.singularValues();
   Identifiability out;
   out.identifiable.assign(nf, true);
   for (Eigen::Index q = 0; q < sv.size(); ++q) out.singular_values.push_back(sv(q));

@@ -121,7 +121,10 @@ class ParameterValues {
       for (const ParameterSpec* family : {&selection_declarations("table")[0], &breakage_declarations("free")[0]})
         if (family_index(family->name, name)) family_mismatch(*family, classes, name + " has no class here");
       std::string known;
-      for (const auto& [known_name, value, unit] : *record_) known += (known.empty() ? "" : ", ") + known_name;
+      for (const auto& [known_name, value, unit] : *record_) {
+        if (!known.empty()) known += ", ";
+        known += known_name;
+      }
       throw InputError(source_ + ": unknown parameter '" + name + "'; this case's models have " + known);
     }
   }
