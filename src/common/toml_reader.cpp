@@ -23,29 +23,37 @@ void refuse_what_toml_plus_plus_mishandles(const std::string& text, const std::s
   };
   const std::size_t n = text.size();
   auto starts = [&](std::size_t i, const char* token) { return text.compare(i, std::char_traits<char>::length(token), token) == 0; };
-  for (std::size_t i = 0; i < n; ++i) {
+  // A quote opens a string only where TOML has one: at the start of a line (a key), after '=' (a
+  // value), '[' or ',' (an array element, a table name), '{' (an inline table) or '.' (a dotted
+  // key). Elsewhere (4'x) it is part of a bare token, which toml++ scans as a whole.
+  char last = '\n';  // the last character outside strings that is not a space or a tab
+  auto string_may_start = [&] { return last == '\n' || last == '=' || last == '[' || last == ',' || last == '{' || last == '.'; };
+  std::size_t i = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // a UTF-8 byte-order mark
+  for (; i < n; ++i) {
     const char c = text[i];
     if (c == '\n') ++line;
     switch (state) {
       case State::kNormal:
-        if (c == '#') state = State::kComment;
-        else if (starts(i, "\"\"\"")) state = State::kMultiBasic, i += 2;
-        else if (c == '"') state = State::kBasic;
-        else if (starts(i, "'''")) state = State::kMultiLiteral, i += 2;
-        else if (c == '\'') state = State::kLiteral;
-        else if (static_cast<unsigned char>(c) >= 0x80 && !(i == 0 && starts(0, "\xEF\xBB\xBF")))
+        if (c == '#') {
+          state = State::kComment;
+        } else if ((c == '"' || c == '\'') && string_may_start()) {
+          const bool multi = starts(i, c == '"' ? "\"\"\"" : "'''");
+          state = c == '"' ? (multi ? State::kMultiBasic : State::kBasic) : (multi ? State::kMultiLiteral : State::kLiteral);
+          if (multi) i += 2;
+        } else if (static_cast<unsigned char>(c) >= 0x80) {
           fail("a non-ASCII character outside a string or a comment");
-        else if (i == 0 && starts(0, "\xEF\xBB\xBF")) i += 2;  // a UTF-8 byte-order mark
+        }
+        if (c != ' ' && c != '\t' && c != '\r') last = c;
         break;
       case State::kComment:
-        if (c == '\n') state = State::kNormal;
+        if (c == '\n') state = State::kNormal, last = '\n';
         break;
       case State::kBasic:
         if (c == '\\') ++i;
-        else if (c == '"' || c == '\n') state = State::kNormal;
+        else if (c == '"' || c == '\n') state = State::kNormal, last = c;
         break;
       case State::kLiteral:
-        if (c == '\'' || c == '\n') state = State::kNormal;
+        if (c == '\'' || c == '\n') state = State::kNormal, last = c;
         break;
       case State::kMultiBasic:
         if (c == '\\') {
@@ -65,14 +73,14 @@ void refuse_what_toml_plus_plus_mishandles(const std::string& text, const std::s
         } else if (starts(i, "\"\"\"")) {
           i += 2;
           while (i + 1 < n && text[i + 1] == '"') ++i;  // up to two quotes may end the string
-          state = State::kNormal;
+          state = State::kNormal, last = '"';
         }
         break;
       case State::kMultiLiteral:
         if (starts(i, "'''")) {
           i += 2;
           while (i + 1 < n && text[i + 1] == '\'') ++i;
-          state = State::kNormal;
+          state = State::kNormal, last = '\'';
         }
         break;
     }

@@ -111,6 +111,10 @@ TEST(TomlReader, NonAsciiOnlyInStringsAndComments) {
             "f.toml:2: not valid TOML: a line-ending backslash followed by a non-ASCII character (put an ASCII "
             "character first)");
   EXPECT_EQ(parse_message("s = \"\"\"\\\n  x\xc2\xa7\"\"\"\n"), "(accepted)");
+  // A quote inside a bare value opens no string: what follows is still outside one.
+  EXPECT_EQ(parse_message("a = [4'\xca\xa7" "000]\n"),
+            "f.toml:1: not valid TOML: a non-ASCII character outside a string or a comment");
+  EXPECT_EQ(parse_message("[\"t \xc2\xb5\"]\nx.\"\xc2\xb5\" = { \"k\" = ['\xc2\xb0', \"\xc2\xb0\"] }\n"), "(accepted)");
 }
 
 }  // namespace
