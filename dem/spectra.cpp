@@ -1,7 +1,13 @@
 #include "dem/spectra.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
 #include <hdf5.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <cmath>
@@ -255,7 +261,9 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
   }
 }
 
-Spectra read_spectra_h5(const std::string& path) {
+namespace {
+
+Spectra read_spectra_h5_in_process(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become InputError messages, not HDF5 dumps
   Reader r{path};
   std::error_code ec;
@@ -313,6 +321,40 @@ Spectra read_spectra_h5(const std::string& path) {
     s.drum_speed_rad_per_s = r.attr_double(g, "/power", "drum_speed_rad_per_s");
   }
   return s;
+}
+
+// libhdf5 1.10.8 itself reads out of bounds, after free or through a null pointer on some damaged
+// files (its attribute decoder, reached from H5Aexists; found by fuzzing, examples in
+// tests/fuzz/upstream/spectra/), before any check of ours can run. So the file is first read in a
+// child process: if the library crashes there, the user gets an error naming the file instead of a
+// crash, and the process reads the file itself only once a child has read it to the end.
+void probe_in_child(const std::string& path) {
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  if (pid < 0) return;  // no child to spare: read in process, as before
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    if (devnull >= 0) ::dup2(devnull, 2);  // the library's own report would only confuse
+    try {
+      (void)read_spectra_h5_in_process(path);
+    } catch (...) {  // a clean refusal: the parent meets it again and reports it
+    }
+    ::_exit(0);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+  throw InputError(fmt::format("{}: a damaged HDF5 file: the HDF5 library failed reading it ({}); expected a spectra.h5 "
+                               "written by millpbm dem",
+                               path, WIFSIGNALED(status) ? strsignal(WTERMSIG(status)) : "it stopped with an error"));
+}
+
+}  // namespace
+
+Spectra read_spectra_h5(const std::string& path) {
+  probe_in_child(path);
+  return read_spectra_h5_in_process(path);
 }
 
 }  // namespace millpbm::dem

@@ -50,7 +50,8 @@ struct Spectra {
 // folder (src/common/output_set.h), which makes the whole set appear at once.
 void write_spectra_h5(const Spectra& s, const std::string& path);
 // Reads spectra.h5 (all but the raw impact table). Throws millpbm::InputError naming the file and
-// the missing or malformed object.
+// the missing or malformed object, also for a damaged file that crashes libhdf5 itself: the file is
+// first read in a child process (dem/spectra.cpp says why).
 Spectra read_spectra_h5(const std::string& path);
 
 }  // namespace millpbm::dem
