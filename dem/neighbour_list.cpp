@@ -68,7 +68,7 @@ void NeighbourList::rebuild(const double* x_m, const double* y_m, const double* 
         for (int dx = -1; dx <= 1; ++dx) {
           const int xc = cx + dx;
           if (xc < 0 || xc >= cells_x_) continue;
-          const std::size_t cc = static_cast<std::size_t>((zc * cells_y_ + yc) * cells_x_ + xc);
+          const std::size_t cc = (static_cast<std::size_t>(zc) * static_cast<std::size_t>(cells_y_) + static_cast<std::size_t>(yc)) * static_cast<std::size_t>(cells_x_) + static_cast<std::size_t>(xc);
           for (std::uint32_t q = cell_start_[cc]; q < cell_start_[cc + 1]; ++q) {
             const std::uint32_t k = cell_particles_[q];
             if (k <= i) continue;

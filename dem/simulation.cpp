@@ -23,7 +23,7 @@ Simulation::Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleI
   gravity_ = cfg.gravity_m_s2;
   nthreads_ = std::max(1, cfg.run.threads);
   n_materials_ = static_cast<int>(cfg.materials.size());
-  pair_constants_.resize(static_cast<std::size_t>(n_materials_ * n_materials_));
+  pair_constants_.resize(static_cast<std::size_t>(n_materials_) * static_cast<std::size_t>(n_materials_));
   for (int a = 0; a < n_materials_; ++a)
     for (int b = 0; b < n_materials_; ++b) {
       const auto& ma = cfg.materials[a];
@@ -122,7 +122,7 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
           const double vrx = vx_[i] - vx_[j] - (ay * nz - az * ny);
           const double vry = vy_[i] - vy_[j] - (az * nx - ax * nz);
           const double vrz = vz_[i] - vz_[j] - (ax * ny - ay * nx);
-          const double* fp = &hist.fprev[6 * p];
+          const double* fp = &hist.fprev[std::size_t{6} * p];
           dissipated -= 0.5 * dt *
                         (fp[0] * vrx + fp[1] * vry + fp[2] * vrz + fp[3] * (wx_[i] - wx_[j]) +
                          fp[4] * (wy_[i] - wy_[j]) + fp[5] * (wz_[i] - wz_[j]));
@@ -147,7 +147,7 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
       const double vrz = vz_[i] - vz_[j] - (ax * ny - ay * nx);
       const double wrx = wx_[i] - wx_[j], wry = wy_[i] - wy_[j], wrz = wz_[i] - wz_[j];
       const PairConstants& c = pair_constants_[material_[i] * n_materials_ + material_[j]];
-      double* sh = &hist.shear[3 * p];
+      double* sh = &hist.shear[std::size_t{3} * p];
       const ContactForce cf =
           hertz_mindlin(c, ContactGeometry{nx, ny, nz, delta, rstar, mstar, vrx, vry, vrz, wrx, wry, wrz}, dt, sh);
       f.fx[i] += cf.fx;
@@ -167,7 +167,7 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
       // Energy lost over the step: minus the work of the contact on the relative motion, by the
       // trapezoid rule in the force (velocity Verlet's own energy identity, so that the power
       // balance closes exactly; the rectangle rule overstates the loss by O(dt / t_c)).
-      double* fp = &hist.fprev[6 * p];
+      double* fp = &hist.fprev[std::size_t{6} * p];
       const double lost_J = -0.5 * dt *
                             ((fp[0] + cf.fx) * vrx + (fp[1] + cf.fy) * vry + (fp[2] + cf.fz) * vrz +
                              (fp[3] + cf.mx) * wrx + (fp[4] + cf.my) * wry + (fp[5] + cf.mz) * wrz);

@@ -55,8 +55,8 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
     auto& cs = s.classes[c];
     cs.upper_m = upper[c];
     cs.lower_m = lower[c];
-    cs.onset_histogram.assign(static_cast<std::size_t>(kPartnerTypes * nb), 0);
-    cs.work_histogram.assign(static_cast<std::size_t>(kPartnerTypes * nb), 0);
+    cs.onset_histogram.assign(static_cast<std::size_t>(kPartnerTypes) * static_cast<std::size_t>(nb), 0);
+    cs.work_histogram.assign(static_cast<std::size_t>(kPartnerTypes) * static_cast<std::size_t>(nb), 0);
   }
   std::vector<double> dsum(cfg.feed.size(), 0.0);
   for (std::size_t i = 0; i < sim.size(); ++i) {
@@ -77,11 +77,11 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
     else if (b >= nb)
       ++over[partner];
     else
-      ++h[static_cast<std::size_t>(partner * nb + b)];
+      ++h[static_cast<std::size_t>(partner) * static_cast<std::size_t>(nb) + static_cast<std::size_t>(b)];
   };
   for (const Impact& im : sim.impacts()) {
     auto& cs = s.classes[static_cast<std::size_t>(im.size_class)];
-    const int pt = im.partner_type;
+    const int pt = static_cast<std::uint8_t>(im.partner_type);  // 0..2 (PartnerType)
     const double onset = s.onset_convention == "pfm"     ? im.onset_pfm_J_per_kg
                          : s.onset_convention == "musen" ? im.onset_musen_J_per_kg
                                                          : im.onset_J_per_kg;

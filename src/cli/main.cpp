@@ -39,7 +39,8 @@ void register_fit_command(CLI::App& app, bool load) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// Only allocation can throw before the try below (bad_alloc at start-up ends the process anyway).
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   // Ctrl-C or SIGTERM removes the staging folders of unfinished output sets (src/common/output_set.h).
   millpbm::install_interrupt_cleanup();
   // PETSc options (-ts_type bdf, -ts_monitor, ...) are taken out before CLI11 sees the command
