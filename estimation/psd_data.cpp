@@ -23,6 +23,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kSumTolerance = 0.02;
 // Class edges written with a few digits must still meet: relative tolerance for "same edge".
 constexpr double kEdgeTolerance = 1e-6;
+// Plausibility of the size unit (a warning, not an error: jet mills do grind below 20 µm).
+constexpr double kPlausibleTopSize_um = 20.0;
+constexpr double kPlausibleFineRate_per_min = 0.01;
+constexpr double kPlausibleLargestTopSize_um = 100e3;
 
 std::string trim(std::string_view s) {
   std::size_t b = 0, e = s.size();
@@ -31,18 +35,56 @@ std::string trim(std::string_view s) {
   return std::string(s.substr(b, e - b));
 }
 
-std::vector<std::string> split_fields(const std::string& line) {
+// Splits one line at `delimiter`, honouring double quotes as spreadsheets write them: a quoted
+// field may hold the delimiter, and "" inside quotes is one quote. Fields are trimmed.
+std::vector<std::string> split_fields(const std::string& line, char delimiter) {
   std::vector<std::string> out;
-  std::size_t start = 0;
-  while (true) {
-    const std::size_t comma = line.find(',', start);
-    out.push_back(
-        trim(std::string_view(line).substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
+  std::string field;
+  bool quoted = false;
+  for (std::size_t k = 0; k < line.size(); ++k) {
+    const char c = line[k];
+    if (quoted) {
+      if (c == '"' && k + 1 < line.size() && line[k + 1] == '"') {
+        field += '"';
+        ++k;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        field += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == delimiter) {
+      out.push_back(trim(field));
+      field.clear();
+    } else {
+      field += c;
+    }
   }
+  out.push_back(trim(field));
   return out;
 }
+
+// The separator of a table: the one of `,` `;` and tab that occurs most often outside quotes in
+// the header line (a header has no decimal commas, so a `;` file with decimal commas is still
+// recognised by its semicolons); a single-column line counts as comma-separated.
+char detect_delimiter(const std::string& header_line) {
+  std::size_t comma = 0, semicolon = 0, tab = 0;
+  bool quoted = false;
+  for (char c : header_line) {
+    if (c == '"') quoted = !quoted;
+    if (quoted) continue;
+    comma += c == ',';
+    semicolon += c == ';';
+    tab += c == '\t';
+  }
+  if (tab > comma && tab >= semicolon) return '\t';
+  if (semicolon > comma) return ';';
+  return ',';
+}
+
+// A line with nothing but separators and blanks: what a spreadsheet writes for an empty row.
+bool is_blank_row(const std::string& line) { return line.find_first_not_of(",;\t \"\r") == std::string::npos; }
 
 std::optional<double> parse_number(const std::string& s) {
   double v = 0.0;
@@ -62,13 +104,50 @@ struct Location {
   }
 };
 
-// A column name t_<x>_min (or sd_t_<x>_min) gives x in minutes.
+// A column name t_<x>_min, t_<x>_s or t_<x>_h (or the same with sd_ in front) gives the time in
+// seconds; minutes are the canonical unit, seconds and hours what instruments and sheets also write.
 std::optional<double> time_of_column(const std::string& name, const std::string& prefix) {
-  if (name.size() <= prefix.size() + 4 || name.compare(0, prefix.size(), prefix) != 0 ||
-      name.compare(name.size() - 4, 4, "_min") != 0)
-    return std::nullopt;
-  return parse_number(name.substr(prefix.size(), name.size() - prefix.size() - 4));
+  if (name.compare(0, prefix.size(), prefix) != 0) return std::nullopt;
+  for (const auto& [suffix, seconds_per_unit] :
+       {std::pair<std::string, double>{"_min", units::kSecondsPerMinute}, std::pair<std::string, double>{"_s", 1.0},
+        std::pair<std::string, double>{"_h", units::kSecondsPerHour}}) {
+    if (name.size() <= prefix.size() + suffix.size() ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const auto v = parse_number(name.substr(prefix.size(), name.size() - prefix.size() - suffix.size()));
+    if (!v) return std::nullopt;
+    return *v * seconds_per_unit;
+  }
+  return std::nullopt;
 }
+
+// A size column `<stem>_um`, `<stem>_mm` or `<stem>_m`: the power of ten that turns its values
+// into micrometres (0, 3, 6), or nothing when the name is something else.
+std::optional<int> size_column_shift(const std::string& name, const std::string& stem) {
+  if (name == stem + "_um") return 0;
+  if (name == stem + "_mm") return 3;
+  if (name == stem + "_m") return 6;
+  return std::nullopt;
+}
+
+// The number in micrometres from its text in a unit 10^shift µm. The shift is applied to the
+// decimal exponent of the text, not by multiplying, so that 1.414 mm reads as exactly the double
+// that 1414 µm reads as: a table in mm then fits to the same digits as the same table in µm.
+std::optional<double> parse_size_um(const std::string& s, int shift) {
+  if (!parse_number(s)) return std::nullopt;
+  if (shift == 0) return parse_number(s);
+  const std::size_t e = s.find_first_of("eE");
+  int exponent = 0;
+  if (e != std::string::npos) {
+    const std::string tail = s.substr(e + 1);
+    const char* begin = tail.data() + (tail.size() > 0 && tail[0] == '+' ? 1 : 0);
+    auto [ptr, ec] = std::from_chars(begin, tail.data() + tail.size(), exponent);
+    if (ec != std::errc() || ptr != tail.data() + tail.size()) return std::nullopt;
+  }
+  return parse_number(s.substr(0, e) + "e" + std::to_string(exponent + shift));
+}
+
+std::string format_minutes(double seconds) { return fmt::format("{}", units::s_to_minutes(seconds)); }
 
 }  // namespace
 
@@ -76,15 +155,21 @@ std::vector<std::string> psd_quantities() {
   return {"retained_fraction", "retained_percent", "retained_g", "passing_fraction", "passing_percent"};
 }
 
-MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path& path, const PsdReadOptions& options) {
+MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::path& path, const PsdReadOptions& options) {
   const Location loc{path.string()};
   MeasuredPsd out;
   out.source = path;
-  std::optional<double> top_size_um;
-  std::size_t quantity_line = 0;
+  std::optional<std::string> top_size_text;
+  std::size_t top_size_line = 0;
+  int top_size_shift = 0;
+
+  // Excel and Windows tools start UTF-8 files with a byte-order mark; it is not part of the text.
+  const std::string_view bom = "\xEF\xBB\xBF";
+  const std::string text = text_in.compare(0, bom.size(), bom) == 0 ? text_in.substr(bom.size()) : text_in;
 
   std::vector<std::string> header;
   std::size_t header_line = 0;
+  char delimiter = options.delimiter;
   struct Row {
     std::size_t line;
     std::vector<std::string> fields;
@@ -96,17 +181,24 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   std::size_t line_no = 0;
   while (std::getline(in, raw)) {
     ++line_no;
-    const std::string line = trim(raw);
-    if (line.empty()) continue;
+    std::string line = trim(raw);  // trim also drops a CRLF file's '\r'
+    if (line.empty() || is_blank_row(line)) continue;
+    // A spreadsheet writes a comment cell as `"# ..."` and pads it with separators.
+    if (line.size() > 1 && line[0] == '"' && line[1] == '#') {
+      line = line.substr(1);
+      if (const std::size_t quote = line.rfind('"'); quote != std::string::npos) line.erase(quote, 1);
+    }
     if (line[0] == '#') {
-      const std::string body = trim(std::string_view(line).substr(1));
+      std::string body = trim(std::string_view(line).substr(1));
+      while (!body.empty() && (body.back() == ',' || body.back() == ';' || body.back() == '\t')) body.pop_back();
+      body = trim(body);
       if (!body.empty()) out.comments.push_back(body);
       const std::size_t colon = body.find(':');
       if (colon == std::string::npos) continue;
       const std::string key = trim(std::string_view(body).substr(0, colon));
       std::string value = trim(std::string_view(body).substr(colon + 1));
       // A comment after the value ("retained_fraction   (or ...)") is not part of it.
-      if (const std::size_t space = value.find_first_of(" \t"); space != std::string::npos)
+      if (const std::size_t space = value.find_first_of(" \t;"); space != std::string::npos)
         value = value.substr(0, space);
       if (key == "quantity") {
         const auto q = psd_quantities();
@@ -114,47 +206,76 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
           throw InputError(
               fmt::format("{}: unknown quantity '{}'; expected one of {}", loc.at(line_no), value, fmt::join(q, ", ")));
         out.quantity = value;
-        quantity_line = line_no;
-      } else if (key == "top_size_um") {
-        top_size_um = parse_number(value);
-        if (!top_size_um || *top_size_um <= 0.0)
-          throw InputError(fmt::format("{}: top_size_um must be a positive number, got '{}'", loc.at(line_no), value));
+      } else if (const auto shift = size_column_shift(key, "top_size")) {
+        top_size_text = value;
+        top_size_line = line_no;
+        top_size_shift = *shift;
       }
       continue;
     }
     if (header.empty()) {
-      header = split_fields(line);
+      if (delimiter == 0) delimiter = detect_delimiter(line);
+      header = split_fields(line, delimiter);
+      // Spreadsheets export formatted but empty columns as trailing separators.
+      while (!header.empty() && header.back().empty()) header.pop_back();
       header_line = line_no;
     } else {
-      rows.push_back({line_no, split_fields(line)});
+      std::vector<std::string> fields = split_fields(line, delimiter);
+      while (fields.size() > header.size() && fields.back().empty()) fields.pop_back();
+      // With `;` between fields, a comma is the decimal separator (the European spreadsheet export).
+      if (delimiter == ';')
+        for (std::string& f : fields) std::replace(f.begin(), f.end(), ',', '.');
+      rows.push_back({line_no, std::move(fields)});
     }
   }
+  if (!options.quantity.empty()) {
+    const auto q = psd_quantities();
+    if (std::find(q.begin(), q.end(), options.quantity) == q.end())
+      throw InputError(fmt::format("command line: --quantity {}: expected one of {}", options.quantity,
+                                   fmt::join(q, ", ")));
+    if (!out.quantity.empty() && out.quantity != options.quantity)
+      throw InputError(fmt::format("{}: the file declares '# quantity: {}' but --quantity says {}", loc.file,
+                                   out.quantity, options.quantity));
+    out.quantity = options.quantity;
+  }
   if (out.quantity.empty())
-    throw InputError(fmt::format("{}: no '# quantity: ...' header line; expected one of {}", loc.file,
+    throw InputError(fmt::format("{}: no '# quantity: ...' header line (or --quantity); expected one of {}", loc.file,
                                  fmt::join(psd_quantities(), ", ")));
   if (header.empty()) throw InputError(fmt::format("{}: no column header line", loc.file));
-  (void)quantity_line;
 
-  // Column layout.
-  const bool sieve_table = header[0] == "aperture_um";
+  // Column layout: the size columns carry their unit in the name (_um, _mm, _m).
+  const std::optional<int> aperture_shift = size_column_shift(header[0], "aperture");
+  const bool sieve_table = aperture_shift.has_value();
   const std::size_t first_value_column = sieve_table ? 1 : 2;
-  if (!sieve_table && (header[0] != "upper_um" || header.size() < 2 || header[1] != "lower_um"))
-    throw InputError(
-        fmt::format("{}: the first columns must be 'upper_um,lower_um' (class table) or 'aperture_um' "
-                    "(sieve table), got '{}'",
-                    loc.at(header_line, 1, header[0]), header[0]));
+  const std::optional<int> upper_shift = size_column_shift(header[0], "upper");
+  const std::optional<int> lower_shift = header.size() > 1 ? size_column_shift(header[1], "lower") : std::nullopt;
+  if (!sieve_table && (!upper_shift || !lower_shift))
+    throw InputError(fmt::format(
+        "{}: the first columns must be 'upper_um,lower_um' (class table) or 'aperture_um' (sieve table), sizes in "
+        "_um, _mm or _m; got '{}'",
+        loc.at(header_line, 1, header[0]), fmt::join(header.begin(), header.begin() + std::min<std::ptrdiff_t>(2, static_cast<std::ptrdiff_t>(header.size())), ",")));
+  std::optional<double> top_size_um;
+  if (top_size_text) {
+    std::string t = *top_size_text;
+    if (delimiter == ';') std::replace(t.begin(), t.end(), ',', '.');
+    top_size_um = parse_size_um(t, top_size_shift);
+    if (!top_size_um || *top_size_um <= 0.0)
+      throw InputError(
+          fmt::format("{}: top_size must be a positive number, got '{}'", loc.at(top_size_line), *top_size_text));
+  }
   if (sieve_table && !top_size_um)
     throw InputError(fmt::format("{}: a sieve table needs a '# top_size_um: ...' header line", loc.file));
   std::vector<std::size_t> value_columns;  // file column of each time
   std::vector<std::optional<std::size_t>> sd_columns;
-  std::vector<double> times_min;
+  std::vector<double> times_s;
   for (std::size_t c = first_value_column; c < header.size(); ++c) {
     if (auto t = time_of_column(header[c], "t_")) {
-      if (t && *t < 0.0) throw InputError(fmt::format("{}: negative time", loc.at(header_line, c + 1, header[c])));
-      if (!times_min.empty() && *t <= times_min.back())
+      if (*t < 0.0) throw InputError(fmt::format("{}: negative time", loc.at(header_line, c + 1, header[c])));
+      if (!times_s.empty() && *t <= times_s.back())
         throw InputError(fmt::format("{}: times must increase from column to column ({} min after {} min)",
-                                     loc.at(header_line, c + 1, header[c]), *t, times_min.back()));
-      times_min.push_back(*t);
+                                     loc.at(header_line, c + 1, header[c]), format_minutes(*t),
+                                     format_minutes(times_s.back())));
+      times_s.push_back(*t);
       value_columns.push_back(c);
       sd_columns.emplace_back();
     }
@@ -163,23 +284,35 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
     if (time_of_column(header[c], "t_")) continue;
     const auto t = time_of_column(header[c], "sd_t_");
     if (!t)
-      throw InputError(fmt::format("{}: unknown column; expected t_<minutes>_min or sd_t_<minutes>_min",
+      throw InputError(fmt::format("{}: unknown column; expected t_<x>_min, t_<x>_s or t_<x>_h, or sd_ and one of them",
                                    loc.at(header_line, c + 1, header[c])));
-    const auto it = std::find(times_min.begin(), times_min.end(), *t);
-    if (it == times_min.end())
-      throw InputError(fmt::format("{}: standard deviation for a time with no t_{}_min column",
-                                   loc.at(header_line, c + 1, header[c]), header[c].substr(5, header[c].size() - 9)));
-    sd_columns[static_cast<std::size_t>(it - times_min.begin())] = c;
+    // The same time may be written with other digits (sd_t_0.50_min beside t_0.5_min, or in s).
+    const auto it = std::find_if(times_s.begin(), times_s.end(),
+                                 [&](double ts) { return std::abs(ts - *t) <= 1e-9 * std::max(ts, 1.0); });
+    if (it == times_s.end())
+      throw InputError(fmt::format("{}: standard deviation for a time with no {} column",
+                                   loc.at(header_line, c + 1, header[c]), header[c].substr(3)));
+    sd_columns[static_cast<std::size_t>(it - times_s.begin())] = c;
   }
-  if (times_min.empty()) throw InputError(fmt::format("{}: no t_<minutes>_min columns", loc.at(header_line)));
-  if (times_min.front() != 0.0)
+  if (times_s.empty())
+    throw InputError(fmt::format("{}: no time columns (t_<x>_min, t_<x>_s or t_<x>_h)", loc.at(header_line)));
+  if (times_s.front() != 0.0)
     throw InputError(fmt::format("{}: no feed: the first time column must be t_0_min (the PSD at t = 0)",
                                  loc.at(header_line, value_columns.front() + 1, header[value_columns.front()])));
   if (rows.size() < 2) throw InputError(fmt::format("{}: at least two size classes are needed", loc.file));
   const bool any_sd = std::any_of(sd_columns.begin(), sd_columns.end(), [](const auto& c) { return c.has_value(); });
 
+  // Laser-diffraction software and some sieve sheets list the finest class first: detected from the
+  // first and last sizes, and turned coarsest first (SCIENCE.md §2) before any check.
+  {
+    const int shift = sieve_table ? *aperture_shift : *upper_shift;
+    const auto first = rows.front().fields.empty() ? std::nullopt : parse_size_um(rows.front().fields[0], shift);
+    const auto last = rows.back().fields.empty() ? std::nullopt : parse_size_um(rows.back().fields[0], shift);
+    if (first && last && *first < *last) std::reverse(rows.begin(), rows.end());
+  }
+
   // Values, edges and their checks.
-  const std::size_t n = rows.size(), nt = times_min.size();
+  const std::size_t n = rows.size(), nt = times_s.size();
   std::vector<std::vector<double>> value(nt, std::vector<double>(n, kNaN));
   std::vector<std::vector<double>> sd(nt, std::vector<double>(n, kNaN));
   std::vector<double> upper_um(n), lower_um(n);
@@ -194,8 +327,12 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
         throw InputError(fmt::format("{}: not a number: '{}'", loc.at(row.line, c + 1, header[c]), row.fields[c]));
       return *v;
     };
+    auto size_um = [&](std::size_t c, int shift) {
+      number(c);  // the message for text that is no number
+      return *parse_size_um(row.fields[c], shift);
+    };
     if (sieve_table) {
-      lower_um[i] = number(0);
+      lower_um[i] = size_um(0, *aperture_shift);
       upper_um[i] = i == 0 ? *top_size_um : lower_um[i - 1];
       if (lower_um[i] < 0.0) throw InputError(fmt::format("{}: negative aperture", loc.at(row.line, 1, header[0])));
       if (lower_um[i] >= upper_um[i])
@@ -204,8 +341,8 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
                         "top size; {} um follows {} um",
                         loc.at(row.line, 1, header[0]), lower_um[i], upper_um[i]));
     } else {
-      upper_um[i] = number(0);
-      lower_um[i] = number(1);
+      upper_um[i] = size_um(0, *upper_shift);
+      lower_um[i] = size_um(1, *lower_shift);
       if (lower_um[i] < 0.0) throw InputError(fmt::format("{}: negative size", loc.at(row.line, 2, header[1])));
       if (upper_um[i] <= lower_um[i])
         throw InputError(fmt::format("{}: upper edge {} um is not above the lower edge {} um",
@@ -240,9 +377,6 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
           throw InputError(fmt::format("{}: a standard deviation must be positive, got {}",
                                        loc.at(row.line, sc + 1, header[sc]), s));
         sd[t][i] = s;
-      } else if (any_sd) {
-        throw InputError(fmt::format("{}: standard deviations are given for some times but not for t_{}_min",
-                                     loc.at(header_line), times_min[t]));
       }
     }
   }
@@ -282,7 +416,8 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
     }
     out.raw_sums.push_back(sum);
     if (missing == n)
-      throw InputError(fmt::format("{}: time {} min has no data", loc.at(header_line, c + 1, header[c]), times_min[t]));
+      throw InputError(fmt::format("{}: time {} min has no data", loc.at(header_line, c + 1, header[c]),
+                                   format_minutes(times_s[t])));
     if (missing > 0 && (t == 0 || !retained || !fraction_like))
       throw InputError(fmt::format(
           "{}: {} of {} values missing; only measured times of a retained_fraction or "
@@ -334,7 +469,25 @@ MeasuredPsd parse_psd_text(const std::string& text, const std::filesystem::path&
   }
   out.upper_edges_m.resize(n);
   for (std::size_t i = 0; i < n; ++i) out.upper_edges_m[i] = units::um_to_m(upper_um[i]);
-  for (double t : times_min) out.times_s.push_back(units::minutes_to_s(t));
+  out.times_s = times_s;
+
+  // Sizes in the wrong unit (mm read as µm) still make a valid table, and the fit then runs on
+  // sizes where ball mills barely break anything. The top class's disappearance rate,
+  // k_1 = ln(m_1(0)/m_1(t_1))/t_1, shows what the data say: a class below 20 µm losing more than
+  // 1 % a minute, or a top size above 100 mm, is not a dry batch mill's table in that unit.
+  const double m0 = out.mass_fraction[0][0], m1 = out.mass_fraction.size() > 1 ? out.mass_fraction[1][0] : kNaN;
+  const double k1_per_min = m0 > 0.0 && m1 > 0.0 ? std::log(m0 / m1) / units::s_to_minutes(times_s[1]) : kNaN;
+  const std::string unit_column = header[0];
+  if (upper_um[0] < kPlausibleTopSize_um && std::isfinite(k1_per_min) && k1_per_min > kPlausibleFineRate_per_min)
+    out.warnings.push_back(fmt::format(
+        "{}: the top size is {:g} um (column {}) and its class breaks at {:.3g} /min: sizes this fine break far more "
+        "slowly in a mill; are the sizes in mm or m (name the column {}_mm or {}_m)?",
+        loc.file, upper_um[0], unit_column, k1_per_min, sieve_table ? "aperture" : "upper",
+        sieve_table ? "aperture" : "upper"));
+  if (upper_um[0] > kPlausibleLargestTopSize_um)
+    out.warnings.push_back(fmt::format(
+        "{}: the top size is {:g} um (column {}), more than 100 mm: are the sizes in um but the column says {}?",
+        loc.file, upper_um[0], unit_column, unit_column));
   return out;
 }
 

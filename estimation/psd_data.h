@@ -3,6 +3,9 @@
 //  - class table:  `# quantity: ...` then `upper_um,lower_um,t_<x>_min,...[,sd_t_<x>_min,...]`;
 //  - sieve table:  `# quantity: ...`, `# top_size_um: ...` then `aperture_um,t_<x>_min,...`, one row
 //    per sieve (the mass retained on it), the pan as aperture 0.
+//  Both in the dialects labs export: a UTF-8 BOM, CRLF, `,` `;` or tab between fields (with `;`,
+//  decimal commas), quoted fields, trailing empty columns and empty rows; sizes in _um, _mm or _m
+//  (the column name says), times in t_<x>_min, t_<x>_s or t_<x>_h; rows finest first.
 //  - HDF5: `times_s` (or `times_min`), `upper_edges_m` (or `grid/upper_m`, as `millpbm predict`
 //    writes it) and `mass_fraction` [time][class], optionally `std_dev`; so a prediction's psd.h5
 //    can be fitted directly.
@@ -21,6 +24,12 @@ namespace millpbm::estimation {
 struct PsdReadOptions {
   // Rescale every time's distribution to sum to 1 instead of refusing a sum off by more than 2 %.
   bool normalize = false;
+  // Field separator of a text table: ',', ';' or '\t'; 0 (the default) detects it from the header
+  // line. With ';' a comma inside a number is its decimal separator.
+  char delimiter = 0;
+  // The quantity of a text table that has no `# quantity:` line (one of psd_quantities()); empty
+  // (the default): the file must declare it. A file that declares another one is refused.
+  std::string quantity;
 };
 
 // Mass fractions per sieve class (coarsest first, the pan last) at each measured time; the first
@@ -38,6 +47,9 @@ struct MeasuredPsd {
   // The text file's comment lines (without '#'), in order: where the data come from (instrument,
   // paper, or the command that made them, and whether they are synthetic). The report shows them.
   std::vector<std::string> comments;
+  // Doubts about the data that do not stop a fit (sizes that look like the wrong unit), each a
+  // sentence naming the file; the fit's summary and report show them.
+  std::vector<std::string> warnings;
 
   std::size_t classes() const { return upper_edges_m.size(); }
   SizeGrid grid() const { return SizeGrid::from_upper_edges(upper_edges_m); }

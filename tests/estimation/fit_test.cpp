@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
+#include "src/common/input_error.h"
 #include "tests/estimation/synthetic.h"
 
 namespace millpbm::estimation {
@@ -76,6 +78,36 @@ TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
     if (res.parameters[p].fixed) continue;
     EXPECT_NEAR(res.parameters[p].value, truth[p], 1e-6 * std::abs(truth[p])) << res.parameters[p].name;
   }
+}
+
+// Issue 11, item 1: a start where no class breaks (here a threshold x·W_min above every impact)
+// would "converge" at once with a zero Jacobian; it is an error that names the sizes.
+TEST(Fit, AStartWithEveryRateZeroIsAnErrorNotAFit) {
+  ModelDefinition def;
+  def.model = "vogel-peukert";
+  def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 16);
+  for (std::size_t i = 0; i + 1 < 16; ++i) {
+    def.spectrum.frequency_per_s.push_back(40.0);
+    std::vector<double> e;
+    for (int q = 0; q < 400; ++q) e.push_back(-30.0 * std::log(1.0 - (q + 0.5) / 400.0));
+    def.spectrum.energies_J_per_kg.push_back(e);
+  }
+  ParametrisedModel model(def);
+  std::vector<double> feed(16, 0.0);
+  feed[0] = 1.0;
+  const MeasuredPsd data = synthetic_psd(model, {0.002, 0.02, 0.55, 0.85, 4.5, 0.0}, feed, kTimesMin);
+  FitOptions o = tight_options("vogel-peukert");
+  o.spectrum = def.spectrum;
+  // W_min = x·W_min / x̄ ≥ 9.9 / 4 mm ≈ 2500 J/kg, above the largest impact (about 200 J/kg).
+  o.start = {{"f_mat_kg_per_J_m", 0.005}, {"x_w_min_J_m_per_kg", 9.9}};
+  try {
+    (void)fit(data, o);
+    FAIL() << "a start without breakage was fitted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("every class has the breakage rate k_i = 0"), std::string::npos) << e.what();
+  }
+  o.start["x_w_min_J_m_per_kg"] = 0.01;
+  EXPECT_NO_THROW((void)fit(data, o));
 }
 
 TEST(Fit, NoiseFreeNonFirstOrderDataGiveBackTheFactorFromTheDefaultStart) {

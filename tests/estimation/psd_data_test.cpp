@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "src/common/input_error.h"
 
@@ -118,6 +121,148 @@ TEST(PsdImportErrors, HeaderProblems) {
   EXPECT_NE(error_of(replace(kGood, "retained_fraction", "volume")).find("unknown quantity"), std::string::npos);
   EXPECT_NE(error_of(replace(kGood, "# quantity: retained_fraction\n", "")).find("quantity"), std::string::npos);
   EXPECT_NE(error_of(replace(kGood, "t_1_min", "time1")).find("unknown column"), std::string::npos);
+}
+
+// ---- Dialects labs export (issue 11, item 1) -------------------------------------------------
+// One table of numbers, written canonically and in every dialect; each must read to the same
+// MeasuredPsd bit for bit, so that the fit (deterministic in its input) gives the same parameters.
+
+const std::string kCanonical =
+    "# quantity: retained_percent\n"
+    "upper_um,lower_um,t_0_min,t_0.5_min,t_2_min,t_4_min,sd_t_0.5_min,sd_t_2_min,sd_t_4_min\n"
+    "2828.43,2000,70,50.5,20.25,6.125,1,1,1\n"
+    "2000,1414.21,30,31.5,30.5,22.5,1,1,1\n"
+    "1414.21,1000,0,10,25,31,1,1,1\n"
+    "1000,707.107,0,5,14.25,22.375,1,1,1\n"
+    "707.107,0,0,3,10,18,1,1,1\n";
+
+void expect_same_psd(const MeasuredPsd& a, const MeasuredPsd& b, const std::string& dialect) {
+  SCOPED_TRACE(dialect);
+  EXPECT_EQ(a.upper_edges_m, b.upper_edges_m);
+  EXPECT_EQ(a.times_s, b.times_s);
+  EXPECT_EQ(a.mass_fraction, b.mass_fraction);
+  ASSERT_EQ(a.std_dev.size(), b.std_dev.size());
+  for (std::size_t t = 0; t < a.std_dev.size(); ++t)
+    for (std::size_t i = 0; i < a.std_dev[t].size(); ++i)
+      EXPECT_TRUE(a.std_dev[t][i] == b.std_dev[t][i] || (std::isnan(a.std_dev[t][i]) && std::isnan(b.std_dev[t][i])))
+          << "t " << t << " class " << i;
+  EXPECT_TRUE(b.warnings.empty());
+}
+
+std::string replace_all(std::string s, const std::string& from, const std::string& to) {
+  for (std::size_t at = s.find(from); at != std::string::npos; at = s.find(from, at + to.size()))
+    s.replace(at, from.size(), to);
+  return s;
+}
+
+TEST(PsdDialects, EveryDialectReadsToTheSameNumbersAsTheCanonicalTable) {
+  const MeasuredPsd canonical = parse_psd_text(kCanonical, "canonical.csv");
+  // BOM and CRLF (Excel on Windows).
+  expect_same_psd(canonical, parse_psd_text("\xEF\xBB\xBF" + replace_all(kCanonical, "\n", "\r\n"), "bom.csv"),
+                  "BOM + CRLF");
+  // Semicolons with decimal commas (a German or French Excel), and the comment cell padded.
+  {
+    // Every field separator of kCanonical becomes ';', every decimal point of a number a ','.
+    std::string out;
+    std::istringstream rows(kCanonical);
+    for (std::string line; std::getline(rows, line);) {
+      if (line[0] == '#') {
+        out += line + ";;;\n";
+        continue;
+      }
+      std::string converted;
+      for (char c : line) converted += c == ',' ? ';' : (c == '.' && line.rfind("upper_", 0) != 0 ? ',' : c);
+      out += converted + ";;\n";  // two trailing empty columns
+    }
+    out += ";;;;;;;;;;;\n";  // an all-empty row
+    expect_same_psd(canonical, parse_psd_text(out, "semicolon.csv"), "semicolon, decimal comma, empty columns");
+  }
+  // Tabs, quoted fields, blank rows.
+  {
+    std::string t = replace_all(kCanonical, ",", "\t");
+    t = replace_all(t, "upper_um\t", "\"upper_um\"\t");
+    t = replace_all(t, "\n1414.21\t1000", "\n\n\"1414.21\"\t\"1000\"");
+    expect_same_psd(canonical, parse_psd_text(t, "tabs.txt"), "tab, quotes, blank row");
+  }
+  // Sizes in mm and in m, times in seconds and hours (the column names say so).
+  {
+    std::string t = replace_all(kCanonical, "upper_um,lower_um", "upper_mm,lower_mm");
+    for (const auto& [um, mm] : {std::pair{"2828.43", "2.82843"}, std::pair{"2000", "2"}, std::pair{"1414.21", "1.41421"},
+                                 std::pair{"1000", "1"}, std::pair{"707.107", "0.707107"}})
+      t = replace_all(t, std::string("\n") + um + ",", std::string("\n") + mm + ","),
+      t = replace_all(t, std::string(",") + um + ",", std::string(",") + mm + ",");
+    expect_same_psd(canonical, parse_psd_text(t, "mm.csv"), "mm");
+    std::string m = replace_all(kCanonical, "upper_um,lower_um", "upper_m,lower_m");
+    for (const auto& [um, metres] :
+         {std::pair{"2828.43", "0.00282843"}, std::pair{"2000", "2e-3"}, std::pair{"1414.21", "1.41421E-3"},
+          std::pair{"1000", "0.001"}, std::pair{"707.107", "7.07107e-4"}})
+      m = replace_all(m, std::string("\n") + um + ",", std::string("\n") + metres + ","),
+      m = replace_all(m, std::string(",") + um + ",", std::string(",") + metres + ",");
+    expect_same_psd(canonical, parse_psd_text(m, "m.csv"), "m");
+    std::string s = replace_all(kCanonical, "t_0_min,t_0.5_min,t_2_min,t_4_min", "t_0_s,t_30_s,t_120_s,t_240_s");
+    s = replace_all(s, "sd_t_0.5_min,sd_t_2_min,sd_t_4_min", "sd_t_30_s,sd_t_120_s,sd_t_240_s");
+    expect_same_psd(canonical, parse_psd_text(s, "s.csv"), "seconds");
+    std::string h = replace_all(kCanonical, "t_0_min,t_0.5_min,t_2_min,t_4_min", "t_0_h,t_0.5_min,t_2_min,t_4_min");
+    expect_same_psd(canonical, parse_psd_text(h, "h.csv"), "t_0_h");
+  }
+  // Finest class first (laser diffraction software), and no quantity line but --quantity.
+  {
+    std::istringstream in(kCanonical);
+    std::vector<std::string> lines;
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+    std::string t = lines[1] + "\n";
+    for (std::size_t k = lines.size(); k-- > 2;) t += lines[k] + "\n";
+    PsdReadOptions o;
+    o.quantity = "retained_percent";
+    expect_same_psd(canonical, parse_psd_text(t, "fine_first.csv", o), "fine first, --quantity");
+  }
+  // A delimiter given explicitly overrides the detection (a header with commas inside quotes).
+  {
+    PsdReadOptions o;
+    o.delimiter = ',';
+    expect_same_psd(canonical, parse_psd_text(kCanonical, "explicit.csv", o), "--delimiter ,");
+  }
+}
+
+TEST(PsdDialects, HoursAreSixtyMinutes) {
+  const MeasuredPsd p = parse_psd_text(replace(kGood, "t_0.5_min,t_1_min", "t_0.5_h,t_1_h"), "h.csv");
+  EXPECT_DOUBLE_EQ(p.times_s[1], 1800.0);
+  EXPECT_DOUBLE_EQ(p.times_s[2], 3600.0);
+}
+
+TEST(PsdDialects, TheFeedNeedsNoStandardDeviations) {
+  const MeasuredPsd p = parse_psd_text(
+      "# quantity: retained_fraction\nupper_um,lower_um,t_0_min,t_1_min,t_2_min,sd_t_1_min\n"
+      "2000,1000,1,0.6,0.4,0.01\n1000,0,0,0.4,0.6,0.01\n",
+      "sd.csv");
+  ASSERT_EQ(p.std_dev.size(), 3u);
+  EXPECT_TRUE(std::isnan(p.std_dev[0][0]));
+  EXPECT_DOUBLE_EQ(p.std_dev[1][1], 0.01);
+  EXPECT_TRUE(std::isnan(p.std_dev[2][0]));  // t = 2 min: weighted by the error model in the fit
+}
+
+TEST(PsdDialects, QuantityOptionMustAgreeWithTheFile) {
+  PsdReadOptions o;
+  o.quantity = "passing_fraction";
+  EXPECT_NE(error_of(kGood, o).find("declares '# quantity: retained_fraction' but --quantity says passing_fraction"),
+            std::string::npos);
+  EXPECT_NE(error_of(replace(kGood, "# quantity: retained_fraction\n", "")).find("--quantity"), std::string::npos);
+}
+
+TEST(PsdDialects, UnknownSizeUnitIsRefusedNamingTheColumn) {
+  EXPECT_NE(error_of(replace(kGood, "upper_um,lower_um", "upper_in,lower_in")).find("data.csv:2:1"),
+            std::string::npos);
+}
+
+TEST(PsdPlausibility, AFewMicrometreTopSizeBreakingAtOnePerMinuteIsFlagged) {
+  // kGood in mm written as if in µm: 2 µm top size, m_1 falls from 1 to 0.61 in 1 min.
+  const MeasuredPsd wrong = parse_psd_text(replace(replace(replace(kGood, "2000,1414", "2,1.414"), "1414,1000", "1.414,1"),
+                                                   "1000,0,", "1,0,"),
+                                           "wrong_unit.csv");
+  ASSERT_EQ(wrong.warnings.size(), 1u);
+  EXPECT_NE(wrong.warnings[0].find("wrong_unit.csv: the top size is 2 um"), std::string::npos) << wrong.warnings[0];
+  EXPECT_NE(wrong.warnings[0].find("upper_mm"), std::string::npos);
+  EXPECT_TRUE(parse_psd_text(kGood, "data.csv").warnings.empty());
 }
 
 }  // namespace
