@@ -297,6 +297,28 @@ std::vector<std::size_t> apply_start_and_fixed(const ParametrisedModel& model, c
   return free;
 }
 
+// A start at which no class breaks (every k_i = 0: a vogel-peukert threshold above every impact,
+// or sizes in the wrong unit) has a zero Jacobian in every rate parameter: the optimiser would
+// report "converged" at the start. Refused with the sizes, so that the cause can be seen.
+void refuse_a_start_without_breakage(const MeasuredPsd& data, const ParametrisedModel& model,
+                                     const std::vector<Parameter>& params) {
+  std::vector<double> values;
+  for (const Parameter& p : params) values.push_back(p.value);
+  std::vector<double> rate_per_s;
+  try {
+    rate_per_s = model.instantiate(values).rate_per_s;
+  } catch (const std::invalid_argument&) {
+    return;  // an invalid start is reported by the solve, with its own reason
+  }
+  const std::size_t breaking = rate_per_s.empty() ? 0 : rate_per_s.size() - 1;  // the pan never breaks
+  for (std::size_t i = 0; i < breaking; ++i)
+    if (rate_per_s[i] > 0.0) return;
+  throw InputError(fmt::format(
+      "{}: at the start every class has the breakage rate k_i = 0 (sizes {:g} to {:g} um), so nothing can be "
+      "fitted; check the size unit of the file's columns, or set --start",
+      data.source.string(), units::m_to_um(data.upper_edges_m.back()), units::m_to_um(data.upper_edges_m.front())));
+}
+
 // Every measured class at every time after the feed, weighted by the error model (FitOptions).
 std::vector<Observation> weighted_observations(const MeasuredPsd& data, const FitOptions& options) {
   std::vector<Observation> out;
@@ -306,11 +328,18 @@ std::vector<Observation> weighted_observations(const MeasuredPsd& data, const Fi
       const double y = data.mass_fraction[t][i];
       if (std::isnan(y)) continue;
       double sd = 1.0;
-      if (have_sd) {
+      const bool error_model = options.relative_error > 0.0 || options.absolute_error > 0.0;
+      if (have_sd && !std::isnan(data.std_dev[t][i])) {
         sd = data.std_dev[t][i];
-      } else if (options.relative_error > 0.0 || options.absolute_error > 0.0) {
+      } else if (error_model) {
         const double rel = options.relative_error * std::max(y, options.absolute_error > 0.0 ? y : kRelativeErrorFloor);
         sd = std::sqrt(options.absolute_error * options.absolute_error + rel * rel);
+      } else if (have_sd) {
+        // A time without sd columns beside times with them: weight 1 would be in another unit.
+        throw InputError(fmt::format(
+            "{}: time {} min has no sd_t_ columns while other times have them; add them or give "
+            "--relative-error/--absolute-error for the times without",
+            data.source.string(), units::s_to_minutes(data.times_s[t])));
       }
       out.push_back({t, i, y, sd});
     }
@@ -338,6 +367,7 @@ FitProblem::FitProblem(const MeasuredPsd& data, const FitOptions& options) : imp
   d.mono_size_feed = data.mass_fraction[0][0] >= 0.999;
   if (d.mono_size_feed && options.austin_luckie_start) start_breakage_from_bii(data, *d.model, options, d.parameters);
   d.free = apply_start_and_fixed(*d.model, options, d.parameters);
+  refuse_a_start_without_breakage(data, *d.model, d.parameters);
 
   // Model grid <-> sieve grid and the feed on the model grid (split evenly over a sieve class's
   // model classes: the data say nothing finer).
@@ -1049,6 +1079,8 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   std::vector<double> r, jac;
   if (!fp.evaluate(best, r, &jac)) throw std::runtime_error("the model cannot be evaluated at the optimum");
   const std::vector<double> values = fp.to_values(best);
+  for (const std::string& w : fp.model().instantiate(values).model->breakage().warnings())
+    res.warnings.push_back("breakage at the optimum: " + w);
   double ss_res = 0.0;
   for (double v : r) ss_res += v * v;
   res.observations = r.size();
