@@ -39,14 +39,40 @@ BreakageDistribution BreakageDistribution::austin(const SizeGrid& grid, const Au
       term.one_minus_decay[i] = 1.0 - term.decay[i];
     }
   }
+  std::vector<std::size_t> outside;  // breaking classes whose Φ_j is not in [0, 1]
   for (std::size_t j = 0; j < n; ++j) {
     const double phi_j = p.delta == 0.0 ? p.phi
                                         : p.phi * std::pow(grid.representative_m(j) / kAustinReferenceSize_m, -p.delta);
-    if (j + 1 < n && !(phi_j >= 0.0 && phi_j <= 1.0))
-      throw std::invalid_argument("Phi_j = " + std::to_string(phi_j) + " for class " + cls(j) +
-                                  " is outside [0, 1] (phi and delta): B would not be monotone");
+    if (j + 1 < n && !std::isfinite(phi_j))
+      throw std::invalid_argument("Phi_j = " + std::to_string(phi_j) + " for class " + cls(j) + " is not finite");
+    if (j + 1 < n && !(phi_j >= 0.0 && phi_j <= 1.0)) outside.push_back(j);
     d.terms_[0].weight[j] = j + 1 < n ? phi_j : 0.0;
     d.terms_[1].weight[j] = j + 1 < n ? 1.0 - phi_j : 0.0;
+  }
+  // Φ_j in [0, 1] makes every b_ij a sum of non-negative terms. Outside it (δ ≠ 0 drives Φ_j above
+  // 1 in the fine classes when δ > 0) b_ij = Φ_j g_i + (1 − Φ_j) h_i has terms of both signs and is
+  // still non-negative wherever the γ power dominates: B is monotone unless some b_ij < 0, which is
+  // what is checked, column by column (O(n − j) each), for those classes only.
+  std::vector<double> column(n);
+  for (std::size_t j : outside) {
+    d.column(j, column);
+    for (std::size_t i = j + 1; i < n; ++i)
+      if (column[i] < 0.0)
+        throw std::invalid_argument("Phi_j = " + std::to_string(d.terms_[0].weight[j]) + " for class " + cls(j) +
+                                    " (phi and delta) gives b_" + cls(i) + "," + cls(j) + " = " +
+                                    std::to_string(column[i]) + " < 0: B would not be monotone");
+  }
+  if (!outside.empty()) {
+    double largest = d.terms_[0].weight[outside.front()], smallest = largest;
+    for (std::size_t j : outside) {
+      largest = std::max(largest, d.terms_[0].weight[j]);
+      smallest = std::min(smallest, d.terms_[0].weight[j]);
+    }
+    d.warnings_.push_back("Phi_j = Phi (x_j/1 mm)^-delta lies outside [0, 1] in " + std::to_string(outside.size()) +
+                          " classes (" + cls(outside.front()) + " to " + cls(outside.back()) + ", from " +
+                          std::to_string(smallest) + " to " + std::to_string(largest) +
+                          "): every b_ij is still >= 0, so B is monotone, but Phi_j is no longer a share of the "
+                          "fragments");
   }
   return d;
 }

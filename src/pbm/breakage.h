@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "src/common/size_grid.h"
@@ -24,8 +25,9 @@ struct AustinBreakageParams {
 
 class BreakageDistribution {
  public:
-  // Throws std::invalid_argument when a Φ_j falls outside [0, 1] or γ, β are not positive: then B
-  // would not be monotone (a negative b_ij), which is an error, not something to clip.
+  // Throws std::invalid_argument when γ, β are not positive or some b_ij < 0 (B not monotone; the
+  // message names the classes), which is an error, not something to clip. A Φ_j outside [0, 1]
+  // (δ ≠ 0) whose b_ij all stay >= 0 is accepted with a warning (warnings()).
   static BreakageDistribution austin(const SizeGrid& grid, const AustinBreakageParams& p);
   // Vogel-type fragment distribution B_ij = (x_i / x_{j+1})^q (Vogel & Peukert 2003): the tanh factor
   // of their Q3 depends on the parent size only, so in the convention of SCIENCE.md §4 (everything
@@ -37,6 +39,9 @@ class BreakageDistribution {
   static BreakageDistribution tabulated(const SizeGrid& grid, const std::vector<std::vector<double>>& b);
 
   std::size_t size() const { return n_; }
+  // Doubts about the parameters that do not make B invalid (Φ_j outside [0, 1] with every b_ij >= 0),
+  // one sentence each, for the command to print.
+  const std::vector<std::string>& warnings() const { return warnings_; }
   bool structured() const { return !terms_.empty(); }
 
   // b_ij for one entry (O(i − j) for the structured form; for tests, output and assembly).
@@ -74,6 +79,7 @@ class BreakageDistribution {
   BreakageDistribution() = default;
   std::size_t n_ = 0;
   std::vector<PowerTerm> terms_;
+  std::vector<std::string> warnings_;
   // Tabulated form: CSR of the strict lower triangle.
   std::vector<std::size_t> row_start_;
   std::vector<std::size_t> column_;

@@ -5,6 +5,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 #include <random>
+#include <stdexcept>
+#include <string>
 
 using millpbm::AustinBreakageParams;
 using millpbm::BreakageDistribution;
@@ -63,10 +65,13 @@ TEST(AustinBreakage, NormalisableFormDependsOnlyOnIMinusJOnGeometricGrid) {
   for (std::size_t j = 1; j + 4 < g.size(); ++j) EXPECT_NEAR(b.b(j + 3, j), b.b(3, 0), 1e-14);
 }
 
-TEST(AustinBreakage, PhiOutsideUnitIntervalIsRefusedNotClipped) {
+TEST(AustinBreakage, PhiOutsideUnitIntervalIsRefusedWhereItMakesSomeBNegativeNotClipped) {
   const SizeGrid g = SizeGrid::geometric(4e-3, std::sqrt(2.0), 20);
-  EXPECT_THROW(BreakageDistribution::austin(g, {1.2, 0.85, 4.5, 0.0}), std::invalid_argument);
-  // δ > 0 makes Φ_j grow for fine parents until it exceeds 1
+  // Φ = 1.2 keeps every b_ij >= 0 on this grid (negative from Φ ≈ 1.48): accepted, with a warning.
+  EXPECT_EQ(BreakageDistribution::austin(g, {1.2, 0.85, 4.5, 0.0}).warnings().size(), 1u);
+  EXPECT_THROW(BreakageDistribution::austin(g, {1.6, 0.85, 4.5, 0.0}), std::invalid_argument);
+  EXPECT_THROW(BreakageDistribution::austin(g, {-0.1, 0.85, 4.5, 0.0}), std::invalid_argument);
+  // δ > 0 makes Φ_j grow for fine parents until b_{j+1,j} < 0
   EXPECT_THROW(BreakageDistribution::austin(g, {0.9, 0.85, 4.5, 0.5}), std::invalid_argument);
   EXPECT_THROW(BreakageDistribution::austin(g, {0.5, -1.0, 4.5, 0.0}), std::invalid_argument);
 }
@@ -167,4 +172,42 @@ TEST(TabulatedBreakage, RefusesColumnsNotSummingToOneNegativeEntriesAndUpperTria
   EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0.1, 0}, {0.6, 0, 0}, {0.4, 1, 0}}), std::invalid_argument);
   EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}, {NAN, 1, 0}}), std::invalid_argument);
   EXPECT_THROW(BreakageDistribution::tabulated(g, {{0, 0, 0}, {0.6, 0, 0}}), std::invalid_argument);
+}
+
+// Issue 11, item 5: Φ_j = Φ (x̄_j/1 mm)^−δ above 1 in the fine classes (δ > 0) is not by itself a
+// non-monotone B; only a negative b_ij is. On a √2 grid with γ = 0.85, β = 4.5 the first b_{j+1,j}
+// turns negative at Φ_j ≈ 1.48.
+TEST(AustinBreakage, PhiJAboveOneIsAcceptedWithAWarningWhileEveryBIsNonNegative) {
+  const SizeGrid g = SizeGrid::geometric(4e-3, std::sqrt(2.0), 20);
+  const AustinBreakageParams p{0.9, 0.85, 4.5, 0.05};
+  ASSERT_GT(p.phi * std::pow(g.representative_m(g.size() - 2) / 1e-3, -p.delta), 1.0) << "the case must have Phi_j > 1";
+  const auto b = BreakageDistribution::austin(g, p);
+  for (std::size_t j = 0; j + 1 < g.size(); ++j) {
+    double sum = 0.0;
+    for (std::size_t i = j + 1; i < g.size(); ++i) {
+      EXPECT_GE(b.b(i, j), 0.0) << i << "," << j;
+      sum += b.b(i, j);
+      // Monotone: B_ij does not increase towards finer i.
+      if (i + 1 < g.size()) {
+        EXPECT_GE(b.cumulative(i, j), b.cumulative(i + 1, j));
+      }
+    }
+    EXPECT_NEAR(sum, 1.0, 1e-13);
+  }
+  ASSERT_EQ(b.warnings().size(), 1u);
+  EXPECT_NE(b.warnings()[0].find("outside [0, 1]"), std::string::npos) << b.warnings()[0];
+  EXPECT_TRUE(BreakageDistribution::austin(g, {0.55, 0.85, 4.5, 0.0}).warnings().empty());
+}
+
+TEST(AustinBreakage, ANegativeBIsRefusedNamingTheClasses) {
+  const SizeGrid g = SizeGrid::geometric(4e-3, std::sqrt(2.0), 20);
+  try {
+    (void)BreakageDistribution::austin(g, {0.9, 0.85, 4.5, 0.3});
+    FAIL() << "Phi_j up to 4 gives negative b_ij";
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(" < 0: B would not be monotone"), std::string::npos) << m;
+    EXPECT_NE(m.find("for class "), std::string::npos) << m;
+    EXPECT_NE(m.find("gives b_"), std::string::npos) << m;
+  }
 }
