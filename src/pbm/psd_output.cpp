@@ -2,11 +2,15 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
+#include "src/pbm/size_statistics.h"
 
 namespace millpbm {
 
@@ -30,6 +34,24 @@ void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& 
   };
   try {
     write_csv("psd.csv", grid, trajectory.mass_fraction);
+    {
+      // x10, x50, x80 per output time on the model grid (src/pbm/size_statistics.h).
+      std::vector<double> upper(n);
+      for (std::size_t i = 0; i < n; ++i) upper[i] = grid.upper_m(i);
+      const std::filesystem::path path = out_dir / "psd_stats.csv";
+      std::FILE* f = std::fopen(path.c_str(), "wb");
+      if (!f) throw InputError(out_dir.string() + ": cannot write into the output folder");
+      fmt::print(f, "time_s,x10_m,x50_m,x80_m\n");
+      for (std::size_t t = 0; t < trajectory.times_s.size(); ++t) {
+        fmt::print(f, "{}", trajectory.times_s[t]);
+        for (double p : kCharacteristicPassing) {
+          const double x = size_at_passing_m(upper, trajectory.mass_fraction[t], p);
+          fmt::print(f, ",{}", std::isnan(x) ? std::string("nan") : fmt::format("{}", x));
+        }
+        fmt::print(f, "\n");
+      }
+      if (std::fclose(f) != 0) throw InputError(path.string() + ": write failed (disk full?)");
+    }
     if (grinding_case.sieve_grid) {
       std::vector<std::vector<double>> sieve_mass;
       for (const auto& m : trajectory.mass_fraction) sieve_mass.push_back(grid.aggregate(m, *grinding_case.sieve_grid));

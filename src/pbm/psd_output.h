@@ -1,5 +1,7 @@
 // Writes a forward prediction: DIR/psd.csv (columns time_s,class,upper_m,lower_m,mass_fraction,
-// class counted from 1 at the coarsest, the pan's lower_m 0) and DIR/psd.h5 (layout in README.md).
+// class counted from 1 at the coarsest, the pan's lower_m 0), DIR/psd_stats.csv (exactly
+// time_s,x10_m,x50_m,x80_m, src/pbm/size_statistics.h; nan in the pan) and DIR/psd.h5 (layout in
+// README.md).
 #pragma once
 
 #include <filesystem>
