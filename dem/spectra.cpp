@@ -244,8 +244,20 @@ Spectra read_spectra_h5(const std::string& path) {
   H5Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.ok()) throw InputError(path + ": cannot open");
   Spectra s;
-  if (r.attr_string(file, "/", "format") != "millpbm-dem-spectra")
-    r.fail("/@format", "expected \"millpbm-dem-spectra\"");
+  // Other HDF5 files of millpbm (psd.h5, fit.h5) are the likely mix-up: say what the file is.
+  // (fit.h5 writes its attributes as variable-length strings, which attr_string does not read.)
+  std::string format, kind = "no format attribute";
+  if (H5Aexists(file, "format") > 0) {
+    try {
+      format = r.attr_string(file, "/", "format");
+      kind = "its format is \"" + format + "\"";
+    } catch (const InputError&) {
+      kind = "its format attribute is of another kind";
+    }
+  }
+  if (format != "millpbm-dem-spectra")
+    throw InputError(
+        fmt::format("{}: not a spectra.h5 of millpbm dem ({}; expected format \"millpbm-dem-spectra\")", path, kind));
   s.mill_file = r.attr_string(file, "/", "mill_file");
   s.onset_convention = r.attr_string(file, "/", "onset_convention");
   s.window_s = r.attr_double(file, "/", "window_s");

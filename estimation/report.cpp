@@ -12,11 +12,15 @@
 #include "src/common/input_error.h"
 #include "src/common/units.h"
 #include "src/pbm/params_file.h"
+#include "src/pbm/size_statistics.h"
 
 namespace millpbm::estimation {
 namespace {
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+// A value that is read back (params.csv into `predict --params`): the shortest text that reads
+// back as the same double, so that the prediction uses exactly the fitted parameters.
+std::string exact(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
 
 std::string html_escape(const std::string& s) {
   std::string out;
@@ -166,11 +170,36 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
   return out;
 }
 
-std::string params_csv(const FitResult& r) {
+std::string psd_stats_csv(const FitResult& r) {
+  // x10, x50, x80 of what was measured and of what the fit predicts, on the sieve grid.
+  std::string out = "time_min,x10_um,x50_um,x80_um,source\n";
+  for (const auto& [source, table] : {std::pair{"measured", &r.measured}, std::pair{"fitted", &r.predicted}})
+    for (std::size_t t = 0; t < r.times_s.size() && t < table->size(); ++t) {
+      out += num(units::s_to_minutes(r.times_s[t]));
+      for (double p : kCharacteristicPassing)
+        out += fmt::format(",{}", num(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, (*table)[t], p))));
+      out += fmt::format(",{}\n", source);
+    }
+  return out;
+}
+
+std::string params_csv(const FitResult& r, const FitOptions& options, const MeasuredPsd& data) {
   std::string out = std::string(kParamsCsvHeader) + "\n";
   for (const auto& p : r.parameters)
-    out += fmt::format("{},{},{},{},{},{}\n", p.name, num(p.value), num(p.std_error), num(p.ci95_low), num(p.ci95_high),
-                       p.unit);
+    out += fmt::format("{},{},{},{},{},{}\n", p.name, exact(p.value), num(p.std_error), num(p.ci95_low),
+                       num(p.ci95_high), p.unit);
+  // Without these a case of other kinetics (or another reference size) would predict something
+  // else than was fitted; as rows, not a new column, so that params.csv keeps its exact header.
+  std::string form = KineticsFormToString(options.kinetics);
+  std::replace(form.begin(), form.end(), '-', '_');
+  out += fmt::format("kinetics_{},1,nan,nan,nan,1\n", form);
+  if (options.kinetics != KineticsForm::first_order) {
+    const double reference_m =
+        options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m : data.upper_edges_m.back();
+    // The size came from µm text (a sieve edge or --kinetics-reference-um) as text × 1e-6; back in µm
+    // with 10 digits it is that text again, which predict turns into the same metres.
+    out += fmt::format("kinetics_reference_um,{},nan,nan,nan,um\n", num(units::m_to_um(reference_m)));
+  }
   return out;
 }
 
@@ -389,9 +418,10 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
 void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
                const FitResult& r, const DemRates* dem) {
   try {
-    write_text(out_dir / "params.csv", params_csv(r));
+    write_text(out_dir / "params.csv", params_csv(r, options, data));
     write_text(out_dir / "rates.csv", rates_csv(r, dem));
     write_text(out_dir / "psd_fit.csv", psd_fit_csv(r));
+    write_text(out_dir / "psd_stats.csv", psd_stats_csv(r));
     write_text(out_dir / "report.html", report_html(data, options, r, dem));
     {
       Hdf5File h5(out_dir / "fit.h5");

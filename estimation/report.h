@@ -18,8 +18,15 @@ namespace millpbm::estimation {
 void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
                const FitResult& result, const DemRates* dem = nullptr);
 
-// The text of params.csv (exactly name,value,std_error,ci95_low,ci95_high,unit).
-std::string params_csv(const FitResult& result);
+// The text of params.csv (exactly name,value,std_error,ci95_low,ci95_high,unit): the parameters,
+// then what `millpbm predict --params` needs besides them to reproduce the fit: the kinetics as a
+// flag row `kinetics_<first_order|cushioning|power>` = 1 and, for κ(F), `kinetics_reference_um`
+// (the reference size the fit used, the pan's upper edge by default). Neither was fitted: nan errors.
+std::string params_csv(const FitResult& result, const FitOptions& options, const MeasuredPsd& data);
+// The text of psd_stats.csv: exactly time_min,x10_um,x50_um,x80_um,source, a row per time for the
+// measured and for the fitted distribution (source "measured" or "fitted"), on the sieve grid
+// (src/pbm/size_statistics.h: log-linear between class edges, nan in the pan or with missing values).
+std::string psd_stats_csv(const FitResult& result);
 // The self-contained HTML report.
 std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& result,
                         const DemRates* dem = nullptr);

@@ -5,7 +5,11 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
+#include <filesystem>
+#include <stdexcept>
 #include <string>
+
+#include "src/common/input_error.h"
 
 namespace millpbm::cli {
 
@@ -25,6 +29,21 @@ inline CLI::Validator number_above(double lowest, bool inclusive, const char* wh
 }
 inline const CLI::Validator kPositive = number_above(0.0, false, "a positive number", "POSITIVE");
 inline const CLI::Validator kNonNegative = number_above(0.0, true, "a number >= 0", "NONNEGATIVE");
+
+// A path given where a file is expected. A folder gets its own message: opening one fails with a
+// message about reading (or, for std::ifstream on Linux, not at all until the first read).
+inline void require_file(const std::string& path, const char* what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError(path + ": is a directory; expected " + what + " file");
+}
+
+// The exit code of a command that ran and wrote its outputs but whose result is not trusted
+// (a fit whose optimiser did not converge): main() turns it into exit code 3.
+struct IncompleteResult : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+inline constexpr int kExitIncomplete = 3;
 
 // `millpbm predict`: forward PBM prediction (src/).
 void register_predict_command(CLI::App& app);

@@ -38,6 +38,8 @@ void check_out_dir_usable(const std::string& dir) {
 
 void run_dem(const DemArguments& a) {
   check_out_dir_usable(a.out_dir);
+  require_file(a.mill_file, "a mill TOML");
+  if (!a.restart_file.empty()) require_file(a.restart_file, "a checkpoint");
   dem::PreparedRun run = dem::prepare_mill_run(a.mill_file);
   if (a.threads > 0) run.config.run.threads = a.threads;
   if (!a.restart_file.empty() && !std::filesystem::exists(a.restart_file))
@@ -53,6 +55,8 @@ void run_dem(const DemArguments& a) {
 
 void run_rates(const RatesArguments& a) {
   check_out_dir_usable(a.out_dir);
+  require_file(a.spectra_file, "a spectra.h5");
+  require_file(a.material_file, "a material TOML");
   const dem::Spectra spectra = dem::read_spectra_h5(a.spectra_file);
   const VogelPeukertMaterial material = load_vogel_peukert_material(a.material_file);
   RateOptions opt;

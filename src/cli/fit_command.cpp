@@ -24,6 +24,7 @@ struct FitArguments {
   std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work",
                                   jacobian = "sensitivities", loss = "none";
   std::string kinetics = "first-order";
+  std::string delimiter, quantity;  // of a text table; empty: detected, or the file's `# quantity:`
   std::string spectra_outside = "nearest";
   std::vector<std::string> fix, start, bound, free;
   double loss_scale = 1.0, relative_error = 0.0, absolute_error = 0.0, kinetics_reference_um = 0.0;
@@ -32,7 +33,8 @@ struct FitArguments {
   double ftol = estimation::FitOptions{}.function_tolerance, xtol = estimation::FitOptions{}.parameter_tolerance,
          gtol = estimation::FitOptions{}.gradient_tolerance;
   int max_iterations = estimation::FitOptions{}.max_iterations;
-  std::size_t starts = 0, refine = 1;
+  int starts = 0;  // signed: CLI11 would wrap "-1" into a huge std::size_t
+  std::size_t refine = 1;
   unsigned seed = 1;
   bool normalize = false, quiet = false, sensitivity_error_control = false;
 };
@@ -57,7 +59,14 @@ double to_number(const std::string& s, const std::string& context) {
 
 void run_fit(const FitArguments& a) {
   // Everything is read and checked, and the fit done, before the output folder is touched.
-  estimation::MeasuredPsd data = estimation::read_psd_file(a.data_file, {a.normalize});
+  require_file(a.data_file, "a PSD data");
+  if (!a.spectra.empty()) require_file(a.spectra, "a spectra.h5");
+  if (!a.material.empty()) require_file(a.material, "a material TOML");
+  estimation::PsdReadOptions read_options;
+  read_options.normalize = a.normalize;
+  read_options.quantity = a.quantity;
+  if (!a.delimiter.empty()) read_options.delimiter = a.delimiter == "tab" ? '\t' : a.delimiter[0];
+  estimation::MeasuredPsd data = estimation::read_psd_file(a.data_file, read_options);
   estimation::FitOptions o;
   o.model = a.model;
   for (const auto& f : a.fix) {
@@ -87,7 +96,7 @@ void run_fit(const FitArguments& a) {
   o.loss_scale = a.loss_scale;
   o.relative_error = a.relative_error;
   o.absolute_error = a.absolute_error;
-  o.latin_hypercube_starts = a.starts;
+  o.latin_hypercube_starts = static_cast<std::size_t>(a.starts);
   o.seed = a.seed;
   o.integration.relative_tolerance = a.rtol;
   o.integration.absolute_tolerance = a.atol;
@@ -125,6 +134,11 @@ void run_fit(const FitArguments& a) {
       fmt::print(stderr, "  start {}/{}: cost {:.6g}, {} iterations, {}, {:.3g} s\n", index, count, s.final_cost,
                  s.iterations, s.converged ? "converged" : (s.usable ? "not converged" : "failed"), s.seconds);
     };
+  // Doubts about the data are printed now, before a fit that may fail because of them, and kept
+  // for the summary and the report.
+  if (!a.quiet)
+    for (const std::string& w : data.warnings) fmt::print(stderr, "millpbm: warning: {}\n", w);
+  o.input_warnings.insert(o.input_warnings.end(), data.warnings.begin(), data.warnings.end());
   const estimation::FitResult result = estimation::fit(data, o);
   std::optional<estimation::DemRates> dem;
   if (spectra) {
@@ -139,9 +153,15 @@ void run_fit(const FitArguments& a) {
   OutputSet outputs(a.out_dir, "fit");
   estimation::write_fit(outputs.staging(), data, o, result, dem ? &*dem : nullptr);
   outputs.commit();
-  if (a.quiet) return;
-  fmt::print("{}", estimation::summary_text(result));
-  fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
+  if (!a.quiet) {
+    fmt::print("{}", estimation::summary_text(result));
+    fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/psd_stats.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
+  }
+  // The files are written (they show where the optimiser stopped), but a script must not take the
+  // parameters for an optimum: exit code 3.
+  if (!result.converged)
+    throw IncompleteResult("the optimiser did not converge (" + result.termination + "); the outputs in " +
+                           a.out_dir + " are where it stopped");
 }
 
 }  // namespace
@@ -188,7 +208,8 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option(
       "--kinetics-reference-um", args->kinetics_reference_um,
       "Size below which mass counts as fines in the non-first-order factor (default: the pan's upper edge)");
-  cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0); progress on stderr");
+  cmd->add_option("--starts", args->starts, "Latin-hypercube starts besides the default start (default 0); progress on stderr")
+      ->check(CLI::Range(0, 100000));
   cmd->add_option("--seed", args->seed, "Seed of the Latin hypercube (default 1)");
   cmd->add_option("--rtol", args->rtol, "Relative tolerance of the integration (default 1e-8)")
       ->check(kPositive);
@@ -208,6 +229,13 @@ void register_fit_command(CLI::App& app) {
       ->check(kPositive);
   cmd->add_flag("--sensitivity-error-control", args->sensitivity_error_control,
                 "Error-control the sensitivities too (more steps; by default only the state steers the steps)");
+  cmd->add_option("--delimiter", args->delimiter,
+                  "Field separator of a text table: ',', ';' or tab (default: detected from the header line)")
+      ->check(CLI::IsMember({",", ";", "tab"}));
+  cmd->add_option("--quantity", args->quantity,
+                  "What a text table without a '# quantity:' line holds: retained_fraction, retained_percent, "
+                  "retained_g, passing_fraction or passing_percent")
+      ->check(CLI::IsMember(estimation::psd_quantities()));
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args] { run_fit(*args); });

@@ -32,6 +32,8 @@ struct PredictArguments {
 
 void run_predict(const PredictArguments& a) {
   // Everything is read and checked before the output folder is touched.
+  require_file(a.case_file, "a case TOML");
+  if (!a.params_file.empty()) require_file(a.params_file, "a params.csv");
   CaseReadOptions read_options;
   read_options.normalize_feed = a.normalize_feed;
   if (!a.params_file.empty()) {
@@ -39,6 +41,9 @@ void run_predict(const PredictArguments& a) {
     read_options.overrides_source = a.params_file;
   }
   GrindingCase grinding_case = read_case_file(a.case_file, read_options);
+  if (!a.quiet)
+    for (const std::string& w : grinding_case.model->breakage().warnings())
+      fmt::print(stderr, "millpbm: warning: {}: [breakage] {}\n", a.case_file, w);
   SolverOptions options;
   options.relative_tolerance = a.rtol;
   options.absolute_tolerance = a.atol;
@@ -73,7 +78,7 @@ void run_predict(const PredictArguments& a) {
                result.stats.rhs_evaluations, result.stats.linear_solves, result.stats.error_test_failures);
   fmt::print("  solve time {:.3g} s; mass at the end {:.15f} (change {:.1e}); smallest mass fraction {:.1e}\n",
              result.stats.solve_seconds, mass, mass - 1.0, lowest);
-  fmt::print("  wrote {0}/psd.csv{1} and {0}/psd.h5\n", a.out_dir, grinding_case.sieve_grid ? ", " + a.out_dir + "/psd_sieve.csv" : "");
+  fmt::print("  wrote {0}/psd.csv{1}, {0}/psd_stats.csv and {0}/psd.h5\n", a.out_dir, grinding_case.sieve_grid ? ", " + a.out_dir + "/psd_sieve.csv" : "");
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
 #include "src/pbm/case_file.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <toml++/toml.h>
@@ -104,6 +106,25 @@ class ParameterValues {
       v.push_back(read(none, s));
     }
     return v;
+  }
+
+  // The kinetics a fit's params.csv names by its flag row kinetics_<first_order|cushioning|power> = 1
+  // (estimation/report.h), or nothing when the overrides have none.
+  std::optional<std::string> kinetics_override() {
+    std::optional<std::string> found;
+    for (const std::string form : {"first-order", "cushioning", "power"}) {
+      std::string name = "kinetics_" + form;
+      std::replace(name.begin(), name.end(), '-', '_');
+      const auto it = overrides_.find(name);
+      if (it == overrides_.end()) continue;
+      if (it->second != 1.0)
+        throw InputError(source_ + ": parameter '" + name + "': expected 1 (the fit's kinetics), found " +
+                         TableReader::format(it->second));
+      if (found) throw InputError(source_ + ": two kinetics rows (kinetics_" + *found + " and " + name + ")");
+      found = form;
+      taken_.insert(name);
+    }
+    return found;
   }
 
   // A fit's indexed family made on another grid than the case's.
@@ -285,9 +306,17 @@ BreakageDistribution read_breakage(TableReader& brk, const toml::table& root, co
 // [kinetics] (optional): first order, or a non-first-order factor with c and its reference size.
 PopulationKinetics read_kinetics(TableReader& kin, const SizeGrid& grid, ParameterValues& values, std::string& model) {
   model = kin.present() ? kin.text("model") : "first-order";
-  if (model == "first-order") return {};
-  if (model != "cushioning" && model != "power")
+  if (model != "first-order" && model != "cushioning" && model != "power")
     kin.fail("model", "unknown kinetics model '" + model + "'; expected first-order, cushioning or power");
+  // A fit's params.csv says which kinetics it was fitted with: predicting with another would not
+  // reproduce the fit, so it replaces the case's (and the case's c and reference_um with it).
+  if (const auto fitted = values.kinetics_override()) {
+    model = *fitted;
+    if (model == "first-order")
+      for (const char* key : {"c", "reference_um"})
+        if (kin.has(key)) kin.node(key);
+  }
+  if (model == "first-order") return {};
   const std::vector<ParameterSpec>& specs = kinetics_declarations(model);  // kinetics_c, kinetics_reference_um
   const double c = values.read(kin, specs[0]);
   const double reference_m = values.read(kin, specs[1]) * specs[1].to_si;

@@ -13,6 +13,15 @@ for f in params.csv rates.csv psd_fit.csv fit.h5 report.html; do [ -s "$work/goo
 # 30 classes x 8 times, plus the header.
 [ "$(wc -l < "$work/good/psd_fit.csv")" -eq 241 ] || fail "psd_fit.csv rows: $(wc -l < "$work/good/psd_fit.csv")"
 [ "$(head -1 "$work/good/params.csv")" = "name,value,std_error,ci95_low,ci95_high,unit" ] || fail "params.csv header"
+# Size statistics: a measured and a fitted row per time; grinding makes x80 fall, measured and fitted.
+[ "$(head -1 "$work/good/psd_stats.csv")" = "time_min,x10_um,x50_um,x80_um,source" ] || fail "psd_stats.csv header"
+[ "$(wc -l < "$work/good/psd_stats.csv")" -eq 17 ] || fail "psd_stats.csv rows: $(wc -l < "$work/good/psd_stats.csv")"
+awk -F, 'NR > 1 { if (($5 in last) && !($4 < last[$5])) { print "x80 rose at " $1 " min (" $5 ")"; bad = 1 }
+                  last[$5] = $4; if ($4 == "nan") { print "x80 nan at " $1; bad = 1 } }
+         END { exit bad }' "$work/good/psd_stats.csv" > "$work/stats.diff" || fail "psd_stats.csv: $(cat "$work/stats.diff")"
+# At t = 0 the fitted distribution is the feed: the same statistics as measured.
+[ "$(sed -n 2p "$work/good/psd_stats.csv" | cut -d, -f1-4)" = "$(sed -n 10p "$work/good/psd_stats.csv" | cut -d, -f1-4)" ] \
+  || fail "psd_stats.csv: measured and fitted feed differ"
 grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
 grep -q "Cumulative breakage function of class 1" "$work/good/report.html" || fail "no breakage-function chart"
@@ -23,11 +32,37 @@ grep -q "These data are synthetic, not a measurement" "$work/good/report.html" |
 grep -q "make_synthetic_psd.py" "$work/good/report.html" || fail "report lacks the data file's provenance lines"
 
 # The optimiser's stopping rules reach Ceres: one iteration cannot converge from the default start,
-# and the summary says so.
+# and the summary says so. The files are written (where it stopped) and the exit code is 3.
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --max-iterations 1 \
-  --out "$work/one_iteration" > "$work/one_iteration.log" || fail "fit with --max-iterations 1"
+  --out "$work/one_iteration" > "$work/one_iteration.log" 2>&1
+rc=$?; [ $rc -eq 3 ] || fail "fit with --max-iterations 1: exit code $rc, expected 3: $(cat "$work/one_iteration.log")"
 grep -q "1 iterations" "$work/one_iteration.log" || fail "--max-iterations 1: $(cat "$work/one_iteration.log")"
 grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-iterations 1: no warning"
+grep -q "the optimiser did not converge" "$work/one_iteration.log" || fail "--max-iterations 1: no exit-3 line"
+[ -s "$work/one_iteration/params.csv" ] || fail "--max-iterations 1: params.csv not written"
+
+# Lab dialects of the same numbers (issue 11, item 1) fit to byte-identical params.csv.
+data="$root/datasets/psd/austin_30_synthetic.csv"
+# BOM, CRLF, ';' between fields, decimal commas, two trailing empty columns, an all-empty row.
+{ printf '\xEF\xBB\xBF'
+  awk '/^#/ { print $0 ";;"; next } { gsub(/,/, ";"); if (NR > 5) gsub(/\./, ","); print $0 ";;" } END { print ";;;;;;;;" }' "$data" \
+    | sed 's/$/\r/'
+} > "$work/excel_de.csv"
+grep -q '7,000000e-01' "$work/excel_de.csv" || fail "could not make the decimal-comma file"
+# Tabs, finest class first, times in seconds, no quantity line (given as --quantity).
+{ grep -v '^# quantity' "$data" | grep '^#'
+  grep '^upper_um' "$data" | sed 's/t_0_min/t_0_s/; s/t_0.5_min/t_30_s/; s/t_1_min/t_60_s/; s/t_2_min/t_120_s/;
+    s/t_4_min/t_240_s/; s/t_8_min/t_480_s/; s/t_15_min/t_900_s/; s/t_30_min/t_1800_s/' | tr ',' '\t'
+  grep -v '^#' "$data" | grep -v '^upper_um' | tac | tr ',' '\t'
+} > "$work/laser_fine_first.txt"
+for dialect in excel_de.csv:"" laser_fine_first.txt:"--quantity retained_fraction"; do
+  file=${dialect%%:*}; extra=${dialect#*:}
+  # shellcheck disable=SC2086
+  "$millpbm" fit "$work/$file" --relative-error 0.01 $extra --out "$work/dialect_$file" > "$work/dialect_$file.log" 2>&1 \
+    || fail "dialect $file: $(cat "$work/dialect_$file.log")"
+  cmp -s "$work/good/params.csv" "$work/dialect_$file/params.csv" \
+    || fail "dialect $file: params.csv differs from the canonical file's: $(diff "$work/good/params.csv" "$work/dialect_$file/params.csv" | head -5)"
+done
 # Every start fit chains: free-k with κ(F) starts from a first-order free-k fit, which starts from a
 # power-law fit; values that came back on a bound must still be accepted as starts.
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --model free-k --kinetics cushioning \
@@ -51,6 +86,43 @@ grep -q "<h2>Starts</h2>" "$work/multistart/report.html" || fail "--starts 2: no
   --out "$work/loose" > "$work/loose.log" || fail "fit with --ftol 1e-2"
 grep -q "Function tolerance reached" "$work/loose.log" || fail "--ftol 1e-2: $(cat "$work/loose.log")"
 
+# predict --params reproduces the fit (issue 11, item 4): params.csv carries the exact values, the
+# kinetics (a kinetics_<form> row) and its reference size, so the first-order case file that made
+# the data predicts what the fit predicted, also for fits with κ(F) (c held at 2 or 1 so that the
+# factor matters). The case is first order with other values, on the data's own edges and feed (the
+# shipped .toml's exact √2 edges differ from the file's 6 digits). Agreement to 1e-6 in mass
+# fraction: both integrate at rtol 1e-8; lost kinetics or rounded values differ by far more.
+case_file="$work/round_trip.toml"
+{ echo "[grid]"
+  echo "upper_um = [$(grep -v '^#' "$data" | tail -n +2 | cut -d, -f1 | paste -sd,)]"
+  printf '[selection]\nmodel = "austin"\na_per_min = 1\nalpha = 1\nmu_um = 1000\nlambda = 1\n'
+  printf '[breakage]\nmodel = "austin"\nphi = 0.5\ngamma = 1\nbeta = 4\ndelta = 0\n'
+  echo "[feed]"
+  echo "mass_fraction = [$(grep -v '^#' "$data" | tail -n +2 | cut -d, -f3 | paste -sd,)]"
+  printf '[output]\ntimes_min = [0, 0.5, 1, 2, 4, 8, 15, 30]\n'
+} > "$case_file"
+for variant in "austin:" "free-k:--kinetics cushioning --fix kinetics_c=2" \
+               "austin:--kinetics power --fix kinetics_c=1 --kinetics-reference-um 500"; do
+  model=${variant%%:*}; extra=${variant#*:}; tag=$(printf '%s' "$variant" | tr -c 'a-z0-9' '_')
+  # shellcheck disable=SC2086
+  "$millpbm" fit "$data" --relative-error 0.01 --model "$model" $extra --out "$work/rt_$tag" > "$work/rt_$tag.log" 2>&1 \
+    || fail "round trip $variant: fit: $(cat "$work/rt_$tag.log")"
+  "$millpbm" predict "$case_file" --params "$work/rt_$tag/params.csv" --out "$work/rt_${tag}_predict" \
+    > "$work/rt_${tag}_predict.log" 2>&1 || fail "round trip $variant: predict: $(cat "$work/rt_${tag}_predict.log")"
+  awk -F, 'FNR == 1 { next }
+           NR == FNR { fitted[$1 * 60 "," $2] = $6; next }
+           { key = $1 "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
+             d = $5 - fitted[key]; if (d < 0) d = -d; if (d > 1e-6) { print key ": predict " $5 ", fit " fitted[key]; bad = 1 }
+             n++ }
+           END { if (n != 240) { print n " rows compared"; bad = 1 } exit bad }' \
+    "$work/rt_$tag/psd_fit.csv" "$work/rt_${tag}_predict/psd.csv" > "$work/rt_$tag.diff" \
+    || fail "round trip $variant: predict --params differs from the fit: $(head -3 "$work/rt_$tag.diff")"
+done
+grep -q "^kinetics_power,1," "$work/rt_austin___kinetics_power___fix_kinetics_c_1___kinetics_reference_um_500/params.csv" \
+  || fail "params.csv lacks the kinetics row"
+grep -q "^kinetics_reference_um,500," "$work/rt_austin___kinetics_power___fix_kinetics_c_1___kinetics_reference_um_500/params.csv" \
+  || fail "params.csv lacks the reference size"
+
 expect_input_error() {  # name, expected text, command...
   local name=$1 text=$2; shift 2
   "$@" > "$work/$name.log" 2>&1; local rc=$?
@@ -68,4 +140,25 @@ expect_input_error unknown_parameter "--fix alpah: model austin has no such para
 expect_input_error missing_file "cannot open" "$millpbm" fit "$work/nope.csv" --out "$work/out_missing_file"
 expect_input_error vp_without_spectra "needs --spectra" \
   "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --model vogel-peukert --out "$work/out_vp_without_spectra"
+expect_input_error negative_starts "--starts" \
+  "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --starts -1 --out "$work/out_negative_starts"
+mkdir -p "$work/a_folder.csv"
+expect_input_error data_directory "a_folder.csv: is a directory; expected a PSD data file" \
+  "$millpbm" fit "$work/a_folder.csv" --out "$work/out_data_directory"
+expect_input_error spectra_directory "is a directory; expected a spectra.h5 file" \
+  "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --spectra "$work/a_folder.csv" --material "$root/datasets/materials/lab_mill_illustrative.toml" --out "$work/out_spectra_directory"
+expect_input_error material_directory "is a directory; expected a material TOML file" \
+  "$millpbm" rates "$work/good/fit.h5" "$work/a_folder.csv" --out "$work/out_material_directory"
+# rates on an HDF5 file that is not a spectra.h5 (a fit.h5), and on a CSV.
+expect_input_error rates_on_fit_h5 "not a spectra.h5 of millpbm dem" \
+  "$millpbm" rates "$work/good/fit.h5" "$root/datasets/materials/lab_mill_illustrative.toml" --out "$work/out_rates_on_fit_h5"
+expect_input_error rates_on_csv "not an HDF5 file (expected spectra.h5 from millpbm dem)" \
+  "$millpbm" rates "$data" "$root/datasets/materials/lab_mill_illustrative.toml" --out "$work/out_rates_on_csv"
+expect_input_error unknown_command "did you mean fit?" "$millpbm" fti "$data" --out "$work/out_unknown_command"
+# Sizes in mm written under upper_um: a 4 um top size losing mass at about 1 /min is flagged.
+{ grep '^#' "$data"; grep '^upper_um' "$data"
+  grep -v '^#' "$data" | grep -v '^upper_um' | awk -F, 'BEGIN { OFS = "," } { $1 = $1 / 1000; $2 = $2 / 1000; print }'
+} > "$work/mm_as_um.csv"
+"$millpbm" fit "$work/mm_as_um.csv" --relative-error 0.01 --out "$work/mm_as_um" > "$work/mm_as_um.log" 2>&1
+grep -q "the top size is 4 um (column upper_um)" "$work/mm_as_um.log" || fail "no unit warning: $(cat "$work/mm_as_um.log")"
 echo "fit CLI: all checks passed"

@@ -187,8 +187,9 @@ TEST(PsdDialects, EveryDialectReadsToTheSameNumbersAsTheCanonicalTable) {
   // Sizes in mm and in m, times in seconds and hours (the column names say so).
   {
     std::string t = replace_all(kCanonical, "upper_um,lower_um", "upper_mm,lower_mm");
-    for (const auto& [um, mm] : {std::pair{"2828.43", "2.82843"}, std::pair{"2000", "2"}, std::pair{"1414.21", "1.41421"},
-                                 std::pair{"1000", "1"}, std::pair{"707.107", "0.707107"}})
+    for (const auto& [um, mm] :
+         {std::pair{"2828.43", "2.82843"}, std::pair{"2000", "2"}, std::pair{"1414.21", "1.41421"},
+          std::pair{"1000", "1"}, std::pair{"707.107", "0.707107"}})
       t = replace_all(t, std::string("\n") + um + ",", std::string("\n") + mm + ","),
       t = replace_all(t, std::string(",") + um + ",", std::string(",") + mm + ",");
     expect_same_psd(canonical, parse_psd_text(t, "mm.csv"), "mm");
@@ -250,15 +251,14 @@ TEST(PsdDialects, QuantityOptionMustAgreeWithTheFile) {
 }
 
 TEST(PsdDialects, UnknownSizeUnitIsRefusedNamingTheColumn) {
-  EXPECT_NE(error_of(replace(kGood, "upper_um,lower_um", "upper_in,lower_in")).find("data.csv:2:1"),
-            std::string::npos);
+  EXPECT_NE(error_of(replace(kGood, "upper_um,lower_um", "upper_in,lower_in")).find("data.csv:2:1"), std::string::npos);
 }
 
 TEST(PsdPlausibility, AFewMicrometreTopSizeBreakingAtOnePerMinuteIsFlagged) {
   // kGood in mm written as if in µm: 2 µm top size, m_1 falls from 1 to 0.61 in 1 min.
-  const MeasuredPsd wrong = parse_psd_text(replace(replace(replace(kGood, "2000,1414", "2,1.414"), "1414,1000", "1.414,1"),
-                                                   "1000,0,", "1,0,"),
-                                           "wrong_unit.csv");
+  const MeasuredPsd wrong = parse_psd_text(
+      replace(replace(replace(kGood, "2000,1414", "2,1.414"), "1414,1000", "1.414,1"), "1000,0,", "1,0,"),
+      "wrong_unit.csv");
   ASSERT_EQ(wrong.warnings.size(), 1u);
   EXPECT_NE(wrong.warnings[0].find("wrong_unit.csv: the top size is 2 um"), std::string::npos) << wrong.warnings[0];
   EXPECT_NE(wrong.warnings[0].find("upper_mm"), std::string::npos);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -134,6 +135,26 @@ TEST_F(PredictCli, IssueCaseFileRunsAsWrittenAndWritesPsdCsvWithExactColumns) {
   EXPECT_TRUE(fs::exists(dir_ / "out" / "psd.h5"));
 }
 
+// Issue 11, item 3: x10, x50, x80 beside psd.csv, log-linear between class edges.
+TEST_F(PredictCli, SizeStatisticsAreWrittenBesidePsdCsv) {
+  const fs::path c = write_case(kAustinCase);
+  ASSERT_EQ(run("predict " + c.string() + " --out " + (dir_ / "out").string()).exit_code, 0);
+  std::string header;
+  const auto rows = read_psd(dir_ / "out" / "psd_stats.csv", &header);
+  EXPECT_EQ(header, "time_s,x10_m,x50_m,x80_m");
+  ASSERT_EQ(rows.size(), 4u);
+  // The feed: 70 % in 4–2.83 mm, 30 % in 2.83–2 mm; passing 0.3 at 2.83 mm and 0 at 2 mm.
+  const double x1 = 4e-3, x2 = 4e-3 / std::sqrt(2.0), x3 = 2e-3;
+  EXPECT_NEAR(rows[0][1], x3 * std::pow(x2 / x3, 0.1 / 0.3), 1e-12);
+  EXPECT_NEAR(rows[0][2], x2 * std::pow(x1 / x2, 0.2 / 0.7), 1e-12);
+  EXPECT_NEAR(rows[0][3], x2 * std::pow(x1 / x2, 0.5 / 0.7), 1e-12);
+  for (std::size_t t = 1; t < rows.size(); ++t) {
+    EXPECT_LT(rows[t][3], rows[t - 1][3]) << "grinding makes x80 fall";
+    EXPECT_LT(rows[t][1], rows[t][2]);
+    EXPECT_LT(rows[t][2], rows[t][3]);
+  }
+}
+
 TEST_F(PredictCli, TabulatedCaseReproducesReidOracleWithEverySolver) {
   const fs::path c = write_case(kTableCase);
   std::vector<std::string> solvers = {"cvode", "reid"};
@@ -204,7 +225,38 @@ TEST_F(PredictCli, OutputTimesNotIncreasingAreRefused) {
   expect_refused(replace(kAustinCase, "[0.0, 0.5, 2.0, 10.0]", "[0.0, 2.0, 0.5]"), "output.times_min");
 }
 TEST_F(PredictCli, NonMonotoneAustinBreakageIsRefused) {
-  expect_refused(replace(kAustinCase, "phi = 0.55", "phi = 1.4"), "breakage");
+  // Φ = 1.6 on this √2 grid (γ 0.85, β 4.5) makes b_{j+1,j} < 0 (from Φ ≈ 1.48 on).
+  expect_refused(replace(kAustinCase, "phi = 0.55", "phi = 1.6"), "breakage");
+}
+// Issue 11, item 5: δ > 0 drives Φ_j above 1 in the fine classes while every b_ij stays >= 0.
+TEST_F(PredictCli, AustinBreakageWithPhiJAboveOneButMonotoneRunsWithAWarning) {
+  const fs::path c = write_case(replace(replace(kAustinCase, "phi = 0.55", "phi = 0.9"), "delta = 0.0", "delta = 0.05"));
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: " + c.string() + ": [breakage] Phi_j"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("B is monotone"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "psd.csv"));
+}
+TEST_F(PredictCli, ADirectoryGivenAsAFileIsNamedAsSuch) {
+  fs::create_directories(dir_ / "folder.toml");
+  RunResult r = run("predict " + (dir_ / "folder.toml").string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("folder.toml: is a directory; expected a case TOML file"), std::string::npos) << r.output;
+  const fs::path c = write_case(kAustinCase);
+  r = run("predict " + c.string() + " --params " + dir_.string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("is a directory; expected a params.csv file"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+}
+TEST_F(PredictCli, AnUnknownSubcommandSuggestsTheNearest) {
+  RunResult r = run("fti data.csv --out x");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("unknown command 'fti'; did you mean fit?"), std::string::npos) << r.output;
+  r = run("predcit case.toml --out x");
+  EXPECT_NE(r.output.find("did you mean predict?"), std::string::npos) << r.output;
+  r = run("zzzzzz");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_EQ(r.output.find("did you mean"), std::string::npos) << r.output;
 }
 TEST_F(PredictCli, UnreadableCaseFileIsRefused) {
   const RunResult r = run("predict " + (dir_ / "missing.toml").string() + " --out " + (dir_ / "out").string());
