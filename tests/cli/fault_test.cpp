@@ -104,7 +104,14 @@ TEST_F(FaultTest, InterruptedPredictLeavesTheFolderAsBeforeOrComplete) {
       } else {
         ++interrupted;
         EXPECT_EQ(code, 128 + sig) << "delay " << delay_ms << " ms";
-        EXPECT_TRUE(after == before) << "the folder changed after a signal at " << delay_ms << " ms";
+        // A signal during commit() waits for the set to be complete (src/common/output_set.h): then
+        // the folder holds the whole new set, never a mixture. Otherwise it is as it was.
+        const bool whole_new_set = !after.count("psd_sieve.csv") && after.count("psd.csv") && after.count("psd.h5");
+        EXPECT_TRUE(after == before || whole_new_set)
+            << "the folder changed, but is not the new set, after a signal at " << delay_ms << " ms";
+        if (after != before) {
+          ASSERT_EQ(run("small.toml", out), 0);  // the reference set for the next round
+        }
       }
       EXPECT_TRUE(leftovers().empty()) << leftovers().front();
     }
