@@ -93,6 +93,15 @@ grep -q "Function tolerance reached" "$work/loose.log" || fail "--ftol 1e-2: $(c
 # shipped .toml's exact √2 edges differ from the file's 6 digits). Agreement to 1e-6 in mass
 # fraction: both integrate at rtol 1e-8; lost kinetics or rounded values differ by far more.
 case_file="$work/round_trip.toml"
+same_prediction() {  # fit folder, predict folder, rows, name: psd.csv equals psd_fit.csv's predictions
+  awk -F, -v rows="$3" 'FNR == 1 { next }
+           NR == FNR { fitted[$1 * 60 "," $2] = $6; next }
+           { key = $1 "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
+             d = $5 - fitted[key]; if (d < 0) d = -d; if (d > 1e-6) { print key ": predict " $5 ", fit " fitted[key]; bad = 1 }
+             n++ }
+           END { if (n != rows) { print n " rows compared"; bad = 1 } exit bad }' \
+    "$1/psd_fit.csv" "$2/psd.csv" > "$2.diff" || fail "$4: predict --params differs from the fit: $(head -3 "$2.diff")"
+}
 { echo "[grid]"
   echo "upper_um = [$(grep -v '^#' "$data" | tail -n +2 | cut -d, -f1 | paste -sd,)]"
   printf '[selection]\nmodel = "austin"\na_per_min = 1\nalpha = 1\nmu_um = 1000\nlambda = 1\n'
@@ -109,15 +118,16 @@ for variant in "austin:" "free-k:--kinetics cushioning --fix kinetics_c=2" \
     || fail "round trip $variant: fit: $(cat "$work/rt_$tag.log")"
   "$millpbm" predict "$case_file" --params "$work/rt_$tag/params.csv" --out "$work/rt_${tag}_predict" \
     > "$work/rt_${tag}_predict.log" 2>&1 || fail "round trip $variant: predict: $(cat "$work/rt_${tag}_predict.log")"
-  awk -F, 'FNR == 1 { next }
-           NR == FNR { fitted[$1 * 60 "," $2] = $6; next }
-           { key = $1 "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
-             d = $5 - fitted[key]; if (d < 0) d = -d; if (d > 1e-6) { print key ": predict " $5 ", fit " fitted[key]; bad = 1 }
-             n++ }
-           END { if (n != 240) { print n " rows compared"; bad = 1 } exit bad }' \
-    "$work/rt_$tag/psd_fit.csv" "$work/rt_${tag}_predict/psd.csv" > "$work/rt_$tag.diff" \
-    || fail "round trip $variant: predict --params differs from the fit: $(head -3 "$work/rt_$tag.diff")"
+  same_prediction "$work/rt_$tag" "$work/rt_${tag}_predict" 240 "round trip $variant"
 done
+# free-b (a mono-size feed, fitted from predict's psd.h5): the B_<i>_1 rows make the breakage a table.
+sed 's/^mass_fraction = .*/mass_fraction = [1.0]/; s/^times_min = .*/times_min = [0, 0.5, 1, 2, 4, 8]/' "$case_file" > "$work/mono.toml"
+"$millpbm" predict "$work/mono.toml" --out "$work/mono_data" --quiet || fail "mono-size prediction"
+"$millpbm" fit "$work/mono_data/psd.h5" --model free-b --relative-error 0.01 --out "$work/rt_free_b" > "$work/rt_free_b.log" 2>&1 \
+  || fail "round trip free-b: fit: $(cat "$work/rt_free_b.log")"
+"$millpbm" predict "$work/mono.toml" --params "$work/rt_free_b/params.csv" --out "$work/rt_free_b_predict" --quiet \
+  || fail "round trip free-b: predict"
+same_prediction "$work/rt_free_b" "$work/rt_free_b_predict" 180 "round trip free-b"
 grep -q "^kinetics_power,1," "$work/rt_austin___kinetics_power___fix_kinetics_c_1___kinetics_reference_um_500/params.csv" \
   || fail "params.csv lacks the kinetics row"
 grep -q "^kinetics_reference_um,500," "$work/rt_austin___kinetics_power___fix_kinetics_c_1___kinetics_reference_um_500/params.csv" \
