@@ -261,8 +261,6 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
   }
 }
 
-namespace {
-
 Spectra read_spectra_h5_in_process(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become InputError messages, not HDF5 dumps
   Reader r{path};
@@ -334,6 +332,8 @@ Spectra read_spectra_h5_in_process(const std::string& path) {
   }
   return s;
 }
+
+namespace {
 
 // libhdf5 1.10.8 itself reads out of bounds, after free or through a null pointer on some damaged
 // files (its attribute decoder, reached from H5Aexists; found by fuzzing, examples in

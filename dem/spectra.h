@@ -53,5 +53,8 @@ void write_spectra_h5(const Spectra& s, const std::string& path);
 // the missing or malformed object, also for a damaged file that crashes libhdf5 itself: the file is
 // first read in a child process (dem/spectra.cpp says why).
 Spectra read_spectra_h5(const std::string& path);
+// The same reader in this process, without the probe: what the fuzz target exercises, so that a
+// fault in our code is not hidden in the child (tests/fuzz/README.md).
+Spectra read_spectra_h5_in_process(const std::string& path);
 
 }  // namespace millpbm::dem
