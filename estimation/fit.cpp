@@ -1094,8 +1094,9 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   std::vector<double> r, jac;
   if (!fp.evaluate(best, r, &jac)) throw std::runtime_error("the model cannot be evaluated at the optimum");
   const std::vector<double> values = fp.to_values(best);
-  for (const std::string& w : fp.model().instantiate(values).model->breakage().warnings())
-    res.warnings.push_back("breakage at the optimum: " + w);
+  // The instance must outlive the loop: a range-for keeps only the last temporary alive (C++20).
+  const ModelInstance at_optimum = fp.model().instantiate(values);
+  for (const std::string& w : at_optimum.model->breakage().warnings()) res.warnings.push_back("breakage at the optimum: " + w);
   double ss_res = 0.0;
   for (double v : r) ss_res += v * v;
   res.observations = r.size();
