@@ -391,20 +391,8 @@ void read_spectra(TableReader& top, const toml::table& root, MillConfig& cfg) {
   finish(r, raw(&root, "spectra"));
 }
 
-}  // namespace
-
-int MillConfig::material_index(const std::string& name) const {
-  for (std::size_t i = 0; i < materials.size(); ++i)
-    if (materials[i].name == name) return static_cast<int>(i);
-  return -1;
-}
-
-double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, double gravity_m_s2) {
-  return std::sqrt(2.0 * gravity_m_s2 / (drum_diameter_m - ball_diameter_m)) / (2.0 * std::numbers::pi);
-}
-
-MillConfig load_mill_config(const std::string& path) {
-  const toml::table root = read_toml_file(path);
+// The whole mill file from its parsed tree; `path` names it in messages.
+MillConfig read_mill(const toml::table& root, const std::string& path) {
   MillConfig cfg;
   cfg.source_path = path;
   TableReader top(&root, "", path);
@@ -423,6 +411,43 @@ MillConfig load_mill_config(const std::string& path) {
   read_spectra(top, root, cfg);
   finish(top, &root);
   return cfg;
+}
+
+}  // namespace
+
+int MillConfig::material_index(const std::string& name) const {
+  for (std::size_t i = 0; i < materials.size(); ++i)
+    if (materials[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, double gravity_m_s2) {
+  return std::sqrt(2.0 * gravity_m_s2 / (drum_diameter_m - ball_diameter_m)) / (2.0 * std::numbers::pi);
+}
+
+// Every key the table readers above read, in their order; no reader consults this list (it is
+// for tools that address keys by name), so a key added to a reader must be added here too.
+const std::vector<std::string>& mill_file_keys() {
+  static const std::vector<std::string> keys = {
+      "drum.diameter_m", "drum.length_m", "drum.speed_fraction_critical", "drum.speed_rpm", "drum.facets",
+      "drum.material", "drum.lifters.count", "drum.lifters.height_m", "drum.lifters.width_m",
+      "materials.*.density_kg_m3", "materials.*.youngs_modulus_Pa", "materials.*.poisson_ratio",
+      "balls.material", "balls.diameter_m", "balls.count", "balls.filling_J", "balls.insert_x_m",
+      "balls.insert_y_m", "balls.insert_z_m", "balls.insert_max_radius_m",
+      "feed.material", "feed.diameter_m", "feed.mass_fraction", "feed.count", "feed.mass_kg",
+      "feed.powder_filling_U", "feed.particle_diameters_m", "feed.class_edges_m", "feed.insert_x_m",
+      "feed.insert_y_m", "feed.insert_z_m", "feed.insert_max_radius_m",
+      "run.settle_s", "run.record_s", "run.dt_s", "run.seed", "run.max_impact_speed_m_per_s", "run.threads",
+      "run.vtk_interval_s", "run.checkpoint_interval_s", "run.progress_interval_s", "run.gravity_m_s2",
+      "spectra.energy_min_J_per_kg", "spectra.energy_max_J_per_kg", "spectra.bins_per_decade",
+      "spectra.raw_impacts", "spectra.onset_convention"};
+  return keys;
+}
+
+MillConfig load_mill_config(const std::string& path) { return read_mill(read_toml_file(path), path); }
+
+MillConfig parse_mill_config(const std::string& text, const std::string& path) {
+  return read_mill(parse_toml(text, path), path);
 }
 
 }  // namespace millpbm::dem

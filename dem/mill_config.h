@@ -130,5 +130,17 @@ double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, 
 
 // Reads and validates a mill TOML file. Throws millpbm::InputError (file, key, what was expected).
 MillConfig load_mill_config(const std::string& path);
+// The same for mill TOML text already in memory (a study's variant before it is written); `path`
+// names it in messages and in MillConfig::source_path.
+MillConfig parse_mill_config(const std::string& text, const std::string& path);
+
+// The keys of the mill file format as dotted paths ("drum.diameter_m", "run.record_s"), for tools
+// that address a mill file's keys by name (a study's [set] and [vary], src/study). A material's
+// keys are listed as "materials.*.density_kg_m3": `*` stands for any material name. The
+// [[interactions]] are an array of tables and have no dotted key. The list names the tables of the
+// format too: every prefix of a key ("drum", "drum.lifters", "materials.*") is one. Keep it beside
+// the readers in mill_config.cpp: a key they read and this list lacks cannot be set by a study
+// (tests/study/study_file_test.cpp checks every key of the shipped mill files against it).
+const std::vector<std::string>& mill_file_keys();
 
 }  // namespace millpbm::dem
