@@ -77,12 +77,13 @@ target_link_libraries(millpbm_hdf5 INTERFACE
 target_compile_definitions(millpbm_hdf5 INTERFACE H5_USE_110_API)
 
 # Layers that only point down (the folder include graph has no cycle, tests/layering_test.sh):
-# src/common <- dem <- src/rates <- src/pbm <- estimation <- src/cli.
+# src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli.
 add_subdirectory(src/common)
 add_subdirectory(dem)
 add_subdirectory(src/rates)
 add_subdirectory(src/pbm)
 add_subdirectory(estimation)
+add_subdirectory(src/study)
 add_subdirectory(src/cli)
 
 if(MILLPBM_BUILD_TESTS)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The source folders only include downwards: src/common <- dem <- src/rates <- src/pbm <- estimation <- src/cli.
+"""The source folders only include downwards: src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli.
 
 Reads every #include "..." of the library folders, builds the folder graph and fails on an edge
 that points up (or sideways), which would also be a cycle. Run by ctest as `layering`."""
@@ -7,7 +7,7 @@ import pathlib
 import re
 import sys
 
-LAYERS = ["src/common", "dem", "src/rates", "src/pbm", "estimation", "src/cli"]
+LAYERS = ["src/common", "dem", "src/rates", "src/pbm", "estimation", "src/study", "src/cli"]
 # Folders below a layer that belong to it (the PETSc plugin is part of the PBM layer).
 PARTS = {"src/pbm/petsc": "src/pbm"}
 
