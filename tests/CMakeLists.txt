@@ -5,9 +5,10 @@ add_subdirectory(common)
 add_subdirectory(pbm)
 add_subdirectory(dem)
 add_subdirectory(estimation)
+add_subdirectory(study)
 add_subdirectory(cli)
 
-# The folder include graph points down only (src/common <- dem <- src/rates <- src/pbm <- estimation <- src/cli).
+# The folder include graph points down only (src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layering COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering PROPERTIES LABELS sanitize)
@@ -16,8 +17,8 @@ set_tests_properties(layering PROPERTIES LABELS sanitize)
 # in the ordinary build: each must be accepted or refused with an InputError, never crash.
 add_executable(fuzz_regressions fuzz/regression_test.cpp fuzz/fuzz_util.cpp fuzz/case_target.cpp
                fuzz/mill_target.cpp fuzz/material_target.cpp fuzz/psd_target.cpp fuzz/params_target.cpp
-               fuzz/spectra_target.cpp ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
-               ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp)
+               fuzz/spectra_target.cpp fuzz/study_target.cpp ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
+               ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp ${PROJECT_SOURCE_DIR}/src/study/study_file.cpp)
 target_link_libraries(fuzz_regressions PRIVATE millpbm_core millpbm_rates millpbm_spectra millpbm_common
                       fmt::fmt-header-only millpbm_toml millpbm_hdf5)
 add_test(NAME fuzz_regressions COMMAND fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)
