@@ -1,14 +1,137 @@
 #include "src/common/toml_reader.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <utility>
 #include <fstream>
 #include <sstream>
 
 #include "src/common/input_error.h"
 
 namespace millpbm {
+namespace {
+
+// toml++ 3.3's is_non_ascii_horizontal_whitespace() reaches TOML_UNREACHABLE (undefined
+// behaviour, found by the study fuzzer, tests/fuzz) for a code point in three of its lookup
+// blocks other than the one whitespace each holds: U+00A1..U+0499, U+2E6E..U+3267 (but U+3000)
+// and U+FBC6..U+FEFE. The parser asks it only where whitespace may stand: outside strings and
+// comments (where any non-ASCII character is invalid TOML anyway) and, inside a multi-line basic
+// string, after a line-ending backslash. unsafe_codepoint() finds such a code point in such a
+// place before toml++ sees the text, so that it is refused with a message instead.
+bool reaches_toml_unreachable(char32_t c) {
+  if (c < 0xA0 || c > 0xFEFF || c == 0xA0 || c == 0x3000 || c == 0xFEFF) return false;
+  const auto block = (static_cast<std::uint64_t>(c) - 0xA0u) / 0x3FAu;
+  return block == 0 || block == 11 || block == 63;
+}
+
+// The code point of the UTF-8 sequence at text[i] (0 when it is not one: toml++ refuses that).
+char32_t decode_utf8(const std::string& text, std::size_t i, std::size_t* length) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(k < text.size() ? text[k] : 0); };
+  const unsigned char b0 = byte(i);
+  std::size_t n = b0 >= 0xF0 ? 4 : b0 >= 0xE0 ? 3 : b0 >= 0xC0 ? 2 : 1;
+  char32_t c = n == 4 ? (b0 & 0x07u) : n == 3 ? (b0 & 0x0Fu) : n == 2 ? (b0 & 0x1Fu) : 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    if ((byte(i + k) & 0xC0u) != 0x80u) {
+      n = k;
+      c = 0;
+      break;
+    }
+    c = (c << 6) | (byte(i + k) & 0x3Fu);
+  }
+  *length = n;
+  return c;
+}
+
+// The 1-based line and the code point of the first such character, or {0, 0}.
+std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
+  enum class In { code, comment, basic, literal, ml_basic, ml_literal, ml_trim };
+  In in = In::code;
+  int line = 1;
+  std::size_t i = 0;
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) i = 3;  // a byte order mark, which toml++ skips
+  const auto at = [&](std::size_t k, const char* s) { return text.compare(k, std::strlen(s), s) == 0; };
+  while (i < text.size()) {
+    const char ch = text[i];
+    if (static_cast<unsigned char>(ch) >= 0x80) {
+      std::size_t n = 1;
+      const char32_t c = decode_utf8(text, i, &n);
+      if ((in == In::code || in == In::ml_trim) && reaches_toml_unreachable(c)) return {line, c};
+      if (in == In::ml_trim) in = In::ml_basic;
+      i += n;
+      continue;
+    }
+    if (ch == '\n') ++line;
+    std::size_t n = 1;
+    switch (in) {
+      case In::code:
+        if (ch == '#') in = In::comment;
+        else if (at(i, "\"\"\"")) in = In::ml_basic, n = 3;
+        else if (at(i, "'''")) in = In::ml_literal, n = 3;
+        else if (ch == '"') in = In::basic;
+        else if (ch == '\'') in = In::literal;
+        break;
+      case In::comment:
+        if (ch == '\n') in = In::code;
+        break;
+      case In::basic:
+        if (ch == '\\') n = 2;
+        else if (ch == '"' || ch == '\n') in = In::code;
+        break;
+      case In::literal:
+        if (ch == '\'' || ch == '\n') in = In::code;
+        break;
+      case In::ml_basic:
+      case In::ml_trim:
+        if (ch == '\\') {
+          // A backslash then whitespace up to the end of the line: toml++ skips the whitespace
+          // that follows, newlines included, and tests the first other character.
+          // toml++ also tests the character right after a backslash.
+          std::size_t k = i + 1;
+          while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+          if (k < text.size() && (text[k] == '\n' || text[k] == '\r')) {
+            in = In::ml_trim;
+          } else if (i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) >= 0x80) {
+            const char32_t c = decode_utf8(text, i + 1, &n);
+            if (reaches_toml_unreachable(c)) return {line, c};
+            n += 1;
+            in = In::ml_basic;
+          } else {
+            n = 2;
+            in = In::ml_basic;
+          }
+        } else if (at(i, "\"\"\"")) {
+          n = 3;
+          while (n < 5 && i + n < text.size() && text[i + n] == '"') ++n;  // """" ends with a quote
+          in = In::code;
+        } else if (in == In::ml_trim && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r') {
+          in = In::ml_basic;
+        }
+        break;
+      case In::ml_literal:
+        if (at(i, "'''")) {
+          n = 3;
+          while (n < 5 && i + n < text.size() && text[i + n] == '\'') ++n;
+          in = In::code;
+        }
+        break;
+    }
+    for (std::size_t k = 1; k < n && i + k < text.size(); ++k)
+      if (text[i + k] == '\n') ++line;
+    i += n;
+  }
+  return {0, 0};
+}
+
+}  // namespace
 
 toml::table parse_toml(const std::string& text, const std::string& file) {
+  if (const auto [line, c] = unsafe_codepoint(text); line > 0) {
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "U+%04X", static_cast<unsigned>(c));
+    throw InputError(file + ":" + std::to_string(line) + ": not valid TOML: unexpected character " + hex +
+                     " (outside a string or comment, or after a line-ending backslash)");
+  }
   try {
     return toml::parse(text, file);
   } catch (const toml::parse_error& e) {

@@ -83,4 +83,31 @@ TEST(TomlReader, AFolderIsNotAFile) {
   EXPECT_EQ(msg, "/tmp: is a folder, expected a TOML file");
 }
 
+// toml++ 3.3 reaches TOML_UNREACHABLE (undefined behaviour) when it tests some non-ASCII
+// characters for whitespace (found by the study fuzzer): those are refused before it parses, with
+// the line; the same characters in comments and strings are read as before.
+TEST(TomlReader, CharactersThatCrashTomlppAreRefusedWhereItWouldTestThemForWhitespace) {
+  const auto message = [](const std::string& text) {
+    try {
+      (void)millpbm::parse_toml(text, "f.toml");
+    } catch (const millpbm::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message("\xEF\xB9\xBF!ama ?ma\n"), "f.toml:1: not valid TOML: unexpected character U+FE7F (outside a "
+                                                "string or comment, or after a line-ending backslash)");
+  EXPECT_NE(message("a = 1\nb = 2\xC3\xA9\n").find("f.toml:2: not valid TOML: unexpected character U+00E9"),
+            std::string::npos);
+  EXPECT_NE(message("s = \"\"\"a \\\n  \xC3\xA9\"\"\"\n").find("U+00E9"), std::string::npos);
+  // Comments, strings, literal and multi-line strings, a byte order mark: accepted.
+  const toml::table t = millpbm::parse_toml(
+      "\xEF\xBB\xBF# \xC2\xB5m, \xC3\xA9\na = \"\xC3\xA9\" # \xE3\x80\x80\nb = '\xC3\xA9'\n"
+      "c = \"\"\"x\n\xC3\xA9\"\"\"\"\nd = '\'\'\xC3\xA9\'\'\'\n",
+      "f.toml");
+  EXPECT_EQ(t["a"].value<std::string>(), "\xC3\xA9");
+  EXPECT_EQ(t["c"].value<std::string>(), "x\n\xC3\xA9\"");
+  EXPECT_EQ(t["d"].value<std::string>(), "\xC3\xA9");
+}
+
 }  // namespace
