@@ -48,6 +48,12 @@ std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
   enum class In { code, comment, basic, literal, ml_basic, ml_literal, ml_trim };
   In in = In::code;
   int line = 1;
+  // Where a quote opens a string for toml++: anywhere in a key (a."b"), but in a value only at
+  // its start; glued to a bare value (0"x) it is part of what toml++ scans up to a value
+  // terminator, testing each character for whitespace. `nest` holds the open [ and { of values.
+  bool in_value = false;
+  char prev = '\n';  // the last character of code that is not a space or tab
+  std::string nest;
   std::size_t i = 0;
   if (text.rfind("\xEF\xBB\xBF", 0) == 0) i = 3;  // a byte order mark, which toml++ skips
   const auto at = [&](std::size_t k, const char* s) { return text.compare(k, std::strlen(s), s) == 0; };
@@ -64,22 +70,44 @@ std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
     if (ch == '\n') ++line;
     std::size_t n = 1;
     switch (in) {
-      case In::code:
-        if (ch == '#') in = In::comment;
-        else if (at(i, "\"\"\"")) in = In::ml_basic, n = 3;
-        else if (at(i, "'''")) in = In::ml_literal, n = 3;
-        else if (ch == '"') in = In::basic;
-        else if (ch == '\'') in = In::literal;
+      case In::code: {
+        const bool opens = !in_value || prev == '=' || prev == '[' || prev == ',';
+        if (ch == '#') {
+          in = In::comment;
+        } else if ((ch == '"' || ch == '\'') && opens) {
+          const bool multi = at(i, ch == '"' ? "\"\"\"" : "'''");
+          in = ch == '"' ? (multi ? In::ml_basic : In::basic) : (multi ? In::ml_literal : In::literal);
+          n = multi ? 3 : 1;
+        } else if (ch == '=') {
+          in_value = true;
+        } else if (ch == '{' && in_value) {
+          nest += '{';
+          in_value = false;
+        } else if (ch == '[' && in_value) {
+          nest += '[';
+        } else if ((ch == ']' || ch == '}') && !nest.empty()) {
+          nest.pop_back();
+          in_value = true;
+        } else if (ch == ',' && !nest.empty()) {
+          in_value = nest.back() == '[';
+        } else if (ch == '\n' && nest.empty()) {
+          in_value = false;
+        }
+        if (ch != ' ' && ch != '\t' && ch != '\r' && ch != '#' && !(ch == '\n' && !nest.empty())) prev = ch;
         break;
+      }
       case In::comment:
-        if (ch == '\n') in = In::code;
+        if (ch == '\n') {
+          in = In::code;
+          if (nest.empty()) in_value = false, prev = '\n';  // in an array, a line break is a space
+        }
         break;
       case In::basic:
         if (ch == '\\') n = 2;
-        else if (ch == '"' || ch == '\n') in = In::code;
+        else if (ch == '"' || ch == '\n') in = In::code, prev = '"';
         break;
       case In::literal:
-        if (ch == '\'' || ch == '\n') in = In::code;
+        if (ch == '\'' || ch == '\n') in = In::code, prev = '"';
         break;
       case In::ml_basic:
       case In::ml_trim:
@@ -104,6 +132,7 @@ std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
           n = 3;
           while (n < 5 && i + n < text.size() && text[i + n] == '"') ++n;  // """" ends with a quote
           in = In::code;
+          prev = '"';
         } else if (in == In::ml_trim && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r') {
           in = In::ml_basic;
         }
@@ -113,6 +142,7 @@ std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
           n = 3;
           while (n < 5 && i + n < text.size() && text[i + n] == '\'') ++n;
           in = In::code;
+          prev = '"';
         }
         break;
     }

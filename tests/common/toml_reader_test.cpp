@@ -100,6 +100,9 @@ TEST(TomlReader, CharactersThatCrashTomlppAreRefusedWhereItWouldTestThemForWhite
   EXPECT_NE(message("a = 1\nb = 2\xC3\xA9\n").find("f.toml:2: not valid TOML: unexpected character U+00E9"),
             std::string::npos);
   EXPECT_NE(message("s = \"\"\"a \\\n  \xC3\xA9\"\"\"\n").find("U+00E9"), std::string::npos);
+  // A quote glued to a bare value does not open a string for toml++ (it scans up to a terminator).
+  EXPECT_NE(message("m = 0\"rn\xD2\x8A\"\n").find("f.toml:1: not valid TOML: unexpected character U+048A"),
+            std::string::npos);
   // Comments, strings, literal and multi-line strings, a byte order mark: accepted.
   const toml::table t = millpbm::parse_toml(
       "\xEF\xBB\xBF# \xC2\xB5m, \xC3\xA9\na = \"\xC3\xA9\" # \xE3\x80\x80\nb = '\xC3\xA9'\n"
@@ -108,6 +111,9 @@ TEST(TomlReader, CharactersThatCrashTomlppAreRefusedWhereItWouldTestThemForWhite
   EXPECT_EQ(t["a"].value<std::string>(), "\xC3\xA9");
   EXPECT_EQ(t["c"].value<std::string>(), "x\n\xC3\xA9\"");
   EXPECT_EQ(t["d"].value<std::string>(), "\xC3\xA9");
+  const toml::table u = millpbm::parse_toml(
+      "x = [ \"\xC3\xA9\", # \xC3\xA9\n  \"\xC3\xA9\" ]\ny = { a = \"\xC3\xA9\", b.\"\xC3\xA9\" = 1 }\n[\"\xC3\xA9\".z]\n", "f.toml");
+  EXPECT_EQ(u["y"]["b"]["\xC3\xA9"].value<int>(), 1);
 }
 
 }  // namespace
