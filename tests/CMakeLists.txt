@@ -18,7 +18,8 @@ set_tests_properties(layering PROPERTIES LABELS sanitize)
 add_executable(fuzz_regressions fuzz/regression_test.cpp fuzz/fuzz_util.cpp fuzz/case_target.cpp
                fuzz/mill_target.cpp fuzz/material_target.cpp fuzz/psd_target.cpp fuzz/params_target.cpp
                fuzz/spectra_target.cpp fuzz/study_target.cpp ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
-               ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp ${PROJECT_SOURCE_DIR}/src/study/study_file.cpp)
+               ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp ${PROJECT_SOURCE_DIR}/src/study/study_file.cpp
+               ${PROJECT_SOURCE_DIR}/src/study/toml_writer.cpp)
 target_link_libraries(fuzz_regressions PRIVATE millpbm_core millpbm_rates millpbm_spectra millpbm_common
                       fmt::fmt-header-only millpbm_toml millpbm_hdf5)
 add_test(NAME fuzz_regressions COMMAND fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions)

@@ -10,16 +10,12 @@
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
 #include "src/common/toml_reader.h"
+#include "src/study/toml_writer.h"
 
 namespace millpbm::study {
 namespace fs = std::filesystem;
 
 namespace {
-
-// How variants are written: plain basic strings with escapes (no literal or multi-line strings, no
-// raw non-ASCII or tabs) and decimal integers, the forms whose round trip through a TOML parser is
-// simplest; the study's value of any form becomes the same value in one canonical spelling.
-constexpr toml::format_flags kFormat = toml::format_flags::none;
 
 std::vector<std::string_view> split_dotted(std::string_view dotted) {
   std::vector<std::string_view> parts;
@@ -156,12 +152,6 @@ fs::path resolve(const fs::path& study_path, TableReader& top, const std::string
 
 }  // namespace
 
-std::string toml_value_text(const toml::node& node) {
-  std::ostringstream os;
-  node.visit([&](const auto& n) { os << toml::toml_formatter(n, kFormat); });
-  return os.str();
-}
-
 std::string StudyVariant::parameter_column() const {
   std::string s;
   for (std::size_t i = 0; i < overrides.size(); ++i) s.append(i ? ";" : "").append(overrides[i].key);
@@ -261,9 +251,9 @@ StudyDefinition parse_study(const std::string& text, const fs::path& path) {
     }
     for (const Override& o : variant.overrides) applied.push_back(&o);
     std::ostringstream os;
-    os << "# millpbm study, " << describe(variant) << ": the base mill file with the study's [set] and\n"
-       << "# [vary] applied (written by the study reader; the base file's comments are not kept).\n"
-       << toml::toml_formatter(mill, kFormat) << "\n";
+    os << "# millpbm study, " << describe(variant) << "\n"
+       << "# The base mill file with the study's [set] and [vary] applied (its comments are not kept).\n"
+       << toml_document_text(mill);
     variant.mill_toml = os.str();
     validate_variant(variant, applied, study);
     study.variants.push_back(std::move(variant));

@@ -23,6 +23,8 @@
 
 #include <toml++/toml.h>
 
+#include "src/study/toml_writer.h"  // toml_value_text: the spelling of Override::value_text
+
 namespace millpbm::study {
 
 // One override: a dotted mill-file key and its value as TOML text ("0.004", "1480",
@@ -74,9 +76,6 @@ StudyDefinition parse_study(const std::string& text, const std::filesystem::path
 // Whether `dotted` ("balls.diameter_m", "materials.glass.density_kg_m3") addresses a key of the
 // mill file format (dem::mill_file_keys, where "*" stands for any one name).
 bool is_mill_file_key(std::string_view dotted);
-
-// The TOML text of one value, as the variants' mill files spell it (also Override::value_text).
-std::string toml_value_text(const toml::node& node);
 
 // DIR/variant_<k>/ and DIR/variant_<k>/mill.toml.
 std::filesystem::path variant_folder(const std::filesystem::path& out_dir, int index);

@@ -38,6 +38,8 @@ millpbm_fuzz_library(fuzzlib_pbm ${src}/src/pbm/case_file.cpp ${src}/src/pbm/aus
                      ${src}/src/pbm/breakage.cpp ${src}/src/pbm/kinetics.cpp ${src}/src/pbm/batch_grinding.cpp
                      ${src}/src/pbm/parameters.cpp)
 target_link_libraries(fuzzlib_pbm PUBLIC fuzzlib_rates fuzzlib_params)
+millpbm_fuzz_library(fuzzlib_study ${src}/src/study/study_file.cpp ${src}/src/study/toml_writer.cpp)
+target_link_libraries(fuzzlib_study PUBLIC fuzzlib_mill)
 
 set(MILLPBM_FUZZ_TARGETS "")
 function(millpbm_fuzz_target name function library)
@@ -55,10 +57,11 @@ millpbm_fuzz_target(material material_toml fuzzlib_rates)
 millpbm_fuzz_target(psd psd_csv fuzzlib_psd)
 millpbm_fuzz_target(params params_csv fuzzlib_pbm)
 millpbm_fuzz_target(spectra spectra_h5 fuzzlib_spectra)
+millpbm_fuzz_target(study study_toml fuzzlib_study)
 
 # A seed maker: writes small synthetic spectra.h5 files with dem::write_spectra_h5.
 add_executable(fuzz_make_spectra_seeds ${CMAKE_CURRENT_SOURCE_DIR}/make_spectra_seeds.cpp)
 target_link_libraries(fuzz_make_spectra_seeds PRIVATE fuzzlib_spectra)
 target_compile_options(fuzz_make_spectra_seeds PRIVATE -fsanitize=address,undefined)
 target_link_options(fuzz_make_spectra_seeds PRIVATE -fsanitize=address,undefined)
-add_custom_target(fuzz_all DEPENDS fuzz_case fuzz_mill fuzz_material fuzz_psd fuzz_params fuzz_spectra fuzz_make_spectra_seeds)
+add_custom_target(fuzz_all DEPENDS fuzz_case fuzz_mill fuzz_material fuzz_psd fuzz_params fuzz_spectra fuzz_study fuzz_make_spectra_seeds)

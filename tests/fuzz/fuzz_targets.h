@@ -17,6 +17,7 @@ bool material_toml(const std::uint8_t* data, std::size_t size);  // load_vogel_p
 bool psd_csv(const std::uint8_t* data, std::size_t size);        // estimation::parse_psd_text
 bool params_csv(const std::uint8_t* data, std::size_t size);     // millpbm::parse_params_csv, then parse_case with them
 bool spectra_h5(const std::uint8_t* data, std::size_t size);     // dem::read_spectra_h5 (temp file)
+bool study_toml(const std::uint8_t* data, std::size_t size);     // study::parse_study (base mill in a temp folder)
 
 // A per-process temporary file holding `data`, rewritten on each call; `suffix` e.g. ".toml".
 std::string write_temp(const std::uint8_t* data, std::size_t size, const std::string& suffix);
