@@ -251,7 +251,10 @@ StudyDefinition parse_study(const std::string& text, const fs::path& path) {
     }
     for (const Override& o : variant.overrides) applied.push_back(&o);
     std::ostringstream os;
-    os << "# millpbm study, " << describe(variant) << "\n"
+    std::string title = describe(variant);
+    for (char& c : title)  // a key may hold any character ("materials.\n.x"): none may end the comment
+      if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) c = '?';
+    os << "# millpbm study, " << title << "\n"
        << "# The base mill file with the study's [set] and [vary] applied (its comments are not kept).\n"
        << toml_document_text(mill);
     variant.mill_toml = os.str();
