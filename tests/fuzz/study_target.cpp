@@ -1,5 +1,6 @@
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
@@ -87,8 +88,15 @@ void check_overrides_land(const millpbm::study::StudyDefinition& study) {
   for (const auto& variant : study.variants) {
     const toml::table mill = toml::parse(variant.mill_toml);
     auto check = [&](const millpbm::study::Override& o) {
-      toml::node_view<const toml::node> node = mill.at_path(o.key);
-      const std::string found = node ? millpbm::study::toml_value_text(*node.node()) : "(absent)";
+      // Segment by segment: at_path() would read "[0]" in a material's name as an index.
+      const toml::node* node = &mill;
+      std::size_t start = 0;
+      while (node && start <= o.key.size()) {
+        const std::size_t dot = std::min(o.key.find('.', start), o.key.size());
+        node = node->is_table() ? node->as_table()->get(std::string_view(o.key).substr(start, dot - start)) : nullptr;
+        start = dot + 1;
+      }
+      const std::string found = node ? millpbm::study::toml_value_text(*node) : "(absent)";
       if (found != o.value_text)
         throw std::logic_error("variant " + std::to_string(variant.index) + ": key '" + o.key + "' is '" + found +
                                "' in the mill text, the study gave '" + o.value_text + "'");
