@@ -113,9 +113,6 @@ void validate_variant(const StudyVariant& variant, const std::vector<const Overr
     (void)dem::parse_mill_config(variant.mill_toml, name);
   } catch (const InputError& e) {
     std::string what = e.what();
-    // The text was written by toml++ a moment ago: if the parser refuses it, the writer is wrong.
-    if (what.find(": not valid TOML: ") != std::string::npos)
-      throw std::logic_error("study: the mill text written for " + describe(variant) + " is not valid TOML: " + what);
     if (what.rfind(name, 0) == 0) {
       std::size_t pos = name.size();
       if (pos < what.size() && what[pos] == ':') {
@@ -126,6 +123,10 @@ void validate_variant(const StudyVariant& variant, const std::vector<const Overr
       what = what.substr(std::min(what.size(), pos + 1));
       if (!what.empty() && what[0] == ' ') what.erase(0, 1);
     }
+    // The text was written a moment ago (toml_writer.h): if the parser refuses it, the writer is
+    // wrong. (Only the message's start tells: a key may contain any text.)
+    if (what.rfind("not valid TOML: ", 0) == 0)
+      throw std::logic_error("study: the mill text written for " + describe(variant) + " is not valid TOML: " + what);
     int line = 0;
     const std::size_t k = what.find("key '");
     if (k != std::string::npos) {
