@@ -25,6 +25,12 @@ bool reaches_toml_unreachable(char32_t c) {
   return block == 0 || block == 11 || block == 63;
 }
 
+// toml++'s non-ASCII whitespace (is_non_ascii_horizontal_whitespace and the line separators).
+bool non_ascii_whitespace(char32_t c) {
+  return c == 0xA0 || c == 0x1680 || c == 0x180E || (c >= 0x2000 && c <= 0x200B) || c == 0x2028 || c == 0x2029 ||
+         c == 0x202F || c == 0x205F || c == 0x2060 || c == 0x3000 || c == 0xFEFF;
+}
+
 // The code point of the UTF-8 sequence at text[i] (0 when it is not one: toml++ refuses that).
 char32_t decode_utf8(const std::string& text, std::size_t i, std::size_t* length) {
   const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(k < text.size() ? text[k] : 0); };
@@ -63,7 +69,8 @@ std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
       std::size_t n = 1;
       const char32_t c = decode_utf8(text, i, &n);
       if ((in == In::code || in == In::ml_trim) && reaches_toml_unreachable(c)) return {line, c};
-      if (in == In::ml_trim) in = In::ml_basic;
+      // toml++ trims the whitespace it knows beyond ASCII too (U+00A0, U+2000..., U+3000, ...).
+      if (in == In::ml_trim && !non_ascii_whitespace(c)) in = In::ml_basic;
       i += n;
       continue;
     }

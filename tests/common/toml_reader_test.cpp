@@ -100,6 +100,9 @@ TEST(TomlReader, CharactersThatCrashTomlppAreRefusedWhereItWouldTestThemForWhite
   EXPECT_NE(message("a = 1\nb = 2\xC3\xA9\n").find("f.toml:2: not valid TOML: unexpected character U+00E9"),
             std::string::npos);
   EXPECT_NE(message("s = \"\"\"a \\\n  \xC3\xA9\"\"\"\n").find("U+00E9"), std::string::npos);
+  // ... also after non-ASCII whitespace, which toml++ trims as well (U+00A0 here).
+  EXPECT_NE(message("s = \"\"\"a \\\n \xC2\xA0\n \xC3\xA9\"\"\"\n").find("f.toml:3: not valid TOML: unexpected character U+00E9"),
+            std::string::npos);
   // A quote glued to a bare value does not open a string for toml++ (it scans up to a terminator).
   EXPECT_NE(message("m = 0\"rn\xD2\x8A\"\n").find("f.toml:1: not valid TOML: unexpected character U+048A"),
             std::string::npos);
