@@ -1,96 +1,174 @@
 #include "src/common/toml_reader.h"
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <utility>
 #include <fstream>
 #include <sstream>
 
 #include "src/common/input_error.h"
 
 namespace millpbm {
-
 namespace {
 
-// toml++ 3.3 (Debian 12) reaches __builtin_unreachable() -- undefined behaviour -- when it tests a
-// code point in U+00A1..U+0499 for whitespace (upstream issues #190 and #295, fixed after 3.3).
-// That happens only where TOML allows no non-ASCII character at all (outside strings and
-// comments), or after the line-ending backslash of a multi-line basic string. Both are refused
-// here, before toml++ sees the text (found by fuzzing, tests/fuzz).
-void refuse_what_toml_plus_plus_mishandles(const std::string& text, const std::string& file) {
-  enum class State { kNormal, kComment, kBasic, kLiteral, kMultiBasic, kMultiLiteral } state = State::kNormal;
+// toml++ 3.3's is_non_ascii_horizontal_whitespace() reaches TOML_UNREACHABLE (undefined
+// behaviour, found by the study fuzzer, tests/fuzz) for a code point in three of its lookup
+// blocks other than the one whitespace each holds: U+00A1..U+0499, U+2E6E..U+3267 (but U+3000)
+// and U+FBC6..U+FEFE. The parser asks it only where whitespace may stand: outside strings and
+// comments (where any non-ASCII character is invalid TOML anyway) and, inside a multi-line basic
+// string, after a line-ending backslash. unsafe_codepoint() finds such a code point in such a
+// place before toml++ sees the text, so that it is refused with a message instead.
+bool reaches_toml_unreachable(char32_t c) {
+  if (c < 0xA0 || c > 0xFEFF || c == 0xA0 || c == 0x3000 || c == 0xFEFF) return false;
+  const auto block = (static_cast<std::uint64_t>(c) - 0xA0u) / 0x3FAu;
+  return block == 0 || block == 11 || block == 63;
+}
+
+// toml++'s non-ASCII whitespace (is_non_ascii_horizontal_whitespace and the line separators).
+bool non_ascii_whitespace(char32_t c) {
+  return c == 0xA0 || c == 0x1680 || c == 0x180E || (c >= 0x2000 && c <= 0x200B) || c == 0x2028 || c == 0x2029 ||
+         c == 0x202F || c == 0x205F || c == 0x2060 || c == 0x3000 || c == 0xFEFF;
+}
+
+// The code point of the UTF-8 sequence at text[i] (0 when it is not one: toml++ refuses that).
+char32_t decode_utf8(const std::string& text, std::size_t i, std::size_t* length) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(k < text.size() ? text[k] : 0); };
+  const unsigned char b0 = byte(i);
+  std::size_t n = b0 >= 0xF0 ? 4 : b0 >= 0xE0 ? 3 : b0 >= 0xC0 ? 2 : 1;
+  char32_t c = n == 4 ? (b0 & 0x07u) : n == 3 ? (b0 & 0x0Fu) : n == 2 ? (b0 & 0x1Fu) : 0;
+  for (std::size_t k = 1; k < n; ++k) {
+    if ((byte(i + k) & 0xC0u) != 0x80u) {
+      n = k;
+      c = 0;
+      break;
+    }
+    c = (c << 6) | (byte(i + k) & 0x3Fu);
+  }
+  *length = n;
+  return c;
+}
+
+// The 1-based line and the code point of the first such character, or {0, 0}.
+std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
+  enum class In { code, comment, basic, literal, ml_basic, ml_literal, ml_trim };
+  In in = In::code;
   int line = 1;
-  auto fail = [&](const char* what) {
-    throw InputError(file + ":" + std::to_string(line) + ": not valid TOML: " + what);
-  };
-  const std::size_t n = text.size();
-  auto starts = [&](std::size_t i, const char* token) { return text.compare(i, std::char_traits<char>::length(token), token) == 0; };
-  // A quote opens a string only where TOML has one: at the start of a line (a key), after '=' (a
-  // value), '[' or ',' (an array element, a table name), '{' (an inline table) or '.' (a dotted
-  // key). Elsewhere (4'x) it is part of a bare token, which toml++ scans as a whole.
-  char last = '\n';  // the last character outside strings that is not a space or a tab
-  auto string_may_start = [&] { return last == '\n' || last == '=' || last == '[' || last == ',' || last == '{' || last == '.'; };
-  std::size_t i = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // a UTF-8 byte-order mark
-  for (; i < n; ++i) {
-    const char c = text[i];
-    if (c == '\n') ++line;
-    switch (state) {
-      case State::kNormal:
-        if (c == '#') {
-          state = State::kComment;
-        } else if ((c == '"' || c == '\'') && string_may_start()) {
-          const bool multi = starts(i, c == '"' ? "\"\"\"" : "'''");
-          state = c == '"' ? (multi ? State::kMultiBasic : State::kBasic) : (multi ? State::kMultiLiteral : State::kLiteral);
-          if (multi) i += 2;
-        } else if (static_cast<unsigned char>(c) >= 0x80) {
-          fail("a non-ASCII character outside a string or a comment");
+  // Where a quote opens a string for toml++: anywhere in a key (a."b"), but in a value only at
+  // its start; glued to a bare value (0"x) it is part of what toml++ scans up to a value
+  // terminator, testing each character for whitespace. `nest` holds the open [ and { of values.
+  bool in_value = false;
+  char prev = '\n';  // the last character of code that is not a space or tab
+  std::string nest;
+  std::size_t i = 0;
+  if (text.rfind("\xEF\xBB\xBF", 0) == 0) i = 3;  // a byte order mark, which toml++ skips
+  const auto at = [&](std::size_t k, const char* s) { return text.compare(k, std::strlen(s), s) == 0; };
+  while (i < text.size()) {
+    const char ch = text[i];
+    if (static_cast<unsigned char>(ch) >= 0x80) {
+      std::size_t n = 1;
+      const char32_t c = decode_utf8(text, i, &n);
+      if ((in == In::code || in == In::ml_trim) && reaches_toml_unreachable(c)) return {line, c};
+      // toml++ trims the whitespace it knows beyond ASCII too (U+00A0, U+2000..., U+3000, ...).
+      if (in == In::ml_trim && !non_ascii_whitespace(c)) in = In::ml_basic;
+      i += n;
+      continue;
+    }
+    if (ch == '\n') ++line;
+    std::size_t n = 1;
+    switch (in) {
+      case In::code: {
+        const bool opens = !in_value || prev == '=' || prev == '[' || prev == ',';
+        if (ch == '#') {
+          in = In::comment;
+        } else if ((ch == '"' || ch == '\'') && opens) {
+          const bool multi = at(i, ch == '"' ? "\"\"\"" : "'''");
+          in = ch == '"' ? (multi ? In::ml_basic : In::basic) : (multi ? In::ml_literal : In::literal);
+          n = multi ? 3 : 1;
+        } else if (ch == '=') {
+          in_value = true;
+        } else if (ch == '{' && in_value) {
+          nest += '{';
+          in_value = false;
+        } else if (ch == '[' && in_value) {
+          nest += '[';
+        } else if ((ch == ']' || ch == '}') && !nest.empty()) {
+          nest.pop_back();
+          in_value = true;
+        } else if (ch == ',' && !nest.empty()) {
+          in_value = nest.back() == '[';
+        } else if (ch == '\n' && nest.empty()) {
+          in_value = false;
         }
-        if (c != ' ' && c != '\t' && c != '\r') last = c;
+        if (ch != ' ' && ch != '\t' && ch != '\r' && ch != '#' && !(ch == '\n' && !nest.empty())) prev = ch;
         break;
-      case State::kComment:
-        if (c == '\n') state = State::kNormal, last = '\n';
+      }
+      case In::comment:
+        if (ch == '\n') {
+          in = In::code;
+          if (nest.empty()) in_value = false, prev = '\n';  // in an array, a line break is a space
+        }
         break;
-      case State::kBasic:
-        if (c == '\\') ++i;
-        else if (c == '"' || c == '\n') state = State::kNormal, last = c;
+      case In::basic:
+        if (ch == '\\') n = 2;
+        else if (ch == '"' || ch == '\n') in = In::code, prev = '"';
         break;
-      case State::kLiteral:
-        if (c == '\'' || c == '\n') state = State::kNormal, last = c;
+      case In::literal:
+        if (ch == '\'' || ch == '\n') in = In::code, prev = '"';
         break;
-      case State::kMultiBasic:
-        if (c == '\\') {
-          std::size_t j = i + 1;
-          while (j < n && (text[j] == ' ' || text[j] == '\t')) ++j;
-          if (j < n && (text[j] == '\n' || text[j] == '\r')) {  // a line-ending backslash
-            while (j < n && (text[j] == ' ' || text[j] == '\t' || text[j] == '\n' || text[j] == '\r')) {
-              if (text[j] == '\n') ++line;
-              ++j;
-            }
-            if (j < n && static_cast<unsigned char>(text[j]) >= 0x80)
-              fail("a line-ending backslash followed by a non-ASCII character (put an ASCII character first)");
-            i = j - 1;
+      case In::ml_basic:
+      case In::ml_trim:
+        if (ch == '\\') {
+          // A backslash then whitespace up to the end of the line: toml++ skips the whitespace
+          // that follows, newlines included, and tests the first other character.
+          // toml++ also tests the character right after a backslash.
+          std::size_t k = i + 1;
+          while (k < text.size() && (text[k] == ' ' || text[k] == '\t')) ++k;
+          if (k < text.size() && (text[k] == '\n' || text[k] == '\r')) {
+            in = In::ml_trim;
+          } else if (i + 1 < text.size() && static_cast<unsigned char>(text[i + 1]) >= 0x80) {
+            const char32_t c = decode_utf8(text, i + 1, &n);
+            if (reaches_toml_unreachable(c)) return {line, c};
+            n += 1;
+            in = In::ml_basic;
           } else {
-            ++i;  // an escape
+            n = 2;
+            in = In::ml_basic;
           }
-        } else if (starts(i, "\"\"\"")) {
-          i += 2;
-          while (i + 1 < n && text[i + 1] == '"') ++i;  // up to two quotes may end the string
-          state = State::kNormal, last = '"';
+        } else if (at(i, "\"\"\"")) {
+          n = 3;
+          while (n < 5 && i + n < text.size() && text[i + n] == '"') ++n;  // """" ends with a quote
+          in = In::code;
+          prev = '"';
+        } else if (in == In::ml_trim && ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r') {
+          in = In::ml_basic;
         }
         break;
-      case State::kMultiLiteral:
-        if (starts(i, "'''")) {
-          i += 2;
-          while (i + 1 < n && text[i + 1] == '\'') ++i;
-          state = State::kNormal, last = '\'';
+      case In::ml_literal:
+        if (at(i, "'''")) {
+          n = 3;
+          while (n < 5 && i + n < text.size() && text[i + n] == '\'') ++n;
+          in = In::code;
+          prev = '"';
         }
         break;
     }
+    for (std::size_t k = 1; k < n && i + k < text.size(); ++k)
+      if (text[i + k] == '\n') ++line;
+    i += n;
   }
+  return {0, 0};
 }
 
 }  // namespace
 
 toml::table parse_toml(const std::string& text, const std::string& file) {
-  refuse_what_toml_plus_plus_mishandles(text, file);
+  if (const auto [line, c] = unsafe_codepoint(text); line > 0) {
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "U+%04X", static_cast<unsigned>(c));
+    throw InputError(file + ":" + std::to_string(line) + ": not valid TOML: unexpected character " + hex +
+                     " (outside a string or comment, or after a line-ending backslash)");
+  }
   try {
     return toml::parse(text, file);
   } catch (const toml::parse_error& e) {
@@ -177,7 +255,7 @@ bool TableReader::flag(const std::string& key) {
 
 std::string TableReader::choice(const std::string& key, std::initializer_list<const char*> allowed, const char* fallback) {
   if (!has(key)) return fallback;
-  std::string v = text(key);
+  const std::string v = text(key);
   std::string list;
   for (const char* a : allowed) {
     if (v == a) return v;

@@ -83,6 +83,42 @@ TEST(TomlReader, AFolderIsNotAFile) {
   EXPECT_EQ(msg, "/tmp: is a folder, expected a TOML file");
 }
 
+// toml++ 3.3 reaches TOML_UNREACHABLE (undefined behaviour) when it tests some non-ASCII
+// characters for whitespace (found by the study fuzzer): those are refused before it parses, with
+// the line; the same characters in comments and strings are read as before.
+TEST(TomlReader, CharactersThatCrashTomlppAreRefusedWhereItWouldTestThemForWhitespace) {
+  const auto message = [](const std::string& text) {
+    try {
+      (void)millpbm::parse_toml(text, "f.toml");
+    } catch (const millpbm::InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(message("\xEF\xB9\xBF!ama ?ma\n"), "f.toml:1: not valid TOML: unexpected character U+FE7F (outside a "
+                                                "string or comment, or after a line-ending backslash)");
+  EXPECT_NE(message("a = 1\nb = 2\xC3\xA9\n").find("f.toml:2: not valid TOML: unexpected character U+00E9"),
+            std::string::npos);
+  EXPECT_NE(message("s = \"\"\"a \\\n  \xC3\xA9\"\"\"\n").find("U+00E9"), std::string::npos);
+  // ... also after non-ASCII whitespace, which toml++ trims as well (U+00A0 here).
+  EXPECT_NE(message("s = \"\"\"a \\\n \xC2\xA0\n \xC3\xA9\"\"\"\n").find("f.toml:3: not valid TOML: unexpected character U+00E9"),
+            std::string::npos);
+  // A quote glued to a bare value does not open a string for toml++ (it scans up to a terminator).
+  EXPECT_NE(message("m = 0\"rn\xD2\x8A\"\n").find("f.toml:1: not valid TOML: unexpected character U+048A"),
+            std::string::npos);
+  // Comments, strings, literal and multi-line strings, a byte order mark: accepted.
+  const toml::table t = millpbm::parse_toml(
+      "\xEF\xBB\xBF# \xC2\xB5m, \xC3\xA9\na = \"\xC3\xA9\" # \xE3\x80\x80\nb = '\xC3\xA9'\n"
+      "c = \"\"\"x\n\xC3\xA9\"\"\"\"\nd = '\'\'\xC3\xA9\'\'\'\n",
+      "f.toml");
+  EXPECT_EQ(t["a"].value<std::string>(), "\xC3\xA9");
+  EXPECT_EQ(t["c"].value<std::string>(), "x\n\xC3\xA9\"");
+  EXPECT_EQ(t["d"].value<std::string>(), "\xC3\xA9");
+  const toml::table u = millpbm::parse_toml(
+      "x = [ \"\xC3\xA9\", # \xC3\xA9\n  \"\xC3\xA9\" ]\ny = { a = \"\xC3\xA9\", b.\"\xC3\xA9\" = 1 }\n[\"\xC3\xA9\".z]\n", "f.toml");
+  EXPECT_EQ(u["y"]["b"]["\xC3\xA9"].value<int>(), 1);
+}
+
 }  // namespace
 
 namespace {
@@ -103,17 +139,12 @@ TEST(TomlReader, NonAsciiOnlyInStringsAndComments) {
                           "c = \"\"\"\n\xc2\xb5 \"quoted\" \\\"\"\"\"\nd = '''\xc2\xb5''''\n"),
             "(accepted)");
   EXPECT_EQ(parse_message("\xef\xbb\xbf" "a = 1\n"), "(accepted)");  // a byte-order mark
-  EXPECT_EQ(parse_message("a = 1\nb = 1.5e3\xc2\xb5\n"),
-            "f.toml:2: not valid TOML: a non-ASCII character outside a string or a comment");
-  EXPECT_EQ(parse_message("[breakage\xc2\xa7]\n"),
-            "f.toml:1: not valid TOML: a non-ASCII character outside a string or a comment");
-  EXPECT_EQ(parse_message("s = \"\"\"\\\n\xc2\xa7\"\"\"\n"),
-            "f.toml:2: not valid TOML: a line-ending backslash followed by a non-ASCII character (put an ASCII "
-            "character first)");
+  EXPECT_EQ(parse_message("a = 1\nb = 1.5e3\xc2\xb5\n"), "f.toml:2: not valid TOML: unexpected character U+00B5 (outside a string or comment, or after a line-ending backslash)");
+  EXPECT_EQ(parse_message("[breakage\xc2\xa7]\n"), "f.toml:1: not valid TOML: unexpected character U+00A7 (outside a string or comment, or after a line-ending backslash)");
+  EXPECT_EQ(parse_message("s = \"\"\"\\\n\xc2\xa7\"\"\"\n"), "f.toml:2: not valid TOML: unexpected character U+00A7 (outside a string or comment, or after a line-ending backslash)");
   EXPECT_EQ(parse_message("s = \"\"\"\\\n  x\xc2\xa7\"\"\"\n"), "(accepted)");
   // A quote inside a bare value opens no string: what follows is still outside one.
-  EXPECT_EQ(parse_message("a = [4'\xca\xa7" "000]\n"),
-            "f.toml:1: not valid TOML: a non-ASCII character outside a string or a comment");
+  EXPECT_EQ(parse_message("a = [4'\xca\xa7" "000]\n"), "f.toml:1: not valid TOML: unexpected character U+02A7 (outside a string or comment, or after a line-ending backslash)");
   EXPECT_EQ(parse_message("[\"t \xc2\xb5\"]\nx.\"\xc2\xb5\" = { \"k\" = ['\xc2\xb0', \"\xc2\xb0\"] }\n"), "(accepted)");
 }
 
