@@ -255,7 +255,7 @@ bool TableReader::flag(const std::string& key) {
 
 std::string TableReader::choice(const std::string& key, std::initializer_list<const char*> allowed, const char* fallback) {
   if (!has(key)) return fallback;
-  const std::string v = text(key);
+  std::string v = text(key);
   std::string list;
   for (const char* a : allowed) {
     if (v == a) return v;

@@ -11,6 +11,7 @@
 
 #include "dem/simulation.h"
 #include "dem_test_util.h"
+#include "src/common/input_error.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::dem {
@@ -111,3 +112,22 @@ TEST(Spectra, ListOfDiametersIsGroupedByTheGivenClassEdges) {
 
 }  // namespace
 }  // namespace millpbm::dem
+
+// Damaged files on which libhdf5 1.10.8 itself crashes (found by fuzzing, tests/fuzz/upstream/):
+// read_spectra_h5 reads them first in a child process and refuses them with an error naming the
+// file, instead of taking the process down.
+TEST(SpectraFile, FilesThatCrashLibhdf5AreRefusedNotFatal) {
+  const std::filesystem::path dir = std::filesystem::path(MILLPBM_SOURCE_DIR) / "tests/fuzz/upstream/spectra";
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    if (entry.path().extension() != ".h5") continue;
+    ++files;
+    try {
+      (void)millpbm::dem::read_spectra_h5(entry.path().string());
+      ADD_FAILURE() << entry.path() << " was accepted";
+    } catch (const millpbm::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(entry.path().filename().string()), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_GE(files, 4);
+}
