@@ -51,7 +51,7 @@ endif()
 # Start-up is part of every command's time (a `--help` or a cvode `predict` answers in a few ms):
 # what Debian ships as static archives is linked statically, fmt is used header-only and toml++ is
 # compiled once into src/common (toml_impl.cpp), so the executable loads only the C and C++
-# runtimes and OpenMP. Ceres and its ~20 libraries are loaded by `fit` alone (src/cli/fit module).
+# runtimes and OpenMP. Ceres is linked into `fit` alone (lib/millpbm-fit, below and src/cli).
 add_library(millpbm_toml INTERFACE)
 target_compile_definitions(millpbm_toml INTERFACE TOML_HEADER_ONLY=0 TOML_SHARED_LIB=0)
 set(MILLPBM_LIBDIR /usr/lib/x86_64-linux-gnu)
@@ -64,8 +64,9 @@ target_include_directories(millpbm_klu SYSTEM INTERFACE /usr/include/suitesparse
 # HDF5: the serial library, linked statically, so that a `predict` or `fit` loads no MPI, PMIx,
 # curl or gnutls (the OpenMPI build of HDF5 and Debian's shared serial one bring ~40 shared
 # libraries, ~20 ms of start-up). Debian's libhdf5.a is not position-independent, so it lives in the
-# executable alone: `millpbm` links it whole and exports its H5* symbols, and the modules it opens
-# (the `fit` module) take HDF5 from there ($<TARGET_PROPERTY:TYPE> leaves it off their link line).
+# executables alone (`millpbm`, `lib/millpbm-fit`): `millpbm` exports its H5* symbols, and the
+# modules it opens (the PETSc plugin, through millpbm_core) take HDF5 from there
+# ($<TARGET_PROPERTY:TYPE> leaves it off their link line).
 # The PETSc plugin brings PETSc's own OpenMPI HDF5, which PETSc does not use here (no HDF5 viewer).
 find_library(MILLPBM_HDF5_STATIC NAMES libhdf5.a PATHS /usr/lib/x86_64-linux-gnu/hdf5/serial NO_DEFAULT_PATH REQUIRED)
 find_path(MILLPBM_HDF5_INCLUDE hdf5.h PATHS /usr/include/hdf5/serial NO_DEFAULT_PATH REQUIRED)
@@ -75,6 +76,43 @@ target_include_directories(millpbm_hdf5 SYSTEM INTERFACE ${MILLPBM_HDF5_INCLUDE}
 target_link_libraries(millpbm_hdf5 INTERFACE
   "$<$<NOT:$<STREQUAL:$<TARGET_PROPERTY:TYPE>,MODULE_LIBRARY>>:${MILLPBM_HDF5_LIBRARIES}>" ${CMAKE_DL_LIBS} m)
 target_compile_definitions(millpbm_hdf5 INTERFACE H5_USE_110_API)
+
+# Ceres for `fit` (lib/millpbm-fit, src/cli): libceres.a with the static archives of what it
+# links (glog, gflags, libunwind, SuiteSparse, CXSparse, ATLAS's LAPACK and BLAS, the Fortran
+# runtime), instead of the ~25 shared libraries Ceres::ceres brings (about 8 ms of loading and
+# relocation per fit). The fit never calls SuiteSparse or LAPACK (it uses Eigen's dense QR and
+# SVD), but libceres.a refers to them. METIS has no static archive in Debian, and glog's libunwind
+# must stay shared: its archive defines _Unwind_Resume too, which would take over C++ exception
+# cleanup from libgcc's unwinder (every exception would end in std::terminate); libgcc_s is named
+# before it, so that the loader binds the _Unwind_* calls to libgcc_s and glog's unw_* to libunwind.
+execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libgfortran.a OUTPUT_VARIABLE MILLPBM_GFORTRAN_STATIC
+                OUTPUT_STRIP_TRAILING_WHITESPACE)
+execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libquadmath.a OUTPUT_VARIABLE MILLPBM_QUADMATH_STATIC
+                OUTPUT_STRIP_TRAILING_WHITESPACE)
+set(MILLPBM_CERES_STATIC_LIBRARIES)
+foreach(name ceres glog gflags spqr cholmod ccolamd camd colamd amd suitesparseconfig cxsparse lapack f77blas cblas
+        atlas)
+  list(APPEND MILLPBM_CERES_STATIC_LIBRARIES ${MILLPBM_LIBDIR}/lib${name}.a)
+endforeach()
+list(APPEND MILLPBM_CERES_STATIC_LIBRARIES ${MILLPBM_GFORTRAN_STATIC} ${MILLPBM_QUADMATH_STATIC})
+set(MILLPBM_CERES_STATIC TRUE)
+foreach(archive ${MILLPBM_CERES_STATIC_LIBRARIES})
+  if(NOT EXISTS ${archive})
+    set(MILLPBM_CERES_STATIC FALSE)
+  endif()
+endforeach()
+find_file(MILLPBM_METIS_SHARED libmetis.so.5 PATHS ${MILLPBM_LIBDIR} NO_DEFAULT_PATH)
+find_file(MILLPBM_UNWIND_SHARED libunwind.so.8 PATHS ${MILLPBM_LIBDIR} NO_DEFAULT_PATH)
+add_library(millpbm_ceres INTERFACE)
+if(MILLPBM_CERES_STATIC AND MILLPBM_METIS_SHARED AND MILLPBM_UNWIND_SHARED)
+  get_target_property(ceres_include Ceres::ceres INTERFACE_INCLUDE_DIRECTORIES)
+  target_include_directories(millpbm_ceres SYSTEM INTERFACE ${ceres_include})
+  target_link_libraries(millpbm_ceres INTERFACE ${MILLPBM_CERES_STATIC_LIBRARIES} ${MILLPBM_METIS_SHARED} gcc_s ${MILLPBM_UNWIND_SHARED}
+                        Eigen3::Eigen OpenMP::OpenMP_CXX Threads::Threads ${CMAKE_DL_LIBS} m)
+else()
+  message(STATUS "millpbm: static archives of Ceres' dependencies not all found; linking Ceres::ceres as Debian ships it")
+  target_link_libraries(millpbm_ceres INTERFACE Ceres::ceres)
+endif()
 
 # Layers that only point down (the folder include graph has no cycle, tests/layering_test.sh):
 # src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli.

@@ -16,6 +16,7 @@
 #include <type_traits>
 #include <stdexcept>
 
+#include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::dem {
@@ -164,8 +165,7 @@ struct Reader {
 
 void write_spectra_h5(const Spectra& s, const std::string& path) {
   {
-    H5Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file.ok()) throw std::runtime_error("cannot create " + path);
+    H5Id file(static_cast<hid_t>(create_checksummed_hdf5(path)), H5Fclose);
     attr_string(file, "format", "millpbm-dem-spectra");
     attr_int(file, "version", 1);
     attr_string(file, "mill_file", s.mill_file);
@@ -365,7 +365,9 @@ void probe_in_child(const std::string& path) {
 }  // namespace
 
 Spectra read_spectra_h5(const std::string& path) {
-  probe_in_child(path);
+  // Damaged headers of the checksummed format are refused by the library's checksums (fuzzed in
+  // process, tests/fuzz/spectra_target.cpp); older-format files go through the child first.
+  if (!has_checksummed_metadata(path)) probe_in_child(path);
   return read_spectra_h5_in_process(path);
 }
 

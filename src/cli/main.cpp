@@ -1,9 +1,12 @@
 // millpbm: the command-line shell over the library. Exit codes: 0 success, 2 bad input (a clear
 // one-line message naming the file and key), 3 a result written but not trusted (a fit whose
 // optimiser did not converge), 1 anything else (a solver failure, a bug).
-#include <dlfcn.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <cstdio>
 #include <exception>
 #include <stdexcept>
@@ -12,7 +15,7 @@
 
 #include "src/cli/commands.h"
 #include "src/cli/petsc_arguments.h"
-#include "src/common/input_error.h"
+#include "src/cli/shell.h"
 #include "src/common/output_set.h"
 #include "src/common/plugin.h"
 
@@ -60,23 +63,22 @@ std::string unknown_subcommand_message(const CLI::App& app, const std::string& n
          " (commands: " + names + ")";
 }
 
-// `fit` lives in a module of its own (Ceres brings ~20 shared libraries); it is opened only when
-// the command line names it. Otherwise a placeholder with the same description keeps `--help`
-// complete.
-void register_fit_command(CLI::App& app, bool load) {
-  if (!load) {
+// `fit` is an executable of its own (lib/millpbm-fit, with Ceres linked in statically): when the
+// command line names it, this process becomes it (execv, same arguments), so no other command
+// loads Ceres. Otherwise a placeholder with the same description keeps `--help` complete.
+void register_fit_command(CLI::App& app, bool run, char** argv) {
+  if (!run) {
     app.add_subcommand("fit", millpbm::cli::kFitDescription)->allow_extras()->prefix_command();
     return;
   }
-  constexpr const char* kModule = "libmillpbm_fit_command.so";
-  void* handle = millpbm::open_plugin(kModule, RTLD_NOW | RTLD_LOCAL);
-  using Register = void (*)(CLI::App*);
-  reinterpret_cast<Register>(millpbm::plugin_symbol(handle, "millpbm_register_fit_command", kModule))(&app);
+  const std::filesystem::path fit = millpbm::helper_executable_path("millpbm-fit");
+  ::execv(fit.c_str(), argv);
+  throw std::runtime_error("cannot run the fit back end " + fit.string() + ": " + std::strerror(errno));
 }
 
 }  // namespace
 
-// Only allocation can throw before the try below (bad_alloc at start-up ends the process anyway).
+// Only allocation can throw outside the handlers (bad_alloc at start-up ends the process anyway).
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   // Ctrl-C or SIGTERM removes the staging folders of unfinished output sets (src/common/output_set.h).
   millpbm::install_interrupt_cleanup();
@@ -85,43 +87,26 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   std::vector<std::string> args(argv + 1, argv + argc);
   millpbm::cli::petsc_arguments() = millpbm::cli::extract_petsc_arguments(args);
 
-  CLI::App app{"millpbm: population balance models and DEM of batch dry milling", "millpbm"};
+  CLI::App app{millpbm::cli::kAppDescription, "millpbm"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "millpbm 0.1.0");
+  app.set_version_flag("--version", millpbm::cli::kVersion);
   millpbm::cli::register_predict_command(app);
   millpbm::cli::register_dem_commands(app);
+  const std::string named = named_subcommand(args);
   try {
-    const std::string named = named_subcommand(args);
-    register_fit_command(app, named == "fit");
-    if (!named.empty()) {
-      bool known = false;
-      for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
-        known = known || sub->get_name() == named;
-      if (!known) {
-        std::fprintf(stderr, "millpbm: error: %s\n", unknown_subcommand_message(app, named).c_str());
-        return 2;
-      }
-    }
-    std::vector<std::string> reversed(args.rbegin(), args.rend());
-    app.parse(reversed);
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return 2;
-  } catch (const millpbm::cli::IncompleteResult& e) {
-    std::fprintf(stderr, "millpbm: warning: %s\n", e.what());
-    return millpbm::cli::kExitIncomplete;
-  } catch (const millpbm::InputError& e) {
-    std::fprintf(stderr, "millpbm: error: %s\n", e.what());
-    return 2;
+    register_fit_command(app, named == "fit", argv);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "millpbm: failed: %s\n", e.what());
     return 1;
   }
-  return 0;
+  if (!named.empty()) {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      known = known || sub->get_name() == named;
+    if (!known) {
+      std::fprintf(stderr, "millpbm: error: %s\n", unknown_subcommand_message(app, named).c_str());
+      return 2;
+    }
+  }
+  return millpbm::cli::run_command_line(app, args);
 }

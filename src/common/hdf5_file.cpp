@@ -3,6 +3,8 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <fstream>
 #include <stdexcept>
 
 namespace millpbm {
@@ -27,10 +29,25 @@ void set_string_attribute(hid_t obj, const std::string& name, const std::string&
 
 }  // namespace
 
-Hdf5File::Hdf5File(const std::filesystem::path& path) {
+long long create_checksummed_hdf5(const std::filesystem::path& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr noise
-  id_ = check(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + path.string());
+  const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(access, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
+  const hid_t file = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access);
+  H5Pclose(access);
+  return check(file, "create " + path.string());
 }
+
+bool has_checksummed_metadata(const std::filesystem::path& path) {
+  // The signature, then the superblock version byte (HDF5 file format specification, §II.A).
+  static constexpr char kSignature[8] = {'\x89', 'H', 'D', 'F', '\r', '\n', '\x1a', '\n'};
+  std::ifstream in(path, std::ios::binary);
+  char head[9] = {};
+  if (!in.read(head, sizeof head)) return false;
+  return std::equal(kSignature, kSignature + 8, head) && static_cast<unsigned char>(head[8]) >= 2;
+}
+
+Hdf5File::Hdf5File(const std::filesystem::path& path) : id_(create_checksummed_hdf5(path)) {}
 
 Hdf5File::~Hdf5File() { H5Fclose(static_cast<hid_t>(id_)); }
 
@@ -71,7 +88,15 @@ void Hdf5File::write_strings(const std::string& name, const std::vector<std::str
   const hid_t space = H5Screate_simple(1, dims, nullptr);
   const hid_t set = check(H5Dcreate2(static_cast<hid_t>(id_), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT,
                                      H5P_DEFAULT), "create dataset " + name);
-  if (!data.empty()) H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, ptrs.data());
+  if (!data.empty()) {
+    // Variable-length strings go through HDF5's type conversion, whose buffers default to 1 MiB
+    // each, allocated (and zeroed page by page) on every write: sized to the data, writing the
+    // fit's few short string lists costs microseconds instead of ~10 ms of page faults.
+    const hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
+    H5Pset_buffer(transfer, std::max<std::size_t>(4096, 64 * data.size()), nullptr, nullptr);
+    H5Dwrite(set, type, H5S_ALL, H5S_ALL, transfer, ptrs.data());
+    H5Pclose(transfer);
+  }
   H5Dclose(set);
   H5Sclose(space);
   H5Tclose(type);

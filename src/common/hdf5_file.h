@@ -9,6 +9,17 @@
 
 namespace millpbm {
 
+// Creates (truncates) an HDF5 file in the file format of HDF5 1.8 and later, whose superblock and
+// object headers (attributes, dataset shapes and types, links) carry checksums, so that the library
+// refuses a damaged header instead of decoding it (libhdf5 1.10.8 crashes on some damaged files in
+// the older format, see tests/fuzz/README.md). Readable by every HDF5 since 1.8 (h5py, ParaView,
+// MATLAB). Returns the file's hid_t; throws std::runtime_error naming the path.
+long long create_checksummed_hdf5(const std::filesystem::path& path);
+
+// True when the file starts with the HDF5 signature and a superblock of version 2 or later (the
+// checksummed format above); false for the older format or anything else.
+bool has_checksummed_metadata(const std::filesystem::path& path);
+
 class Hdf5File {
  public:
   explicit Hdf5File(const std::filesystem::path& path);  // creates (truncates); throws on failure

@@ -55,9 +55,9 @@ TEST(Fit, NoiseFreeFreeKDataGiveBackEveryRate) {
   }
 }
 
-TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
-  // A synthetic DEM spectrum: exponential energies (mean 30 J/kg, as quantiles, so deterministic),
-  // 40 impacts/s on every class.
+// The Vogel–Peukert model on 16 √2 classes from 4 mm with a synthetic DEM spectrum: exponential
+// energies (mean 30 J/kg, as quantiles, so deterministic), 40 impacts/s on every class.
+ModelDefinition vogel_peukert_definition() {
   ModelDefinition def;
   def.model = "vogel-peukert";
   def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 16);
@@ -67,6 +67,11 @@ TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
     for (int q = 0; q < 400; ++q) e.push_back(-30.0 * std::log(1.0 - (q + 0.5) / 400.0));
     def.spectrum.energies_J_per_kg.push_back(e);
   }
+  return def;
+}
+
+TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
+  const ModelDefinition def = vogel_peukert_definition();
   ParametrisedModel model(def);
   const std::vector<double> truth{0.002, 0.02, 0.55, 0.85, 4.5, 0.0};  // f_Mat kg/(J m), xW_min J m/kg
   std::vector<double> feed(16, 0.0);
@@ -85,15 +90,7 @@ TEST(Fit, NoiseFreeVogelPeukertDataGiveBackTheMaterialParameters) {
 // Issue 11, item 1: a start where no class breaks (here a threshold x·W_min above every impact)
 // would "converge" at once with a zero Jacobian; it is an error that names the sizes.
 TEST(Fit, AStartWithEveryRateZeroIsAnErrorNotAFit) {
-  ModelDefinition def;
-  def.model = "vogel-peukert";
-  def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 16);
-  for (std::size_t i = 0; i + 1 < 16; ++i) {
-    def.spectrum.frequency_per_s.push_back(40.0);
-    std::vector<double> e;
-    for (int q = 0; q < 400; ++q) e.push_back(-30.0 * std::log(1.0 - (q + 0.5) / 400.0));
-    def.spectrum.energies_J_per_kg.push_back(e);
-  }
+  const ModelDefinition def = vogel_peukert_definition();
   ParametrisedModel model(def);
   std::vector<double> feed(16, 0.0);
   feed[0] = 1.0;

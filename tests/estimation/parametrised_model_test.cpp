@@ -6,7 +6,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "src/pbm/parameters.h"
 #include "src/rates/vogel_peukert_rates.h"
@@ -205,39 +207,59 @@ void expect_kernel_matches_per_parameter_operators(const ParametrisedModel& mode
   }
 }
 
-TEST(SensitivityKernel, EqualsThePerParameterOperatorsForEveryModel) {
-  AustinCase c;
+// The model variants the sensitivity kernel is checked on, each with parameter values away from
+// the defaults (δ ≠ 0, a κ(F) reference inside the grid) so that no derivative vanishes by chance.
+struct KernelCase {
+  std::string name;
+  ModelDefinition def;
+  std::vector<double> values;
+};
+
+std::vector<KernelCase> kernel_cases(const std::vector<std::string>& names) {
+  const AustinCase c;
+  const std::vector<double> austin_values{1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05};
+  std::vector<KernelCase> all;
+  all.push_back({"austin, delta != 0", c.def, austin_values});
   {
-    SCOPED_TRACE("austin, delta != 0");
-    expect_kernel_matches_per_parameter_operators(ParametrisedModel(c.def),
-                                                  {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05});
-  }
-  {
-    SCOPED_TRACE("free-k");
-    ModelDefinition def = c.def;
-    def.model = "free-k";
-    ParametrisedModel model(def);
-    std::vector<double> v;
-    for (std::size_t i = 0; i + 1 < def.upper_edges_m.size(); ++i) v.push_back(0.1 + 0.05 * static_cast<double>(i));
-    for (double b : {0.5, 0.9, 4.0, 0.0}) v.push_back(b);
-    expect_kernel_matches_per_parameter_operators(model, v);
+    KernelCase k{"free-k", c.def, {}};
+    k.def.model = "free-k";
+    for (std::size_t i = 0; i + 1 < k.def.upper_edges_m.size(); ++i) k.values.push_back(0.1 + 0.05 * static_cast<double>(i));
+    for (double b : {0.5, 0.9, 4.0, 0.0}) k.values.push_back(b);
+    all.push_back(std::move(k));
   }
   for (const KineticsForm form : {KineticsForm::cushioning, KineticsForm::power}) {
-    SCOPED_TRACE(form == KineticsForm::cushioning ? "austin, cushioning" : "austin, power");
-    ModelDefinition def = c.def;
-    def.kinetics = form;
-    def.kinetics_reference_m = def.upper_edges_m[10];
-    expect_kernel_matches_per_parameter_operators(ParametrisedModel(def),
-                                                  {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05, 0.7});
+    KernelCase k{form == KineticsForm::cushioning ? "austin, cushioning" : "austin, power", c.def, austin_values};
+    k.def.kinetics = form;
+    k.def.kinetics_reference_m = k.def.upper_edges_m[10];
+    k.values.push_back(0.7);
+    all.push_back(std::move(k));
   }
   {
-    SCOPED_TRACE("free-b");
-    ModelDefinition def = c.def;
-    def.model = "free-b";
-    ParametrisedModel model(def);
-    std::vector<double> v;
-    for (const auto& p : model.default_parameters()) v.push_back(p.value);
-    expect_kernel_matches_per_parameter_operators(model, v);
+    KernelCase k{"free-b", c.def, {}};
+    k.def.model = "free-b";
+    const ParametrisedModel model(k.def);
+    for (const auto& p : model.default_parameters()) k.values.push_back(p.value);
+    all.push_back(std::move(k));
+  }
+  {
+    KernelCase k{"vogel-peukert", c.def, {0.002, 0.3, 0.55, 0.85, 4.5, 0.0}};
+    k.def.model = "vogel-peukert";
+    k.def.spectrum = synthetic_spectrum(k.def.upper_edges_m);
+    all.push_back(std::move(k));
+  }
+  std::vector<KernelCase> chosen;
+  for (const std::string& name : names) {
+    const auto it = std::find_if(all.begin(), all.end(), [&](const KernelCase& k) { return k.name == name; });
+    EXPECT_NE(it, all.end()) << name;
+    if (it != all.end()) chosen.push_back(*it);
+  }
+  return chosen;
+}
+
+TEST(SensitivityKernel, EqualsThePerParameterOperatorsForEveryModel) {
+  for (const KernelCase& k : kernel_cases({"austin, delta != 0", "free-k", "austin, cushioning", "austin, power", "free-b"})) {
+    SCOPED_TRACE(k.name);
+    expect_kernel_matches_per_parameter_operators(ParametrisedModel(k.def), k.values);
   }
 }
 
@@ -313,34 +335,10 @@ void expect_kernel_matches_registry_derivatives(const ParametrisedModel& model, 
 }
 
 TEST(SensitivityKernel, EqualsTheRegistrysClosedFormDerivatives) {
-  AustinCase c;
-  {
-    SCOPED_TRACE("austin, delta != 0");
-    expect_kernel_matches_registry_derivatives(ParametrisedModel(c.def), {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05});
-  }
-  for (const KineticsForm form : {KineticsForm::cushioning, KineticsForm::power}) {
-    SCOPED_TRACE(form == KineticsForm::cushioning ? "austin, cushioning" : "austin, power");
-    ModelDefinition def = c.def;
-    def.kinetics = form;
-    def.kinetics_reference_m = def.upper_edges_m[10];
-    expect_kernel_matches_registry_derivatives(ParametrisedModel(def),
-                                               {1.1, 1.0, 3000.0, 2.5, 0.5, 0.9, 4.0, 0.05, 0.7});
-  }
-  {
-    SCOPED_TRACE("free-b");
-    ModelDefinition def = c.def;
-    def.model = "free-b";
-    ParametrisedModel model(def);
-    std::vector<double> v;
-    for (const auto& p : model.default_parameters()) v.push_back(p.value);
-    expect_kernel_matches_registry_derivatives(model, v);
-  }
-  {
-    SCOPED_TRACE("vogel-peukert");
-    ModelDefinition def = c.def;
-    def.model = "vogel-peukert";
-    def.spectrum = synthetic_spectrum(def.upper_edges_m);
-    expect_kernel_matches_registry_derivatives(ParametrisedModel(def), {0.002, 0.3, 0.55, 0.85, 4.5, 0.0});
+  for (const KernelCase& k :
+       kernel_cases({"austin, delta != 0", "austin, cushioning", "austin, power", "free-b", "vogel-peukert"})) {
+    SCOPED_TRACE(k.name);
+    expect_kernel_matches_registry_derivatives(ParametrisedModel(k.def), k.values);
   }
 }
 

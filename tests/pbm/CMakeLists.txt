@@ -22,6 +22,7 @@ if(MILLPBM_WITH_PETSC)
 endif()
 
 add_executable(pbm_cli_tests predict_cli_test.cpp)
+target_include_directories(pbm_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(pbm_cli_tests PRIVATE GTest::gtest_main millpbm_warnings)
 target_compile_definitions(pbm_cli_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>"
                            MILLPBM_TEST_PETSC=$<BOOL:${MILLPBM_WITH_PETSC}>)

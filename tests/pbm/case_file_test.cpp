@@ -8,30 +8,12 @@
 #include <string>
 
 #include "src/common/input_error.h"
+#include "tests/pbm/austin_case.h"
 
 namespace millpbm {
 namespace {
 
-const std::string kAustinCase = R"([grid]
-top_um = 4000
-ratio = 1.4142135623730951
-classes = 8
-[selection]
-model = "austin"
-a_per_min = 0.8
-alpha = 1.2
-mu_um = 2500
-lambda = 3.0
-[breakage]
-model = "austin"
-phi = 0.55
-gamma = 0.85
-beta = 4.5
-[feed]
-mass_fraction = [0.7, 0.3]
-[output]
-times_min = [0.0, 0.5, 2.0]
-)";
+const std::string kAustinCase = test::kAustinCaseToml;
 
 std::string replace(std::string text, const std::string& from, const std::string& to) {
   const std::size_t at = text.find(from);
@@ -68,7 +50,7 @@ TEST(CaseFile, ReadsTheParametersInFileUnitsAndRecordsThemWithTheirUnits) {
   EXPECT_EQ(c.selection_model, "austin");
   EXPECT_EQ(c.breakage_model, "austin");
   EXPECT_EQ(c.kinetics_model, "first-order");
-  ASSERT_EQ(c.parameters.size(), 8u);  // a, α, μ, Λ, Φ, γ, β, δ (δ's default 0)
+  ASSERT_EQ(c.parameters.size(), 8u);  // a, α, μ, Λ, Φ, γ, β, δ
   EXPECT_EQ(std::get<0>(c.parameters[0]), "a_per_min");
   EXPECT_EQ(std::get<1>(c.parameters[0]), 0.8);
   EXPECT_EQ(std::get<2>(c.parameters[0]), "1/min");
@@ -76,7 +58,7 @@ TEST(CaseFile, ReadsTheParametersInFileUnitsAndRecordsThemWithTheirUnits) {
   EXPECT_EQ(std::get<2>(c.parameters[2]), "um");
   EXPECT_EQ(std::get<0>(c.parameters[7]), "delta");
   EXPECT_EQ(std::get<1>(c.parameters[7]), 0.0);
-  EXPECT_EQ(c.times_s, (std::vector<double>{0.0, 30.0, 120.0}));
+  EXPECT_EQ(c.times_s, (std::vector<double>{0.0, 30.0, 120.0, 600.0}));
 }
 
 TEST(CaseFile, MessagesNameTheFileTheLineAndTheKey) {
@@ -127,22 +109,23 @@ TEST(CaseFile, ParamsOverridesReplaceParametersByRegistryName) {
 }
 
 TEST(CaseFile, AFitsRatesMakeTheSelectionARateTable) {
+  const std::string case8 = replace(kAustinCase, "classes = 20", "classes = 8");
   std::vector<std::pair<std::string, double>> k;
   for (int i = 1; i <= 7; ++i) k.emplace_back("k_" + std::to_string(i) + "_per_min", 0.1 * i);
-  const GrindingCase c = parse_case(kAustinCase, "case.toml", overrides(k));
+  const GrindingCase c = parse_case(case8, "case.toml", overrides(k));
   EXPECT_EQ(c.selection_model, "table");
   const std::vector<double> rates = rates_per_min(c);
   for (int i = 0; i < 7; ++i) EXPECT_NEAR(rates[i], 0.1 * (i + 1), 1e-15);
   EXPECT_EQ(rates[7], 0.0);  // the pan
   // One missing, or one beyond the grid: the fit was made on another grid.
   k.pop_back();
-  const std::string missing = refusal(kAustinCase, overrides(k));
+  const std::string missing = refusal(case8, overrides(k));
   EXPECT_NE(missing.find("fit/params.csv: the k_<i>_per_min of a free-k fit do not fit the case's grid"),
             std::string::npos)
       << missing;
   k.emplace_back("k_7_per_min", 0.7);
   k.emplace_back("k_8_per_min", 0.8);
-  EXPECT_NE(refusal(kAustinCase, overrides(k)).find("k_8_per_min has no class here"), std::string::npos);
+  EXPECT_NE(refusal(case8, overrides(k)).find("k_8_per_min has no class here"), std::string::npos);
 }
 
 TEST(CaseFile, AnUnknownOrMisplacedParameterIsRefusedNamingParamsCsv) {

@@ -11,31 +11,13 @@
 #include <sstream>
 #include <string>
 
+#include "tests/pbm/austin_case.h"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kAustinCase = R"([grid]
-top_um = 4000                  # upper edge of class 1
-ratio = 1.4142135623730951     # x_i / x_{i+1}
-classes = 20                   # including the pan
-[selection]
-model = "austin"
-a_per_min = 0.8
-alpha = 1.2
-mu_um = 2500
-lambda = 3.0
-[breakage]
-model = "austin"
-phi = 0.55
-gamma = 0.85
-beta = 4.5
-delta = 0.0
-[feed]
-mass_fraction = [0.7, 0.3]     # classes 1 and 2; the rest are 0
-[output]
-times_min = [0.0, 0.5, 2.0, 10.0]
-)";
+const std::string kAustinCase = millpbm::test::kAustinCaseToml;
 
 const std::string kTableCase = R"([grid]
 upper_um = [4000, 2000, 1000]
