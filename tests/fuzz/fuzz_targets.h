@@ -17,6 +17,9 @@ bool material_toml(const std::uint8_t* data, std::size_t size);  // load_vogel_p
 bool psd_csv(const std::uint8_t* data, std::size_t size);        // estimation::parse_psd_text
 bool params_csv(const std::uint8_t* data, std::size_t size);     // millpbm::parse_params_csv, then parse_case with them
 bool spectra_h5(const std::uint8_t* data, std::size_t size);     // dem::read_spectra_h5 (temp file)
+// The same reader in process on a file of either HDF5 format: for the regression inputs, which
+// were faults of our reader in files of the older format (not libhdf5's).
+bool spectra_h5_any_format(const std::uint8_t* data, std::size_t size);
 bool study_toml(const std::uint8_t* data, std::size_t size);     // study::parse_study (base mill in a temp folder)
 
 // A per-process temporary file holding `data`, rewritten on each call; `suffix` e.g. ".toml".

@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
   const std::map<std::string, bool (*)(const std::uint8_t*, std::size_t)> targets = {
       {"case", millpbm::fuzz::case_toml},   {"mill", millpbm::fuzz::mill_toml},
       {"material", millpbm::fuzz::material_toml}, {"psd", millpbm::fuzz::psd_csv},
-      {"params", millpbm::fuzz::params_csv}, {"spectra", millpbm::fuzz::spectra_h5},
+      {"params", millpbm::fuzz::params_csv}, {"spectra", millpbm::fuzz::spectra_h5_any_format},
       {"study", millpbm::fuzz::study_toml}};
   int files = 0, failures = 0;
   for (const auto& [name, run] : targets) {
