@@ -1,7 +1,7 @@
 # DEM of a ball mill: engine, impacts, spectra, VTK, checkpoints. See dem/README.md.
 # millpbm_spectra is what the layers above read (the spectra and spectra.h5); millpbm_dem is the
 # engine, which only the `dem` command and the DEM tests link.
-add_library(millpbm_spectra STATIC spectra.cpp)
+add_library(millpbm_spectra STATIC spectra.cpp impact_summary.cpp)
 target_include_directories(millpbm_spectra PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_spectra PUBLIC millpbm_common PRIVATE millpbm_warnings millpbm_hdf5 fmt::fmt-header-only)
 
@@ -14,7 +14,9 @@ add_library(millpbm_dem
   contact_ledger.cpp
   checkpoint.cpp
   simulation.cpp
+  spectra_accumulator.cpp
   spectra_recording.cpp
+  impact_table.cpp
   vtk_writer.cpp
   mill_run.cpp
 )

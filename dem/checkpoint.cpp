@@ -68,16 +68,21 @@ void Simulation::checkpoint_fields(Self& self, Archive& ar) {
   ar.array(self.ledger_.impact_records());
 }
 
-void Simulation::save_checkpoint(const std::string& path) const {
+void Simulation::save_checkpoint(const std::string& path) const { save_checkpoint(path, {}); }
+
+void Simulation::save_checkpoint(const std::string& path, const std::function<void(CheckpointWriter&)>& more) const {
   CheckpointWriter w(path);
   w.value(static_cast<std::uint64_t>(size()));
   w.value(dt_s_);
   w.value(nthreads_);
   checkpoint_fields(*this, w);
+  if (more) more(w);
   w.close();
 }
 
-void Simulation::load_checkpoint(const std::string& path) {
+void Simulation::load_checkpoint(const std::string& path) { load_checkpoint(path, {}); }
+
+void Simulation::load_checkpoint(const std::string& path, const std::function<void(CheckpointReader&)>& more_in) {
   CheckpointReader r(path);
   std::uint64_t n = 0;
   r.value(n);
@@ -96,6 +101,13 @@ void Simulation::load_checkpoint(const std::string& path) {
                     path, threads, nthreads_));
   checkpoint_fields(*this, r);
   r.check_complete();
+  // The finished impacts of a streamed run are only in the part after the engine's fields.
+  if (!r.at_end()) {
+    if (!more_in)
+      throw InputError(path + ": checkpoint of a run that streamed its impacts into the summary ([spectra] "
+                              "raw_impacts = false); this run keeps raw impacts: restart with the same mill file");
+    more_in(r);
+  }
 }
 
 }  // namespace millpbm::dem

@@ -63,6 +63,8 @@ class CheckpointReader {
   }
   // Throws InputError ("truncated checkpoint") if a read ran past the end.
   void check_complete() const;
+  // Whether everything has been read (a part that older checkpoints lack may follow).
+  bool at_end() { return is_.peek() == std::char_traits<char>::eof(); }
 
  private:
   // An array longer than 2^34 elements can only come from a damaged file.

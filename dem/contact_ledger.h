@@ -93,6 +93,11 @@ class ContactLedger {
   void finish(std::int32_t event, bool complete, std::uint64_t step, double dt_s, const double* inv_mass_per_kg);
   // Forgets every record and event (a new window).
   void clear();
+  // Hands every record whose contact has finished to `sink`, in record order, and forgets it, so
+  // that the ledger holds only the open contacts' records (the streamed summary, dem/README.md
+  // "Memory"). Keeps the open events pointing at their records.
+  template <class Sink>
+  void drain_finished(Sink&& sink);
 
   const std::vector<Impact>& impacts() const { return impacts_; }
 
@@ -111,5 +116,31 @@ class ContactLedger {
   std::int32_t free_event_ = -1;
   std::vector<Impact> impacts_;
 };
+
+template <class Sink>
+void ContactLedger::drain_finished(Sink&& sink) {
+  // The records of open events stay; an event is open unless it is on the free list.
+  std::vector<std::uint8_t> open_event(events_.size(), 1);
+  for (std::int32_t e = free_event_; e >= 0; e = events_[e].next_free) open_event[e] = 0;
+  std::vector<std::int32_t> kept(impacts_.size(), -1);
+  for (std::size_t e = 0; e < events_.size(); ++e)
+    if (open_event[e])
+      for (std::int32_t rec : {events_[e].record_i, events_[e].record_j})
+        if (rec >= 0) kept[rec] = 0;
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < impacts_.size(); ++k) {
+    if (kept[k] < 0) {
+      sink(impacts_[k]);
+      continue;
+    }
+    kept[k] = static_cast<std::int32_t>(next);
+    impacts_[next++] = impacts_[k];
+  }
+  impacts_.resize(next);
+  for (std::size_t e = 0; e < events_.size(); ++e)
+    if (open_event[e])
+      for (std::int32_t* rec : {&events_[e].record_i, &events_[e].record_j})
+        if (*rec >= 0) *rec = kept[*rec];
+}
 
 }  // namespace millpbm::dem

@@ -67,7 +67,9 @@ struct SpectraOptions {
   double energy_min_J_per_kg = 1e-8;  // default matches spectra.py's histogram range
   double energy_max_J_per_kg = 10.0;
   int bins_per_decade = 4;
-  bool raw_impacts = false;  // write every impact record to /impacts in spectra.h5
+  // false (default): impacts are streamed into the per-class summary and forgotten (memory bounded);
+  // true: every impact kept, its energies per class and its record in /impacts of spectra.h5.
+  bool raw_impacts = false;
   // Onset-energy convention used for the histograms (all are stored in raw impacts):
   // "reduced_mass" (default, docs/science.md §5), "pfm" (LIGGGHTS-PFM, / (m_p + m_q)), "musen" (2 m*).
   std::string onset_convention = "reduced_mass";

@@ -42,7 +42,18 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   sum.dt_s = run.dt_s;
   // Insertion can refuse the charge (InputError) before anything is written.
   Simulation sim(cfg, run.dt_s, insert_charge(cfg));
-  if (!options.restart_file.empty()) sim.load_checkpoint(options.restart_file);
+  // Without raw impacts the engine streams each finished impact into the summary and forgets it.
+  const bool streamed = !cfg.spectra.raw_impacts;
+  SpectraAccumulator summary(cfg, false);
+  if (streamed) sim.set_impact_sink([&summary](const Impact& im) { summary.add(im); });
+  const auto save_summary = [&](CheckpointWriter& w) { summary.save(w); };
+  const auto load_summary = [&](CheckpointReader& r) { summary.load(r); };
+  if (!options.restart_file.empty()) {
+    if (streamed)
+      sim.load_checkpoint(options.restart_file, load_summary);
+    else
+      sim.load_checkpoint(options.restart_file);
+  }
   namespace fs = std::filesystem;
   // Everything is written into the staging folder; DIR changes only at commit().
   OutputSet outputs(options.out_dir, "dem");
@@ -95,7 +106,12 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
     }
     // Beside DIR, not in the set: it must survive the interruption that discards the set.
     if (ckpt_every && s % ckpt_every == 0 && s < total_steps)
-      write_file_atomically(side_checkpoint, [&](const fs::path& tmp) { sim.save_checkpoint(tmp.string()); });
+      write_file_atomically(side_checkpoint, [&](const fs::path& tmp) {
+        if (streamed)
+          sim.save_checkpoint(tmp.string(), save_summary);
+        else
+          sim.save_checkpoint(tmp.string());
+      });
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_print).count() >= cfg.run.progress_interval_s) {
       last_print = now;
@@ -111,9 +127,13 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const auto t1 = std::chrono::steady_clock::now();
   sim.stop_recording();
   const EnergyState e = sim.energy();
-  const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J());
+  const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J(),
+                                       streamed ? &summary : nullptr);
   write_spectra_h5(spectra, outputs.path("spectra.h5").string());
-  sim.save_checkpoint(outputs.path("checkpoint_final.bin").string());
+  if (streamed)
+    sim.save_checkpoint(outputs.path("checkpoint_final.bin").string(), save_summary);
+  else
+    sim.save_checkpoint(outputs.path("checkpoint_final.bin").string());
   outputs.commit();
   // The final checkpoint is in the set now; the periodic one would only resume a finished run.
   std::error_code ignored;
@@ -124,7 +144,9 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   sum.steps = sim.step_count() - first_step;
   sum.wall_s = std::chrono::duration<double>(t1 - t0).count();
   sum.particle_steps_per_s = static_cast<double>(sum.steps) * static_cast<double>(sum.particles) / sum.wall_s;
-  sum.impacts = sim.impacts().size();
+  sum.impacts = 0;
+  for (const auto& c : spectra.classes)
+    for (const std::int64_t n : c.impacts) sum.impacts += static_cast<std::size_t>(n);
   sum.power_W = spectra.power_W();
   sum.dissipation_W = spectra.dissipation_W();
   sum.torque_N_m = spectra.torque_N_m();
@@ -153,6 +175,10 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
       closure));
   say(fmt::format("  memory {:.0f} bytes per particle; largest escape beyond the drum {:.3g} m; wrote {}",
                   sum.memory_bytes_per_particle, sum.max_escape_m, (outputs.dir() / "spectra.h5").string()));
+  say(streamed ? fmt::format("  impacts streamed into the per-class summary: {:.1f} kB for {} classes "
+                             "([spectra] raw_impacts = false)",
+                             static_cast<double>(summary.memory_bytes()) / 1e3, spectra.classes.size())
+               : fmt::format("  raw impacts kept: {} records ([spectra] raw_impacts = true)", sum.impacts));
   return sum;
 }
 

@@ -392,6 +392,7 @@ void Simulation::run(std::uint64_t steps) {
     }
     if (recording_) ++window_steps_;
   }
+  if (recording_ && impact_sink_) ledger_.drain_finished(impact_sink_);
 }
 
 void Simulation::start_recording() {
@@ -414,6 +415,7 @@ void Simulation::stop_recording() {
         ledger_.finish(e, false, step_, dt_s_, inv_mass_.data());
         e = -1;
       }
+  if (impact_sink_) ledger_.drain_finished(impact_sink_);
   recording_ = false;
 }
 

@@ -9,9 +9,11 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
+#include "dem/checkpoint.h"
 #include "dem/contact_history.h"
 #include "dem/contact_ledger.h"
 #include "dem/contact_model.h"
@@ -42,6 +44,10 @@ class Simulation {
   void start_recording();
   void stop_recording();
   bool recording() const { return recording_; }
+  // With a sink, the finished impacts of the window are handed to it at the end of each run() and
+  // at stop_recording() and then forgotten, so impacts() holds only those of open contacts and the
+  // memory does not grow with the window (the streamed summary, dem/spectra_recording.h).
+  void set_impact_sink(std::function<void(const Impact&)> sink) { impact_sink_ = std::move(sink); }
 
   double dt_s() const { return dt_s_; }
   std::uint64_t step_count() const { return step_; }
@@ -100,6 +106,11 @@ class Simulation {
   // throws InputError naming the file when it does not fit this engine.
   void save_checkpoint(const std::string& path) const;
   void load_checkpoint(const std::string& path);
+  // The same with the impact sink's state appended (`more` writes it, `more_in` reads it back); a
+  // checkpoint without that part (an older one, or one of a run without a sink) loads with
+  // `more_in` not called.
+  void save_checkpoint(const std::string& path, const std::function<void(CheckpointWriter&)>& more) const;
+  void load_checkpoint(const std::string& path, const std::function<void(CheckpointReader&)>& more_in);
 
  private:
   struct ForceView {
@@ -151,6 +162,7 @@ class Simulation {
 
   std::vector<ThreadScratch> scratch_;
   ContactLedger ledger_;
+  std::function<void(const Impact&)> impact_sink_;
 
   std::uint64_t step_ = 0, window_steps_ = 0, rebuilds_ = 0;
   bool recording_ = false;

@@ -28,6 +28,19 @@ double ClassSpectrum::collision_freq_per_s(double window_s, int partner) const {
   return static_cast<double>(n) / (static_cast<double>(particles) * window_s);
 }
 
+ClassSpectrum with_summary(const ClassSpectrum& raw) {
+  ClassSpectrum c = raw;
+  c.onset_summary = {};
+  c.work_summary = {};
+  const bool own = c.diameter_m.size() == c.onset_J_per_kg.size();
+  for (std::size_t k = 0; k < c.onset_J_per_kg.size(); ++k) {
+    const double x = own ? c.diameter_m[k] : c.representative_m;
+    c.onset_summary.add(c.onset_J_per_kg[k], x);
+    if (k < c.contact_work_J_per_kg.size()) c.work_summary.add(c.contact_work_J_per_kg[k], x);
+  }
+  return c;
+}
+
 // ---- HDF5 ----------------------------------------------------------------------------------------
 
 namespace {
@@ -104,6 +117,24 @@ void attr_string(hid_t loc, const std::string& name, const std::string& v) {
   check(H5Awrite(a, type, v.empty() ? " " : v.c_str()), name);
 }
 
+void write_moments(hid_t parent, const char* name, const LogMoments& m) {
+  H5Id g(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  attr_int(g, "first_bin", m.first_bin);
+  attr_int(g, "bins_per_decade", LogMoments::kBinsPerDecade);
+  attr_int(g, "non_positive", m.non_positive);
+  write_vec(g, "count", m.count);
+  write_vec(g, "sum_v", m.sum_v);
+  write_vec(g, "sum_energy_J_per_kg", m.sum_energy);
+  write_vec(g, "min_v", m.min_v);
+  write_vec(g, "max_v", m.max_v);
+}
+
+void write_summary(hid_t parent, const char* name, const EnergySummary& e) {
+  H5Id g(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+  write_moments(g, "by_x_energy", e.by_x_energy);
+  write_moments(g, "by_energy", e.by_energy);
+}
+
 // Reading: every failure names the file and the object.
 struct Reader {
   std::string file;
@@ -131,6 +162,39 @@ struct Reader {
     if (H5Aread(a, mt, s.data()) < 0) fail(obj + "@" + name, "unreadable string");
     s.erase(std::find(s.begin(), s.end(), '\0'), s.end());
     return s;
+  }
+  LogMoments moments(hid_t parent, const std::string& obj, const char* name) const {
+    if (H5Lexists(parent, name, H5P_DEFAULT) <= 0) fail(obj + "/" + name, "missing group");
+    H5Id g(H5Gopen2(parent, name, H5P_DEFAULT), H5Gclose);
+    const std::string o = obj + "/" + name;
+    LogMoments m;
+    const double first = attr_double(g, o, "first_bin"), per_decade = attr_double(g, o, "bins_per_decade");
+    const double non_positive = attr_double(g, o, "non_positive");
+    if (per_decade != LogMoments::kBinsPerDecade)
+      fail(o + "@bins_per_decade", fmt::format("expected {} (the bins this millpbm reads)", LogMoments::kBinsPerDecade));
+    if (!(std::abs(first) < 1e6) || first != std::floor(first)) fail(o + "@first_bin", "expected an integer bin index");
+    if (!(non_positive >= 0.0 && non_positive < 9e18)) fail(o + "@non_positive", "expected a count >= 0");
+    m.first_bin = static_cast<std::int32_t>(first);
+    m.non_positive = static_cast<std::int64_t>(non_positive);
+    m.count = vec<std::int64_t>(g, o, "count");
+    m.sum_v = vec<double>(g, o, "sum_v");
+    m.sum_energy = vec<double>(g, o, "sum_energy_J_per_kg");
+    m.min_v = vec<double>(g, o, "min_v");
+    m.max_v = vec<double>(g, o, "max_v");
+    const std::size_t n = m.count.size();
+    if (m.sum_v.size() != n || m.sum_energy.size() != n || m.min_v.size() != n || m.max_v.size() != n)
+      fail(o, "datasets of inconsistent length");
+    for (std::size_t k = 0; k < n; ++k)
+      if (m.count[k] < 0 || (m.count[k] > 0 && !(m.min_v[k] > 0.0 && m.min_v[k] <= m.max_v[k] &&
+                                                  std::isfinite(m.max_v[k]) && std::isfinite(m.sum_v[k]) &&
+                                                  std::isfinite(m.sum_energy[k]))))
+        fail(o, fmt::format("bin {}: expected a count >= 0, 0 < min_v <= max_v and finite sums", k));
+    return m;
+  }
+  EnergySummary summary(hid_t parent, const std::string& obj, const char* name) const {
+    if (H5Lexists(parent, name, H5P_DEFAULT) <= 0) fail(obj + "/" + name, "missing group");
+    H5Id g(H5Gopen2(parent, name, H5P_DEFAULT), H5Gclose);
+    return {moments(g, obj + "/" + name, "by_x_energy"), moments(g, obj + "/" + name, "by_energy")};
   }
   // The file's size in bytes: no dataset of a spectra.h5 (uncompressed, as write_spectra_h5 writes
   // it) holds more, so a larger claim is a damaged file, refused before HDF5 allocates for it.
@@ -167,7 +231,10 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
     H5Id file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
     if (!file.ok()) throw std::runtime_error("cannot create " + path);
     attr_string(file, "format", "millpbm-dem-spectra");
-    attr_int(file, "version", 1);
+    attr_int(file, "version", 2);  // 2: the per-class summary; raw energies optional
+    attr_string(file, "engine", s.engine);
+    attr_int(file, "raw_energies", s.classes.empty() || s.classes[0].raw_energies ? 1 : 0);
+    attr_int(file, "has_contact_work", s.has_contact_work ? 1 : 0);
     attr_string(file, "mill_file", s.mill_file);
     attr_string(file, "onset_convention", s.onset_convention);
     attr_string(file, "partner_types", "ball,wall,feed");
@@ -230,6 +297,14 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
                                             cs.work_overflow[0], cs.work_overflow[1], cs.work_overflow[2]}
                       .data(),
                   {2, kPartnerTypes});
+      if (cs.onset_summary.by_x_energy.empty() && !cs.onset_J_per_kg.empty()) {  // raw only (built in memory)
+        const ClassSpectrum full = with_summary(cs);
+        write_summary(g, "onset_summary", full.onset_summary);
+        write_summary(g, "work_summary", full.work_summary);
+      } else {
+        write_summary(g, "onset_summary", cs.onset_summary);
+        write_summary(g, "work_summary", cs.work_summary);
+      }
     }
     if (!s.raw_impacts.empty()) {
       H5Id g(H5Gcreate2(file, "impacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
@@ -288,6 +363,10 @@ Spectra read_spectra_h5_in_process(const std::string& path) {
         fmt::format("{}: not a spectra.h5 of millpbm dem ({}; expected format \"millpbm-dem-spectra\")", path, kind));
   s.mill_file = r.attr_string(file, "/", "mill_file");
   s.onset_convention = r.attr_string(file, "/", "onset_convention");
+  // Version 1 files (before the summary) have neither: they come from the built-in engine, raw.
+  if (H5Aexists(file, "engine") > 0) s.engine = r.attr_string(file, "/", "engine");
+  const bool raw = H5Aexists(file, "raw_energies") <= 0 || r.attr_double(file, "/", "raw_energies") != 0.0;
+  s.has_contact_work = H5Aexists(file, "has_contact_work") <= 0 || r.attr_double(file, "/", "has_contact_work") != 0.0;
   s.window_s = r.attr_double(file, "/", "window_s");
   s.dt_s = r.attr_double(file, "/", "dt_s");
   if (!(s.window_s > 0.0)) r.fail("/@window_s", "expected a positive recording window");
@@ -323,6 +402,19 @@ Spectra read_spectra_h5_in_process(const std::string& path) {
     cs.work_histogram = r.vec<std::int64_t>(g, obj, "work_histogram");
     if (cs.contact_work_J_per_kg.size() != cs.onset_J_per_kg.size() || cs.diameter_m.size() != cs.onset_J_per_kg.size())
       r.fail(obj, "raw impact datasets of inconsistent length");
+    cs.raw_energies = raw;
+    if (H5Lexists(g, "onset_summary", H5P_DEFAULT) > 0) {
+      cs.onset_summary = r.summary(g, obj, "onset_summary");
+      cs.work_summary = r.summary(g, obj, "work_summary");
+    } else {  // a version 1 file: the summary from its raw energies
+      cs = with_summary(cs);
+    }
+    const std::int64_t total = cs.onset_summary.by_x_energy.impacts();
+    if (cs.onset_summary.by_energy.impacts() != total || cs.work_summary.by_x_energy.impacts() != total ||
+        cs.work_summary.by_energy.impacts() != total)
+      r.fail(obj, "summaries of inconsistent impact counts");
+    if (raw && static_cast<std::int64_t>(cs.onset_J_per_kg.size()) != total)
+      r.fail(obj + "/onset_J_per_kg", fmt::format("{} raw energies for {} impacts in the summary", cs.onset_J_per_kg.size(), total));
   }
   if (H5Lexists(file, "power", H5P_DEFAULT) > 0) {
     H5Id g(H5Gopen2(file, "power", H5P_DEFAULT), H5Gclose);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "dem/impact.h"
+#include "dem/impact_summary.h"
 
 namespace millpbm::dem {
 
@@ -23,6 +24,12 @@ struct ClassSpectrum {
   // the under/overflow counters.
   std::vector<std::int64_t> onset_histogram, work_histogram;
   std::array<std::int64_t, kPartnerTypes> onset_underflow{}, onset_overflow{}, work_underflow{}, work_overflow{};
+  // The streamed summary of every impact (dem/impact_summary.h), always present: what the rates use
+  // when the raw energies above are not kept ([spectra] raw_impacts = false, the default). Of the
+  // onset energy in the file's onset_convention, and of the contact work.
+  EnergySummary onset_summary, work_summary;
+  // Whether the raw energies are kept (false: the vectors above are empty and only the summary counts).
+  bool raw_energies = true;
 
   // nu_i = impacts / (N_i T) [1/s], for one partner type or all (partner = -1).
   double collision_freq_per_s(double window_s, int partner = -1) const;
@@ -31,6 +38,8 @@ struct ClassSpectrum {
 struct Spectra {
   std::string mill_file;
   std::string onset_convention = "reduced_mass";
+  std::string engine = "builtin";  // what produced the impacts: "builtin", or "table" (`millpbm impacts`)
+  bool has_contact_work = true;    // false: imported from a table without contact_work_J_per_kg
   double window_s = 0.0;
   double dt_s = 0.0;
   std::int64_t steps = 0;
@@ -45,6 +54,11 @@ struct Spectra {
   double torque_N_m() const { return drum_speed_rad_per_s > 0 ? power_W() / drum_speed_rad_per_s : 0.0; }
   std::vector<Impact> raw_impacts;  // only when SpectraOptions::raw_impacts
 };
+
+// A copy of `raw` with its summaries made from its raw energies (each impact at its own diameter,
+// or at representative_m where the diameters are missing): for spectra built in memory or read from a
+// version 1 file.
+ClassSpectrum with_summary(const ClassSpectrum& raw);
 
 // Writes spectra.h5 to `path` directly. `millpbm dem` writes it into its output set's staging
 // folder (src/common/output_set.h), which makes the whole set appear at once.

@@ -47,7 +47,11 @@ ImpactSpectrum impact_spectrum(const SpectraFile& file, const SizeGrid& grid, Im
     const ClassImpacts in = class_impacts_on_grid(s, grid, a, i, energy, storage);
     // ν_i counts the impacts whose energies are kept, so that ν_i ⟨·⟩ is the rates module's sum / (N T).
     const double exposure = static_cast<double>(in.particles) * in.window_s;
-    out.frequency_per_s.push_back(exposure > 0.0 ? static_cast<double>(in.energy_J_per_kg.size()) / exposure : 0.0);
+    const double impacts = in.summary != nullptr ? static_cast<double>(in.summary->impacts())
+                                                 : static_cast<double>(in.energy_J_per_kg.size());
+    out.frequency_per_s.push_back(exposure > 0.0 ? impacts / exposure : 0.0);
+    out.summaries.push_back(in.summary != nullptr ? *in.summary : dem::LogMoments{});
+    out.summary_x_m.push_back(in.summary_x_m);
     out.energies_J_per_kg.emplace_back(in.energy_J_per_kg.begin(), in.energy_J_per_kg.end());
     // Empty: every impact at x̄_i (ParametrisedModel's convention).
     out.diameters_m.push_back(a.same_class[i] ? std::vector<double>(in.diameter_m.begin(), in.diameter_m.end())

@@ -105,7 +105,12 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
                                                                              : std::span<const double>();
       // ν_i / impacts: the weight of one impact (1/(N T) in the rates module's terms).
       const double weight = sp.frequency_per_s[i] / (e.empty() ? 1.0 : static_cast<double>(e.size()));
-      const FormARate r = vogel_peukert_form_a(e, own, grid_.representative_m(i), weight, material);
+      const bool summarised = e.empty() && i < sp.summaries.size() && !sp.summaries[i].empty();
+      const double summary_weight =
+          summarised ? sp.frequency_per_s[i] / static_cast<double>(sp.summaries[i].impacts()) : 0.0;
+      const FormARate r = summarised
+                              ? vogel_peukert_form_a(sp.summaries[i], sp.summary_x_m[i], summary_weight, material)
+                              : vogel_peukert_form_a(e, own, grid_.representative_m(i), weight, material);
       out.rate_per_s[i] = r.rate_per_s;
       out.drate_per_s[0][i] = r.d_rate_d_f_mat;
       out.drate_per_s[1][i] = r.d_rate_d_x_w_min;

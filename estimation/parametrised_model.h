@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "dem/impact_summary.h"
 #include "src/pbm/batch_grinding.h"
 #include "src/common/size_grid.h"
 
@@ -48,6 +49,10 @@ struct ImpactSpectrum {
   // The impacted particle's own diameter per impact (docs/science.md §6: "use each particle's own
   // diameter for x"); empty: x̄_i for every impact of class i.
   std::vector<std::vector<double>> diameters_m;
+  // Where the spectra keep no raw energies (energies_J_per_kg[i] empty): class i's summary
+  // (dem/impact_summary.h) and the x it is taken at (0: a summary of x·E; src/rates/vogel_peukert_rates.h).
+  std::vector<dem::LogMoments> summaries;
+  std::vector<double> summary_x_m;
 };
 
 struct ModelDefinition {

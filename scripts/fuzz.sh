@@ -6,7 +6,7 @@
 # and exits 0 only when no target crashed (a crash, a sanitizer report, a leak, an input slower than
 # 10 s or one needing more than 2048 MB all count). Crash inputs are kept in
 # build-fuzz/crashes/<name>/; libFuzzer's log is build-fuzz/fuzz-work/<name>/fuzz.log.
-# Targets: case mill material psd params spectra study (all by default). libFuzzer stops a target at its
+# Targets: case mill material psd params spectra study impacts (all by default). libFuzzer stops a target at its
 # first crash (N is then the executions until it); FUZZ_KEEP_GOING=1 runs it in fork mode instead
 # (-fork=1 -ignore_crashes=1 ...), so that it fuzzes for all of SECONDS and counts every crash. FUZZ_NICE (default 19) is the
 # nice level of the runs, MILLPBM_JOBS the build parallelism (default 2).
@@ -14,13 +14,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 if [[ $# -lt 1 || ! "$1" =~ ^[0-9]+$ ]]; then
-  echo "usage: scripts/fuzz.sh SECONDS [case|mill|material|psd|params|spectra|study ...]" >&2
+  echo "usage: scripts/fuzz.sh SECONDS [case|mill|material|psd|params|spectra|study|impacts ...]" >&2
   exit 2
 fi
 seconds=$1
 shift
 targets=("$@")
-[[ ${#targets[@]} -gt 0 ]] || targets=(case mill material psd params spectra study)
+[[ ${#targets[@]} -gt 0 ]] || targets=(case mill material psd params spectra study impacts)
 build=$root/build-fuzz
 jobs=${MILLPBM_JOBS:-2}
 

@@ -17,7 +17,9 @@ set_tests_properties(layering PROPERTIES LABELS sanitize)
 # in the ordinary build: each must be accepted or refused with an InputError, never crash.
 add_executable(fuzz_regressions fuzz/regression_test.cpp fuzz/fuzz_util.cpp fuzz/case_target.cpp
                fuzz/mill_target.cpp fuzz/material_target.cpp fuzz/psd_target.cpp fuzz/params_target.cpp
-               fuzz/spectra_target.cpp fuzz/study_target.cpp ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
+               fuzz/spectra_target.cpp fuzz/study_target.cpp fuzz/impacts_target.cpp
+               ${PROJECT_SOURCE_DIR}/dem/impact_table.cpp ${PROJECT_SOURCE_DIR}/dem/spectra_accumulator.cpp
+               ${PROJECT_SOURCE_DIR}/estimation/psd_data.cpp
                ${PROJECT_SOURCE_DIR}/dem/mill_config.cpp ${PROJECT_SOURCE_DIR}/src/study/study_file.cpp
                ${PROJECT_SOURCE_DIR}/src/study/toml_writer.cpp)
 target_link_libraries(fuzz_regressions PRIVATE millpbm_core millpbm_rates millpbm_spectra millpbm_common

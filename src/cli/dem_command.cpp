@@ -1,11 +1,13 @@
-// `millpbm dem MILL.toml --out DIR` and `millpbm rates SPECTRA.h5 MATERIAL.toml --out DIR`: thin
-// shells over dem/mill_run.h and src/vogel_peukert_rates.h.
+// `millpbm dem MILL.toml --out DIR`, `millpbm impacts IMPACTS.csv --mill MILL.toml --out DIR` and
+// `millpbm rates SPECTRA.h5 MATERIAL.toml --out DIR`: thin shells over dem/mill_run.h,
+// dem/impact_table.h and src/vogel_peukert_rates.h.
 #include <fmt/format.h>
 
 #include <filesystem>
 #include <memory>
 #include <string>
 
+#include "dem/impact_table.h"
 #include "dem/mill_run.h"
 #include "dem/spectra.h"
 #include "src/cli/commands.h"
@@ -19,6 +21,11 @@ namespace {
 struct DemArguments {
   std::string mill_file, out_dir, restart_file;
   int threads = 0;
+  bool quiet = false;
+};
+
+struct ImpactsArguments {
+  std::string table_file, mill_file, out_dir;
   bool quiet = false;
 };
 
@@ -53,6 +60,35 @@ void run_dem(const DemArguments& a) {
   dem::run_mill(run, opt);
 }
 
+void run_impacts(const ImpactsArguments& a) {
+  check_out_dir_usable(a.out_dir);
+  require_file(a.table_file, "an impact table (CSV)");
+  require_file(a.mill_file, "a mill TOML");
+  const dem::MillConfig cfg = dem::load_mill_config(a.mill_file);
+  // Read and checked in full before anything is written.
+  const dem::Spectra spectra = dem::import_impact_table(a.table_file, cfg);
+  OutputSet outputs(a.out_dir, "impacts");
+  dem::write_spectra_h5(spectra, outputs.path("spectra.h5").string());
+  outputs.commit();
+  if (a.quiet) return;
+  std::int64_t total = 0;
+  for (const auto& c : spectra.classes)
+    for (const std::int64_t n : c.impacts) total += n;
+  fmt::print("millpbm impacts: {} ({} impacts on {} feed particles in {} classes, window {:.4g} s{}), mill {}
+",
+             a.table_file, total, spectra.feed_particles, spectra.classes.size(), spectra.window_s,
+             spectra.has_contact_work ? "" : ", no contact work: use --energy onset", a.mill_file);
+  for (std::size_t i = 0; i < spectra.classes.size(); ++i) {
+    const auto& c = spectra.classes[i];
+    fmt::print("  class {} ({:.4g} mm): {} particles, nu {:.4g} /s (ball {}, wall {}, feed {})
+", i + 1,
+               c.representative_m * 1e3, c.particles, c.collision_freq_per_s(spectra.window_s), c.impacts[0],
+               c.impacts[1], c.impacts[2]);
+  }
+  fmt::print("wrote {}
+", (std::filesystem::path(a.out_dir) / "spectra.h5").string());
+}
+
 void run_rates(const RatesArguments& a) {
   check_out_dir_usable(a.out_dir);
   require_file(a.spectra_file, "a spectra.h5");
@@ -63,6 +99,10 @@ void run_rates(const RatesArguments& a) {
   opt.form = a.form == "B" ? RateForm::kB : RateForm::kA;
   opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
   opt.threshold = !a.no_threshold;
+  if (opt.energy == ImpactEnergy::kWork && !spectra.has_contact_work)
+    throw InputError(a.spectra_file +
+                     ": no contact work in these spectra (imported from an impact table without "
+                     "contact_work_J_per_kg); use --energy onset");
   const auto rates = vogel_peukert_rates(spectra, material, opt);
   OutputSet outputs(a.out_dir, "rates");
   write_rates_csv(rates, outputs.path("rates.csv").string());
@@ -102,6 +142,21 @@ void register_dem_commands(CLI::App& app) {
   dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(kPositive);
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
   dem->callback([d] { run_dem(*d); });
+
+  auto im = std::make_shared<ImpactsArguments>();
+  CLI::App* impacts = app.add_subcommand(
+      "impacts", "Impact spectra (spectra.h5) from an impact table that any DEM code can export (dem/README.md)");
+  impacts
+      ->add_option("table", im->table_file,
+                   "Impact table (CSV): '# key: value' header lines, then time_s,particle,diameter_m,partner_type,"
+                   "normal_speed_m_per_s,reduced_mass_kg[,contact_work_J_per_kg]")
+      ->required();
+  impacts->add_option("--mill", im->mill_file, "Mill file (TOML) of the run: feed classes, feed density, spectra bins")
+      ->type_name("MILL.toml")
+      ->required();
+  impacts->add_option("--out", im->out_dir, "Output folder for spectra.h5")->type_name("DIR")->required();
+  impacts->add_flag("--quiet", im->quiet, "Print nothing on success");
+  impacts->callback([im] { run_impacts(*im); });
 
   auto r = std::make_shared<RatesArguments>();
   CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (rates.csv)");

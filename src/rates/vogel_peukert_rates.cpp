@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -44,6 +45,75 @@ FormARate vogel_peukert_form_a(std::span<const double> energy, std::span<const d
   return r;
 }
 
+SummaryRate vogel_peukert_summary_rate(const dem::LogMoments& m, double x_m, double weight,
+                                       const VogelPeukertMaterial& material, RateForm form) {
+  // In the summary's variable v: the excess x E − x·W_min is s (v − c) (docs/science.md §6).
+  const double s = x_m > 0.0 ? x_m : 1.0;
+  const double c = material.x_w_min_J_m_per_kg / s;
+  const double fs = material.f_mat_kg_per_J_m * s;
+  auto g = [&](double v) { return -std::expm1(-fs * std::max(0.0, v - c)); };  // 1 − e^(−f x (E − W_min)+)
+  double est = 0.0, err = 0.0, above = 0.0, e_above = 0.0, e_total = 0.0;
+  for (std::size_t k = 0; k < m.count.size(); ++k) {
+    if (m.count[k] == 0) continue;
+    const auto n = static_cast<double>(m.count[k]);
+    const double lo = m.min_v[k], hi = m.max_v[k], mean = m.sum_v[k] / n;
+    e_total += m.sum_energy[k];
+    if (hi <= c) continue;  // every impact at or below the threshold
+    if (lo > c) {           // every impact above: form A exact, form B between Jensen and the chord
+      above += n;
+      e_above += m.sum_energy[k];
+      if (form == RateForm::kA) {
+        est += fs * (m.sum_v[k] - n * c);
+      } else if (hi == lo) {
+        est += n * g(lo);
+      } else {
+        const double upper = n * g(mean);
+        const double lower = n * (g(lo) + (mean - lo) * (g(hi) - g(lo)) / (hi - lo));
+        est += 0.5 * (upper + lower);
+        err += 0.5 * (upper - lower);
+      }
+      continue;
+    }
+    // The bin straddles the threshold (lo <= c < hi): Σ (v − c)+ lies between Jensen's n (mean − c)+
+    // and the chord n (mean − lo)(hi − c)/(hi − lo); the midpoint is the estimate.
+    const double lower = n * std::max(0.0, mean - c);
+    const double upper = n * (mean - lo) * (hi - c) / (hi - lo);
+    const double share = 0.5 * ((mean > c ? 1.0 : 0.0) + (mean - lo) / (hi - lo));  // −d(estimate)/dc / n
+    above += n * share;
+    e_above += m.sum_energy[k] * share;
+    if (form == RateForm::kA) {
+      est += fs * 0.5 * (upper + lower);
+      err += fs * 0.5 * (upper - lower);
+    } else {
+      // 1 − e^(−z) lies between κ z and z for 0 <= z <= z_max (concave through 0), κ = (1 − e^(−z_max))/z_max.
+      const double z_max = fs * (hi - c);
+      const double kappa = z_max > 0.0 ? -std::expm1(-z_max) / z_max : 1.0;
+      est += 0.5 * fs * (kappa * lower + upper);
+      err += 0.5 * fs * (upper - kappa * lower);
+    }
+  }
+  SummaryRate r;
+  r.rate_per_s = weight * est;
+  r.error_bound_per_s = weight * err;
+  r.impacts_above = above;
+  r.energy_above_J_per_kg = e_above;
+  r.energy_total_J_per_kg = e_total;
+  r.impacts = static_cast<double>(m.impacts());
+  return r;
+}
+
+FormARate vogel_peukert_form_a(const dem::LogMoments& summary, double x_m, double weight,
+                               const VogelPeukertMaterial& material) {
+  // Form A is linear in f_Mat: evaluated once at f_Mat = 1.
+  const SummaryRate unit =
+      vogel_peukert_summary_rate(summary, x_m, weight, {1.0, material.x_w_min_J_m_per_kg}, RateForm::kA);
+  FormARate r;
+  r.rate_per_s = material.f_mat_kg_per_J_m * unit.rate_per_s;
+  r.d_rate_d_f_mat = unit.rate_per_s;
+  r.d_rate_d_x_w_min = -material.f_mat_kg_per_J_m * weight * unit.impacts_above;
+  return r;
+}
+
 ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial& material, const RateOptions& options) {
   ClassRate r;
   r.upper_m = in.upper_m;
@@ -54,6 +124,16 @@ ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial&
   const double exposure = static_cast<double>(in.particles) * in.window_s;  // N_i T
   VogelPeukertMaterial used = material;
   if (!options.threshold) used.x_w_min_J_m_per_kg = 0.0;
+  if (in.summary != nullptr && in.energy_J_per_kg.empty()) {
+    const SummaryRate s = vogel_peukert_summary_rate(*in.summary, in.summary_x_m, 1.0 / exposure, used, options.form);
+    r.collision_freq_per_s = s.impacts / exposure;
+    r.above_threshold_freq_per_s = s.impacts_above / exposure;
+    r.rate_per_s = s.rate_per_s;
+    r.rate_error_bound_per_s = s.error_bound_per_s;
+    r.share_impacts_above = s.impacts > 0.0 ? s.impacts_above / s.impacts : 0.0;
+    r.share_energy_above = s.energy_total_J_per_kg > 0.0 ? s.energy_above_J_per_kg / s.energy_total_J_per_kg : 0.0;
+    return r;
+  }
   const double xwmin = used.x_w_min_J_m_per_kg;
   double sum_b = 0.0, energy_total = 0.0, energy_above = 0.0;
   std::size_t above = 0;
@@ -81,8 +161,41 @@ ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial&
   return r;
 }
 
+void require_energy(const dem::Spectra& spectra, ImpactEnergy energy) {
+  if (energy == ImpactEnergy::kWork && !spectra.has_contact_work)
+    throw InputError(fmt::format("{}: the spectra have no contact work (imported from an impact table without "
+                                 "contact_work_J_per_kg); use the onset energy (--energy onset)",
+                                 spectra.mill_file));
+}
+
+const dem::EnergySummary& class_summary(const dem::Spectra& spectra, const dem::ClassSpectrum& c, ImpactEnergy energy) {
+  require_energy(spectra, energy);
+  return energy == ImpactEnergy::kWork ? c.work_summary : c.onset_summary;
+}
+
+std::vector<ClassRate> vogel_peukert_rates_from_summary(const dem::Spectra& spectra,
+                                                        const VogelPeukertMaterial& material,
+                                                        const RateOptions& options) {
+  std::vector<ClassRate> out;
+  for (const auto& c : spectra.classes) {
+    ClassImpacts in;
+    in.upper_m = c.upper_m;
+    in.lower_m = c.lower_m;
+    in.representative_m = c.representative_m;
+    in.particles = c.particles;
+    in.window_s = spectra.window_s;
+    in.summary = &class_summary(spectra, c, options.energy).by_x_energy;
+    out.push_back(vogel_peukert_rate(in, material, options));
+  }
+  return out;
+}
+
 std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const VogelPeukertMaterial& material,
                                            const RateOptions& options) {
+  require_energy(spectra, options.energy);
+  bool raw = true;
+  for (const auto& c : spectra.classes) raw = raw && c.raw_energies;
+  if (!raw) return vogel_peukert_rates_from_summary(spectra, material, options);
   std::vector<ClassRate> out;
   for (const auto& c : spectra.classes) {
     ClassImpacts in;

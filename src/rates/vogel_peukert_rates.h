@@ -42,6 +42,11 @@ struct ClassImpacts {
   double window_s = 0.0;
   std::span<const double> energy_J_per_kg;  // one per impact
   std::span<const double> diameter_m;       // the impacted particle's own diameter, one per impact
+  // Where the raw energies are not kept (energy_J_per_kg empty): the class's streamed summary
+  // (dem/impact_summary.h) of the chosen energy measure. summary_x_m = 0: the summary is of x·E with
+  // each impact's own diameter (by_x_energy); > 0: it is of E (by_energy), every impact at this x.
+  const dem::LogMoments* summary = nullptr;
+  double summary_x_m = 0.0;
 };
 
 struct ClassRate {
@@ -52,6 +57,9 @@ struct ClassRate {
   double rate_per_s = 0.0;                  // k_i
   double share_impacts_above = 0.0;         // fraction of impacts above threshold
   double share_energy_above = 0.0;          // fraction of the summed E carried by them
+  // From a summary: a bound on |rate_per_s − the rate of the raw energies| (docs/science.md §6,
+  // "Rates from the summary"); 0 for raw energies, which are exact.
+  double rate_error_bound_per_s = 0.0;
 };
 
 ClassRate vogel_peukert_rate(const ClassImpacts& impacts, const VogelPeukertMaterial& material,
@@ -70,9 +78,39 @@ struct FormARate {
 FormARate vogel_peukert_form_a(std::span<const double> energy_J_per_kg, std::span<const double> diameter_m,
                                double class_size_m, double impact_weight_per_s, const VogelPeukertMaterial& material);
 
-// Rates of every class of a spectra file, coarsest first.
+// Form A from a class's summary (the same quantity as above, with a bounded error in the one bin that
+// straddles the threshold; docs/science.md §6, "Rates from the summary"). `x_m` as in ClassImpacts:
+// 0 for a summary of x·E, else the diameter every impact of a summary of E is taken at.
+FormARate vogel_peukert_form_a(const dem::LogMoments& summary, double x_m, double impact_weight_per_s,
+                               const VogelPeukertMaterial& material);
+
+// Both forms from a summary, with the bound on the error: k_i = weight · Σ_q g(x_q E_q − x·W_min)
+// evaluated bin by bin; only bins that straddle the threshold (and, for form B, the curvature of
+// 1 − e^(−z) within a bin) are approximated.
+struct SummaryRate {
+  double rate_per_s = 0.0;
+  double error_bound_per_s = 0.0;
+  double impacts_above = 0.0;  // exact but for a straddling bin, where its derivative-consistent estimate
+  double energy_above_J_per_kg = 0.0;
+  double energy_total_J_per_kg = 0.0;
+  double impacts = 0.0;
+};
+SummaryRate vogel_peukert_summary_rate(const dem::LogMoments& summary, double x_m, double impact_weight_per_s,
+                                       const VogelPeukertMaterial& material, RateForm form);
+
+// Rates of every class of a spectra file, coarsest first: from the raw energies where the file
+// keeps them, else from the summary.
 std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const VogelPeukertMaterial& material,
                                            const RateOptions& options);
+// The same from the summary even where the raw energies are kept (to measure the summary's error).
+std::vector<ClassRate> vogel_peukert_rates_from_summary(const dem::Spectra& spectra,
+                                                        const VogelPeukertMaterial& material,
+                                                        const RateOptions& options);
+
+// The summary of `energy` for a class (dem/spectra.h); InputError when the spectra lack the measure
+// (imported without contact_work_J_per_kg).
+const dem::EnergySummary& class_summary(const dem::Spectra& spectra, const dem::ClassSpectrum& c, ImpactEnergy energy);
+void require_energy(const dem::Spectra& spectra, ImpactEnergy energy);
 
 // Closed forms for an exponential spectrum of mean theta (docs/science.md §6 oracle).
 double exponential_spectrum_rate_A_per_s(double x_m, double f_mat, double w_min_J_per_kg, double theta_J_per_kg,

@@ -75,6 +75,34 @@ void expect_refused(const std::string& mill, const std::string& key_pattern) {
   EXPECT_FALSE(fs::exists(out)) << "nothing may be written on bad input";
 }
 
+// `millpbm impacts`: a good table gives DIR/spectra.h5 that `millpbm rates` reads; a bad row exits 2
+// with file:line:column and writes nothing.
+TEST(ImpactsCli, ImportsATableAndRefusesABadRowWritingNothing) {
+  const fs::path dir = unique_dir("millpbm_impacts_cli_test");
+  fs::create_directories(dir);
+  const std::string header =
+      "# window_s: 0.5\n# particles: 1125\n# balls: 625\n# class_particles: 500\n"
+      "time_s,particle,diameter_m,partner_type,normal_speed_m_per_s,reduced_mass_kg,contact_work_J_per_kg\n";
+  const std::string good = (dir / "good.csv").string(), bad = (dir / "bad.csv").string();
+  std::ofstream(good) << header << "0.1,3,0.001,ball,2.0,1.2e-6,5.5\n0.2,4,0.001,wall,1.0,1.3e-6,0.25\n";
+  std::ofstream(bad) << header << "0.1,3,0.001,ball,2.0,1.2e-6,5.5\n0.2,4,0.001,wall,1.0,heavy,0.25\n";
+  const fs::path out = dir / "out";
+  const Result ok = run("impacts " + good + " --mill " + kLabMill + " --out " + out.string());
+  EXPECT_EQ(ok.exit_code, 0) << ok.output;
+  EXPECT_TRUE(fs::exists(out / "spectra.h5"));
+  const Result rates = run("rates " + (out / "spectra.h5").string() + " " + std::string(MILLPBM_SOURCE_DIR) +
+                           "/datasets/materials/lab_mill_illustrative.toml --out " + (dir / "rates").string());
+  EXPECT_EQ(rates.exit_code, 0) << rates.output;
+  const fs::path never = dir / "never";
+  const Result r = run("impacts " + bad + " --mill " + kLabMill + " --out " + never.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(bad + ":7:22: reduced_mass_kg: expected a reduced mass in kg (> 0), found 'heavy'"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(never));
+  fs::remove_all(dir);
+}
+
 TEST(DemCli, MissingKeyIsRefused) {
   expect_refused(mutated("missing", "diameter_m = 0.10\n", ""), "drum\\.diameter_m");
 }

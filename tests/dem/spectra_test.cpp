@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <algorithm>
 #include <fstream>
 #include <numeric>
 #include <string>
 
+#include "dem/impact_table.h"
 #include "dem/simulation.h"
 #include "dem_test_util.h"
 #include "src/common/input_error.h"
@@ -21,6 +23,7 @@ TEST(Spectra, FileRoundTripKeepsCountsEnergiesAndBalance) {
   MillConfig c = load_mill_config(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
   c.balls.count = 150;
   c.feed[0].count = 150;
+  c.spectra.raw_impacts = true;  // the raw energies' round trip
   Simulation sim(c, 1.5e-6, insert_charge(c));
   sim.run(40000);
   sim.start_recording();
@@ -69,6 +72,138 @@ TEST(Spectra, PolydisperseClassEdgesChainCoarsestFirst) {
   }
 }
 
+
+// A short lab-mill window (150 balls, 150 feed particles, 0.03 s), run twice from the same state:
+// with raw impacts, and streamed into the summary (the default) with a checkpoint and restart half-way.
+struct TwoWindows {
+  MillConfig cfg;
+  Spectra raw, streamed;
+  std::vector<Impact> impacts;
+  TwoWindows() {
+    cfg = load_mill_config(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
+    cfg.balls.count = 150;
+    cfg.feed[0].count = 150;
+    MillConfig raw_cfg = cfg;
+    raw_cfg.spectra.raw_impacts = true;
+    Simulation a(raw_cfg, 1.5e-6, insert_charge(raw_cfg));
+    a.run(30000);
+    a.start_recording();
+    a.run(20000);
+    a.stop_recording();
+    raw = build_spectra(a, raw_cfg, 0.0);
+    impacts = a.impacts();
+
+    cfg.spectra.raw_impacts = false;
+    const auto ckpt = (std::filesystem::temp_directory_path() / "millpbm_streamed_window.bin").string();
+    {
+      SpectraAccumulator acc(cfg, false);
+      Simulation b(cfg, 1.5e-6, insert_charge(cfg));
+      b.set_impact_sink([&acc](const Impact& im) { acc.add(im); });
+      b.run(30000);
+      b.start_recording();
+      b.run(10000);
+      b.save_checkpoint(ckpt, [&acc](CheckpointWriter& w) { acc.save(w); });
+    }
+    SpectraAccumulator acc(cfg, false);
+    Simulation b(cfg, 1.5e-6, insert_charge(cfg));
+    b.set_impact_sink([&acc](const Impact& im) { acc.add(im); });
+    b.load_checkpoint(ckpt, [&acc](CheckpointReader& r) { acc.load(r); });
+    std::filesystem::remove(ckpt);
+    b.run(10000);
+    b.stop_recording();
+    EXPECT_TRUE(b.impacts().empty());  // everything was handed to the summary
+    streamed = build_spectra(b, cfg, 0.0, &acc);
+  }
+};
+
+const TwoWindows& two_windows() {
+  static const TwoWindows w;
+  return w;
+}
+
+// Thresholds x W_min with about 50, 10, 1 and 0.1 % of the impacts' x E above, and none.
+std::vector<double> thresholds(const ClassSpectrum& c, const std::vector<double>& energy) {
+  std::vector<double> xe;
+  for (std::size_t k = 0; k < energy.size(); ++k) xe.push_back(energy[k] * c.diameter_m[k]);
+  std::sort(xe.begin(), xe.end());
+  std::vector<double> out{0.0};
+  for (const double share : {0.5, 0.1, 0.01, 0.001}) out.push_back(xe[static_cast<std::size_t>((1 - share) * static_cast<double>(xe.size()))]);
+  return out;
+}
+
+TEST(StreamedSpectra, MatchTheRawRunAndGiveItsRatesWithin1e3) {
+  const TwoWindows& w = two_windows();
+  const ClassSpectrum &r = w.raw.classes[0], &s = w.streamed.classes[0];
+  EXPECT_TRUE(s.onset_J_per_kg.empty());
+  EXPECT_FALSE(s.raw_energies);
+  EXPECT_EQ(s.impacts, r.impacts);  // the same impacts, through checkpoint and restart
+  EXPECT_EQ(s.onset_histogram, r.onset_histogram);
+  EXPECT_EQ(s.work_histogram, r.work_histogram);
+  EXPECT_EQ(s.work_summary.by_x_energy.count, r.work_summary.by_x_energy.count);
+  EXPECT_GT(r.impacts[0] + r.impacts[1] + r.impacts[2], 1000);
+  for (const ImpactEnergy energy : {ImpactEnergy::kOnset, ImpactEnergy::kWork}) {
+    const auto& e = energy == ImpactEnergy::kWork ? r.contact_work_J_per_kg : r.onset_J_per_kg;
+    for (const double xw : thresholds(r, e)) {
+      for (const RateForm form : {RateForm::kA, RateForm::kB}) {
+        const RateOptions o{form, energy, true};
+        const VogelPeukertMaterial m{1.0, xw};
+        const double exact = vogel_peukert_rates(w.raw, m, o)[0].rate_per_s;  // from the raw energies
+        const ClassRate summary = vogel_peukert_rates(w.streamed, m, o)[0];
+        EXPECT_LE(std::abs(summary.rate_per_s - exact), summary.rate_error_bound_per_s + 1e-12 * exact);
+        EXPECT_NEAR(summary.rate_per_s / exact, 1.0, 1e-3) << "x W_min " << xw;
+        // The raw run's own summary (other summation order) gives the same to rounding.
+        EXPECT_NEAR(vogel_peukert_rates_from_summary(w.raw, m, o)[0].rate_per_s / summary.rate_per_s, 1.0, 1e-12);
+      }
+    }
+  }
+  // And spectra.h5 keeps the summary, not the raw energies.
+  const auto path = (std::filesystem::temp_directory_path() / "millpbm_streamed_spectra.h5").string();
+  write_spectra_h5(w.streamed, path);
+  const Spectra back = read_spectra_h5(path);
+  std::filesystem::remove(path);
+  EXPECT_FALSE(back.classes[0].raw_energies);
+  const RateOptions o{RateForm::kA, ImpactEnergy::kWork, true};
+  EXPECT_EQ(vogel_peukert_rates(back, {1.0, 1e-5}, o)[0].rate_per_s,
+            vogel_peukert_rates(w.streamed, {1.0, 1e-5}, o)[0].rate_per_s);
+}
+
+// The built-in engine's impacts exported as an impact table and imported back (`millpbm impacts`):
+// the same spectra, and the same rates to 1e-12.
+TEST(ImpactTableRoundTrip, BuiltInImpactsExportedAndImportedGiveTheSameSpectra) {
+  const TwoWindows& w = two_windows();
+  ImpactTableHeader h;
+  h.engine = "millpbm builtin";
+  h.window_s = w.raw.window_s;
+  h.particles = w.raw.particles;
+  h.balls = w.raw.balls;
+  h.class_particles = {w.raw.classes[0].particles};
+  h.class_representative_m = {w.raw.classes[0].representative_m};
+  h.dt_s = w.raw.dt_s;
+  const auto path = (std::filesystem::temp_directory_path() / "millpbm_round_trip_impacts.csv").string();
+  write_impact_table(path, h, w.impacts);
+  MillConfig raw_cfg = w.cfg;
+  raw_cfg.spectra.raw_impacts = true;
+  const Spectra t = import_impact_table(path, raw_cfg);
+  std::filesystem::remove(path);
+  const ClassSpectrum &r = w.raw.classes[0], &c = t.classes[0];
+  EXPECT_EQ(t.window_s, w.raw.window_s);
+  EXPECT_EQ(c.particles, r.particles);
+  EXPECT_EQ(c.representative_m, r.representative_m);
+  EXPECT_EQ(c.impacts, r.impacts);
+  EXPECT_EQ(c.onset_histogram, r.onset_histogram);
+  EXPECT_EQ(c.work_histogram, r.work_histogram);
+  EXPECT_EQ(c.onset_J_per_kg, r.onset_J_per_kg);  // the same convention, bit for bit
+  EXPECT_EQ(c.contact_work_J_per_kg, r.contact_work_J_per_kg);
+  for (const ImpactEnergy energy : {ImpactEnergy::kOnset, ImpactEnergy::kWork})
+    for (const double xw : thresholds(r, r.contact_work_J_per_kg))
+      for (const RateForm form : {RateForm::kA, RateForm::kB}) {
+        const RateOptions o{form, energy, true};
+        const double a = vogel_peukert_rates(w.raw, {1.0, xw}, o)[0].rate_per_s;
+        EXPECT_NEAR(vogel_peukert_rates(t, {1.0, xw}, o)[0].rate_per_s, a, 1e-12 * a);
+        const double b = vogel_peukert_rates_from_summary(w.raw, {1.0, xw}, o)[0].rate_per_s;
+        EXPECT_NEAR(vogel_peukert_rates_from_summary(t, {1.0, xw}, o)[0].rate_per_s, b, 1e-12 * b);
+      }
+}
 }  // namespace
 }  // namespace millpbm::dem
 
@@ -94,6 +229,7 @@ TEST(Spectra, ListOfDiametersIsGroupedByTheGivenClassEdges) {
   EXPECT_EQ(c.feed[0].count, 4u);
   EXPECT_EQ(c.feed[1].count, 2u);
   EXPECT_EQ(c.feed[0].diameter_m, 0.0011);  // the smallest sets the time step
+  c.spectra.raw_impacts = true;              // each impact's own diameter, checked below
   Simulation sim(c, 1.5e-6, insert_charge(c));
   sim.run(20000);
   sim.start_recording();

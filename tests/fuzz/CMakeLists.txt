@@ -22,12 +22,14 @@ millpbm_fuzz_library(fuzzlib_common ${src}/src/common/toml_reader.cpp ${src}/src
                      ${src}/src/common/hdf5_file.cpp ${src}/src/common/output_set.cpp
                      ${src}/src/common/toml_impl.cpp ${src}/src/common/plugin.cpp
                      ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_util.cpp)
-millpbm_fuzz_library(fuzzlib_spectra ${src}/dem/spectra.cpp)
+millpbm_fuzz_library(fuzzlib_spectra ${src}/dem/spectra.cpp ${src}/dem/impact_summary.cpp)
 target_link_libraries(fuzzlib_spectra PUBLIC fuzzlib_common)
 millpbm_fuzz_library(fuzzlib_rates ${src}/src/rates/vogel_peukert_rates.cpp)
 target_link_libraries(fuzzlib_rates PUBLIC fuzzlib_spectra)
 millpbm_fuzz_library(fuzzlib_mill ${src}/dem/mill_config.cpp)
 target_link_libraries(fuzzlib_mill PUBLIC fuzzlib_common)
+millpbm_fuzz_library(fuzzlib_impacts ${src}/dem/impact_table.cpp ${src}/dem/spectra_accumulator.cpp)
+target_link_libraries(fuzzlib_impacts PUBLIC fuzzlib_mill fuzzlib_rates)
 millpbm_fuzz_library(fuzzlib_params ${src}/src/pbm/params_file.cpp)
 target_link_libraries(fuzzlib_params PUBLIC fuzzlib_common)
 millpbm_fuzz_library(fuzzlib_psd ${src}/estimation/psd_data.cpp)
@@ -58,6 +60,7 @@ millpbm_fuzz_target(psd psd_csv fuzzlib_psd)
 millpbm_fuzz_target(params params_csv fuzzlib_pbm)
 millpbm_fuzz_target(spectra spectra_h5 fuzzlib_spectra)
 millpbm_fuzz_target(study study_toml fuzzlib_study)
+millpbm_fuzz_target(impacts impacts_csv fuzzlib_impacts)
 
 # A seed maker: writes small synthetic spectra.h5 files with dem::write_spectra_h5.
 add_executable(fuzz_make_spectra_seeds ${CMAKE_CURRENT_SOURCE_DIR}/make_spectra_seeds.cpp)

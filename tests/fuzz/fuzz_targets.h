@@ -18,6 +18,7 @@ bool psd_csv(const std::uint8_t* data, std::size_t size);        // estimation::
 bool params_csv(const std::uint8_t* data, std::size_t size);     // millpbm::parse_params_csv, then parse_case with them
 bool spectra_h5(const std::uint8_t* data, std::size_t size);     // dem::read_spectra_h5 (temp file)
 bool study_toml(const std::uint8_t* data, std::size_t size);     // study::parse_study (base mill in a temp folder)
+bool impacts_csv(const std::uint8_t* data, std::size_t size);    // dem::import_impact_table (temp file), then rates
 
 // A per-process temporary file holding `data`, rewritten on each call; `suffix` e.g. ".toml".
 std::string write_temp(const std::uint8_t* data, std::size_t size, const std::string& suffix);

@@ -26,7 +26,7 @@ int main(int argc, char** argv) {
       {"case", millpbm::fuzz::case_toml},   {"mill", millpbm::fuzz::mill_toml},
       {"material", millpbm::fuzz::material_toml}, {"psd", millpbm::fuzz::psd_csv},
       {"params", millpbm::fuzz::params_csv}, {"spectra", millpbm::fuzz::spectra_h5},
-      {"study", millpbm::fuzz::study_toml}};
+      {"study", millpbm::fuzz::study_toml}, {"impacts", millpbm::fuzz::impacts_csv}};
   int files = 0, failures = 0;
   for (const auto& [name, run] : targets) {
     const fs::path dir = fs::path(argv[1]) / name;
