@@ -74,19 +74,16 @@ void run_impacts(const ImpactsArguments& a) {
   std::int64_t total = 0;
   for (const auto& c : spectra.classes)
     for (const std::int64_t n : c.impacts) total += n;
-  fmt::print("millpbm impacts: {} ({} impacts on {} feed particles in {} classes, window {:.4g} s{}), mill {}
-",
+  fmt::print("millpbm impacts: {} ({} impacts on {} feed particles in {} classes, window {:.4g} s{}), mill {}\n",
              a.table_file, total, spectra.feed_particles, spectra.classes.size(), spectra.window_s,
              spectra.has_contact_work ? "" : ", no contact work: use --energy onset", a.mill_file);
   for (std::size_t i = 0; i < spectra.classes.size(); ++i) {
     const auto& c = spectra.classes[i];
-    fmt::print("  class {} ({:.4g} mm): {} particles, nu {:.4g} /s (ball {}, wall {}, feed {})
-", i + 1,
+    fmt::print("  class {} ({:.4g} mm): {} particles, nu {:.4g} /s (ball {}, wall {}, feed {})\n", i + 1,
                c.representative_m * 1e3, c.particles, c.collision_freq_per_s(spectra.window_s), c.impacts[0],
                c.impacts[1], c.impacts[2]);
   }
-  fmt::print("wrote {}
-", (std::filesystem::path(a.out_dir) / "spectra.h5").string());
+  fmt::print("wrote {}\n", (std::filesystem::path(a.out_dir) / "spectra.h5").string());
 }
 
 void run_rates(const RatesArguments& a) {

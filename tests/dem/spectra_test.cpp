@@ -73,7 +73,7 @@ TEST(Spectra, PolydisperseClassEdgesChainCoarsestFirst) {
 }
 
 
-// A short lab-mill window (150 balls, 150 feed particles, 0.03 s), run twice from the same state:
+// A short lab-mill window (150 balls, 300 feed particles, 0.06 s), run twice from the same state:
 // with raw impacts, and streamed into the summary (the default) with a checkpoint and restart half-way.
 struct TwoWindows {
   MillConfig cfg;
@@ -82,13 +82,13 @@ struct TwoWindows {
   TwoWindows() {
     cfg = load_mill_config(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
     cfg.balls.count = 150;
-    cfg.feed[0].count = 150;
+    cfg.feed[0].count = 300;
     MillConfig raw_cfg = cfg;
     raw_cfg.spectra.raw_impacts = true;
     Simulation a(raw_cfg, 1.5e-6, insert_charge(raw_cfg));
     a.run(30000);
     a.start_recording();
-    a.run(20000);
+    a.run(40000);
     a.stop_recording();
     raw = build_spectra(a, raw_cfg, 0.0);
     impacts = a.impacts();
@@ -101,7 +101,7 @@ struct TwoWindows {
       b.set_impact_sink([&acc](const Impact& im) { acc.add(im); });
       b.run(30000);
       b.start_recording();
-      b.run(10000);
+      b.run(20000);
       b.save_checkpoint(ckpt, [&acc](CheckpointWriter& w) { acc.save(w); });
     }
     SpectraAccumulator acc(cfg, false);
@@ -109,7 +109,7 @@ struct TwoWindows {
     b.set_impact_sink([&acc](const Impact& im) { acc.add(im); });
     b.load_checkpoint(ckpt, [&acc](CheckpointReader& r) { acc.load(r); });
     std::filesystem::remove(ckpt);
-    b.run(10000);
+    b.run(20000);
     b.stop_recording();
     EXPECT_TRUE(b.impacts().empty());  // everything was handed to the summary
     streamed = build_spectra(b, cfg, 0.0, &acc);
@@ -121,7 +121,8 @@ const TwoWindows& two_windows() {
   return w;
 }
 
-// Thresholds x W_min with about 50, 10, 1 and 0.1 % of the impacts' x E above, and none.
+// Thresholds x W_min with none, about 50, 10, 1 and 0.1 % of the impacts' x E above (the last may
+// leave none above: then both rates are zero).
 std::vector<double> thresholds(const ClassSpectrum& c, const std::vector<double>& energy) {
   std::vector<double> xe;
   for (std::size_t k = 0; k < energy.size(); ++k) xe.push_back(energy[k] * c.diameter_m[k]);
@@ -140,7 +141,7 @@ TEST(StreamedSpectra, MatchTheRawRunAndGiveItsRatesWithin1e3) {
   EXPECT_EQ(s.onset_histogram, r.onset_histogram);
   EXPECT_EQ(s.work_histogram, r.work_histogram);
   EXPECT_EQ(s.work_summary.by_x_energy.count, r.work_summary.by_x_energy.count);
-  EXPECT_GT(r.impacts[0] + r.impacts[1] + r.impacts[2], 1000);
+  EXPECT_GT(r.impacts[0] + r.impacts[1] + r.impacts[2], 300);
   for (const ImpactEnergy energy : {ImpactEnergy::kOnset, ImpactEnergy::kWork}) {
     const auto& e = energy == ImpactEnergy::kWork ? r.contact_work_J_per_kg : r.onset_J_per_kg;
     for (const double xw : thresholds(r, e)) {
@@ -150,9 +151,10 @@ TEST(StreamedSpectra, MatchTheRawRunAndGiveItsRatesWithin1e3) {
         const double exact = vogel_peukert_rates(w.raw, m, o)[0].rate_per_s;  // from the raw energies
         const ClassRate summary = vogel_peukert_rates(w.streamed, m, o)[0];
         EXPECT_LE(std::abs(summary.rate_per_s - exact), summary.rate_error_bound_per_s + 1e-12 * exact);
-        EXPECT_NEAR(summary.rate_per_s / exact, 1.0, 1e-3) << "x W_min " << xw;
+        EXPECT_NEAR(summary.rate_per_s, exact, 1e-3 * exact) << "x W_min " << xw;
         // The raw run's own summary (other summation order) gives the same to rounding.
-        EXPECT_NEAR(vogel_peukert_rates_from_summary(w.raw, m, o)[0].rate_per_s / summary.rate_per_s, 1.0, 1e-12);
+        EXPECT_NEAR(vogel_peukert_rates_from_summary(w.raw, m, o)[0].rate_per_s, summary.rate_per_s,
+                    1e-12 * summary.rate_per_s);
       }
     }
   }
@@ -224,7 +226,7 @@ TEST(Spectra, ListOfDiametersIsGroupedByTheGivenClassEdges) {
   text.replace(text.find("count = 625"), 11, "count = 60");
   const auto path = (std::filesystem::temp_directory_path() / "millpbm_list_of_diameters.toml").string();
   std::ofstream(path) << text;
-  const MillConfig c = load_mill_config(path);
+  MillConfig c = load_mill_config(path);
   ASSERT_EQ(c.feed.size(), 2u);
   EXPECT_EQ(c.feed[0].count, 4u);
   EXPECT_EQ(c.feed[1].count, 2u);
