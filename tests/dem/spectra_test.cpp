@@ -206,6 +206,25 @@ TEST(ImpactTableRoundTrip, BuiltInImpactsExportedAndImportedGiveTheSameSpectra) 
         EXPECT_NEAR(vogel_peukert_rates_from_summary(t, {1.0, xw}, o)[0].rate_per_s, b, 1e-12 * b);
       }
 }
+
+// A version 1 spectra.h5 (written before the summary; the fuzz seed of tests/fuzz/corpus/spectra/):
+// still read, its summary made from its raw energies, and its rates from the raw energies as before.
+TEST(SpectraFile, Version1FilesReadWithTheirSummaryMadeFromTheRawEnergies) {
+  const Spectra s = read_spectra_h5(std::string(MILLPBM_SOURCE_DIR) + "/tests/fuzz/corpus/spectra/two_classes.h5");
+  ASSERT_EQ(s.classes.size(), 2u);
+  EXPECT_EQ(s.engine, "builtin");
+  for (const auto& c : s.classes) {
+    EXPECT_TRUE(c.raw_energies);
+    ASSERT_FALSE(c.onset_J_per_kg.empty());
+    EXPECT_EQ(c.work_summary.by_x_energy.impacts(), static_cast<std::int64_t>(c.contact_work_J_per_kg.size()));
+  }
+  const RateOptions o{RateForm::kA, ImpactEnergy::kWork, false};  // no threshold: the summary is exact
+  const auto raw = vogel_peukert_rates(s, {1.0, 0.0}, o), summary = vogel_peukert_rates_from_summary(s, {1.0, 0.0}, o);
+  for (std::size_t c = 0; c < raw.size(); ++c) {
+    EXPECT_GT(raw[c].rate_per_s, 0.0);
+    EXPECT_NEAR(summary[c].rate_per_s, raw[c].rate_per_s, 1e-12 * raw[c].rate_per_s);
+  }
+}
 }  // namespace
 }  // namespace millpbm::dem
 
