@@ -21,6 +21,7 @@ bool spectra_h5(const std::uint8_t* data, std::size_t size);     // dem::read_sp
 // were faults of our reader in files of the older format (not libhdf5's).
 bool spectra_h5_any_format(const std::uint8_t* data, std::size_t size);
 bool study_toml(const std::uint8_t* data, std::size_t size);     // study::parse_study (base mill in a temp folder)
+bool impacts_csv(const std::uint8_t* data, std::size_t size);    // dem::import_impact_table (temp file), then rates
 
 // A per-process temporary file holding `data`, rewritten on each call; `suffix` e.g. ".toml".
 std::string write_temp(const std::uint8_t* data, std::size_t size, const std::string& suffix);
