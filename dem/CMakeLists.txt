@@ -17,8 +17,11 @@ add_library(millpbm_dem
   spectra_recording.cpp
   vtk_writer.cpp
   mill_run.cpp
+  liggghts_input.cpp
+  liggghts_dump.cpp
+  liggghts_run.cpp
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem
-  PUBLIC millpbm_spectra millpbm_common fmt::fmt-header-only OpenMP::OpenMP_CXX
+  PUBLIC millpbm_spectra millpbm_common fmt::fmt-header-only OpenMP::OpenMP_CXX Threads::Threads
   PRIVATE millpbm_warnings millpbm_toml millpbm_hdf5)

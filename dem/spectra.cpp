@@ -170,6 +170,7 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
     attr_int(file, "version", 1);
     attr_string(file, "mill_file", s.mill_file);
     attr_string(file, "onset_convention", s.onset_convention);
+    attr_string(file, "engine", s.engine);
     attr_string(file, "partner_types", "ball,wall,feed");
     attr_double(file, "window_s", s.window_s);
     attr_double(file, "dt_s", s.dt_s);
@@ -288,6 +289,7 @@ Spectra read_spectra_h5_in_process(const std::string& path) {
         fmt::format("{}: not a spectra.h5 of millpbm dem ({}; expected format \"millpbm-dem-spectra\")", path, kind));
   s.mill_file = r.attr_string(file, "/", "mill_file");
   s.onset_convention = r.attr_string(file, "/", "onset_convention");
+  if (H5Aexists(file, "engine") > 0) s.engine = r.attr_string(file, "/", "engine");
   s.window_s = r.attr_double(file, "/", "window_s");
   s.dt_s = r.attr_double(file, "/", "dt_s");
   if (!(s.window_s > 0.0)) r.fail("/@window_s", "expected a positive recording window");

@@ -31,6 +31,9 @@ struct ClassSpectrum {
 struct Spectra {
   std::string mill_file;
   std::string onset_convention = "reduced_mass";
+  // The DEM engine that recorded the impacts: "builtin" (dem/simulation.h) or "liggghts"
+  // (dem/liggghts_run.h). Files written before the attribute existed read as "builtin".
+  std::string engine = "builtin";
   double window_s = 0.0;
   double dt_s = 0.0;
   std::int64_t steps = 0;

@@ -30,19 +30,38 @@ void feed_class_edges(const std::vector<SizeClass>& feed, std::vector<double>& u
 }
 
 Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mechanical_energy_change_J) {
+  RecordedWindow w;
+  w.window_s = sim.window_s();
+  w.dt_s = sim.dt_s();
+  w.particles = static_cast<std::int64_t>(sim.size());
+  for (std::size_t i = 0; i < sim.size(); ++i) {
+    if (!sim.is_feed(i)) continue;
+    w.feed_size_class.push_back(sim.size_class(i));
+    w.feed_diameter_m.push_back(2.0 * sim.radius_m(i));
+  }
+  w.impacts = &sim.impacts();
+  w.drum_work_J = sim.drum_work_J();
+  w.dissipated_J = sim.dissipated_J();
+  w.mechanical_energy_change_J = mechanical_energy_change_J;
+  w.drum_speed_rad_per_s = sim.drum_omega_rad_per_s();
+  return build_spectra(w, cfg);
+}
+
+Spectra build_spectra(const RecordedWindow& w, const MillConfig& cfg) {
   Spectra s;
   s.mill_file = cfg.source_path;
   s.onset_convention = cfg.spectra.onset_convention;
-  s.window_s = sim.window_s();
-  s.dt_s = sim.dt_s();
+  s.engine = w.engine;
+  s.window_s = w.window_s;
+  s.dt_s = w.dt_s;
   s.steps = static_cast<std::int64_t>(std::llround(s.window_s / s.dt_s));
-  s.particles = static_cast<std::int64_t>(sim.size());
-  s.feed_particles = static_cast<std::int64_t>(sim.feed_count());
+  s.particles = w.particles;
+  s.feed_particles = static_cast<std::int64_t>(w.feed_size_class.size());
   s.balls = s.particles - s.feed_particles;
-  s.drum_work_J = sim.drum_work_J();
-  s.dissipated_J = sim.dissipated_J();
-  s.mechanical_energy_change_J = mechanical_energy_change_J;
-  s.drum_speed_rad_per_s = sim.drum_omega_rad_per_s();
+  s.drum_work_J = w.drum_work_J;
+  s.dissipated_J = w.dissipated_J;
+  s.mechanical_energy_change_J = w.mechanical_energy_change_J;
+  s.drum_speed_rad_per_s = w.drum_speed_rad_per_s;
   const auto& so = cfg.spectra;
   const double decades = std::log10(so.energy_max_J_per_kg / so.energy_min_J_per_kg);
   const int nb = std::max(1, static_cast<int>(std::lround(decades * so.bins_per_decade)));
@@ -59,11 +78,10 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
     cs.work_histogram.assign(static_cast<std::size_t>(kPartnerTypes) * static_cast<std::size_t>(nb), 0);
   }
   std::vector<double> dsum(cfg.feed.size(), 0.0);
-  for (std::size_t i = 0; i < sim.size(); ++i) {
-    if (!sim.is_feed(i)) continue;
-    const auto c = static_cast<std::size_t>(sim.size_class(i));
+  for (std::size_t k = 0; k < w.feed_size_class.size(); ++k) {
+    const auto c = static_cast<std::size_t>(w.feed_size_class[k]);
     ++s.classes[c].particles;
-    dsum[c] += 2.0 * sim.radius_m(i);
+    dsum[c] += w.feed_diameter_m[k];
   }
   for (std::size_t c = 0; c < s.classes.size(); ++c)
     s.classes[c].representative_m =
@@ -79,7 +97,7 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
     else
       ++h[static_cast<std::size_t>(partner) * static_cast<std::size_t>(nb) + static_cast<std::size_t>(b)];
   };
-  for (const Impact& im : sim.impacts()) {
+  for (const Impact& im : *w.impacts) {
     auto& cs = s.classes[static_cast<std::size_t>(im.size_class)];
     const int pt = static_cast<std::uint8_t>(im.partner_type);  // 0..2 (PartnerType)
     const double onset = s.onset_convention == "pfm"     ? im.onset_pfm_J_per_kg
@@ -94,7 +112,7 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
     add(cs.onset_histogram, cs.onset_underflow, cs.onset_overflow, pt, onset);
     add(cs.work_histogram, cs.work_underflow, cs.work_overflow, pt, im.contact_work_J_per_kg);
   }
-  if (so.raw_impacts) s.raw_impacts = sim.impacts();
+  if (so.raw_impacts) s.raw_impacts = *w.impacts;
   return s;
 }
 

@@ -1,7 +1,16 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages millpbm needs to build, test and benchmark.
 # Idempotent: asks apt only for what is missing, so a second run costs a few dpkg queries.
+#   bash scripts/install-deps.sh [--liggghts]
+# --liggghts (or MILLPBM_WITH_LIGGGHTS=1) adds the Debian `liggghts` package, which only
+# `millpbm dem --engine liggghts` and its slow test need.
 set -euo pipefail
+for arg in "$@"; do
+  case "$arg" in
+    --liggghts) MILLPBM_WITH_LIGGGHTS=1 ;;
+    *) echo "install-deps: unknown option $arg (expected --liggghts)" >&2; exit 2 ;;
+  esac
+done
 packages=(
   build-essential cmake pkg-config
   petsc-dev libsundials-dev libceres-dev libeigen3-dev libhdf5-dev libhdf5-openmpi-dev libsuitesparse-dev

@@ -6,6 +6,7 @@
 #include <memory>
 #include <string>
 
+#include "dem/liggghts_run.h"
 #include "dem/mill_run.h"
 #include "dem/spectra.h"
 #include "src/cli/commands.h"
@@ -18,7 +19,9 @@ namespace {
 
 struct DemArguments {
   std::string mill_file, out_dir, restart_file;
+  std::string engine = "builtin";
   int threads = 0;
+  int ranks = 0;  // 0 = not given
   bool quiet = false;
 };
 
@@ -40,6 +43,17 @@ void run_dem(const DemArguments& a) {
   check_out_dir_usable(a.out_dir);
   require_file(a.mill_file, "a mill TOML");
   if (!a.restart_file.empty()) require_file(a.restart_file, "a checkpoint");
+  if (a.engine == "liggghts") {
+    if (!a.restart_file.empty()) throw InputError("--restart: the LIGGGHTS engine writes no checkpoints");
+    if (a.threads > 0) throw InputError("--threads: the LIGGGHTS engine runs on MPI ranks; use --ranks N");
+    dem::LiggghtsRunOptions opt;
+    opt.out_dir = a.out_dir;
+    opt.ranks = a.ranks > 0 ? a.ranks : 1;
+    opt.quiet = a.quiet;
+    dem::run_mill_liggghts(dem::prepare_mill_run(a.mill_file), opt);
+    return;
+  }
+  if (a.ranks > 0) throw InputError("--ranks: MPI ranks are for --engine liggghts; the built-in engine uses --threads");
   dem::PreparedRun run = dem::prepare_mill_run(a.mill_file);
   if (a.threads > 0) run.config.run.threads = a.threads;
   if (!a.restart_file.empty() && !std::filesystem::exists(a.restart_file))
@@ -100,6 +114,12 @@ void register_dem_commands(CLI::App& app) {
                   "and left there after an interruption, or DIR/checkpoint_final.bin")
       ->type_name("FILE");
   dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(kPositive);
+  dem->add_option("--engine", d->engine,
+                  "builtin (default) or liggghts: the same mill file on LIGGGHTS 3.8 (`liggghts` on PATH), its "
+                  "input and log in DIR/liggghts/, the same spectra.h5")
+      ->check(CLI::IsMember({"builtin", "liggghts"}));
+  dem->add_option("--ranks", d->ranks, "MPI ranks for --engine liggghts (mpirun -n N liggghts; default 1: plain liggghts)")
+      ->check(kPositive);
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
   dem->callback([d] { run_dem(*d); });
 

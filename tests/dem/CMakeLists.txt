@@ -1,7 +1,7 @@
 # Tests of dem/ and the Vogel–Peukert rates (issue 3). Fast ones carry the label "sanitize"
 # (rerun under ASan/UBSan by scripts/test.sh); the whole-engine runs (label "dem") take ~20 s.
 # One label per executable: gtest_discover_tests flattens a label list into property names.
-add_executable(millpbm_dem_fast_tests contact_model_test.cpp mill_config_test.cpp rates_test.cpp)
+add_executable(millpbm_dem_fast_tests contact_model_test.cpp mill_config_test.cpp rates_test.cpp liggghts_test.cpp)
 target_link_libraries(millpbm_dem_fast_tests PRIVATE millpbm_dem millpbm_rates millpbm_warnings GTest::gtest_main)
 target_compile_definitions(millpbm_dem_fast_tests PRIVATE MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(millpbm_dem_fast_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
@@ -18,4 +18,16 @@ if(TARGET millpbm)
                              MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(millpbm_dem_cli_tests millpbm)
   gtest_discover_tests(millpbm_dem_cli_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+endif()
+
+# The LIGGGHTS engine on a short lab mill, 1 and 2 MPI ranks (issue 12): slow, and skipped (exit 77)
+# with a message when `liggghts` is not installed.
+if(TARGET millpbm)
+  add_executable(millpbm_liggghts_run_tests liggghts_run_test.cpp)
+  target_link_libraries(millpbm_liggghts_run_tests PRIVATE millpbm_dem millpbm_warnings GTest::gtest)
+  target_compile_definitions(millpbm_liggghts_run_tests PRIVATE MILLPBM_EXE="$<TARGET_FILE:millpbm>"
+                             MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  add_dependencies(millpbm_liggghts_run_tests millpbm)
+  add_test(NAME slow.LiggghtsRun.ShortLabMill COMMAND millpbm_liggghts_run_tests)
+  set_tests_properties(slow.LiggghtsRun.ShortLabMill PROPERTIES LABELS slow SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()

@@ -1,0 +1,60 @@
+// The LIGGGHTS engine's input: a mill file turned into a LIGGGHTS 3.8 input script and the drum's
+// STL mesh (dem/README.md, "LIGGGHTS engine"). The script uses the contact model of the built-in
+// engine (`gran model hertz tangential history rolling_friction epsd2`, for the wall mesh too), the
+// same time step, schedule and charge, and records a binary per-atom trajectory every
+// `record_every_steps` steps, from which dem/liggghts_dump.h rebuilds the impacts.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "dem/mill_config.h"
+#include "dem/timestep.h"
+
+namespace millpbm::dem {
+
+// Frames per Hertz contact: the trajectory is dumped often enough that the shortest contact of the
+// mill (t_c of dem/timestep.h, at the largest expected impact speed) spans this many frames, i.e.
+// about 5 in its loading phase. Fewer frames lose the contact work's tail (the LIGGGHTS reference
+// case: 2 loading frames gave p99.9 +22 %, 5 agreed within 0.25 % with every step).
+inline constexpr double kFramesPerContact = 10.0;
+
+// What the script does, in steps of dt.
+struct LiggghtsSchedule {
+  double dt_s = 0.0;
+  int insertion_runs = 0;            // one `run 1` per insertion (balls, then each feed class)
+  std::uint64_t settle_steps = 0;    // after the insertion runs; insertion + settle = settle_s / dt
+  std::uint64_t record_steps = 0;    // record_s / dt
+  std::uint64_t record_every_steps = 1;  // trajectory dump interval
+  std::uint64_t thermo_every_steps = 1;  // progress lines of LIGGGHTS
+};
+
+// The dump interval for a mill: floor(t_c / (kFramesPerContact dt)), at least 1.
+std::uint64_t liggghts_record_interval_steps(const TimeStepLimit& limit, double dt_s);
+LiggghtsSchedule liggghts_schedule(const MillConfig& cfg, const TimeStepLimit& limit, double dt_s);
+
+// Throws InputError naming the first key of the mill file that the LIGGGHTS engine cannot honour
+// (an exact cylinder, per-particle feed diameters, VTK frames, OpenMP threads, periodic
+// checkpoints).
+void check_liggghts_can_run(const MillConfig& cfg);
+
+// LIGGGHTS atom types: one per material used by the drum, the balls or the feed, in the order of
+// the mill file's materials. types[k] is the material index of type k + 1.
+std::vector<int> liggghts_material_types(const MillConfig& cfg);
+
+// Names of the files the script reads and writes, relative to the folder it runs in.
+inline constexpr const char* kLiggghtsScript = "in.liggghts";
+inline constexpr const char* kLiggghtsDrumMesh = "drum.stl";
+inline constexpr const char* kLiggghtsStaticFile = "static.txt";  // id type radius mass, at recording start
+inline constexpr const char* kLiggghtsTrajectory = "traj.bin";    // binary dump: id x y z vx vy vz
+inline constexpr const char* kLiggghtsLog = "log.liggghts";
+
+// The input script (text) for `cfg` with `schedule`.
+std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule& schedule);
+// The drum as an ASCII STL: the n-gon shell (vertex k at angle 2 pi k / n on D/2, 2 segments along
+// z), the end walls as triangle fans and each lifter bar's three inner faces, in the drum's pose at
+// t = 0 (the geometry of dem/drum_walls.h).
+std::string liggghts_drum_stl(const MillConfig& cfg);
+
+}  // namespace millpbm::dem

@@ -1,0 +1,35 @@
+// `millpbm dem MILL.toml --out DIR --engine liggghts [--ranks N]`: the same mill run on LIGGGHTS 3.8
+// (dem/README.md, "LIGGGHTS engine"). Writes the input script and the drum mesh into
+// DIR/liggghts/ (dem/liggghts_input.h), runs `liggghts` (N = 1) or `mpirun -n N liggghts` there,
+// streams its progress, reads its trajectory from a FIFO while it runs (nothing of it is stored:
+// the disk use does not grow with the window) and rebuilds the impacts (dem/liggghts_dump.h), then
+// writes DIR/spectra.h5 with the built-in engine's layout and `engine = "liggghts"`. The output set
+// is staged and moved into place at the end, as for the built-in engine (dem/mill_run.h).
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include "dem/mill_run.h"
+
+namespace millpbm::dem {
+
+struct LiggghtsRunOptions {
+  std::string out_dir;
+  int ranks = 1;  // MPI ranks; 1 runs plain `liggghts`
+  bool quiet = false;
+  std::function<void(const std::string&)> print;  // progress and summary lines (stdout by default)
+};
+
+// The full path of `name` on PATH, or empty when there is none.
+std::string find_on_path(const std::string& name);
+
+// The command that installs LIGGGHTS, for the message when it is missing.
+inline constexpr const char* kLiggghtsInstallHint =
+    "install the Debian package: sudo apt-get install -y liggghts (or bash scripts/install-deps.sh --liggghts)";
+
+// Throws InputError for a mill file key LIGGGHTS cannot honour, std::runtime_error when `liggghts`
+// (or `mpirun` for ranks > 1) is not installed or LIGGGHTS fails (with the end of its output).
+MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOptions& options);
+
+}  // namespace millpbm::dem
