@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "dem/contact_model.h"
+#include "dem/liggghts_input.h"
 
 namespace millpbm::dem {
 
@@ -104,17 +105,7 @@ std::vector<DumpAtom> read_liggghts_atoms(const std::string& path) {
 
 ChargeAtoms charge_atoms(const MillConfig& cfg, const std::vector<DumpAtom>& atoms, const std::vector<int>& types) {
   ChargeAtoms c;
-  struct Kind {
-    std::string name;
-    std::size_t count;
-    double diameter_m;
-    int material, size_class;
-  };
-  std::vector<Kind> kinds;
-  if (cfg.balls.count > 0) kinds.push_back({"balls", cfg.balls.count, cfg.balls.diameter_m, cfg.ball_material, -1});
-  for (std::size_t k = 0; k < cfg.feed.size(); ++k)
-    kinds.push_back({fmt::format("feed class {}", k + 1), cfg.feed[k].count, cfg.feed[k].diameter_m, cfg.feed_material,
-                     static_cast<int>(k)});
+  const std::vector<InsertedKind> kinds = liggghts_insertion_order(cfg);
   std::size_t expected = 0;
   for (const auto& k : kinds) expected += k.count;
   if (atoms.size() != expected)
@@ -165,6 +156,10 @@ struct Hermite {
     const double t2 = t * t;
     return (6 * t2 - 6 * t) * d0 / h + (3 * t2 - 4 * t + 1) * u0 + (-6 * t2 + 6 * t) * d1 / h + (3 * t2 - 2 * t) * u1;
   }
+  // d(rate)/dt.
+  double acceleration(double t) const {
+    return ((12 * t - 6) * d0 / h + (6 * t - 4) * u0 + (-12 * t + 6) * d1 / h + (6 * t - 2) * u1) / h;
+  }
   // First tau in (0, 1] where the rate vanishes (the maximum overlap), or 1 if there is none.
   double first_stop() const {
     const double a = 6 * (d0 - d1) / h + 3 * u0 + 3 * u1, b = -6 * (d0 - d1) / h - 4 * u0 - 2 * u1, c = u0;
@@ -190,25 +185,44 @@ struct Hermite {
 
 OnsetSpeed onset_speed(const ContactReconstructor::NormalLaw& law, double mstar, double rstar, double delta, double u,
                        double max_back_s, double substep_s) {
-  // Backwards in time with RK4 on (delta, u): d(delta)/dt = u, m* du/dt = -F_n(delta, u). Other
-  // forces (gravity, friction, further contacts) are neglected over these few steps.
-  auto acc = [&](double d, double v) { return -normal_force(law, mstar, rstar, d, v) / mstar; };
+  // Backwards in time along m* du/dt = -F_n(delta, u) (the normal law alone: gravity, friction and
+  // further contacts are neglected over these few steps).
   double d = delta, v = u, t = 0.0;
+  // 1. A first frame past the maximum (u <= 0): back in time with RK4 to the loading side, where
+  //    the overlap is large and the force smooth.
+  auto acc = [&](double dd, double vv) { return -normal_force(law, mstar, rstar, dd, vv) / mstar; };
   const int n = std::max(1, static_cast<int>(std::ceil(max_back_s / substep_s - 1e-9)));
   const double h = -max_back_s / n;
-  for (int k = 0; k < n && d > 0.0; ++k) {
+  for (int k = 0; k < 4 * n && v <= 0.0 && d > 0.0; ++k) {
     const double k1d = v, k1v = acc(d, v);
     const double k2d = v + 0.5 * h * k1v, k2v = acc(d + 0.5 * h * k1d, v + 0.5 * h * k1v);
     const double k3d = v + 0.5 * h * k2v, k3v = acc(d + 0.5 * h * k2d, v + 0.5 * h * k2v);
     const double k4d = v + h * k3v, k4v = acc(d + h * k3d, v + h * k3v);
-    const double dn = d + h / 6.0 * (k1d + 2 * k2d + 2 * k3d + k4d);
-    const double vn = v + h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v);
-    if (dn <= 0.0) {
-      // Zero overlap inside this substep: near delta = 0 the force vanishes, so interpolate linearly.
-      const double f = d / (d - dn);
-      return {v + f * (vn - v), t - f * h};
-    }
-    d = dn, v = vn, t -= h;
+    d += h / 6.0 * (k1d + 2 * k2d + 2 * k3d + k4d);
+    v += h / 6.0 * (k1v + 2 * k2v + 2 * k3v + k4v);
+    t -= h;
+  }
+  if (d <= 0.0 || v <= 0.0) return {std::max(v, 0.0), t};
+  // 2. The loading side down to zero overlap, in s = delta^(1/4): the damping force grows as
+  //    delta^(1/4), which no step in time resolves near delta = 0 (RK4 in t lost 6e-4 of the
+  //    speed), while in s both terms are polynomials: du/ds = -(4 s^3 / (m* u)) F_n(s^4, u) =
+  //    -(4 / m*) (4/3 Y* sqrt(R*) s^9 / u + c sqrt(2 Y* sqrt(R*) m*) s^4), and the time back
+  //    dt/ds = -4 s^3 / u.
+  const double a9 = 4.0 / mstar * 4.0 / 3.0 * law.youngs_star_Pa * std::sqrt(rstar);
+  const double a4 = 4.0 / mstar * law.damping_factor * std::sqrt(2.0 * law.youngs_star_Pa * std::sqrt(rstar) * mstar);
+  auto du = [&](double sv, double vv) { return -(a9 * std::pow(sv, 9) / vv + a4 * std::pow(sv, 4)); };
+  auto dt = [&](double sv, double vv) { return -4.0 * sv * sv * sv / vv; };
+  constexpr int kSteps = 64;
+  const double s0 = std::sqrt(std::sqrt(d)), hs = -s0 / kSteps;
+  double sv = s0;
+  for (int k = 0; k < kSteps; ++k) {
+    const double k1 = du(sv, v), l1 = dt(sv, v);
+    const double k2 = du(sv + 0.5 * hs, v + 0.5 * hs * k1), l2 = dt(sv + 0.5 * hs, v + 0.5 * hs * k1);
+    const double k3 = du(sv + 0.5 * hs, v + 0.5 * hs * k2), l3 = dt(sv + 0.5 * hs, v + 0.5 * hs * k2);
+    const double k4 = du(sv + hs, v + hs * k3), l4 = dt(sv + hs, v + hs * k3);
+    v += hs / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4);
+    t += hs / 6.0 * (l1 + 2 * l2 + 2 * l3 + l4);
+    sv = s0 + hs * (k + 1);
   }
   return {v, t};
 }
@@ -292,17 +306,19 @@ void ContactReconstructor::find_touches(const DumpFrame& f, double time_s) {
             const double wx = f.vx[i] - f.vx[j], wy = f.vy[i] - f.vy[j], wz = f.vz[i] - f.vz[j];
             const double vn = wx * nx + wy * ny + wz * nz;
             const double vt2 = std::max(0.0, wx * wx + wy * wy + wz * wz - vn * vn);
-            touches_.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), sum - dist, -vn, std::sqrt(vt2)});
+            touches_.push_back({static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), sum - dist, -vn,
+                                std::sqrt(vt2), nx, ny, nz, 0.0, 0.0, 0.0});
           }
         }
     walls_.touches(f.x[i], f.y[i], f.z[i], atoms_.radius_m[i], pose, facet_hint_[i],
                    [&](int /*slot*/, std::int32_t wall, const WallTouch& t) {
                      // The wall's surface velocity at the contact point: omega z x c.
-                     const double wx = f.vx[i] + omega_rad_per_s_ * t.cy, wy = f.vy[i] - omega_rad_per_s_ * t.cx,
-                                  wz = f.vz[i];
+                     const double sx = -omega_rad_per_s_ * t.cy, sy = omega_rad_per_s_ * t.cx;
+                     const double wx = f.vx[i] - sx, wy = f.vy[i] - sy, wz = f.vz[i];
                      const double vn = wx * t.nx + wy * t.ny + wz * t.nz;
                      const double vt2 = std::max(0.0, wx * wx + wy * wy + wz * wz - vn * vn);
-                     touches_.push_back({static_cast<std::int32_t>(i), wall, t.overlap_m, -vn, std::sqrt(vt2)});
+                     touches_.push_back(
+                         {static_cast<std::int32_t>(i), wall, t.overlap_m, -vn, std::sqrt(vt2), t.nx, t.ny, t.nz, sx, sy, 0.0});
                    });
   }
 }
@@ -320,7 +336,18 @@ void ContactReconstructor::onset(Contact& c, const Touch& t, double time_s) {
   // The contact began after the previous frame: integrate back at most one frame interval.
   const double interval = frames_ > 1 ? static_cast<double>(last_step_ - prev_step_) * dt_s_ : dt_s_;
   const OnsetSpeed os = onset_speed(c.law, c.mstar, c.rstar, t.delta_m, t.u_m_per_s, interval, 0.25 * dt_s_);
-  const double u0 = std::max(0.0, os.u_onset_m_per_s);
+  // The approach speed at contact start is the one of the last frame before it, along the contact
+  // normal: up to one frame interval of the other forces (gravity: g H = 3e-5 m/s), but free of
+  // LIGGGHTS' first step in contact, which kicks with the force of a whole step for the fraction of
+  // it that was in contact (on the recorded head-on impact at 1 m/s the speed integrated back
+  // along the exact law from the first frame in contact was 0.5 % low). The back-integration gives
+  // the onset time, and the speed where the frame before approached no faster (a contact that
+  // opened while separating).
+  const double pvx = prev_vx_[a] - (wall ? t.wx : prev_vx_[static_cast<std::size_t>(t.b)]);
+  const double pvy = prev_vy_[a] - (wall ? t.wy : prev_vy_[static_cast<std::size_t>(t.b)]);
+  const double pvz = prev_vz_[a] - (wall ? t.wz : prev_vz_[static_cast<std::size_t>(t.b)]);
+  const double u_before = -(pvx * t.nx + pvy * t.ny + pvz * t.nz);
+  const double u0 = u_before > 0.0 ? u_before : std::max(0.0, os.u_onset_m_per_s);
   c.onset_time_s = time_s - os.back_s;
   c.last_time_s = time_s;
   c.delta_m = t.delta_m;
@@ -361,28 +388,33 @@ void ContactReconstructor::advance(Contact& c, const Touch& t, double interval_s
   // the work up to the first maximum while loading, the viscous dissipation throughout.
   const Hermite hm{c.delta_m, c.u_m_per_s, t.delta_m, t.u_m_per_s, interval_s};
   const double stop = c.loading ? hm.first_stop() : 1.0;
+  // LIGGGHTS (as the built-in engine) evaluates the damping with the half-step velocity
+  // v(n - 1/2) = v(n) - dt/2 a(n), larger than the dumped full-step one while loading: without
+  // that the work of the recorded head-on impact at 1 m/s came out 1.4 % low.
+  auto applied_N = [&](double tau) {
+    const double d = std::max(0.0, hm.delta(tau));
+    return force_N(c, d, hm.rate(tau) - 0.5 * dt_s_ * hm.acceleration(tau));
+  };
   constexpr int kSimpson = 16;
   auto integrate = [&](double t1, auto integrand) {
-    double s = 0.0;
+    double sum = 0.0;
     for (int k = 0; k <= kSimpson; ++k) {
       const double tau = t1 * k / kSimpson;
       const double w = (k == 0 || k == kSimpson) ? 1.0 : (k % 2 ? 4.0 : 2.0);
-      s += w * integrand(std::max(0.0, hm.delta(tau)), hm.rate(tau));
+      sum += w * integrand(tau);
     }
-    return s * t1 * interval_s / (3.0 * kSimpson);
+    return sum * t1 * interval_s / (3.0 * kSimpson);
   };
   if (c.loading) {
-    c.work_J += integrate(stop, [&](double d, double u) { return force_N(c, d, u) * u; });
+    c.work_J += integrate(stop, [&](double tau) { return applied_N(tau) * hm.rate(tau); });
     if (stop < 1.0 || t.delta_m <= c.delta_m || t.u_m_per_s <= 0.0) c.loading = false;
   }
-  c.dissipated_J += integrate(1.0, [&](double d, double u) {
-    return d > 0.0 ? c.law.damping_factor * std::sqrt(2.0 * c.law.youngs_star_Pa * std::sqrt(c.rstar * d) * c.mstar) * u * u
-                   : 0.0;
+  // The damping part of the applied force times the rate: what the normal damping dissipates.
+  c.dissipated_J += integrate(1.0, [&](double tau) {
+    const double d = std::max(0.0, hm.delta(tau)), u = hm.rate(tau);
+    return (applied_N(tau) - force_N(c, d, 0.0)) * u;
   });
-  for (int k = 1; k <= 8; ++k) {
-    const double tau = k / 8.0;
-    c.peak_N = std::max(c.peak_N, force_N(c, std::max(0.0, hm.delta(tau)), hm.rate(tau)));
-  }
+  for (int k = 1; k <= 8; ++k) c.peak_N = std::max(c.peak_N, applied_N(k / 8.0));
   c.delta_m = t.delta_m;
   c.u_m_per_s = t.u_m_per_s;
 }
@@ -409,6 +441,7 @@ void ContactReconstructor::add_frame(const DumpFrame& f) {
   last_step_ = f.step;
   ++frames_;
   find_touches(f, time_s);
+  if (frames_ == 1) prev_vx_ = f.vx, prev_vy_ = f.vy, prev_vz_ = f.vz;
   for (const Touch& t : touches_) {
     const std::uint64_t key = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(t.a)) << 32) |
                               static_cast<std::uint32_t>(t.b + 8);  // walls are -1..-4
@@ -429,6 +462,7 @@ void ContactReconstructor::add_frame(const DumpFrame& f) {
       c.last_time_s = time_s;
     }
   }
+  prev_vx_ = f.vx, prev_vy_ = f.vy, prev_vz_ = f.vz;
   for (auto it = open_.begin(); it != open_.end();) {
     if (it->second.seen != frames_) {
       close(it->second, true);

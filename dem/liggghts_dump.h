@@ -101,6 +101,8 @@ class ContactReconstructor {
   struct Touch {
     std::int32_t a, b;
     double delta_m, u_m_per_s, ut_m_per_s;
+    double nx, ny, nz;     // unit normal from b into a
+    double wx, wy, wz;     // the wall's surface velocity at the contact point (0 for particles)
   };
   void find_touches(const DumpFrame& f, double time_s);
   void onset(Contact& c, const Touch& t, double time_s);
@@ -115,6 +117,7 @@ class ContactReconstructor {
   int drum_material_;
   std::int64_t frames_ = 0, first_step_ = 0, last_step_ = 0, prev_step_ = 0;
   std::vector<std::int32_t> facet_hint_;
+  std::vector<double> prev_vx_, prev_vy_, prev_vz_;  // the velocities of the previous frame
   std::vector<Touch> touches_;
   std::unordered_map<std::uint64_t, Contact> open_;
   std::vector<Impact> impacts_;

@@ -87,11 +87,25 @@ void check_liggghts_can_run(const MillConfig& cfg) {
   if (cfg.feed.empty()) refuse(cfg, "feed", "the LIGGGHTS engine records impacts on feed particles: give a feed");
 }
 
+std::vector<InsertedKind> liggghts_insertion_order(const MillConfig& cfg) {
+  std::vector<InsertedKind> kinds;
+  for (std::size_t c = cfg.feed.size(); c-- > 0;)
+    kinds.push_back({fmt::format("feed class {}", c + 1), cfg.feed_material, cfg.feed[c].diameter_m, cfg.feed[c].count,
+                     static_cast<int>(c), &cfg.feed_box});
+  if (cfg.balls.count > 0)
+    kinds.push_back({"balls", cfg.ball_material, cfg.balls.diameter_m, cfg.balls.count, -1, &cfg.ball_box});
+  std::stable_sort(kinds.begin(), kinds.end(),
+                   [](const InsertedKind& a, const InsertedKind& b) { return a.diameter_m < b.diameter_m; });
+  return kinds;
+}
+
 std::vector<int> liggghts_material_types(const MillConfig& cfg) {
-  std::vector<int> used{cfg.drum.material, cfg.feed_material};
-  if (cfg.balls.count > 0) used.push_back(cfg.ball_material);
-  std::sort(used.begin(), used.end());
-  used.erase(std::unique(used.begin(), used.end()), used.end());
+  std::vector<int> used;
+  auto add = [&](int m) {
+    if (std::find(used.begin(), used.end(), m) == used.end()) used.push_back(m);
+  };
+  for (const auto& k : liggghts_insertion_order(cfg)) add(k.material);
+  add(cfg.drum.material);
   return used;
 }
 
@@ -132,15 +146,15 @@ std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule&
   line(types_comment);
   std::string youngs, poisson;
   for (int m : types) {
-    youngs += " " + g(cfg.materials[static_cast<std::size_t>(m)].youngs_modulus_Pa);
-    poisson += " " + g(cfg.materials[static_cast<std::size_t>(m)].poisson_ratio);
+    youngs += fmt::format(" {}", g(cfg.materials[static_cast<std::size_t>(m)].youngs_modulus_Pa));
+    poisson += fmt::format(" {}", g(cfg.materials[static_cast<std::size_t>(m)].poisson_ratio));
   }
-  line("fix             m1 all property/global youngsModulus peratomtype" + youngs);
-  line("fix             m2 all property/global poissonsRatio peratomtype" + poisson);
+  line(fmt::format("fix             m1 all property/global youngsModulus peratomtype{}", youngs));
+  line(fmt::format("fix             m2 all property/global poissonsRatio peratomtype{}", poisson));
   auto pair_matrix = [&](const char* fix, const char* name, double Interaction::*field) {
     std::string l = fmt::format("fix             {} all property/global {} peratomtypepair {}", fix, name, types.size());
     for (int a : types)
-      for (int b : types) l += " " + g(cfg.interaction(a, b).*field);
+      for (int b : types) l += fmt::format(" {}", g(cfg.interaction(a, b).*field));
     line(l);
   };
   pair_matrix("m3", "coefficientRestitution", &Interaction::restitution);
@@ -166,40 +180,34 @@ std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule&
   line(fmt::format("thermo          {}", s.thermo_every_steps));
   line("thermo_modify   lost ignore norm no");
   line("");
-  // Insertion as the built-in engine does it: balls first, then each feed class (coarsest first),
-  // at rest, random and non-overlapping inside the drum (and the mill file's boxes). One `run 1`
-  // each, so that every insertion sees the particles already placed (insert/pack checks overlaps
-  // against existing atoms; two insertions in the same step do not see each other) and atom ids
-  // are contiguous per kind: balls 1..N_b, then the classes in order.
-  line("# insertion: balls, then the feed classes coarsest first; ids in that order");
+  // Insertion as the built-in engine does it: random, non-overlapping, at rest, inside the drum
+  // (and the mill file's boxes), one kind after the other in liggghts_insertion_order, each
+  // followed by `run 1`, so that it sees the particles already placed (two insertions in the same
+  // step do not see each other) and the atom ids are contiguous per kind.
+  line("# insertion: the smallest particles first (dem/liggghts_input.h says why); ids in that order");
   int seed_k = 0, region_k = 0;
-  auto insert = [&](const std::string& what, int material, double diameter, std::size_t count,
-                    const InsertionBox& box) {
-    const InsertionRegion r = insertion_region(cfg, box, 0.0);
+  for (const InsertedKind& kind : liggghts_insertion_order(cfg)) {
+    const InsertionRegion r = insertion_region(cfg, *kind.box, 0.0);
     const int k = ++region_k;
-    line(fmt::format("# {}: {} of {} m", what, count, g(diameter)));
+    line(fmt::format("# {}: {} of {} m", kind.name, kind.count, g(kind.diameter_m)));
     line(fmt::format("region          ins{}c cylinder z 0. 0. {} {} {} units box", k, g(r.radius_m), g(r.lo[2]), g(r.hi[2])));
     line(fmt::format("region          ins{}b block {} {} {} {} {} {} units box", k, g(r.lo[0]), g(r.hi[0]), g(r.lo[1]),
                      g(r.hi[1]), g(r.lo[2]), g(r.hi[2])));
     line(fmt::format("region          ins{} intersect 2 ins{}c ins{}b", k, k, k));
     line(fmt::format("fix             pts{} all particletemplate/sphere {} atom_type {} density constant {} radius "
                      "constant {}",
-                     k, liggghts_seed(cfg.run.seed, seed_k++), type_of(material),
-                     g(cfg.materials[static_cast<std::size_t>(material)].density_kg_m3), g(0.5 * diameter)));
+                     k, liggghts_seed(cfg.run.seed, seed_k++), type_of(kind.material),
+                     g(cfg.materials[static_cast<std::size_t>(kind.material)].density_kg_m3), g(0.5 * kind.diameter_m)));
     line(fmt::format("fix             pdd{} all particledistribution/discrete {} 1 pts{} 1.0", k,
                      liggghts_seed(cfg.run.seed, seed_k++), k));
     // particles_in_region counts the atoms already in the region: add them.
-    line(fmt::format("variable        n{} equal count(all,ins{})+{}", k, k, count));
+    line(fmt::format("variable        n{} equal count(all,ins{})+{}", k, k, kind.count));
     line(fmt::format("fix             ins all insert/pack seed {} distributiontemplate pdd{} insert_every once "
                      "maxattempt 500 overlapcheck yes all_in yes particles_in_region ${{n{}}} region ins{}",
                      liggghts_seed(cfg.run.seed, seed_k++), k, k, k));
     line("run             1");
     line("unfix           ins");
-  };
-  if (cfg.balls.count > 0) insert("balls", cfg.ball_material, cfg.balls.diameter_m, cfg.balls.count, cfg.ball_box);
-  for (std::size_t c = 0; c < cfg.feed.size(); ++c)
-    insert(fmt::format("feed class {}", c + 1), cfg.feed_material, cfg.feed[c].diameter_m, cfg.feed[c].count,
-           cfg.feed_box);
+  }
   line("print           \"MILLPBM inserted $(atoms) atoms\"");
   line("");
   line(fmt::format("# settle: {} s in all, the drum turning from t = 0", g(cfg.run.settle_s)));

@@ -23,7 +23,7 @@ inline constexpr double kFramesPerContact = 10.0;
 // What the script does, in steps of dt.
 struct LiggghtsSchedule {
   double dt_s = 0.0;
-  int insertion_runs = 0;            // one `run 1` per insertion (balls, then each feed class)
+  int insertion_runs = 0;            // one `run 1` per insertion (liggghts_insertion_order)
   std::uint64_t settle_steps = 0;    // after the insertion runs; insertion + settle = settle_s / dt
   std::uint64_t record_steps = 0;    // record_s / dt
   std::uint64_t record_every_steps = 1;  // trajectory dump interval
@@ -39,8 +39,25 @@ LiggghtsSchedule liggghts_schedule(const MillConfig& cfg, const TimeStepLimit& l
 // checkpoints).
 void check_liggghts_can_run(const MillConfig& cfg);
 
-// LIGGGHTS atom types: one per material used by the drum, the balls or the feed, in the order of
-// the mill file's materials. types[k] is the material index of type k + 1.
+// One insertion of the charge: the balls or one feed class.
+struct InsertedKind {
+  std::string name;  // "balls", "feed class 1", ...
+  int material = 0;
+  double diameter_m = 0.0;
+  std::size_t count = 0;
+  int size_class = -1;  // 0-based feed class, -1 for the balls
+  const InsertionBox* box = nullptr;
+};
+// The order of the insertions, which is also the order of the atom ids: the smallest particles
+// first (finest feed class, ..., balls). insert/pack's overlap check bins the atoms already placed
+// by the radius of the particles it inserts, so it misses larger atoms placed before (feed put
+// inside balls, measured: 36 overlaps of up to 1.2 mm in the lab mill with balls first); smaller
+// ones it sees.
+std::vector<InsertedKind> liggghts_insertion_order(const MillConfig& cfg);
+
+// LIGGGHTS atom types: one per material used by the charge or the drum, in the order of first use
+// in the insertion order, then the drum's (LIGGGHTS refuses a charge whose atoms do not start at
+// type 1). types[k] is the material index of type k + 1.
 std::vector<int> liggghts_material_types(const MillConfig& cfg);
 
 // Names of the files the script reads and writes, relative to the folder it runs in.

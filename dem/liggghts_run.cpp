@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -84,6 +85,9 @@ Child spawn(const std::vector<std::string>& argv, const fs::path& dir) {
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
+    // Ends with millpbm, also when millpbm is killed by a signal that its cleanup turns into an
+    // exit (SIGTERM): LIGGGHTS would otherwise run on into a removed folder.
+    ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     const int devnull = ::open("/dev/null", O_RDONLY);
     if (devnull >= 0) ::dup2(devnull, 0);
     ::dup2(fds[1], 1);
@@ -181,6 +185,7 @@ MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOption
     if (!in) return;
     char buf[4096];
     auto last = std::chrono::steady_clock::now() - std::chrono::hours(1);
+    bool after_warning = false;
     while (std::fgets(buf, sizeof buf, in)) {
       std::string line(buf);
       while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.pop_back();
@@ -189,8 +194,11 @@ MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOption
         tail.push_back(line);
         if (tail.size() > 30) tail.pop_front();
       }
+      // LIGGGHTS prints some warnings as "WARNING: " and the text on the next line.
       const bool mark = line.rfind("MILLPBM", 0) == 0 || line.find("ERROR") != std::string::npos ||
-                        line.find("WARNING") != std::string::npos || line.rfind("Loop time", 0) == 0;
+                        line.find("WARNING") != std::string::npos || line.rfind("Loop time", 0) == 0 ||
+                        after_warning;
+      after_warning = line == "WARNING: ";
       const std::size_t first = line.find_first_not_of(' ');
       const bool thermo = first != std::string::npos && first > 0 && std::isdigit(static_cast<unsigned char>(line[first]));
       const auto now = std::chrono::steady_clock::now();

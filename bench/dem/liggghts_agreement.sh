@@ -30,9 +30,16 @@ run() {  # name, mill, extra arguments
   done
   echo "$name done: $(grep -E '^summary' "$out/$name.log")"
 }
-: > "$out/times.txt"
-run builtin_seed1 "$out/lab_mill_seed1.toml" --threads 1
-run builtin_seed2 "$out/lab_mill_seed2.toml" --threads 1
-run liggghts_ranks1 "$out/lab_mill_seed1.toml" --engine liggghts --ranks 1
-run liggghts_ranks2 "$out/lab_mill_seed1.toml" --engine liggghts --ranks 2
+# RUNS="liggghts_ranks1 liggghts_ranks2" reruns only those (times.txt keeps the others).
+runs=${RUNS:-builtin_seed1 builtin_seed2 liggghts_ranks1 liggghts_ranks2}
+[ -z "${RUNS:-}" ] && : > "$out/times.txt"
+for name in $runs; do
+  sed -i "/^$name /d" "$out/times.txt" 2>/dev/null || true
+  case $name in
+    builtin_seed1) run builtin_seed1 "$out/lab_mill_seed1.toml" --threads 1 ;;
+    builtin_seed2) run builtin_seed2 "$out/lab_mill_seed2.toml" --threads 1 ;;
+    liggghts_ranks1) run liggghts_ranks1 "$out/lab_mill_seed1.toml" --engine liggghts --ranks 1 ;;
+    liggghts_ranks2) run liggghts_ranks2 "$out/lab_mill_seed1.toml" --engine liggghts --ranks 2 ;;
+  esac
+done
 /usr/bin/python3 bench/dem/liggghts_agreement_table.py "$out" | tee "$out/table.md"

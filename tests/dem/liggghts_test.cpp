@@ -88,7 +88,8 @@ TEST(LiggghtsInput, DrumMeshHasTheBuiltinEnginesPolygonAndEndWalls) {
           const double r = std::hypot(cx, cy);
           EXPECT_GT(r, plane - 1e-6);
           EXPECT_LT(r, 0.05);
-          for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::hypot(v[3 * k], v[3 * k + 1]), 0.05, 1e-12);
+          // The STL holds 10 significant digits (%.9e): 0.05 m to 5e-12 m per coordinate.
+          for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::hypot(v[3 * k], v[3 * k + 1]), 0.05, 1e-11);
         }
         v.clear();
       }
@@ -230,17 +231,17 @@ TEST(LiggghtsDump, HeadOnImpactGivesTheExactOnsetEnergyAndContactWork) {
     EXPECT_EQ(im.partner_type, static_cast<std::int8_t>(PartnerType::kFeed));
     EXPECT_EQ(im.complete, 1);
     EXPECT_DOUBLE_EQ(im.reduced_mass_kg, mstar);
-    // Tolerances from the frame interval H = 2 dt. The onset: the first frame in contact is less
-    // than H after it; back-integrating the exact law over that stretch differs from LIGGGHTS' own
-    // steps only by the half-step velocity in its damping term, O(dt/t_c) of the speed lost there,
-    // itself (H/t_c)^2 ~ 0.5 % of v: 1e-4 relative on the speed, 2e-4 on the energy.
-    EXPECT_NEAR(im.normal_speed_m_per_s, v, 1e-4);
-    EXPECT_NEAR(im.onset_J_per_kg, exact, 2e-4 * exact);
+    // The onset: the approach speed of the last frame before the contact, the free flight's
+    // 1.0 m/s to round-off (no other force acts in this case).
+    EXPECT_NEAR(im.normal_speed_m_per_s, v, 1e-12);
+    EXPECT_NEAR(im.onset_J_per_kg, exact, 1e-12);
     EXPECT_NEAR(im.time_s, onset_time, 0.05 * 1.5e-6);
-    // The work: the head is exact and the cubic between frames errs by O((H / t_load)^4) on the
-    // work of each interval, with t_load / H ~ 7 loading frames: (1/7)^4 = 4e-4; LIGGGHTS' leapfrog
-    // itself changes the work it applies by O((dt/t_c)^2) = 1.4e-3. Together 2e-3.
-    EXPECT_NEAR(im.contact_work_J_per_kg, exact, 2e-3 * exact);
+    // The work: the head (pre-contact speed to the first frame in contact) is the kinetic energy
+    // LIGGGHTS' own force took, exactly; from there on the force is the law's with LIGGGHTS'
+    // half-step damping velocity emulated to first order in dt along the cubic through the frames,
+    // which leaves O((dt / t_load)^2) = (1 / 12.6)^2 = 0.6 % (the maximum comes 12.6 steps after the
+    // onset): 1 %. (Without the half-step emulation: -1.4 %.)
+    EXPECT_NEAR(im.contact_work_J_per_kg, exact, 1e-2 * exact);
     // Duration: the Hertz contact time at 1 m/s, 4.06e-5 s for the elastic impact; damping at
     // e = 0.6 lengthens it by a few per cent. The last frame in contact is up to H before the end.
     const double tc = hertz_contact_time_s(mstar, 0.00025, 1e8 / (2 * (1 - 0.09)), v);
