@@ -178,7 +178,7 @@ std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule&
   line("compute         rke all erotate/sphere");
   line("thermo_style    custom step atoms ke c_rke cpu");
   line(fmt::format("thermo          {}", s.thermo_every_steps));
-  line("thermo_modify   lost ignore norm no");
+  line("thermo_modify   lost ignore norm no flush yes");  // progress through the pipe as it comes
   line("");
   // Insertion as the built-in engine does it: random, non-overlapping, at rest, inside the drum
   // (and the mill file's boxes), one kind after the other in liggghts_insertion_order, each

@@ -1,6 +1,6 @@
 #!/bin/bash
 # Issue 12, item 3: the lab mill on the built-in engine (seeds 1 and 2: the run-to-run spread) and
-# on LIGGGHTS with 1 and 2 MPI ranks (seed 1), side by side; then the table of
+# on LIGGGHTS with 1 and 2 MPI ranks (seed 1) and with seed 2 (1 rank, LIGGGHTS' own spread), side by side; then the table of
 # bench/dem/liggghts_agreement_table.py (collision frequency, onset and work percentiles, k_A and
 # k_B per class, time per engine). From the repository root, after building millpbm:
 #   nice -n 10 bash bench/dem/liggghts_agreement.sh [OUT [RECORD_S]]
@@ -31,7 +31,7 @@ run() {  # name, mill, extra arguments
   echo "$name done: $(grep -E '^summary' "$out/$name.log")"
 }
 # RUNS="liggghts_ranks1 liggghts_ranks2" reruns only those (times.txt keeps the others).
-runs=${RUNS:-builtin_seed1 builtin_seed2 liggghts_ranks1 liggghts_ranks2}
+runs=${RUNS:-builtin_seed1 builtin_seed2 liggghts_ranks1 liggghts_ranks2 liggghts_seed2}
 [ -z "${RUNS:-}" ] && : > "$out/times.txt"
 for name in $runs; do
   sed -i "/^$name /d" "$out/times.txt" 2>/dev/null || true
@@ -40,6 +40,7 @@ for name in $runs; do
     builtin_seed2) run builtin_seed2 "$out/lab_mill_seed2.toml" --threads 1 ;;
     liggghts_ranks1) run liggghts_ranks1 "$out/lab_mill_seed1.toml" --engine liggghts --ranks 1 ;;
     liggghts_ranks2) run liggghts_ranks2 "$out/lab_mill_seed1.toml" --engine liggghts --ranks 2 ;;
+    liggghts_seed2) run liggghts_seed2 "$out/lab_mill_seed2.toml" --engine liggghts --ranks 1 ;;
   esac
 done
 /usr/bin/python3 bench/dem/liggghts_agreement_table.py "$out" | tee "$out/table.md"

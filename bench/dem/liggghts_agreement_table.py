@@ -16,7 +16,7 @@ import sys
 import h5py
 import numpy as np
 
-RUNS = ["builtin_seed1", "builtin_seed2", "liggghts_ranks1", "liggghts_ranks2"]
+RUNS = ["builtin_seed1", "builtin_seed2", "liggghts_ranks1", "liggghts_ranks2", "liggghts_seed2"]
 PCT = [50, 90, 99]
 
 
