@@ -16,6 +16,7 @@
 #include "dem/liggghts_dump.h"
 #include "dem/liggghts_input.h"
 #include "dem/mill_run.h"
+#include "dem/spectra.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::dem {
@@ -130,6 +131,23 @@ TEST(LiggghtsInput, RefusesKeysLiggghtsCannotHonourNamingThem) {
   refused("seed = 1", "seed = 1\nthreads = 2", "run.threads");
   refused("seed = 1", "seed = 1\ncheckpoint_interval_s = 0.1", "run.checkpoint_interval_s");
   EXPECT_NO_THROW(check_liggghts_can_run(load_mill_config(kLabMill)));
+}
+
+TEST(SpectraEngine, EngineAttributeRoundTripsAndOlderFilesReadAsBuiltin) {
+  Spectra s;
+  s.engine = "liggghts";
+  s.window_s = 0.1;
+  s.dt_s = 1.5e-6;
+  s.bin_edges_J_per_kg = {1e-8, 1e-4, 1.0};
+  s.classes.resize(1);
+  s.classes[0].onset_histogram.assign(6, 0);
+  s.classes[0].work_histogram.assign(6, 0);
+  const std::string path = ::testing::TempDir() + "/engine_attribute.h5";
+  write_spectra_h5(s, path);
+  EXPECT_EQ(read_spectra_h5_in_process(path).engine, "liggghts");
+  std::remove(path.c_str());
+  // Written by the built-in engine before the attribute existed.
+  EXPECT_EQ(read_spectra_h5_in_process(kSource + "/tests/fuzz/corpus/spectra/two_classes.h5").engine, "builtin");
 }
 
 // ---- the recorded dump ---------------------------------------------------------------------------
