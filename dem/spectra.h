@@ -38,8 +38,10 @@ struct ClassSpectrum {
 struct Spectra {
   std::string mill_file;
   std::string onset_convention = "reduced_mass";
-  std::string engine = "builtin";  // what produced the impacts: "builtin", or "table" (`millpbm impacts`)
-  bool has_contact_work = true;    // false: imported from a table without contact_work_J_per_kg
+  // What produced the impacts: "builtin" (dem/simulation.h), "liggghts" (dem/liggghts_run.h) or
+  // "table" (`millpbm impacts`). Files written before the attribute existed read as "builtin".
+  std::string engine = "builtin";
+  bool has_contact_work = true;  // false: imported from a table without contact_work_J_per_kg
   double window_s = 0.0;
   double dt_s = 0.0;
   std::int64_t steps = 0;
