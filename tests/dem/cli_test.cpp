@@ -293,4 +293,27 @@ TEST(DemFaults, RefusedRestartLeavesDirAsItWas) {
   EXPECT_TRUE(partial_folders(dir).empty());
 }
 
+
+// --engine liggghts (issue 12): a mill-file key LIGGGHTS cannot honour, and options of the other
+// engine, are refused before anything runs or is written (no LIGGGHTS needed for that).
+TEST(DemCli, LiggghtsEngineRefusesWhatItCannotHonour) {
+  const std::string mill = mutated("exact_cylinder", "facets = 64", "facets = 0");
+  const fs::path out = unique_dir("millpbm_dem_cli_test") / "out_never";
+  fs::remove_all(out);
+  Result r = run("dem " + mill + " --out " + out.string() + " --engine liggghts");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find(mill), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'drum.facets'"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  r = run("dem " + kLabMill + " --out " + out.string() + " --engine liggghts --threads 2");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--threads"), std::string::npos) << r.output;
+  r = run("dem " + kLabMill + " --out " + out.string() + " --ranks 2");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--ranks"), std::string::npos) << r.output;
+  r = run("dem " + kLabMill + " --out " + out.string() + " --engine lammps");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 }  // namespace
