@@ -41,7 +41,7 @@ std::string find_on_path(const std::string& name) {
   std::stringstream dirs(path ? path : "/usr/bin:/bin");
   std::string dir;
   while (std::getline(dirs, dir, ':')) {
-    const std::string full = (dir.empty() ? std::string(".") : dir) + "/" + name;
+    std::string full = (dir.empty() ? std::string(".") : dir) + "/" + name;
     if (::access(full.c_str(), X_OK) == 0 && !std::filesystem::is_directory(full)) return full;
   }
   return {};
