@@ -17,6 +17,10 @@ add_library(millpbm_dem
   spectra_recording.cpp
   vtk_writer.cpp
   mill_run.cpp
+  breakage.cpp
+  fragment_sampling.cpp
+  simulation_breakage.cpp
+  psd_dem_output.cpp
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem

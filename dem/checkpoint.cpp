@@ -66,6 +66,26 @@ void Simulation::checkpoint_fields(Self& self, Archive& ar) {
   ar.array(self.neighbours_.row_begin);
   ar.array(self.ledger_.events());
   ar.array(self.ledger_.impact_records());
+  // Breakage (issue 9), only in runs with [breakage]: the particle count changes, so the arrays
+  // above carry it; then the sibling groups, the random stream, the events, the pan, the PSD rows.
+  if (self.breakage_) {
+    BreakageState& b = *self.breakage_;
+    ar.array(self.group_);
+    ar.array(self.fragment_);
+    ar.array(self.grouped_);
+    ar.value(self.next_group_);
+    ar.value(self.max_fragment_speed_);
+    ar.value(b.rng.state());
+    ar.array(b.events);
+    ar.value(b.pan_kg);
+    ar.value(b.feed_kg);
+    ar.value(b.broken_feed_kg);
+    ar.array(b.psd_times_s);
+    ar.array(b.psd_window_steps);
+    ar.array(b.psd_mass_kg);
+    ar.array(b.psd_simulated_kg);
+    ar.array(b.psd_pan_kg);
+  }
 }
 
 void Simulation::save_checkpoint(const std::string& path) const {
@@ -86,7 +106,8 @@ void Simulation::load_checkpoint(const std::string& path) {
   int threads = 0;
   r.value(threads);
   r.check_complete();
-  if (n != size())
+  // With breakage the particle count changes during the run; the arrays carry their lengths.
+  if (n != size() && !breakage_)
     throw InputError(fmt::format("{}: checkpoint has {} particles, the mill file gives {}", path, n, size()));
   if (dt != dt_s_) throw InputError(fmt::format("{}: checkpoint dt {} s differs from the run's {} s", path, dt, dt_s_));
   if (threads != nthreads_)
@@ -96,6 +117,12 @@ void Simulation::load_checkpoint(const std::string& path) {
                     path, threads, nthreads_));
   checkpoint_fields(*this, r);
   r.check_complete();
+  if (breakage_) {
+    if (x_.size() != n || group_.size() != n || wall_history_.size() != kWallSlots * n ||
+        neighbours_.start.size() != n + 1)
+      throw InputError(fmt::format("{}: corrupt checkpoint (array lengths do not match {} particles)", path, n));
+    resize_scratch();
+  }
 }
 
 }  // namespace millpbm::dem

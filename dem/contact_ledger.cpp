@@ -33,6 +33,7 @@ void ContactLedger::finish(std::int32_t e, bool complete, std::uint64_t step, do
 }
 
 void ContactLedger::clear() {
+  decisions_.clear();
   impacts_.clear();
   events_.clear();
   free_event_ = -1;
@@ -41,8 +42,23 @@ void ContactLedger::clear() {
 void ContactLedger::process(std::vector<PendingContact>& pending, std::uint64_t step, double dt_s,
                             const LedgerParticles& p, ContactHistory& pairs, ContactHistory& walls) {
   const double time_s = static_cast<double>(step) * dt_s;
+  // The contact work of an event is final once its loading ends (or the contact ends while still
+  // loading, e.g. after a single step); the records then wait for the breakage decision.
+  auto work_known = [&](std::int32_t e) {
+    ContactEvent& ev = events_[e];
+    for (std::int32_t rec : {ev.record_i, ev.record_j})
+      if (rec >= 0) {
+        impacts_[rec].contact_work_J_per_kg = ev.work_J * p.inv_mass_per_kg[impacts_[rec].particle];
+        decisions_.push_back(rec);
+      }
+  };
   for (const PendingContact& pd : pending) {
+    if (pd.is_end == 2) {
+      if (decision_ == BreakageDecision::kAtLoadingEnd) work_known(pd.event);
+      continue;
+    }
     if (pd.is_end) {
+      if (decision_ == BreakageDecision::kAtLoadingEnd && events_[pd.event].loading) work_known(pd.event);
       finish(pd.event, true, step, dt_s, p.inv_mass_per_kg);
       continue;
     }
@@ -76,7 +92,9 @@ void ContactLedger::process(std::vector<PendingContact>& pending, std::uint64_t 
       im.onset_musen_J_per_kg = mstar * pd.vrel2 / ma;
       p.accumulated_energy_J_per_kg[a] += im.onset_J_per_kg;
       impacts_.push_back(im);
-      return static_cast<std::int32_t>(impacts_.size() - 1);
+      const auto rec = static_cast<std::int32_t>(impacts_.size() - 1);
+      if (decision_ == BreakageDecision::kAtOnset) decisions_.push_back(rec);
+      return rec;
     };
     if (p.feed[pd.i]) ev.record_i = make_record(pd.i, pd.partner);
     if (!wall && p.feed[pd.partner]) ev.record_j = make_record(pd.partner, pd.i);

@@ -34,9 +34,13 @@ struct PendingContact {
   std::int32_t i, partner;  // partner: particle id, or a kWall* id (< 0)
   std::int64_t slot;        // pair index, or 4 * i + wall slot
   double vn, vt, delta, fn, vrel2;
-  std::int32_t event;  // for ends
-  std::uint8_t is_end;
+  std::int32_t event;   // for ends
+  std::uint8_t is_end;  // 0 onset, 1 end, 2 end of the loading phase (breakage by contact work)
 };
+
+// When the breakage decision (dem/breakage.h) needs an impact's energy: never (no [breakage]),
+// at the onset (onset energy) or at the end of the loading phase (contact work).
+enum class BreakageDecision : std::uint8_t { kNone = 0, kAtOnset = 1, kAtLoadingEnd = 2 };
 
 // The per-particle fields the records need (the engine's arrays).
 struct LedgerParticles {
@@ -66,10 +70,19 @@ class ContactLedger {
     out.push_back({i, partner, slot, 0, 0, 0, 0, 0, event, 1});
   }
 
+  // The loading phase of `event` ended this step (its contact work is final), for the breakage
+  // decision by contact work.
+  static void note_loaded(std::vector<PendingContact>& out, std::int32_t i, std::int32_t partner, std::int64_t slot,
+                          std::int32_t event) {
+    out.push_back({i, partner, slot, 0, 0, 0, 0, 0, event, 2});
+  }
+
   // One more step of an open contact: overlap, normal force and the energy it lost this step.
-  // Only touches the event itself, so threads may update different events at once.
-  void update(std::int32_t event, double delta_m, double normal_N, double dissipated_J) {
+  // Only touches the event itself, so threads may update different events at once. Returns true
+  // on the step at which the loading phase ends.
+  bool update(std::int32_t event, double delta_m, double normal_N, double dissipated_J) {
     ContactEvent& ev = events_[event];
+    bool loading_ended = false;
     if (ev.loading) {
       if (delta_m > ev.delta_prev_m) {
         // Trapezoid rule for the loading work: F_n is sampled at the overlaps of consecutive steps.
@@ -78,11 +91,20 @@ class ContactLedger {
         ev.fn_prev_N = normal_N;
       } else {
         ev.loading = 0;
+        loading_ended = true;
       }
     }
     ev.peak_N = std::max(ev.peak_N, normal_N);
     ev.dissipated_J += dissipated_J;
+    return loading_ended;
   }
+
+  // Which records process() lists in decisions() (default: none).
+  void set_breakage_decision(BreakageDecision d) { decision_ = d; }
+  BreakageDecision breakage_decision() const { return decision_; }
+  // Impact records whose breakage energy became known in process() since the list was cleared,
+  // in processing order (deterministic for a thread count).
+  std::vector<std::int32_t>& decisions() { return decisions_; }
 
   // Turns the onsets and ends of one thread's list into records and events (then clears it).
   // The events of new contacts are stored in `pairs` (partner >= 0) or `walls`.
@@ -110,6 +132,8 @@ class ContactLedger {
   std::vector<ContactEvent> events_;
   std::int32_t free_event_ = -1;
   std::vector<Impact> impacts_;
+  BreakageDecision decision_ = BreakageDecision::kNone;
+  std::vector<std::int32_t> decisions_;
 };
 
 }  // namespace millpbm::dem

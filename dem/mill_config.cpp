@@ -392,6 +392,59 @@ void read_spectra(TableReader& top, const toml::table& root, MillConfig& cfg) {
   finish(r, raw(&root, "spectra"));
 }
 
+// [breakage] (optional, issue 9): Vogel–Peukert constants, the impact energy, Austin B of the
+// parent, the smallest simulated fragment and the PSD sieves. Needs [feed]; min_diameter_m below
+// the finest feed particle and not above the pan's upper edge (a fragment between the two would
+// be counted in the pan while it is still simulated); the top sieve above the coarsest feed.
+void read_breakage(TableReader& top, const toml::table& root, MillConfig& cfg) {
+  TableReader r = top.table("breakage");
+  if (!r.present()) return;
+  BreakageConfig& b = cfg.breakage;
+  b.enabled = true;
+  if (cfg.feed.empty()) top.fail("breakage", "needs a [feed] (only feed particles break)");
+  require(r, {"f_mat_kg_per_J_m", "x_w_min_J_m_per_kg", "phi", "gamma", "beta", "min_diameter_m", "psd_interval_s",
+              "psd_upper_um"});
+  b.f_mat_kg_per_J_m = r.non_negative("f_mat_kg_per_J_m");
+  b.x_w_min_J_m_per_kg = r.non_negative("x_w_min_J_m_per_kg");
+  b.energy = r.choice("energy", {"work", "onset"}, "work");
+  b.phi = r.number("phi");
+  if (!(b.phi >= 0.0 && b.phi <= 1.0)) r.fail("phi", fmt::format("expected 0 <= phi <= 1, got {}", b.phi));
+  b.gamma = r.positive("gamma");
+  b.beta = r.positive("beta");
+  b.min_diameter_m = r.positive("min_diameter_m");
+  b.psd_interval_s = r.positive("psd_interval_s");
+  b.psd_upper_um = number_list(r, "psd_upper_um");
+  const std::vector<double>& e = b.psd_upper_um;
+  if (e.size() < 2) r.fail("psd_upper_um", "expected at least two edges (a class and the pan)");
+  for (std::size_t i = 0; i < e.size(); ++i)
+    if (!(e[i] > 0.0) || (i > 0 && !(e[i] < e[i - 1])))
+      r.fail("psd_upper_um", "expected positive, strictly decreasing edges (coarsest first, the last is the pan's)");
+  double d_min = INFINITY, d_max = 0.0;
+  for (const SizeClass& c : cfg.feed) {
+    if (c.particle_diameters_m.empty()) {
+      d_min = std::min(d_min, c.diameter_m);
+      d_max = std::max(d_max, c.diameter_m);
+    } else {
+      for (double d : c.particle_diameters_m) {
+        d_min = std::min(d_min, d);
+        d_max = std::max(d_max, d);
+      }
+    }
+  }
+  if (!(b.min_diameter_m < d_min))
+    r.fail("min_diameter_m",
+           fmt::format("{} m is not below the finest feed particle ({} m): nothing could be simulated after a break",
+                       b.min_diameter_m, d_min));
+  if (b.min_diameter_m * 1e6 > e.back() * (1.0 + 1e-12))
+    r.fail("min_diameter_m", fmt::format("{} m lies above the pan's upper edge ({} um, the last of psd_upper_um): "
+                                         "fragments between the two would be simulated but counted in the pan",
+                                         b.min_diameter_m, e.back()));
+  if (!(d_max * 1e6 < e.front()))
+    r.fail("psd_upper_um",
+           fmt::format("the top edge {} um must lie above the coarsest feed particle ({} um)", e.front(), d_max * 1e6));
+  finish(r, raw(&root, "breakage"));
+}
+
 // The whole mill file from its parsed tree; `path` names it in messages.
 MillConfig read_mill(const toml::table& root, const std::string& path) {
   MillConfig cfg;
@@ -410,6 +463,7 @@ MillConfig read_mill(const toml::table& root, const std::string& path) {
   check_charge_fits(top, cfg);
   read_run(top, root, cfg);
   read_spectra(top, root, cfg);
+  read_breakage(top, root, cfg);
   finish(top, &root);
   return cfg;
 }
@@ -441,7 +495,10 @@ const std::vector<std::string>& mill_file_keys() {
       "run.settle_s", "run.record_s", "run.dt_s", "run.seed", "run.max_impact_speed_m_per_s", "run.threads",
       "run.vtk_interval_s", "run.checkpoint_interval_s", "run.progress_interval_s", "run.gravity_m_s2",
       "spectra.energy_min_J_per_kg", "spectra.energy_max_J_per_kg", "spectra.bins_per_decade",
-      "spectra.raw_impacts", "spectra.onset_convention"};
+      "spectra.raw_impacts", "spectra.onset_convention",
+      "breakage.f_mat_kg_per_J_m", "breakage.x_w_min_J_m_per_kg", "breakage.energy", "breakage.phi",
+      "breakage.gamma", "breakage.beta", "breakage.min_diameter_m", "breakage.psd_interval_s",
+      "breakage.psd_upper_um"};
   return keys;
 }
 

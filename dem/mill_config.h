@@ -102,6 +102,24 @@ struct RunConfig {
   }
 };
 
+// [breakage] (optional, issue 9): feed particles break inside the DEM while recording
+// (dem/breakage.h). Every field is required in the file except `energy`.
+struct BreakageConfig {
+  bool enabled = false;             // true when the file has a [breakage] table
+  double f_mat_kg_per_J_m = 0.0;    // Vogel–Peukert f_Mat (docs/science.md §6), >= 0
+  double x_w_min_J_m_per_kg = 0.0;  // x·W_min, >= 0; the threshold of a particle of size x is this / x
+  // The impact energy that enters the probability: "work" (default, the contact work of the
+  // loading phase, decided when the loading ends) or "onset" (the onset energy of
+  // [spectra] onset_convention, decided at the first step of the contact).
+  std::string energy = "work";
+  // Austin B of the parent diameter x_p: mass fraction of the fragments finer than x is
+  // phi (x/x_p)^gamma + (1 - phi) (x/x_p)^beta; 0 <= phi <= 1, gamma > 0, beta > 0.
+  double phi = 0.0, gamma = 0.0, beta = 0.0;
+  double min_diameter_m = 0.0;  // fragments finer than this leave the simulation (mass to the pan)
+  double psd_interval_s = 0.0;  // the PSD is written every ... s of recording (and at 0 and the end)
+  std::vector<double> psd_upper_um;  // sieve upper edges, coarsest first; the last is the pan's
+};
+
 struct MillConfig {
   std::string source_path;  // for messages
   DrumConfig drum;
@@ -120,6 +138,7 @@ struct MillConfig {
   double gravity_m_s2 = 9.81;   // along -y
   RunConfig run;
   SpectraOptions spectra;
+  BreakageConfig breakage;
 
   int material_index(const std::string& name) const;  // -1 if unknown
   const Interaction& interaction(int a, int b) const { return pair_table[a][b]; }

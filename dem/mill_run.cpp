@@ -7,18 +7,35 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "dem/psd_dem_output.h"
 #include "dem/simulation.h"
 #include "dem/spectra_recording.h"
 #include "dem/vtk_writer.h"
+#include "src/common/input_error.h"
 #include "src/common/output_set.h"
 
 namespace millpbm::dem {
+namespace {
+
+// The breakage part of a progress line: particles, events, broken feed mass, pan (empty without
+// [breakage]).
+std::string breakage_progress(const Simulation& sim) {
+  const BreakageState* b = sim.breakage();
+  if (!b) return "";
+  return fmt::format("; {} particles, {} breakages, broken {:.1f} % of the feed mass, pan {:.2f} %", sim.size(),
+                     b->events.size(), 100.0 * b->broken_feed_kg / b->feed_kg, 100.0 * b->pan_kg / b->feed_kg);
+}
+
+}  // namespace
 
 PreparedRun prepare_mill_run(const std::string& mill_file) {
   PreparedRun p;
   p.config = load_mill_config(mill_file);
   p.limit = time_step_limit(p.config);
   p.dt_s = choose_time_step_s(p.config, p.limit);
+  if (p.config.breakage.enabled && p.config.breakage.psd_interval_s < p.dt_s)
+    throw InputError(fmt::format("{}: key 'breakage.psd_interval_s': {} s is below the time step {:.4g} s",
+                                 p.config.source_path, p.config.breakage.psd_interval_s, p.dt_s));
   return p;
 }
 
@@ -101,10 +118,10 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
       last_print = now;
       const double el = std::chrono::duration<double>(now - t0).count();
       const double rate = static_cast<double>(s - first_step) / el;
-      say(fmt::format("  t = {:.4f} / {:.4f} s ({}), {:.0f} steps/s, {:.3g} particle-steps/s, ETA {:.0f} s",
+      say(fmt::format("  t = {:.4f} / {:.4f} s ({}), {:.0f} steps/s, {:.3g} particle-steps/s, ETA {:.0f} s{}",
                       sim.time_s(), static_cast<double>(total_steps) * run.dt_s,
                       s <= settle_steps ? "settling" : "recording", rate, rate * static_cast<double>(sim.size()),
-                      static_cast<double>(total_steps - s) / rate));
+                      static_cast<double>(total_steps - s) / rate, breakage_progress(sim)));
     }
   }
   if (!sim.recording() && sim.window_s() == 0.0) sim.start_recording();  // record_s rounds to zero steps
@@ -113,6 +130,10 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const EnergyState e = sim.energy();
   const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J());
   write_spectra_h5(spectra, outputs.path("spectra.h5").string());
+  if (const BreakageState* b = sim.breakage()) {
+    write_psd_dem_csv(*b, cfg.source_path, outputs.path("psd_dem.csv").string());
+    write_psd_dem_h5(*b, cfg.source_path, sim.max_fragment_speed_m_per_s(), outputs.path("psd_dem.h5").string());
+  }
   sim.save_checkpoint(outputs.path("checkpoint_final.bin").string());
   outputs.commit();
   // The final checkpoint is in the set now; the periodic one would only resume a finished run.
@@ -151,6 +172,14 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
       std::abs(spectra.mechanical_energy_change_J) < 0.02 * spectra.drum_work_J ? "steady"
                                                                                 : "not yet steady: settle longer",
       closure));
+  if (const BreakageState* b = sim.breakage()) {
+    const double balance = (sim.simulated_feed_mass_kg() + b->pan_kg - b->feed_kg) / b->feed_kg;
+    say(fmt::format("  breakage: {} events, {} particles now ({} feed), broken {:.1f} % of the feed mass, pan {:.2f} %, "
+                    "mass balance {:+.1e}, largest fragment speed {:.3g} m/s; wrote {} and psd_dem.h5",
+                    b->events.size(), sim.size(), sim.feed_count(), 100.0 * b->broken_feed_kg / b->feed_kg,
+                    100.0 * b->pan_kg / b->feed_kg, balance, sim.max_fragment_speed_m_per_s(),
+                    (outputs.dir() / "psd_dem.csv").string()));
+  }
   say(fmt::format("  memory {:.0f} bytes per particle; largest escape beyond the drum {:.3g} m; wrote {}",
                   sum.memory_bytes_per_particle, sum.max_escape_m, (outputs.dir() / "spectra.h5").string()));
   return sum;

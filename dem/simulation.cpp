@@ -38,7 +38,8 @@ Simulation::Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleI
   const std::size_t n = particles.size();
   auto resize = [n](auto&... v) { (v.assign(n, {}), ...); };
   resize(x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_, radius_, mass_, inv_mass_,
-         inv_inertia_, x0_, y0_, z0_, accumulated_energy_, material_, size_class_, feed_);
+         inv_inertia_, x0_, y0_, z0_, accumulated_energy_, material_, size_class_, feed_, fragment_);
+  group_.assign(n, -1);
   double dmin = INFINITY, dmax = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const auto& p = particles[i];
@@ -61,6 +62,16 @@ Simulation::Simulation(const MillConfig& cfg, double dt_s, std::vector<ParticleI
     feed_[i] = p.feed ? 1 : 0;
     dmin = std::min(dmin, p.diameter_m);
     dmax = std::max(dmax, p.diameter_m);
+  }
+  if (cfg.breakage.enabled) {
+    // Fragments are the smallest particles that can exist: the skin follows them.
+    dmin = std::min(dmin, cfg.breakage.min_diameter_m);
+    double feed_kg = 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (feed_[i]) feed_kg += mass_[i];
+    breakage_ = std::make_unique<BreakageState>(cfg.breakage, cfg.run.seed, feed_kg);
+    ledger_.set_breakage_decision(cfg.breakage.energy == "onset" ? BreakageDecision::kAtOnset
+                                                                 : BreakageDecision::kAtLoadingEnd);
   }
   // Skin: half the smallest diameter (0.5 mm for the lab mill, as LIGGGHTS' `neighbor 0.0005`).
   skin_m_ = n > 0 ? 0.5 * dmin : 1e-3;
@@ -101,11 +112,14 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
   const double* __restrict rad = radius_.data();
   const std::uint32_t* __restrict row_start = neighbours_.start.data();
   const std::uint32_t* __restrict partner = neighbours_.j.data();
+  const std::int32_t* __restrict group = group_.data();
   ContactHistory& hist = neighbours_.history;
   const double dt = dt_s_;
+  const bool decide_at_loading_end = ledger_.breakage_decision() == BreakageDecision::kAtLoadingEnd;
   double dissipated = 0.0;
   for (std::size_t i = i_begin; i < i_end; ++i) {
     const double xi = px[i], yi = py[i], zi = pz[i], ri = rad[i];
+    const std::int32_t gi = group[i];
     const std::uint32_t pe = row_start[i + 1];
     for (std::uint32_t p = row_start[i]; p < pe; ++p) {
       const std::uint32_t j = partner[p];
@@ -132,6 +146,8 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
         }
         continue;
       }
+      // Fragments of one parent that still overlap feel no force from each other (dem/breakage.h).
+      if (gi >= 0 && group[j] == gi) continue;
       const double d = std::sqrt(d2);
       const double inv_d = 1.0 / d;
       const double nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;
@@ -183,7 +199,9 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
           ContactLedger::note_onset(s.pending, static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), p, vrx, vry,
                                     vrz, nx, ny, nz, delta, cf.normal_N);
       } else if (hist.event[p] >= 0) {
-        ledger_.update(hist.event[p], delta, cf.normal_N, lost_J);
+        if (ledger_.update(hist.event[p], delta, cf.normal_N, lost_J) && decide_at_loading_end)
+          ContactLedger::note_loaded(s.pending, static_cast<std::int32_t>(i), static_cast<std::int32_t>(j), p,
+                                     hist.event[p]);
       }
     }
   }
@@ -233,7 +251,10 @@ void Simulation::wall_contact(std::size_t i, int slot, std::int32_t wall_id, con
       ContactLedger::note_onset(s.pending, static_cast<std::int32_t>(i), wall_id, static_cast<std::int64_t>(k), vrx,
                                 vry, vrz, nx, ny, nz, overlap, cf.normal_N);
   } else if (wall_history_.event[k] >= 0) {
-    ledger_.update(wall_history_.event[k], overlap, cf.normal_N, lost_J);
+    if (ledger_.update(wall_history_.event[k], overlap, cf.normal_N, lost_J) &&
+        ledger_.breakage_decision() == BreakageDecision::kAtLoadingEnd)
+      ContactLedger::note_loaded(s.pending, static_cast<std::int32_t>(i), wall_id, static_cast<std::int64_t>(k),
+                                 wall_history_.event[k]);
   }
 }
 
@@ -335,33 +356,35 @@ void Simulation::compute_forces() {
     scratch_[t].drum_work = scratch_[t].dissipated = 0.0;
     process_pending(scratch_[t]);
   }
+  if (breakage_ && !ledger_.decisions().empty()) decide_breakage();
 }
 
 void Simulation::run(std::uint64_t steps) {
-  const std::size_t n = size();
   const double dt = dt_s_, half = 0.5 * dt_s_;
   const double trigger2 = 0.25 * skin_m_ * skin_m_;  // rebuild when a particle moved skin/2
-  double* __restrict px = x_.data();
-  double* __restrict py = y_.data();
-  double* __restrict pz = z_.data();
-  double* __restrict vx = vx_.data();
-  double* __restrict vy = vy_.data();
-  double* __restrict vz = vz_.data();
-  double* __restrict wx = wx_.data();
-  double* __restrict wy = wy_.data();
-  double* __restrict wz = wz_.data();
-  const double* __restrict fx = fx_.data();
-  const double* __restrict fy = fy_.data();
-  const double* __restrict fz = fz_.data();
-  const double* __restrict tx = tx_.data();
-  const double* __restrict ty = ty_.data();
-  const double* __restrict tz = tz_.data();
-  const double* __restrict im = inv_mass_.data();
-  const double* __restrict ii = inv_inertia_.data();
-  const double* __restrict x0 = x0_.data();
-  const double* __restrict y0 = y0_.data();
-  const double* __restrict z0 = z0_.data();
   for (std::uint64_t s = 0; s < steps; ++s) {
+    // Fetched every step: a breakage (in compute_forces) changes the particle count and arrays.
+    std::size_t n = size();
+    double* __restrict px = x_.data();
+    double* __restrict py = y_.data();
+    double* __restrict pz = z_.data();
+    double* __restrict vx = vx_.data();
+    double* __restrict vy = vy_.data();
+    double* __restrict vz = vz_.data();
+    double* __restrict wx = wx_.data();
+    double* __restrict wy = wy_.data();
+    double* __restrict wz = wz_.data();
+    const double* __restrict fx = fx_.data();
+    const double* __restrict fy = fy_.data();
+    const double* __restrict fz = fz_.data();
+    const double* __restrict tx = tx_.data();
+    const double* __restrict ty = ty_.data();
+    const double* __restrict tz = tz_.data();
+    const double* __restrict im = inv_mass_.data();
+    const double* __restrict ii = inv_inertia_.data();
+    const double* __restrict x0 = x0_.data();
+    const double* __restrict y0 = y0_.data();
+    const double* __restrict z0 = z0_.data();
     double maxd2 = max_disp2_;
 #pragma omp simd reduction(max : maxd2)
     for (std::size_t i = 0; i < n; ++i) {
@@ -378,9 +401,26 @@ void Simulation::run(std::uint64_t steps) {
       maxd2 = std::max(maxd2, dx * dx + dy * dy + dz * dz);
     }
     max_disp2_ = maxd2;
+    if (!grouped_.empty()) relax_fragments();
     ++step_;
     if (max_disp2_ > trigger2) rebuild_neighbours();
     compute_forces();
+    // A breakage in compute_forces may have moved every array: the second half kick reads anew.
+    n = size();
+    vx = vx_.data();
+    vy = vy_.data();
+    vz = vz_.data();
+    wx = wx_.data();
+    wy = wy_.data();
+    wz = wz_.data();
+    fx = fx_.data();
+    fy = fy_.data();
+    fz = fz_.data();
+    tx = tx_.data();
+    ty = ty_.data();
+    tz = tz_.data();
+    im = inv_mass_.data();
+    ii = inv_inertia_.data();
 #pragma omp simd
     for (std::size_t i = 0; i < n; ++i) {
       vx[i] += half * fx[i] * im[i];
@@ -390,7 +430,10 @@ void Simulation::run(std::uint64_t steps) {
       wy[i] += half * ty[i] * ii[i];
       wz[i] += half * tz[i] * ii[i];
     }
-    if (recording_) ++window_steps_;
+    if (recording_) {
+      ++window_steps_;
+      if (breakage_ && window_steps_ == psd_step(breakage_->psd_times_s.size())) record_psd();
+    }
   }
 }
 
@@ -404,6 +447,7 @@ void Simulation::start_recording() {
   const EnergyState e = energy();
   window_start_energy_J_ = e.kinetic_J + e.potential_J;
   recording_ = true;
+  if (breakage_) record_psd();  // the feed, t = 0
 }
 
 void Simulation::stop_recording() {
@@ -414,6 +458,10 @@ void Simulation::stop_recording() {
         ledger_.finish(e, false, step_, dt_s_, inv_mass_.data());
         e = -1;
       }
+  // The last PSD row at the end of the window, unless the interval put one there already.
+  if (breakage_ && recording_ &&
+      (breakage_->psd_window_steps.empty() || breakage_->psd_window_steps.back() != window_steps_))
+    record_psd();
   recording_ = false;
 }
 
@@ -516,6 +564,7 @@ std::size_t Simulation::memory_bytes() const {
   const ContactHistory& ph = neighbours_.history;
   const ContactHistory& wh = wall_history_;
   total += neighbours_.memory_bytes() - b(ph.shear) - b(ph.fprev);
+  total += b(group_) + b(fragment_) + b(grouped_);
   total += b(material_) + b(size_class_) + b(feed_) + b(wh.event) + b(wh.contact) + b(wall_candidates_) + b(facet_of_) +
            b(ledger_.events());
   for (const auto& s : scratch_) total += b(s.f) + b(s.pending);

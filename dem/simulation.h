@@ -9,9 +9,11 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "dem/breakage.h"
 #include "dem/contact_history.h"
 #include "dem/contact_ledger.h"
 #include "dem/contact_model.h"
@@ -87,6 +89,16 @@ class Simulation {
   // Largest distance of any particle surface beyond the drum (0 when all are inside) [m].
   double max_escape_m() const;
 
+  // Breakage (issue 9; null without [breakage] in the mill file): events, pan mass, PSD rows.
+  const BreakageState* breakage() const { return breakage_.get(); }
+  // Particles that currently do not feel their siblings (fragments still overlapping, see
+  // dem/breakage.h).
+  std::size_t relaxing_fragments() const { return grouped_.size(); }
+  // Largest speed of any fragment at its birth or at a PSD row [m/s] (the no-energy-blow-up check).
+  double max_fragment_speed_m_per_s() const { return max_fragment_speed_; }
+  // Mass of the feed particles and fragments still simulated [kg].
+  double simulated_feed_mass_kg() const;
+
   // Bytes held by the engine (particle arrays, neighbour lists, contact history, cells).
   std::size_t memory_bytes() const;
   std::uint64_t neighbour_rebuilds() const { return rebuilds_; }
@@ -118,6 +130,15 @@ class Simulation {
   void wall_contact(std::size_t i, int slot, std::int32_t wall_id, const WallTouch& touch, const ForceView& f,
                     ThreadScratch& s);
   void process_pending(ThreadScratch& s);
+  // Breakage (dem/simulation_breakage.cpp): decide on the impacts whose energy the ledger now
+  // knows, replace the broken particles by fragments, relax sibling overlaps, record the PSD.
+  void decide_breakage();
+  void break_particles(const std::vector<std::int32_t>& parents, const std::vector<double>& energies);
+  void relax_fragments();
+  void record_psd();
+  // The window step of PSD row k: the step nearest to k psd_interval_s.
+  std::uint64_t psd_step(std::size_t k) const;
+  void resize_scratch();
   LedgerParticles ledger_particles();
   // One field list for save_checkpoint and load_checkpoint (dem/checkpoint.cpp).
   template <class Self, class Archive>
@@ -135,12 +156,23 @@ class Simulation {
   int n_materials_;
 
   // Particles (structure of arrays: the hot loops touch a few fields of many particles).
+  // double_arrays() lists the per-particle arrays first (x_ ... accumulated_energy_, the first
+  // kParticleDoubleArrays), then the per-contact ones; breakage grows and compacts the former.
+  static constexpr std::size_t kParticleDoubleArrays = 23;
   std::array<std::vector<double>*, 27> double_arrays();
   std::array<const std::vector<double>*, 27> double_arrays() const;
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_, x0_, y0_, z0_, accumulated_energy_;
   std::vector<std::int32_t> material_, size_class_;
   std::vector<std::uint8_t> feed_;
+  // Breakage: the sibling group of a fragment (-1: none; siblings feel no contact force while
+  // they overlap), whether a feed particle is a fragment, the grouped particles (sorted by group).
+  std::vector<std::int32_t> group_;
+  std::vector<std::uint8_t> fragment_;
+  std::vector<std::uint32_t> grouped_;
+  std::int32_t next_group_ = 0;
+  std::unique_ptr<BreakageState> breakage_;
+  double max_fragment_speed_ = 0.0;
 
   // Half neighbour list with the contact history of every listed pair.
   NeighbourList neighbours_;

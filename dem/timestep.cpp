@@ -39,6 +39,8 @@ TimeStepLimit time_step_limit(const MillConfig& cfg) {
   };
   if (cfg.balls.count > 0) add("ball", cfg.balls.diameter_m, cfg.ball_material);
   for (const auto& c : cfg.feed) add("feed", c.diameter_m, cfg.feed_material);
+  // With breakage the smallest particle that can exist is a fragment of min_diameter_m.
+  if (cfg.breakage.enabled) add("fragment", cfg.breakage.min_diameter_m, cfg.feed_material);
   TimeStepLimit lim;
   lim.impact_speed_m_per_s = expected_max_impact_speed_m_per_s(cfg);
   lim.min_contact_time_s = INFINITY;
