@@ -79,6 +79,17 @@ std::size_t BreakageState::class_of(double diameter_m) const {
   return e.size() - 1;
 }
 
+std::vector<double> BreakageState::same_class_shares() const {
+  std::vector<double> same(classes(), 0.0), broken(classes(), 0.0), share(classes(), NAN);
+  for (const BreakageEvent& ev : events) {
+    same[static_cast<std::size_t>(ev.parent_class)] += ev.same_class_kg;
+    broken[static_cast<std::size_t>(ev.parent_class)] += ev.mass_kg;
+  }
+  for (std::size_t c = 0; c < classes(); ++c)
+    if (broken[c] > 0.0) share[c] = same[c] / broken[c];
+  return share;
+}
+
 void BreakageState::record_psd(double time_s, std::uint64_t window_steps, const std::vector<double>& diameters_m,
                                const std::vector<double>& masses_kg) {
   const std::size_t nc = classes();

@@ -29,6 +29,10 @@ struct BreakageEvent {
   double energy_J_per_kg = 0.0;   // the impact energy that broke it (work or onset)
   double mass_kg = 0.0;           // parent mass
   double pan_kg = 0.0;            // mass finer than min_diameter_m, gone to the pan
+  // Mass of the fragments that stay in the parent's sieve class (psd_upper_um), and that class
+  // (0 = coarsest): a PBM counts only the mass that leaves a class as broken (b_ii = 0).
+  double same_class_kg = 0.0;
+  std::int32_t parent_class = 0;
 };
 
 // How far one overlap relaxation step may move a fragment pair apart, as a speed [m/s]: the
@@ -66,6 +70,9 @@ class BreakageState {
   std::size_t classes() const { return config_.psd_upper_um.size(); }
   // Class of a diameter: 0 = coarsest, classes() − 1 = pan.
   std::size_t class_of(double diameter_m) const;
+  // Per sieve class: the share of the mass broken out of parents in that class that stayed in it
+  // (NaN for a class without events).
+  std::vector<double> same_class_shares() const;
 
   // The raw state (checkpoints, outputs).
   BreakageRng rng;

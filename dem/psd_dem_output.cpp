@@ -31,6 +31,11 @@ void write_psd_dem_csv(const BreakageState& s, const std::string& mill_file, con
       "# synthetic (DEM-made, not measured): millpbm dem {} with [breakage] (issue 9); mass fraction per sieve "
       "class, fragments below min_diameter_m in the pan\n",
       mill_file);
+  // Comments, which the fit's reader skips: what a PBM with b_ii = 0 cannot see.
+  const std::vector<double> share = s.same_class_shares();
+  text += "# share of the broken mass that stayed in its parent's class, per class:";
+  for (std::size_t c = 0; c + 1 < nc; ++c) text += fmt::format(" {:.4g}", share[c]);
+  text += fmt::format("\n# breakage events: {}\n", s.events.size());
   text += "upper_um,lower_um";
   for (std::size_t t = 0; t < nt; ++t) {
     text += ',';
@@ -87,7 +92,8 @@ void write_psd_dem_h5(const BreakageState& s, const std::string& mill_file, doub
   h5.write("mass_balance/relative_error", rel);
   h5.create_group("events");
   std::vector<double> time, diameter, energy, mass, pan;
-  std::vector<long long> particle, fragments;
+  std::vector<double> same_class;
+  std::vector<long long> particle, fragments, parent_class;
   for (const BreakageEvent& ev : s.events) {
     time.push_back(ev.time_s);
     particle.push_back(ev.particle);
@@ -96,6 +102,8 @@ void write_psd_dem_h5(const BreakageState& s, const std::string& mill_file, doub
     fragments.push_back(ev.fragments);
     mass.push_back(ev.mass_kg);
     pan.push_back(ev.pan_kg);
+    same_class.push_back(ev.same_class_kg);
+    parent_class.push_back(ev.parent_class + 1);
   }
   h5.write("events/time_s", time, "s");
   h5.write_ints("events/particle", particle);
@@ -104,6 +112,9 @@ void write_psd_dem_h5(const BreakageState& s, const std::string& mill_file, doub
   h5.write_ints("events/fragments", fragments);
   h5.write("events/mass_kg", mass, "kg");
   h5.write("events/pan_kg", pan, "kg");
+  h5.write("events/same_class_kg", same_class, "kg");
+  h5.write_ints("events/parent_class", parent_class);
+  h5.write("same_class_share", s.same_class_shares(), "", 0, 0);
 }
 
 }  // namespace millpbm::dem

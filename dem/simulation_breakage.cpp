@@ -67,6 +67,10 @@ void Simulation::break_particles(const std::vector<std::int32_t>& parents, const
     ev.energy_J_per_kg = energies[q];
     ev.mass_kg = m_p;
     ev.pan_kg = split.pan_kg;
+    const std::size_t parent_class = breakage_->class_of(d_p);
+    ev.parent_class = static_cast<std::int32_t>(parent_class);
+    for (std::size_t k = 0; k < split.diameters_m.size(); ++k)
+      if (breakage_->class_of(split.diameters_m[k]) == parent_class) ev.same_class_kg += split.masses_kg[k];
     breakage_->events.push_back(ev);
     breakage_->pan_kg += split.pan_kg;
     if (!fragment_[P]) breakage_->broken_feed_kg += m_p;

@@ -104,7 +104,9 @@ TEST(BreakageCli, ShortRunWritesPsdTablesThatTheFitReads) {
   std::vector<double> sums(4, 0.0);
   int rows = 0;
   double top_at_end = 0.0;
+  std::string last_row;
   while (std::getline(csv, line)) {
+    last_row = line;
     std::vector<double> v;
     std::stringstream ss(line);
     std::string cell;
@@ -119,7 +121,7 @@ TEST(BreakageCli, ShortRunWritesPsdTablesThatTheFitReads) {
     ++rows;
   }
   EXPECT_EQ(rows, 6);
-  EXPECT_EQ(line.substr(0, 7), "1000,0,");
+  EXPECT_EQ(last_row.substr(0, 7), "1000,0,");
   for (double s : sums) EXPECT_NEAR(s, 1.0, 1e-10);
   EXPECT_LT(top_at_end, 1.0) << "something must have broken";
   r = run("fit " + (out / "psd_dem.csv").string() + " --model free-k --out " + (out / "fit").string() + " --quiet");
