@@ -165,8 +165,8 @@ void Simulation::break_particles(const std::vector<std::int32_t>& parents, const
     compact(group_, 1);
     compact(fragment_, 1);
     compact(facet_of_, 1);
-    compact(wall_history_.shear, 3 * kWallSlots);
-    compact(wall_history_.fprev, 6 * kWallSlots);
+    compact(wall_history_.shear, std::size_t{3} * kWallSlots);
+    compact(wall_history_.fprev, std::size_t{6} * kWallSlots);
     compact(wall_history_.event, kWallSlots);
     compact(wall_history_.contact, kWallSlots);
     NeighbourList& nl = neighbours_;
