@@ -23,6 +23,9 @@ for filling in low packed; do
     # With breakage: the same mill file with the [breakage] table appended.
     mill="$out/mill_${filling}_breakage_$energy.toml"
     cat "$here/mill_$filling.toml" "$here/breakage_$energy.toml" > "$mill"
+    # The packed bed breaks slowest with the onset energy: it records 1.2 s (the same mill, a longer
+    # window) so that its top class, too, falls below 40 %.
+    if [ "$filling$energy" = packedonset ]; then sed -i 's/^record_s = 1.0/record_s = 1.2/' "$mill"; fi
     [ -f "$out/psd_${filling}_$energy/psd_dem.csv" ] ||
       nice -n 10 "$exe" dem "$mill" --out "$out/psd_${filling}_$energy" > "$out/psd_${filling}_$energy.log"
     "$exe" fit "$out/psd_${filling}_$energy/psd_dem.csv" --model free-k \
