@@ -22,6 +22,10 @@ add_library(millpbm_dem
   liggghts_input.cpp
   liggghts_dump.cpp
   liggghts_run.cpp
+  breakage.cpp
+  fragment_sampling.cpp
+  simulation_breakage.cpp
+  psd_dem_output.cpp
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem
