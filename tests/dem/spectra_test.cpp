@@ -225,6 +225,36 @@ TEST(SpectraFile, Version1FilesReadWithTheirSummaryMadeFromTheRawEnergies) {
     EXPECT_NEAR(summary[c].rate_per_s, raw[c].rate_per_s, 1e-12 * raw[c].rate_per_s);
   }
 }
+
+// A checkpoint of a streamed run holds the impacts already folded into the summary: a run that keeps
+// raw impacts (and so would lose them) refuses it, naming the file.
+TEST(StreamedSpectra, ACheckpointWithASummaryIsRefusedByARunWithoutOne) {
+  MillConfig cfg = load_mill_config(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
+  cfg.balls.count = 20;
+  cfg.feed[0].count = 20;
+  const auto path = (std::filesystem::temp_directory_path() / "millpbm_summary_checkpoint.bin").string();
+  SpectraAccumulator acc(cfg, false);
+  Simulation a(cfg, 1.5e-6, insert_charge(cfg));
+  a.set_impact_sink([&acc](const Impact& im) { acc.add(im); });
+  a.run(20000);
+  a.start_recording();
+  a.run(20000);
+  EXPECT_GT(acc.impacts(), 0);
+  a.save_checkpoint(path, [&acc](CheckpointWriter& w) { acc.save(w); });
+  Simulation b(cfg, 1.5e-6, insert_charge(cfg));
+  try {
+    b.load_checkpoint(path);
+    ADD_FAILURE() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": checkpoint of a run that streamed its impacts"), std::string::npos)
+        << e.what();
+  }
+  SpectraAccumulator back(cfg, false);
+  Simulation c(cfg, 1.5e-6, insert_charge(cfg));
+  c.load_checkpoint(path, [&back](CheckpointReader& r) { back.load(r); });  // with the summary: accepted
+  EXPECT_EQ(back.impacts(), acc.impacts());
+  std::filesystem::remove(path);
+}
 }  // namespace
 }  // namespace millpbm::dem
 
