@@ -1,6 +1,8 @@
 // The batch grinding equation of docs/science.md §3,
 //   dm_i/dt = κ(m) [ −k_i(t) m_i + Σ_{j<i} b_ij k_j(t) m_j ],
-// as a model (what the equation is) separate from the time integrators (src/solver.h).
+// as a model (what the equation is) separate from the time integrators (src/solver.h). With a
+// distributed strength (docs/science.md §3.1) the state holds M sub-classes per class, entry i·M + m:
+//   dx_im/dt = −s_m k_i x_im + w_m Σ_{j<i} b_ij k_j Σ_m' s_m' x_jm',   m_i = Σ_m x_im.
 #pragma once
 
 #include <memory>
@@ -26,6 +28,12 @@ class BatchGrindingModel {
   const PopulationKinetics& kinetics() const { return kinetics_; }
   // Constant k and first-order kinetics: the linear, time-invariant case the Reid solution covers.
   bool linear_time_invariant() const { return !selection_->time_variant() && kinetics_.first_order(); }
+  // The ODE's state: size() classes × kinetics().sub_classes() strengths (size() without them).
+  std::size_t state_size() const { return grid_.size() * kinetics_.sub_classes(); }
+  // The state of class masses m (size()): each class shared over its sub-classes by w_m.
+  std::vector<double> initial_state(std::span<const double> class_mass) const;
+  // The class masses m_i = Σ_m x_im of a state (state_size() entries).
+  std::vector<double> class_masses(std::span<const double> state) const;
 
  private:
   SizeGrid grid_;
@@ -43,15 +51,16 @@ class ModelEvaluator {
   const BatchGrindingModel& model() const { return model_; }
   // k(t) in 1/s, cached: a constant selection function is evaluated once per integration.
   std::span<const double> rates_per_s(double time_s);
-  // dm/dt at (t, m).
+  // dm/dt at (t, m). Here and below m, c, y, x are states (model().state_size() entries).
   void rhs(double time_s, std::span<const double> m, std::span<double> dmdt);
   // Solves (I − γ J(t, m_lin)) y = c with J = ∂f/∂m = κ A + (A m_lin)(∇κ)ᵀ, A = (B − I) diag(k(t)):
-  // one O(n) forward substitution for first-order kinetics, two plus Sherman–Morrison otherwise.
-  // y may alias c.
+  // one O(n) forward substitution for first-order kinetics, two plus Sherman–Morrison with κ(F),
+  // one over the classes plus O(M) per class with a distributed strength. y may alias c.
   void solve_newton(double time_s, double gamma, std::span<const double> m_lin, std::span<const double> c,
                     std::span<double> y);
   // out = A(t) m = (B − I) diag(k(t)) m, without κ: the column of the rank-one term of J, and the
-  // right-hand side of first-order kinetics. out must not alias m.
+  // right-hand side of first-order kinetics (with a distributed strength, the right-hand side
+  // itself, which is linear). out must not alias m.
   void apply_rate_matrix(double time_s, std::span<const double> m, std::span<double> out);
   // y = J(t, m_lin) x (for matrix-free Krylov methods and for checks).
   void jacobian_times(double time_s, std::span<const double> m_lin, std::span<const double> x, std::span<double> y);
@@ -61,7 +70,12 @@ class ModelEvaluator {
   std::vector<double> rate_per_s_;
   double rate_time_s_;
   bool rates_valid_ = false;
-  std::vector<double> scratch_a_, scratch_b_, scratch_c_;
+  std::vector<double> scratch_a_, scratch_b_, scratch_c_, scratch_d_;
+
+  // The distributed-strength forms of rhs and solve_newton.
+  void rhs_distributed(std::span<const double> k, std::span<const double> x, std::span<double> dxdt);
+  void solve_newton_distributed(std::span<const double> k, double gamma, std::span<const double> c,
+                                std::span<double> y);
 };
 
 }  // namespace millpbm

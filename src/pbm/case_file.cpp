@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <string_view>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -113,11 +114,12 @@ class ParameterValues {
     return v;
   }
 
-  // The kinetics a fit's params.csv names by its flag row kinetics_<first_order|cushioning|power> = 1
+  // The kinetics a fit's params.csv names by its flag row
+  // kinetics_<first_order|cushioning|power|distributed_strength> = 1
   // (estimation/report.h), or nothing when the overrides have none.
   std::optional<std::string> kinetics_override() {
     std::optional<std::string> found;
-    for (const std::string form : {"first-order", "cushioning", "power"}) {
+    for (const std::string form : {"first-order", "cushioning", "power", "distributed-strength"}) {
       std::string name = "kinetics_" + form;
       std::replace(name.begin(), name.end(), '-', '_');
       const auto it = overrides_.find(name);
@@ -314,17 +316,29 @@ BreakageDistribution read_breakage(TableReader& brk, const toml::table& root, co
 // [kinetics] (optional): first order, or a non-first-order factor with c and its reference size.
 PopulationKinetics read_kinetics(TableReader& kin, const SizeGrid& grid, ParameterValues& values, std::string& model) {
   model = kin.present() ? kin.text("model") : "first-order";
-  if (model != "first-order" && model != "cushioning" && model != "power")
-    kin.fail("model", "unknown kinetics model '" + model + "'; expected first-order, cushioning or power");
+  if (model != "first-order" && model != "cushioning" && model != "power" && model != "distributed-strength")
+    kin.fail("model",
+             "unknown kinetics model '" + model + "'; expected first-order, cushioning, power or distributed-strength");
   // A fit's params.csv says which kinetics it was fitted with: predicting with another would not
-  // reproduce the fit, so it replaces the case's (and the case's c and reference_um with it).
+  // reproduce the fit, so it replaces the case's (and the case's c, reference_um or cv with it).
   if (const auto fitted = values.kinetics_override()) {
     model = *fitted;
-    if (model == "first-order")
-      for (const char* key : {"c", "reference_um"})
-        if (kin.has(key)) kin.node(key);
+    const bool factor = model == "cushioning" || model == "power";
+    for (const char* key : {"c", "reference_um", "cv"}) {
+      const bool used =
+          factor ? std::string_view(key) != "cv" : model == "distributed-strength" && std::string_view(key) == "cv";
+      if (!used && kin.has(key)) kin.node(key);
+    }
   }
   if (model == "first-order") return {};
+  if (model == "distributed-strength") {
+    const double cv = values.read(kin, kinetics_declarations(model)[0]);
+    try {
+      return make_distributed_strength_kinetics(cv);
+    } catch (const std::invalid_argument& e) {
+      kin.fail("cv", e.what());
+    }
+  }
   const std::vector<ParameterSpec>& specs = kinetics_declarations(model);  // kinetics_c, kinetics_reference_um
   const double c = values.read(kin, specs[0]);
   const double reference_m = values.read(kin, specs[1]) * specs[1].to_si;

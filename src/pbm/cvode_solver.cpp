@@ -47,11 +47,11 @@ int klu_jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user_da
   const auto k = ctx->evaluator.rates_per_s(t);
   const std::span<const double> m(N_VGetArrayPointer(y), n);
   const PopulationKinetics& kin = model.kinetics();
-  const double f = kin.first_order() ? 0.0 : kin.finer_fraction(m);
-  const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
-  const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
+  const double f = kin.has_factor() ? kin.finer_fraction(m) : 0.0;
+  const double kappa = kin.has_factor() ? kin.factor->value(f) : 1.0;
+  const double dkappa = kin.has_factor() ? kin.factor->derivative(f) : 0.0;
   std::vector<double> am(n, 0.0), column(n);
-  if (!kin.first_order()) ctx->evaluator.apply_rate_matrix(t, m, am);
+  if (kin.has_factor()) ctx->evaluator.apply_rate_matrix(t, m, am);
   sunindextype* colptr = SUNSparseMatrix_IndexPointers(J);
   sunindextype* rowval = SUNSparseMatrix_IndexValues(J);
   sunrealtype* data = SUNSparseMatrix_Data(J);
@@ -59,7 +59,7 @@ int klu_jacobian(sunrealtype t, N_Vector y, N_Vector, SUNMatrix J, void* user_da
   for (std::size_t j = 0; j < n; ++j) {
     colptr[j] = nz;
     model.breakage().column(j, column);
-    const bool fine = !kin.first_order() && j >= kin.first_fine_class;
+    const bool fine = kin.has_factor() && j >= kin.first_fine_class;
     for (std::size_t i = fine ? 0 : j; i < n; ++i) {
       double value = i == j ? -kappa * k[j] : kappa * column[i] * k[j];
       if (fine) value += am[i] * dkappa;
@@ -89,9 +89,14 @@ class CvodeSolver final : public ForwardSolver {
 
     CvodeContext ctx{ModelEvaluator(model)};
     ctx.tolerances = {options.relative_tolerance, options.absolute_tolerance};
-    CvodeSession session(initial, times_s[0], rhs_callback, &ctx);
+    const std::vector<double> state0 = model.initial_state(initial);
+    const std::size_t states = state0.size();
+    CvodeSession session(state0, times_s[0], rhs_callback, &ctx);
     session.set_tolerances(options.relative_tolerance, options.absolute_tolerance, ewt_callback);
     const bool klu = options.linear_solver == LinearSolver::kKlu;
+    if (klu && model.kinetics().distributed_strength())
+      throw std::invalid_argument(
+          "the KLU linear solver does not cover a distributed strength; use the structured one");
     if (klu) {
       // Worst case: the full lower triangle, plus full columns for the fine classes under κ(m).
       const std::size_t fine = model.kinetics().first_order() ? 0 : n - model.kinetics().first_fine_class;
@@ -102,16 +107,17 @@ class CvodeSolver final : public ForwardSolver {
       CvodeSession::check(CVodeSetJacFn(session.memory(), klu_jacobian), "CVodeSetJacFn");
       out.stats.method = "CVODES BDF, assembled sparse Jacobian, KLU";
     } else {
-      session.use_newton_solve([&ctx, n](double t, double gamma, const double* prediction, const double* b, double* x) {
-        ctx.evaluator.solve_newton(t, gamma, {prediction, n}, {b, n}, {x, n});
-        ++ctx.linear_solves;
-        return 0;
-      });
+      session.use_newton_solve(
+          [&ctx, states](double t, double gamma, const double* prediction, const double* b, double* x) {
+            ctx.evaluator.solve_newton(t, gamma, {prediction, states}, {b, states}, {x, states});
+            ++ctx.linear_solves;
+            return 0;
+          });
     }
     for (double tout : times_s) {
       const auto m = tout > times_s[0] ? session.advance(tout) : session.state();
       out.times_s.push_back(tout);
-      out.mass_fraction.emplace_back(m.begin(), m.end());
+      out.mass_fraction.push_back(model.class_masses(m));
     }
     void* mem = session.memory();
     long steps = 0, rhs = 0, etf = 0, ncf = 0, newton_iterations = 0;

@@ -1,7 +1,10 @@
 #include "src/pbm/kinetics.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
+#include <utility>
 
 namespace millpbm {
 namespace {
@@ -45,7 +48,107 @@ class PowerFactor final : public EffectivenessFactor {
   double c_;
 };
 
+// Eigenvalues of the symmetric tridiagonal matrix (diagonal d, off-diagonal e[1..n−1]) and the first
+// component of each normalised eigenvector, by the implicit QL iteration (tql2 of EISPACK, as in
+// Golub & Welsch 1969). On return d holds the eigenvalues, `first` the first components.
+void tridiagonal_eigen(std::vector<double>& d, std::vector<double> e, std::vector<double>& first) {
+  const std::size_t n = d.size();
+  std::vector<double> z(n * n, 0.0);  // eigenvectors, column k at z[i·n + k]
+  for (std::size_t i = 0; i < n; ++i) z[i * n + i] = 1.0;
+  for (std::size_t i = 1; i < n; ++i) e[i - 1] = e[i];
+  e[n - 1] = 0.0;
+  for (std::size_t l = 0; l < n; ++l) {
+    for (int iteration = 0;; ++iteration) {
+      std::size_t m = l;
+      for (; m + 1 < n; ++m) {
+        const double dd = std::abs(d[m]) + std::abs(d[m + 1]);
+        if (std::abs(e[m]) <= 1e-300 + 1e-16 * dd) break;
+      }
+      if (m == l) break;
+      if (iteration == 60) throw std::runtime_error("the strength quadrature's eigenvalues did not converge");
+      double g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+      double r = std::hypot(g, 1.0);
+      g = d[m] - d[l] + e[l] / (g + (g >= 0.0 ? r : -r));
+      double s = 1.0, c = 1.0, p = 0.0;
+      std::size_t i = m;
+      bool underflow = false;
+      while (i-- > l) {
+        double f = s * e[i];
+        const double b = c * e[i];
+        r = std::hypot(f, g);
+        e[i + 1] = r;
+        if (r == 0.0) {
+          d[i + 1] -= p;
+          e[m] = 0.0;
+          underflow = true;
+          break;
+        }
+        s = f / r;
+        c = g / r;
+        g = d[i + 1] - p;
+        r = (d[i] - g) * s + 2.0 * c * b;
+        p = s * r;
+        d[i + 1] = g + p;
+        g = c * r - b;
+        for (std::size_t k = 0; k < n; ++k) {
+          f = z[k * n + i + 1];
+          z[k * n + i + 1] = s * z[k * n + i] + c * f;
+          z[k * n + i] = c * z[k * n + i] - s * f;
+        }
+      }
+      if (underflow) continue;
+      d[l] -= p;
+      e[l] = g;
+      e[m] = 0.0;
+    }
+  }
+  first.assign(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(n));
+}
+
 }  // namespace
+
+StrengthDistribution gamma_strength_distribution(double cv, std::size_t nodes) {
+  if (!std::isfinite(cv) || cv < 0.0) throw std::invalid_argument("the strength cv must be finite and >= 0");
+  if (nodes == 0) throw std::invalid_argument("the strength quadrature needs at least one node");
+  StrengthDistribution out;
+  out.cv = cv;
+  // Below this the nodes differ from 1 by less than cv·(node spread) ~ 1e-8 relative: first order
+  // within the integrator's tolerance, and α = 1/cv² would make the Jacobi matrix's entries huge.
+  if (cv < 1e-8) {
+    out.node.assign(nodes, 1.0);
+    out.weight.assign(nodes, 1.0 / static_cast<double>(nodes));
+    return out;
+  }
+  // Gamma(shape α, scale θ) with mean αθ = 1, variance αθ² = cv²; s = θ x, x ~ Gamma(α, 1) whose
+  // weight x^(α−1) e^(−x) is the generalised-Laguerre one with a = α − 1: Jacobi matrix diagonal
+  // 2k + a + 1, off-diagonal √(k (k + a)) (k = 1..M−1).
+  const double alpha = 1.0 / (cv * cv), theta = cv * cv, a = alpha - 1.0;
+  std::vector<double> diagonal(nodes), off(nodes, 0.0), first;
+  for (std::size_t k = 0; k < nodes; ++k) {
+    const double kk = static_cast<double>(k);
+    diagonal[k] = 2.0 * kk + a + 1.0;
+    if (k > 0) off[k] = std::sqrt(kk * (kk + a));
+  }
+  tridiagonal_eigen(diagonal, off, first);
+  std::vector<std::size_t> order(nodes);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return diagonal[x] < diagonal[y]; });
+  double total = 0.0;
+  for (std::size_t k : order) {
+    out.node.push_back(theta * diagonal[k]);
+    out.weight.push_back(first[k] * first[k]);
+    total += out.weight.back();
+  }
+  // The weights sum to μ0 = 1 up to roundoff; renormalised so that mass is conserved exactly.
+  for (double& w : out.weight) w /= total;
+  return out;
+}
+
+PopulationKinetics make_distributed_strength_kinetics(double cv, std::size_t nodes) {
+  PopulationKinetics out;
+  out.strength = std::make_shared<const StrengthDistribution>(gamma_strength_distribution(cv, nodes));
+  return out;
+}
 
 std::unique_ptr<EffectivenessFactor> make_cushioning_factor(double c) { return std::make_unique<CushioningFactor>(c); }
 std::unique_ptr<EffectivenessFactor> make_power_factor(double c) { return std::make_unique<PowerFactor>(c); }
@@ -64,7 +167,7 @@ PopulationKinetics make_population_kinetics(const SizeGrid& grid, std::shared_pt
   for (std::size_t i = 0; i < grid.size(); ++i)
     if (grid.upper_m(i) <= reference_size_m * (1.0 + 1e-9)) { first = i; break; }
   if (first == grid.size()) throw std::invalid_argument("no class lies below the reference size");
-  return PopulationKinetics{std::move(factor), first, reference_size_m};
+  return PopulationKinetics{std::move(factor), first, reference_size_m, nullptr};
 }
 
 }  // namespace millpbm

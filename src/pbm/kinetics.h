@@ -8,6 +8,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "src/common/size_grid.h"
 
@@ -29,15 +30,43 @@ std::unique_ptr<EffectivenessFactor> make_cushioning_factor(double c);
 // κ = (1 − F)^c (Capece et al. 2011 style). c = 0 gives first order for both forms.
 std::unique_ptr<EffectivenessFactor> make_power_factor(double c);
 
-// κ(m) for a grid: the factor and the first class counted as "finer than the reference size".
+// Distributed strength (docs/science.md §3.1): the particles of one class differ in strength, their
+// relative rate s following a unit-mean gamma distribution of coefficient of variation cv. Each class
+// is split into sub-classes m with rates s_m k_i and feed shares w_m, the nodes and weights of the
+// M-point Gauss–generalised-Laguerre rule for that gamma distribution; fragments re-draw their
+// strength, so the mass born into class i is shared over its sub-classes by w_m. The model stays
+// linear and first order in each sub-class; only the top size's disappearance is no longer
+// exponential: m_1(t)/m_1(0) = Σ_m w_m exp(−s_m k_1 t) ≈ (1 + cv² k_1 t)^(−1/cv²).
+inline constexpr std::size_t kStrengthNodes = 5;
+struct StrengthDistribution {
+  double cv = 0.0;
+  std::vector<double> node;    // s_m, ascending, Σ w_m s_m = 1
+  std::vector<double> weight;  // w_m > 0, Σ w_m = 1
+};
+// The M-point rule (Golub–Welsch: the eigenvalues of the generalised-Laguerre Jacobi matrix with
+// α = 1/cv², scaled by cv²). Exact for the moments E[s^r], r < 2M: mean 1, variance cv². cv = 0
+// gives M nodes at 1 (first order). Throws std::invalid_argument for cv < 0 or not finite, or M = 0.
+StrengthDistribution gamma_strength_distribution(double cv, std::size_t nodes = kStrengthNodes);
+
+// The kinetics of a model: κ(m) for a grid (the factor and the first class counted as "finer than the
+// reference size"), or a distributed strength; never both.
 struct PopulationKinetics {
-  std::shared_ptr<const EffectivenessFactor> factor;  // null: first-order kinetics
+  std::shared_ptr<const EffectivenessFactor> factor;  // null: κ = 1
   std::size_t first_fine_class = 0;                   // classes >= this one make up F
   double reference_size_m = 0.0;
+  std::shared_ptr<const StrengthDistribution> strength;  // null: one strength per class
 
-  bool first_order() const { return factor == nullptr; }
+  // First order: κ = 1 and one strength per class (the Reid solution and the fit's exact
+  // sensitivities need it).
+  bool first_order() const { return factor == nullptr && strength == nullptr; }
+  bool has_factor() const { return factor != nullptr; }
+  bool distributed_strength() const { return strength != nullptr; }
+  // Sub-classes per class: the state of the ODE has classes × this entries.
+  std::size_t sub_classes() const { return strength ? strength->node.size() : 1; }
   double finer_fraction(std::span<const double> m) const;
 };
+
+PopulationKinetics make_distributed_strength_kinetics(double cv, std::size_t nodes = kStrengthNodes);
 
 // F counts the classes whose upper edge is at or below reference_size_m (relative tolerance 1e-9),
 // so the reference size should be a grid edge; throws std::invalid_argument if no class qualifies.

@@ -125,6 +125,17 @@ std::vector<ParameterSpec> kinetics_specs(double c_upper) {
           reference};
 }
 
+// The distributed strength's one parameter (no reference size: every class is split alike).
+// Bounds [0, 2]: cv = 0 is first order; beyond 2 the gamma's mass near s = 0 is more than five nodes
+// resolve (docs/science.md §3.1), and the model is the five-point distribution, not the gamma.
+const std::vector<ParameterSpec>& distributed_strength_specs() {
+  static const std::vector<ParameterSpec> specs{
+      spec("kinetics_cv", "cv", "1", 1.0, D::kNonNegative, kRequired, 0.5, 0.0, 2.0, false,
+           "cv: the coefficient of variation of the particles' strength in a class (distributed-strength, "
+           "5 sub-classes); 0 is first order")};
+  return specs;
+}
+
 const std::vector<ParameterSpec> kNone;
 
 std::string expand(const std::string& pattern, std::size_t i) {
@@ -187,6 +198,7 @@ const std::vector<ParameterSpec>& kinetics_declarations(std::string_view model) 
   static const std::vector<ParameterSpec> cushioning = kinetics_specs(50.0), power = kinetics_specs(20.0);
   if (model == "cushioning") return cushioning;
   if (model == "power") return power;
+  if (model == "distributed-strength") return distributed_strength_specs();
   return kNone;
 }
 
@@ -363,7 +375,7 @@ std::string parameter_table_markdown() {
   for (const char* m : {"austin", "power-law", "table", "vogel-peukert"})
     rows("selection", m, selection_declarations(m));
   for (const char* m : {"austin", "vogel", "free"}) rows("breakage", m, breakage_declarations(m));
-  for (const char* m : {"cushioning", "power"}) rows("kinetics", m, kinetics_declarations(m));
+  for (const char* m : {"cushioning", "power", "distributed-strength"}) rows("kinetics", m, kinetics_declarations(m));
   return out;
 }
 

@@ -143,12 +143,12 @@ PetscErrorCode ijacobian_assembled(TS, PetscReal t, Vec u, Vec, PetscReal a, Mat
   const BatchGrindingModel& model = ctx.evaluator.model();
   const auto k = ctx.evaluator.rates_per_s(t);
   const PopulationKinetics& kin = model.kinetics();
-  const double f = kin.first_order() ? 0.0 : kin.finer_fraction(ctx.m_lin);
-  const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
+  const double f = kin.has_factor() ? kin.finer_fraction(ctx.m_lin) : 0.0;
+  const double kappa = kin.has_factor() ? kin.factor->value(f) : 1.0;
   // A m_lin, the column of the rank-one term (∂κ/∂m_j = κ' for the fine classes j)
   std::vector<double> am(ctx.n, 0.0);
-  if (!kin.first_order()) ctx.evaluator.apply_rate_matrix(t, ctx.m_lin, am);
-  const double dkappa = kin.first_order() ? 0.0 : kin.factor->derivative(f);
+  if (kin.has_factor()) ctx.evaluator.apply_rate_matrix(t, ctx.m_lin, am);
+  const double dkappa = kin.has_factor() ? kin.factor->derivative(f) : 0.0;
   PetscInt lo, hi;
   PetscCall(MatGetOwnershipRange(P, &lo, &hi));
   const std::size_t first = static_cast<std::size_t>(lo), rows = static_cast<std::size_t>(hi - lo);
@@ -167,10 +167,10 @@ PetscErrorCode ijacobian_assembled(TS, PetscReal t, Vec u, Vec, PetscReal a, Mat
     const double* b_row = ctx.owned_b.data() + (i - first) * ctx.n;
     cols.clear();
     vals.clear();
-    const std::size_t last = kin.first_order() ? i : ctx.n - 1;
+    const std::size_t last = kin.has_factor() ? ctx.n - 1 : i;
     for (std::size_t j = 0; j <= last; ++j) {
       double jac = j < i ? kappa * b_row[j] * k[j] : (j == i ? -kappa * k[i] : 0.0);
-      if (!kin.first_order() && j >= kin.first_fine_class) jac += am[i] * dkappa;
+      if (kin.has_factor() && j >= kin.first_fine_class) jac += am[i] * dkappa;
       const double entry = (j == i ? a : 0.0) - jac;
       if (entry == 0.0 && j != i) continue;
       cols.push_back(static_cast<PetscInt>(j));
@@ -239,6 +239,8 @@ class PetscSolver final : public ForwardSolver {
   Trajectory solve(const BatchGrindingModel& model, std::span<const double> initial, std::span<const double> times_s,
                    const SolverOptions& options) override {
     const auto start = std::chrono::steady_clock::now();
+    if (model.kinetics().distributed_strength())
+      throw std::invalid_argument("solver petsc does not cover a distributed strength; use cvode");
     initialise_petsc(options.backend_arguments);
     ScopedOptions scoped(options.backend_arguments);
     const std::size_t n = model.size();
