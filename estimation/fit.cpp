@@ -93,6 +93,8 @@ struct FitProblem::Impl {
 
   bool evaluate_uncached(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac,
                          std::vector<std::vector<double>>* predicted = nullptr) const {
+    if (jac && model->definition().kinetics == KineticsForm::distributed_strength)
+      return evaluate_with_differences(internal, r, *jac, predicted);
     const std::vector<double> values = to_values(internal);
     ModelInstance instance;
     try {
@@ -135,6 +137,34 @@ struct FitProblem::Impl {
           for (std::size_t i = first; i < last; ++i) s += traj.sensitivity[ob.time][k][i];
           (*jac)[o * nf + k] = -s / ob.sd;
         }
+    }
+    return true;
+  }
+
+  // The distributed strength has no sensitivity kernel (its state has sub-classes): ∂r/∂internal by
+  // central differences of the forward solve, step h = 1e-3 (|x| + 0.1) in internal coordinates,
+  // forward differences where x − h leaves the bounds (cv at 0). The error is about h² (truncation)
+  // + rtol/h (the integration's, rtol 1e-8 by default): 1e-5 to 1e-4 relative, enough for
+  // Levenberg–Marquardt and the covariance (noise-free data still fit exactly: there r = 0), 2P
+  // forward solves per Jacobian.
+  bool evaluate_with_differences(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>& jac,
+                                 std::vector<std::vector<double>>* predicted) const {
+    if (!evaluate_uncached(internal, r, nullptr, predicted)) return false;
+    const std::size_t nf = free.size(), nr = r.size();
+    jac.assign(nr * nf, 0.0);
+    std::vector<double> x = internal, r_plus, r_minus;
+    for (std::size_t k = 0; k < nf; ++k) {
+      const Parameter& p = parameters[free[k]];
+      const double lower = p.log_scale ? std::log(p.lower) : p.lower;
+      const double h = 1e-3 * (std::abs(internal[k]) + 0.1);
+      const bool central = internal[k] - h >= lower;
+      x[k] = internal[k] + h;
+      if (!evaluate_uncached(x, r_plus, nullptr)) return false;
+      x[k] = central ? internal[k] - h : internal[k];
+      if (central && !evaluate_uncached(x, r_minus, nullptr)) return false;
+      const std::vector<double>& base = central ? r_minus : r;
+      for (std::size_t o = 0; o < nr; ++o) jac[o * nf + k] = (r_plus[o] - base[o]) / (central ? 2.0 * h : h);
+      x[k] = internal[k];
     }
     return true;
   }
@@ -422,6 +452,14 @@ std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& 
   const ModelInstance instance = d.model->instantiate(all_values);
   SensitivityTrajectory traj =
       solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
+  return d.to_sieve_grid(traj.mass_fraction);
+}
+
+std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values,
+                                                     const std::vector<double>& times_s) const {
+  const Impl& d = *impl_;
+  const ModelInstance instance = d.model->instantiate(all_values);
+  SensitivityTrajectory traj = solve_with_sensitivities(*instance.model, d.feed, times_s, 0, {}, d.options.integration);
   return d.to_sieve_grid(traj.mass_fraction);
 }
 
@@ -1058,11 +1096,17 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   if (options.model == "free-k" && options.austin_start_for_free_k) return fit_from_power_law(data, options, clock_start);
 
   FitProblem fp(data, options);
-  fp.reuse_jacobians(options.jacobian == JacobianType::kSensitivities);
+  // Not for the distributed strength: its Jacobian costs 2P forward solves (central differences),
+  // too many to spend on every trial point.
+  fp.reuse_jacobians(options.jacobian == JacobianType::kSensitivities &&
+                     options.kinetics != KineticsForm::distributed_strength);
   const std::size_t nf = fp.free_index().size();
   FitResult res;
   res.model = options.model;
-  res.jacobian = JacobianTypeToString(options.jacobian);
+  // The distributed strength has no sensitivity kernel: its Jacobian is always differenced.
+  res.jacobian = options.kinetics == KineticsForm::distributed_strength && options.jacobian == JacobianType::kSensitivities
+                     ? "central differences (distributed strength)"
+                     : JacobianTypeToString(options.jacobian);
   res.warnings = options.input_warnings;
   if (auto warning = coarse_grid_warning(data, options)) res.warnings.push_back(*warning);
 

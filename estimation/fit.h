@@ -204,6 +204,9 @@ class FitProblem {
   void reuse_jacobians(bool on);
   // Model mass fractions on the sieve grid at the data times.
   std::vector<std::vector<double>> predict(const std::vector<double>& all_values) const;
+  // ... and at other times (non-decreasing, from the feed's time): the curves of a report.
+  std::vector<std::vector<double>> predict(const std::vector<double>& all_values,
+                                           const std::vector<double>& times_s) const;
 
   struct Impl;
 

@@ -30,11 +30,21 @@ Parameter to_parameter(const ParameterSpec& s) {
 }  // namespace
 
 const char* KineticsFormToString(KineticsForm form) {
-  return form == KineticsForm::cushioning ? "cushioning" : form == KineticsForm::power ? "power" : "first-order";
+  switch (form) {
+    case KineticsForm::cushioning:
+      return "cushioning";
+    case KineticsForm::power:
+      return "power";
+    case KineticsForm::distributed_strength:
+      return "distributed-strength";
+    case KineticsForm::first_order:
+      break;
+  }
+  return "first-order";
 }
 
 bool StringToKineticsForm(std::string_view value, KineticsForm* form) {
-  for (KineticsForm f : {KineticsForm::first_order, KineticsForm::cushioning, KineticsForm::power})
+  for (KineticsForm f : kKineticsForms)
     if (value == KineticsFormToString(f)) {
       *form = f;
       return true;
@@ -148,7 +158,12 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   }
 
   PopulationKinetics kinetics;
-  if (definition_.kinetics != KineticsForm::first_order) {
+  if (definition_.kinetics == KineticsForm::distributed_strength) {
+    // kinetics_parameter stays unset: the sensitivity kernel has no lanes for sub-classes, and the
+    // fit differentiates this model numerically (estimation/README.md).
+    out.kinetics_c = v[kinetics_parameter_];
+    kinetics = make_distributed_strength_kinetics(out.kinetics_c);
+  } else if (definition_.kinetics != KineticsForm::first_order) {
     out.kinetics_parameter = kinetics_parameter_;
     out.kinetics_c = v[kinetics_parameter_];
     kinetics = make_population_kinetics(
@@ -230,8 +245,8 @@ void ParametrisedModel::rhs_parameter_derivative(const ModelInstance& in, std::s
   const std::size_t n = m.size();
   const BatchGrindingModel& model = *in.model;
   const PopulationKinetics& kin = model.kinetics();
-  const double f = kin.first_order() ? 0.0 : kin.finer_fraction(m);
-  const double kappa = kin.first_order() ? 1.0 : kin.factor->value(f);
+  const double f = kin.has_factor() ? kin.finer_fraction(m) : 0.0;
+  const double kappa = kin.has_factor() ? kin.factor->value(f) : 1.0;
   std::span<double> v = scratch.subspan(0, n), birth = scratch.subspan(n, n);
   std::fill(out.begin(), out.end(), 0.0);
   const auto& dk = in.drate_per_s[p];
@@ -267,7 +282,7 @@ SensitivityKernel::SensitivityKernel(const ModelInstance& instance, std::vector<
   if (scale_.size() != parameters_.size()) throw std::invalid_argument("SensitivityKernel: one scale per parameter");
   const std::size_t n = n_, w = width_;
   const PopulationKinetics& kin = instance.model->kinetics();
-  if (!kin.first_order()) {
+  if (kin.has_factor()) {
     for (std::size_t q = 0; q < parameters_.size(); ++q)
       if (parameters_[q] == instance.kinetics_parameter) kinetics_lane_ = q + 1;
     u_.assign(n, 0.0);
@@ -354,7 +369,7 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
   const PopulationKinetics& kin = instance_.model->kinetics();
   const BreakageDistribution& breakage = instance_.model->breakage();
   double kappa = 1.0, dkappa = 0.0, f = 0.0;
-  if (!kin.first_order()) {
+  if (kin.has_factor()) {
     for (std::size_t i = kin.first_fine_class; i < n; ++i) f += y[i * w];
     kappa = kin.factor->value(f);
     dkappa = kin.factor->derivative(f);
@@ -375,7 +390,7 @@ void SensitivityKernel::augmented_rhs(const double* y, double* ydot) {
     for (std::size_t i = 0; i < n; ++i) lane_[i] = v[i * w];
     add_breakage_terms(lane_.data(), ydot);
   }
-  if (kin.first_order()) return;
+  if (!kin.has_factor()) return;
   std::vector<double>& coef = per_lane_;  // κ' F(s_b) (+ ∂κ/∂c for kinetics_c)
   std::fill(coef.begin(), coef.end(), 0.0);
   for (std::size_t i = kin.first_fine_class; i < n; ++i)
@@ -393,7 +408,7 @@ void SensitivityKernel::newton_solve(double gamma, const double* prediction, con
   const double* dk = rate_derivative_.data();
   const BreakageDistribution& breakage = instance_.model->breakage();
   const PopulationKinetics& kin = instance_.model->kinetics();
-  if (!kin.first_order()) {
+  if (kin.has_factor()) {
     // M = I − γ(κA + u vᵀ), u = A m_lin, v = κ' 1_fine: S = I − γκA by forward substitution for every
     // lane at once, then Sherman–Morrison per lane, x = z + γ w (vᵀz) / (1 − γ vᵀw), w = S⁻¹ u.
     double f = 0.0;

@@ -6,7 +6,9 @@
 //   vogel-peukert  f_mat_kg_per_J_m, x_w_min_J_m_per_kg    + Austin B, the mill side from DEM spectra
 //   free-b         a_per_min, alpha, mu_um, lambda         + B_<i>_1 free (i = 3..n, B_21 = 1), for a
 //                  mono-size feed: a nonparametric B, normalisable (b_ij = b_{i−j+1,1}, geometric grid)
-// and optionally the non-first-order factor κ(F; c) of src/pbm/kinetics.h as parameter kinetics_c.
+// and optionally the non-first-order factor κ(F; c) of src/pbm/kinetics.h as parameter kinetics_c,
+// or a distributed strength as parameter kinetics_cv (no sensitivity kernel: the fit uses central
+// differences for it).
 #pragma once
 
 #include <cstddef>
@@ -33,10 +35,13 @@ struct Parameter {
   bool fixed = false;
 };
 
-// Which non-first-order factor (src/pbm/kinetics.h), if any, the model carries.
-enum class KineticsForm { first_order, cushioning, power };
-// "first-order", "cushioning", "power": the command line's names, and the registry's kinetics
-// models (src/pbm/parameters.h). StringToKineticsForm returns false for another name.
+// Which kinetics (src/pbm/kinetics.h) the model carries: first order, a non-first-order factor κ(F),
+// or a distributed strength (5 sub-classes per class, parameter kinetics_cv).
+enum class KineticsForm { first_order, cushioning, power, distributed_strength };
+inline constexpr KineticsForm kKineticsForms[] = {KineticsForm::first_order, KineticsForm::cushioning,
+                                                  KineticsForm::power, KineticsForm::distributed_strength};
+// "first-order", "cushioning", "power", "distributed-strength": the command line's names, and the
+// registry's kinetics models (src/pbm/parameters.h). StringToKineticsForm returns false for another.
 const char* KineticsFormToString(KineticsForm form);
 bool StringToKineticsForm(std::string_view value, KineticsForm* form);
 
@@ -71,7 +76,7 @@ struct ModelInstance {
   std::vector<double> phi_j, one_minus_phi_j, dphi_j_dphi, dphi_j_ddelta;
   // ρ_i^γ, ρ_i^β and ln ρ_i with ρ_i = x_{i+1}/x_i, computed once per instance (the sums run per step).
   std::vector<double> decay_gamma, decay_beta, log_rho;
-  double kinetics_c = 0.0;
+  double kinetics_c = 0.0;  // kinetics_c, or kinetics_cv for a distributed strength
   std::size_t kinetics_parameter = static_cast<std::size_t>(-1);  // index of kinetics_c, if present
 };
 

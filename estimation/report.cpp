@@ -51,15 +51,27 @@ struct Series {
   bool line = true;
 };
 
+// Round tick values a reader can read off: 1, 2 or 5 times a power of ten apart, about four in a range.
+double tick_step(double range) {
+  const double raw_step = range / 4.0;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw_step)));
+  for (double f : {1.0, 2.0, 5.0, 10.0})
+    if (f * magnitude >= raw_step) return f * magnitude;
+  return 10.0 * magnitude;
+}
+
+// log_x false: a linear x axis from min(0, smallest x) (times from the feed's t = 0).
 std::string svg_chart(const std::string& title, const std::string& xlabel, const std::string& ylabel,
-                      const std::vector<Series>& series, bool log_y) {
+                      const std::vector<Series>& series, bool log_y, bool log_x = true) {
   const double W = 560, H = 340, L = 64, R = 150, T = 28, B = 46;
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
+  auto shown_x = [log_x](double x) { return log_x ? x > 0.0 : std::isfinite(x); };
+  auto tx = [log_x](double x) { return log_x ? std::log10(x) : x; };
   for (const auto& s : series)
     for (std::size_t k = 0; k < s.x.size(); ++k) {
-      if (!(s.x[k] > 0.0) || !std::isfinite(s.y[k]) || (log_y && !(s.y[k] > 0.0))) continue;
-      x0 = std::min(x0, std::log10(s.x[k]));
-      x1 = std::max(x1, std::log10(s.x[k]));
+      if (!shown_x(s.x[k]) || !std::isfinite(s.y[k]) || (log_y && !(s.y[k] > 0.0))) continue;
+      x0 = std::min(x0, tx(s.x[k]));
+      x1 = std::max(x1, tx(s.x[k]));
       const double y = log_y ? std::log10(s.y[k]) : s.y[k];
       y0 = std::min(y0, y);
       y1 = std::max(y1, y);
@@ -76,30 +88,32 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
   if (!log_y) {
     y0 = std::min(y0, 0.0);
   }
-  auto px = [&](double x) { return L + (std::log10(x) - x0) / (x1 - x0) * (W - L - R); };
+  if (!log_x) x0 = std::min(x0, 0.0);
+  auto px = [&](double x) { return L + (tx(x) - x0) / (x1 - x0) * (W - L - R); };
   auto py = [&](double y) { return H - B - ((log_y ? std::log10(y) : y) - y0) / (y1 - y0) * (H - T - B); };
   std::string s = fmt::format(
       "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='11'>", W, H);
   s += fmt::format("<text x='{}' y='16' font-size='13'>{}</text>", L, html_escape(title));
   s +=
       fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#444'/>", L, T, W - L - R, H - T - B);
-  for (int d = static_cast<int>(std::ceil(x0)); d <= static_cast<int>(std::floor(x1)); ++d) {
-    const double x = px(std::pow(10.0, d));
-    s += fmt::format(
-        "<line x1='{0}' x2='{0}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0}' y='{3}' "
-        "text-anchor='middle'>1e{4}</text>",
-        x, T, H - B, H - B + 14, d);
-  }
-  // Round tick values a reader can read off: 1, 2 or 5 times a power of ten apart (whole decades
-  // on a log axis), with grid lines.
-  const double raw_step = (y1 - y0) / 4.0;
-  const double magnitude = std::pow(10.0, std::floor(std::log10(raw_step)));
-  double step = magnitude;
-  for (double f : {1.0, 2.0, 5.0, 10.0})
-    if (f * magnitude >= raw_step) {
-      step = f * magnitude;
-      break;
+  if (log_x) {
+    for (int d = static_cast<int>(std::ceil(x0)); d <= static_cast<int>(std::floor(x1)); ++d) {
+      const double x = px(std::pow(10.0, d));
+      s += fmt::format(
+          "<line x1='{0}' x2='{0}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0}' y='{3}' "
+          "text-anchor='middle'>1e{4}</text>",
+          x, T, H - B, H - B + 14, d);
     }
+  } else {
+    const double xstep = tick_step(x1 - x0);
+    for (double xv = std::ceil(x0 / xstep - 1e-9) * xstep; xv <= x1 + 1e-9 * xstep; xv += xstep)
+      s += fmt::format(
+          "<line x1='{0}' x2='{0}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0}' y='{3}' "
+          "text-anchor='middle'>{4:g}</text>",
+          px(xv), T, H - B, H - B + 14, std::abs(xv) < 1e-9 * xstep ? 0.0 : xv);
+  }
+  // Grid lines at round values (whole decades on a log axis).
+  double step = tick_step(y1 - y0);
   if (log_y) step = std::max(1.0, std::round(step));
   for (double yv = std::ceil(y0 / step - 1e-9) * step; yv <= y1 + 1e-9 * step; yv += step) {
     const double y = H - B - (yv - y0) / (y1 - y0) * (H - T - B);
@@ -116,7 +130,7 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
     const Series& se = series[k];
     std::string path;
     for (std::size_t q = 0; q < se.x.size(); ++q) {
-      if (!(se.x[q] > 0.0) || !std::isfinite(se.y[q]) || (log_y && !(se.y[q] > 0.0))) continue;
+      if (!shown_x(se.x[q]) || !std::isfinite(se.y[q]) || (log_y && !(se.y[q] > 0.0))) continue;
       if (se.line)
         path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", px(se.x[q]), py(se.y[q]));
       else
@@ -193,7 +207,7 @@ std::string params_csv(const FitResult& r, const FitOptions& options, const Meas
   std::string form = KineticsFormToString(options.kinetics);
   std::replace(form.begin(), form.end(), '-', '_');
   out += fmt::format("kinetics_{},1,nan,nan,nan,1\n", form);
-  if (options.kinetics != KineticsForm::first_order) {
+  if (options.kinetics == KineticsForm::cushioning || options.kinetics == KineticsForm::power) {
     const double reference_m =
         options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m : data.upper_edges_m.back();
     // The size came from µm text (a sieve edge or --kinetics-reference-um) as text × 1e-6; back in µm
@@ -240,7 +254,93 @@ std::string summary_text(const FitResult& r) {
   return s;
 }
 
-std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& r, const DemRates* dem) {
+std::string comparison_summary_text(const KineticsComparison& c) {
+  std::string s = "millpbm fit --compare-kinetics: the same model with every kinetics candidate (kinetics.csv)\n";
+  s += fmt::format("  {:<22} {:>4} {:>14} {:>12} {:>12} {:>10} {:>10}\n", "kinetics", "free", "cost", "AIC", "BIC",
+                   "R²", "ΔAIC");
+  for (const KineticsCandidate& k : c.candidates) {
+    if (!k.fitted) {
+      s += fmt::format("  {:<22} not fitted: {}\n", KineticsFormToString(k.kinetics), k.failure);
+      continue;
+    }
+    s += fmt::format("  {:<22} {:>4} {:>14.6g} {:>12.2f} {:>12.2f} {:>10.6f} {:>10.2f}  ({} starts, {:.3g} s)\n",
+                     KineticsFormToString(k.kinetics), k.result.free_index.size(), k.result.cost, k.result.aic,
+                     k.result.bic, k.result.r_squared, k.delta_aic, k.fits, k.seconds);
+  }
+  s += "  " + c.verdict() + "\n";
+  s += fmt::format("  the outputs below are the lowest AIC's: {}\n", KineticsFormToString(c.best().kinetics));
+  return s;
+}
+
+namespace {
+
+// --compare-kinetics: the table of kinetics.csv, the verdict, and the top size's disappearance,
+// whose curvature is what tells the candidates apart (straight: first order).
+std::string comparison_section(const KineticsComparison& c) {
+  std::string h = "<h2>Kinetics: is grinding first order?</h2>";
+  h += fmt::format(
+      "<p><b>{}</b>. The same model was fitted with each kinetics, from several starts each; the "
+      "outputs in this folder are those of the lowest AIC, <b>{}</b>. AIC = N ln(2·cost/N) + 2P "
+      "(estimation/README.md).</p>",
+      html_escape(c.verdict()), KineticsFormToString(c.best().kinetics));
+  h += "<table><tr><th>kinetics</th><th>free parameters</th><th>cost</th><th>AIC</th><th>BIC</th><th>R²</th>"
+       "<th>ΔAIC</th><th>starts</th></tr>";
+  for (const KineticsCandidate& k : c.candidates) {
+    if (!k.fitted) {
+      h += fmt::format("<tr><td style='text-align:left'>{}</td><td colspan='7' class='warn'>not fitted: {}</td></tr>",
+                       KineticsFormToString(k.kinetics), html_escape(k.failure));
+      continue;
+    }
+    h += fmt::format(
+        "<tr><td style='text-align:left'>{}</td><td>{}</td><td>{:.6g}</td><td>{:.2f}</td><td>{:.2f}</td>"
+        "<td>{:.6f}</td><td>{:.2f}</td><td>{}</td></tr>",
+        KineticsFormToString(k.kinetics), k.result.free_index.size(), k.result.cost, k.result.aic, k.result.bic,
+        k.result.r_squared, k.delta_aic, k.fits);
+  }
+  h += "</table>";
+  std::vector<Series> series;
+  Series measured{"measured", "#000000", {}, {}, false};
+  for (std::size_t t = 0; t < c.measured_times_s.size(); ++t) {
+    measured.x.push_back(units::s_to_minutes(c.measured_times_s[t]));
+    measured.y.push_back(c.measured_top_size_log_ratio[t]);
+  }
+  series.push_back(measured);
+  for (std::size_t q = 0; q < c.candidates.size(); ++q) {
+    const KineticsCandidate& k = c.candidates[q];
+    if (!k.fitted) continue;
+    Series line{KineticsFormToString(k.kinetics), kColors[q % 10], {}, {}, true};
+    for (std::size_t t = 0; t < k.curve_times_s.size(); ++t) {
+      line.x.push_back(units::s_to_minutes(k.curve_times_s[t]));
+      line.y.push_back(k.top_size_log_ratio[t]);
+    }
+    series.push_back(line);
+  }
+  h += "<p>The top size's disappearance: first order is a straight line of slope −k_1; a line that bends "
+       "towards zero means the top size slows down as grinding proceeds (fines cushioning it, or the weak "
+       "particles going first).</p>";
+  h += svg_chart("ln m_1(t)/m_1(0), top sieve class", "time (min)", "ln m_1(t)/m_1(0)", series, false, false);
+  return h;
+}
+
+// x80 against time, measured and fitted: the numbers of psd_stats.csv.
+std::string p80_chart(const FitResult& r) {
+  Series measured{"x80 measured", "#1f77b4", {}, {}, false}, fitted{"x80 fitted", "#1f77b4", {}, {}, true};
+  for (std::size_t t = 0; t < r.times_s.size(); ++t) {
+    const double minutes = units::s_to_minutes(r.times_s[t]);
+    measured.x.push_back(minutes);
+    measured.y.push_back(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, r.measured[t], 0.80)));
+    fitted.x.push_back(minutes);
+    fitted.y.push_back(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, r.predicted[t], 0.80)));
+  }
+  return "<h2>P80 against time</h2><p>The size 80 % of the mass passes (x80, log-linear between sieve edges; "
+         "psd_stats.csv has x10, x50 and x80 of every time; a point in the pan is left out).</p>" +
+         svg_chart("x80 (P80) against grinding time", "time (min)", "x80 (um)", {measured, fitted}, false, false);
+}
+
+}  // namespace
+
+std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& r, const DemRates* dem,
+                        const KineticsComparison* comparison) {
   std::string h =
       "<!DOCTYPE html><html><head><meta charset='utf-8'><title>millpbm fit</title><style>"
       "body{font-family:sans-serif;max-width:1000px;margin:2em auto}table{border-collapse:collapse}"
@@ -258,6 +358,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
       html_escape(r.termination), r.rmse, r.r_squared, r.aic, r.bic, r.residual_variance, r.degrees_of_freedom);
   for (const auto& w : r.non_identifiable) h += "<p class='warn'>" + html_escape(w) + "</p>";
   for (const auto& w : r.warnings) h += "<p class='warn'>" + html_escape(w) + "</p>";
+  if (comparison) h += comparison_section(*comparison);
   h += "<h2>Parameters</h2><table><tr><th>name</th><th>value</th><th>std. error</th><th>95 % low</th><th>95 % "
        "high</th><th>unit</th></tr>";
   for (const auto& p : r.parameters)
@@ -320,6 +421,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
                        half[half.size() / 2], half.back());
     }
   }
+  h += p80_chart(r);
   h += "<h2>Weighted residuals</h2>";
   std::vector<Series> res;
   for (std::size_t t = 1; t < r.times_s.size(); ++t) {
@@ -416,13 +518,14 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
 }
 
 void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
-               const FitResult& r, const DemRates* dem) {
+               const FitResult& r, const DemRates* dem, const KineticsComparison* comparison) {
   try {
     write_text(out_dir / "params.csv", params_csv(r, options, data));
     write_text(out_dir / "rates.csv", rates_csv(r, dem));
     write_text(out_dir / "psd_fit.csv", psd_fit_csv(r));
     write_text(out_dir / "psd_stats.csv", psd_stats_csv(r));
-    write_text(out_dir / "report.html", report_html(data, options, r, dem));
+    write_text(out_dir / "report.html", report_html(data, options, r, dem, comparison));
+    if (comparison) write_text(out_dir / "kinetics.csv", kinetics_csv(*comparison));
     {
       Hdf5File h5(out_dir / "fit.h5");
       h5.attribute("/", "format", "millpbm fit 1");

@@ -7,6 +7,7 @@
 
 #include "estimation/dem_spectra.h"
 #include "estimation/fit.h"
+#include "estimation/kinetics_comparison.h"
 #include "estimation/psd_data.h"
 
 namespace millpbm::estimation {
@@ -14,13 +15,14 @@ namespace millpbm::estimation {
 // Writes params.csv, rates.csv, psd_fit.csv, report.html and fit.h5 into `out_dir`, which exists:
 // the staging folder of the command's OutputSet (src/common/output_set.h). Throws InputError when
 // the folder cannot be written.
-// `dem` (may be null) adds the DEM-predicted k_i to rates.csv and the report.
+// `dem` (may be null) adds the DEM-predicted k_i to rates.csv and the report; `comparison` (may be
+// null; --compare-kinetics) adds kinetics.csv and the comparison's section of the report.
 void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, const FitOptions& options,
-               const FitResult& result, const DemRates* dem = nullptr);
+               const FitResult& result, const DemRates* dem = nullptr, const KineticsComparison* comparison = nullptr);
 
 // The text of params.csv (exactly name,value,std_error,ci95_low,ci95_high,unit): the parameters,
 // then what `millpbm predict --params` needs besides them to reproduce the fit: the kinetics as a
-// flag row `kinetics_<first_order|cushioning|power>` = 1 and, for κ(F), `kinetics_reference_um`
+// flag row `kinetics_<first_order|cushioning|power|distributed_strength>` = 1 and, for κ(F), `kinetics_reference_um`
 // (the reference size the fit used, the pan's upper edge by default). Neither was fitted: nan errors.
 std::string params_csv(const FitResult& result, const FitOptions& options, const MeasuredPsd& data);
 // The text of psd_stats.csv: exactly time_min,x10_um,x50_um,x80_um,source, a row per time for the
@@ -29,7 +31,7 @@ std::string params_csv(const FitResult& result, const FitOptions& options, const
 std::string psd_stats_csv(const FitResult& result);
 // The self-contained HTML report.
 std::string report_html(const MeasuredPsd& data, const FitOptions& options, const FitResult& result,
-                        const DemRates* dem = nullptr);
+                        const DemRates* dem = nullptr, const KineticsComparison* comparison = nullptr);
 // The text of rates.csv.
 std::string rates_csv(const FitResult& result, const DemRates* dem = nullptr);
 // The text of psd_fit.csv: one row per time and sieve class, measured against fitted with the
@@ -37,5 +39,7 @@ std::string rates_csv(const FitResult& result, const DemRates* dem = nullptr);
 std::string psd_fit_csv(const FitResult& result);
 // The summary printed on stdout: cost, iterations, why it stopped, warnings.
 std::string summary_text(const FitResult& result);
+// The comparison's lines of the summary: a row per candidate and the verdict on first order.
+std::string comparison_summary_text(const KineticsComparison& comparison);
 
 }  // namespace millpbm::estimation

@@ -56,10 +56,10 @@ int state_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
 
 SensitivityTrajectory solve_state(const BatchGrindingModel& model, std::span<const double> initial,
                                   std::span<const double> times_s, const SensitivityOptions& options) {
-  const std::size_t n = model.size();
+  const std::size_t n = model.state_size();  // with a distributed strength, sub-classes too
   SensitivityTrajectory out;
   ModelEvaluator evaluator(model);
-  CvodeSession session(initial, times_s[0], state_rhs, &evaluator);
+  CvodeSession session(model.initial_state(initial), times_s[0], state_rhs, &evaluator);
   session.set_tolerances(options.relative_tolerance, options.absolute_tolerance);
   session.use_newton_solve([&evaluator, n](double t, double gamma, const double* prediction, const double* b, double* x) {
     evaluator.solve_newton(t, gamma, {prediction, n}, {b, n}, {x, n});
@@ -67,7 +67,7 @@ SensitivityTrajectory solve_state(const BatchGrindingModel& model, std::span<con
   });
   for (double tout : times_s) {
     const auto m = tout > times_s[0] ? session.advance(tout) : session.state();
-    out.mass_fraction.emplace_back(m.begin(), m.end());
+    out.mass_fraction.push_back(model.class_masses(m));
     out.sensitivity.emplace_back();
   }
   CVodeGetNumSteps(session.memory(), &out.steps);
@@ -85,6 +85,8 @@ SensitivityTrajectory solve_with_sensitivities(const BatchGrindingModel& model, 
   if (parameters == 0) return solve_state(model, initial, times_s, options);
   if (!terms.augmented_rhs || !terms.newton_solve)
     throw std::invalid_argument("solve_with_sensitivities: parameters without sensitivity terms");
+  if (model.kinetics().distributed_strength())
+    throw std::invalid_argument("solve_with_sensitivities: no sensitivity kernel for a distributed strength");
   const std::size_t n = model.size(), width = parameters + 1;
   SensitivityTrajectory out;
   // Without error control the sensitivities must converge with the state's Newton iteration,

@@ -9,6 +9,7 @@
 
 #include "estimation/dem_spectra.h"
 #include "estimation/fit.h"
+#include "estimation/kinetics_comparison.h"
 #include "estimation/psd_data.h"
 #include "estimation/report.h"
 #include "src/cli/commands.h"
@@ -36,7 +37,7 @@ struct FitArguments {
   int starts = 0;  // signed: CLI11 would wrap "-1" into a huge std::size_t
   std::size_t refine = 1;
   unsigned seed = 1;
-  bool normalize = false, quiet = false, sensitivity_error_control = false;
+  bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false;
 };
 
 std::pair<std::string, std::string> split_assignment(const std::string& s, const char* option) {
@@ -92,7 +93,10 @@ void run_fit(const FitArguments& a) {
   if (!estimation::StringToLossType(a.loss, &o.loss))
     throw InputError("command line: --loss " + a.loss + ": expected none, huber, cauchy or soft_l1");
   if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
-    throw InputError("command line: --kinetics " + a.kinetics + ": expected first-order, cushioning or power");
+    throw InputError("command line: --kinetics " + a.kinetics +
+                     ": expected first-order, cushioning, power or distributed-strength");
+  if (a.compare_kinetics && a.kinetics != "first-order")
+    throw InputError("command line: --compare-kinetics fits every kinetics; leave out --kinetics " + a.kinetics);
   o.loss_scale = a.loss_scale;
   o.relative_error = a.relative_error;
   o.absolute_error = a.absolute_error;
@@ -139,7 +143,14 @@ void run_fit(const FitArguments& a) {
   if (!a.quiet)
     for (const std::string& w : data.warnings) fmt::print(stderr, "millpbm: warning: {}\n", w);
   o.input_warnings.insert(o.input_warnings.end(), data.warnings.begin(), data.warnings.end());
-  const estimation::FitResult result = estimation::fit(data, o);
+  // --compare-kinetics: every candidate is fitted; the outputs are those of the lowest AIC, with
+  // kinetics.csv and the comparison in the report beside them.
+  std::optional<estimation::KineticsComparison> comparison;
+  if (a.compare_kinetics) {
+    comparison = estimation::compare_kinetics(data, o);
+    o = comparison->preferred_options;
+  }
+  const estimation::FitResult result = comparison ? comparison->best().result : estimation::fit(data, o);
   std::optional<estimation::DemRates> dem;
   if (spectra) {
     if (a.model == "vogel-peukert" && a.material.empty())
@@ -151,11 +162,15 @@ void run_fit(const FitArguments& a) {
                                 outside);
   }
   OutputSet outputs(a.out_dir, "fit");
-  estimation::write_fit(outputs.staging(), data, o, result, dem ? &*dem : nullptr);
+  estimation::write_fit(outputs.staging(), data, o, result, dem ? &*dem : nullptr, comparison ? &*comparison : nullptr);
   outputs.commit();
   if (!a.quiet) {
+    if (comparison) fmt::print("{}", estimation::comparison_summary_text(*comparison));
     fmt::print("{}", estimation::summary_text(result));
-    fmt::print("  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/psd_stats.csv, {0}/fit.h5 and {0}/report.html\n", a.out_dir);
+    fmt::print(
+        "  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/psd_stats.csv, {1}{0}/fit.h5 and "
+        "{0}/report.html\n",
+        a.out_dir, comparison ? a.out_dir + "/kinetics.csv, " : "");
   }
   // The files are written (they show where the optimiser stopped), but a script must not take the
   // parameters for an optimum: exit code 3.
@@ -203,8 +218,13 @@ void register_fit_command(CLI::App& app) {
                   "Error model without sd columns: absolute sd in mass fraction")
       ->check(kNonNegative);
   cmd->add_option("--kinetics", args->kinetics,
-                  "first-order (default), cushioning or power: adds the parameter kinetics_c (started from the first-order fit)")
-      ->check(CLI::IsMember({"first-order", "cushioning", "power"}));
+                  "first-order (default), cushioning or power (adds kinetics_c), distributed-strength (adds "
+                  "kinetics_cv); started from the first-order fit")
+      ->check(CLI::IsMember({"first-order", "cushioning", "power", "distributed-strength"}));
+  cmd->add_flag("--compare-kinetics", args->compare_kinetics,
+                "Fit every kinetics (first-order, cushioning, power, distributed-strength) from several starts, write "
+                "kinetics.csv, and say whether first order is rejected (another AIC lower by more than 10); the "
+                "other outputs are the lowest AIC's");
   cmd->add_option(
       "--kinetics-reference-um", args->kinetics_reference_um,
       "Size below which mass counts as fines in the non-first-order factor (default: the pan's upper edge)");

@@ -111,7 +111,8 @@ same_prediction() {  # fit folder, predict folder, rows, name: psd.csv equals ps
   printf '[output]\ntimes_min = [0, 0.5, 1, 2, 4, 8, 15, 30]\n'
 } > "$case_file"
 for variant in "austin:" "free-k:--kinetics cushioning --fix kinetics_c=2" \
-               "austin:--kinetics power --fix kinetics_c=1 --kinetics-reference-um 500"; do
+               "austin:--kinetics power --fix kinetics_c=1 --kinetics-reference-um 500" \
+               "austin:--kinetics distributed-strength --fix kinetics_cv=0.5"; do
   model=${variant%%:*}; extra=${variant#*:}; tag=$(printf '%s' "$variant" | tr -c 'a-z0-9' '_')
   # shellcheck disable=SC2086
   "$millpbm" fit "$data" --relative-error 0.01 --model "$model" $extra --out "$work/rt_$tag" > "$work/rt_$tag.log" 2>&1 \
@@ -132,6 +133,10 @@ grep -q "^kinetics_power,1," "$work/rt_austin___kinetics_power___fix_kinetics_c_
   || fail "params.csv lacks the kinetics row"
 grep -q "^kinetics_reference_um,500," "$work/rt_austin___kinetics_power___fix_kinetics_c_1___kinetics_reference_um_500/params.csv" \
   || fail "params.csv lacks the reference size"
+grep -q "^kinetics_distributed_strength,1," "$work/rt_austin___kinetics_distributed_strength___fix_kinetics_cv_0_5/params.csv" \
+  || fail "params.csv lacks the distributed-strength row"
+grep -q "^kinetics_reference_um," "$work/rt_austin___kinetics_distributed_strength___fix_kinetics_cv_0_5/params.csv" \
+  && fail "a distributed-strength params.csv has a reference size"
 
 expect_input_error() {  # name, expected text, command...
   local name=$1 text=$2; shift 2

@@ -235,7 +235,7 @@ TEST(FitOptions, ChoicesRoundTripThroughTheirNamesAndUnknownNamesAreRefused) {
     ASSERT_TRUE(StringToLossType(LossTypeToString(t), &back));
     EXPECT_EQ(back, t);
   }
-  for (KineticsForm f : {KineticsForm::first_order, KineticsForm::cushioning, KineticsForm::power}) {
+  for (KineticsForm f : kKineticsForms) {
     KineticsForm back = KineticsForm::first_order;
     ASSERT_TRUE(StringToKineticsForm(KineticsFormToString(f), &back));
     EXPECT_EQ(back, f);

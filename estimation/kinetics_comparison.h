@@ -1,0 +1,70 @@
+// First-order diagnosis (estimation/README.md "Comparing kinetics"): the same model fitted with every
+// kinetics candidate — first-order, cushioning, power, distributed-strength — from several starts
+// each, compared by AIC. First-order kinetics is rejected when another candidate's AIC is lower by
+// more than KineticsComparisonOptions::rejection_margin (10), and consistent with the data otherwise.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "estimation/fit.h"
+#include "estimation/parametrised_model.h"
+#include "estimation/psd_data.h"
+
+namespace millpbm::estimation {
+
+struct KineticsComparisonOptions {
+  // AIC difference beyond which first order is rejected. Default 10: for one extra parameter a
+  // likelihood-ratio statistic above 12, p ≈ 5e-4 under first order (Burnham & Anderson's
+  // "essentially no support" for the worse model).
+  double rejection_margin = 10.0;
+  // Starting values of each candidate's own parameter, tried from the first-order optimum (the other
+  // parameters there) and, once more, from the registry's default start of every parameter. From the
+  // first-order optimum alone a fit can stay at c = 0 (a saddle for power, a flat valley for cv).
+  std::vector<double> cushioning_starts{0.5, 2.0, 8.0};
+  std::vector<double> power_starts{0.3, 1.0, 3.0};
+  std::vector<double> distributed_strength_starts{0.3, 0.7, 1.2};
+  // Points of the fitted top-size curves in the report, from the first to the last measured time.
+  std::size_t curve_points = 60;
+};
+
+struct KineticsCandidate {
+  KineticsForm kinetics = KineticsForm::first_order;
+  bool fitted = false;  // false: no start gave a usable solution (`failure` says why)
+  std::string failure;
+  FitResult result;        // the best of its starts
+  std::size_t fits = 0;    // starts tried
+  double seconds = 0.0;    // wall time of all its fits
+  double delta_aic = 0.0;  // AIC − the lowest AIC among the fitted candidates
+  // ln m_1(t)/m_1(0) of the fitted model (the top sieve class) on curve_times_s.
+  std::vector<double> curve_times_s, top_size_log_ratio;
+};
+
+struct KineticsComparison {
+  std::vector<KineticsCandidate> candidates;  // first-order, cushioning, power, distributed-strength
+  std::size_t preferred = 0;                  // the fitted candidate with the lowest AIC
+  bool first_order_rejected = false;
+  double rejection_margin = 10.0;
+  // ln m_1(t)/m_1(0) of the data (NaN where m_1(t) is not positive or not measured).
+  std::vector<double> measured_times_s, measured_top_size_log_ratio;
+  // The options the preferred candidate was fitted with (its params.csv and report use them).
+  FitOptions preferred_options;
+
+  const KineticsCandidate& best() const { return candidates[preferred]; }
+  // One sentence: "first-order kinetics: rejected (distributed-strength AIC lower by 35.2 > 10)".
+  std::string verdict() const;
+};
+
+// Fits every candidate to `data` with `options` (model, error model, bounds; options.kinetics is
+// ignored, and entries of fixed/start/bounds naming another candidate's parameter are dropped for
+// the candidates without it). Throws InputError for bad options and std::runtime_error when the
+// first-order fit itself fails.
+KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& options,
+                                    const KineticsComparisonOptions& comparison = {});
+
+// The text of kinetics.csv: exactly kinetics,free_parameters,cost,aic,bic,r2,delta_aic, one row per
+// candidate (nan for a candidate that could not be fitted).
+std::string kinetics_csv(const KineticsComparison& comparison);
+
+}  // namespace millpbm::estimation

@@ -1,0 +1,28 @@
+#!/bin/bash
+# scripts/plot_psd.py on a fit folder (psd_fit.csv, psd_stats.csv) and on a predict folder, and its
+# --help. Exits 77 (ctest: skipped) with a message when the Python has no matplotlib.
+# Usage: plot_psd_test.sh PYTHON MILLPBM REPO_ROOT WORK_DIR
+set -u
+python=$1; millpbm=$2; root=$3; work=$4
+rm -rf "$work"; mkdir -p "$work"
+fail() { echo "FAIL: $*"; exit 1; }
+if ! "$python" -c "import matplotlib, numpy" 2> /dev/null; then
+  echo "SKIPPED: $python has no matplotlib/numpy; scripts/plot_psd.py is not tested"; exit 77
+fi
+"$python" "$root/scripts/plot_psd.py" --help > "$work/help.log" || fail "--help"
+grep -q "usage: plot_psd.py" "$work/help.log" || fail "--help text: $(cat "$work/help.log")"
+"$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --quiet --out "$work/fit" || fail "fit"
+"$python" "$root/scripts/plot_psd.py" "$work/fit" > "$work/fit.log" 2>&1 || fail "fit folder: $(cat "$work/fit.log")"
+[ -s "$work/fit/psd_fit.png" ] || fail "no psd_fit.png"
+# A PNG starts with \x89PNG.
+[ "$(head -c 4 "$work/fit/psd_fit.png" | tail -c 3)" = "PNG" ] || fail "psd_fit.png is not a PNG"
+if "$python" -c "import h5py" 2> /dev/null; then
+  "$millpbm" predict "$root/datasets/cases/austin_20.toml" --out "$work/predict" --quiet || fail "predict"
+  "$python" "$root/scripts/plot_psd.py" "$work/predict" > "$work/predict.log" 2>&1 || fail "predict folder: $(cat "$work/predict.log")"
+  [ -s "$work/predict/psd.png" ] || fail "no psd.png"
+else
+  echo "note: no h5py, the predict folder is not plotted"
+fi
+"$python" "$root/scripts/plot_psd.py" "$work" > "$work/none.log" 2>&1 && fail "a folder with neither file was plotted"
+grep -q "neither psd.h5" "$work/none.log" || fail "message for a folder with neither file: $(cat "$work/none.log")"
+echo "plot_psd.py: ok"
