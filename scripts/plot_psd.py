@@ -36,7 +36,8 @@ def p80_axis(ax, rows, time_key, size_key, scale, label_of):
         points.sort()
         t = [p[0] for p in points]
         x = [p[1] for p in points]
-        ax.plot(t, x, "o" if label == "measured" else "-", ms=4, label=label)
+        # Measured: points; fitted: the model's line through them; a prediction: its output times.
+        ax.plot(t, x, {"measured": "o", "fitted": "-"}.get(label, "o-"), ms=4, label=label)
     ax.set_xlabel("grinding time [min]")
     ax.set_ylabel("x80 (P80) [µm]")
     ax.grid(True, alpha=0.3)

@@ -1,14 +1,22 @@
 #!/bin/bash
 # scripts/plot_psd.py on a fit folder (psd_fit.csv, psd_stats.csv) and on a predict folder, and its
-# --help. Exits 77 (ctest: skipped) with a message when the Python has no matplotlib.
+# --help. Exits 77 (ctest: skipped) with a message when no Python at hand has matplotlib.
 # Usage: plot_psd_test.sh PYTHON MILLPBM REPO_ROOT WORK_DIR
 set -u
 python=$1; millpbm=$2; root=$3; work=$4
 rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
-if ! "$python" -c "import matplotlib, numpy" 2> /dev/null; then
-  echo "SKIPPED: $python has no matplotlib/numpy; scripts/plot_psd.py is not tested"; exit 77
+# The configured Python, else Debian's (the README's /usr/bin/python3), whichever has matplotlib.
+found=""
+for candidate in "$python" /usr/bin/python3; do
+  if [ -x "$candidate" ] && "$candidate" -c "import matplotlib, numpy" 2> /dev/null; then found=$candidate; break; fi
+done
+if [ -z "$found" ]; then
+  echo "SKIPPED: neither $python nor /usr/bin/python3 has matplotlib and numpy; scripts/plot_psd.py is not tested"
+  exit 77
 fi
+python=$found
+echo "plotting with $python"
 "$python" "$root/scripts/plot_psd.py" --help > "$work/help.log" || fail "--help"
 grep -q "usage: plot_psd.py" "$work/help.log" || fail "--help text: $(cat "$work/help.log")"
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --quiet --out "$work/fit" || fail "fit"
