@@ -1104,9 +1104,10 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   FitResult res;
   res.model = options.model;
   // The distributed strength has no sensitivity kernel: its Jacobian is always differenced.
-  res.jacobian = options.kinetics == KineticsForm::distributed_strength && options.jacobian == JacobianType::kSensitivities
-                     ? "central differences (distributed strength)"
-                     : JacobianTypeToString(options.jacobian);
+  res.jacobian =
+      options.kinetics == KineticsForm::distributed_strength && options.jacobian == JacobianType::kSensitivities
+          ? "central differences (distributed strength)"
+          : JacobianTypeToString(options.jacobian);
   res.warnings = options.input_warnings;
   if (auto warning = coarse_grid_warning(data, options)) res.warnings.push_back(*warning);
 
