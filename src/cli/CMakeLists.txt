@@ -2,8 +2,9 @@
 # more. PETSc (`--solver petsc`, the plugin of src/pbm/petsc) and Ceres (`fit`, the module below)
 # are shared objects opened on demand, so `--help`, `predict`, `dem` and `rates` start in a few
 # milliseconds (bench/RESULTS.md, start-up).
-add_library(millpbm_cli_commands STATIC predict_command.cpp petsc_arguments.cpp dem_command.cpp)
-target_link_libraries(millpbm_cli_commands PUBLIC millpbm_core millpbm_dem millpbm_rates CLI11::CLI11 fmt::fmt-header-only
+add_library(millpbm_cli_commands STATIC predict_command.cpp petsc_arguments.cpp dem_command.cpp
+            study_command.cpp)
+target_link_libraries(millpbm_cli_commands PUBLIC millpbm_core millpbm_dem millpbm_rates millpbm_study CLI11::CLI11 fmt::fmt-header-only
                       PRIVATE millpbm_warnings)
 
 # `millpbm fit` (estimation/ with Ceres and its ~20 shared libraries), loaded by main() only when

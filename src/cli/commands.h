@@ -49,6 +49,8 @@ inline constexpr int kExitIncomplete = 3;
 void register_predict_command(CLI::App& app);
 // `millpbm dem` and `millpbm rates`: DEM of a ball mill and DEM-predicted rates (dem/, src/).
 void register_dem_commands(CLI::App& app);
+// `millpbm study`: a family of DEM runs from one study file (src/study/).
+void register_study_command(CLI::App& app);
 // `millpbm fit`: estimation from measured PSDs (estimation/), in the fit module (main.cpp).
 void register_fit_command(CLI::App& app);
 inline constexpr const char* kFitDescription = "Fit the PBM to measured size distributions over grinding time (Ceres)";

@@ -90,6 +90,7 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   app.set_version_flag("--version", "millpbm 0.1.0");
   millpbm::cli::register_predict_command(app);
   millpbm::cli::register_dem_commands(app);
+  millpbm::cli::register_study_command(app);
   try {
     const std::string named = named_subcommand(args);
     register_fit_command(app, named == "fit");

@@ -186,7 +186,7 @@ StudyDefinition read_study_file(const fs::path& path) {
 
 StudyDefinition parse_study(const std::string& text, const fs::path& path) {
   const std::string file = path.string();
-  const toml::table root = parse_toml(text, file);
+  toml::table root = parse_toml(text, file);  // not const: [evolution] is moved out below
   TableReader top(&root, "", file);
   StudyDefinition study;
   study.source_path = file;
@@ -204,10 +204,10 @@ StudyDefinition parse_study(const std::string& text, const fs::path& path) {
   if (top.table("set").present()) set_entries = entries_in_file_order(*root["set"].as_table(), "set", file);
   if (top.table("vary").present()) vary_entries = entries_in_file_order(*root["vary"].as_table(), "vary", file);
   if (top.has("evolution")) {
-    // [evolution] (issue 10, item 3) is kept unparsed: its keys are designed with the evolution
-    // itself, which will read and check them.
+    // [evolution] is read and checked by read_evolution (evolution.h), with the evolution itself.
     if (!top.table("evolution").present()) top.fail("evolution", "expected a table [evolution]");
-    study.evolution = *root["evolution"].as_table();
+    // Moved, not copied: toml++ keeps a node's source position (its line, for messages) only on a move.
+    study.evolution = std::move(*root["evolution"].as_table());
   }
   top.finish();  // mill, material, [set], [vary], [evolution] and nothing else
 

@@ -58,8 +58,8 @@ struct StudyDefinition {
   std::vector<Override> set;           // [set], in the file's order
   std::vector<std::string> varied_keys;  // [vary]'s keys, in the file's order
   std::vector<StudyVariant> variants;  // at least one (one when [vary] is absent)
-  // [evolution] (issue 10, item 3: the pseudo-coupled PSD evolution, whose keys are not designed
-  // yet): accepted as a table and kept unparsed for the code that will read it.
+  // [evolution] (issue 10, item 3: the pseudo-coupled PSD evolution), kept as a table here and read
+  // and checked by read_evolution (evolution.h) before anything is written.
   std::optional<toml::table> evolution;
 };
 

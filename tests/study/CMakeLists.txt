@@ -4,3 +4,11 @@ add_executable(study_tests study_file_test.cpp)
 target_link_libraries(study_tests PRIVATE millpbm_study millpbm_warnings GTest::gtest_main)
 target_compile_definitions(study_tests PRIVATE MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(study_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+
+# `millpbm study` through the executable on a tiny mill (each DEM run well under a second), and the
+# runner's pieces (child processes, energy columns, the evolution's forecast).
+add_executable(study_command_tests study_command_test.cpp)
+target_link_libraries(study_command_tests PRIVATE millpbm_study millpbm_warnings GTest::gtest_main)
+target_compile_definitions(study_command_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>")
+add_dependencies(study_command_tests millpbm)
+gtest_discover_tests(study_command_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)

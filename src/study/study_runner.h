@@ -1,0 +1,62 @@
+// `millpbm study STUDY.toml --out DIR [--jobs N]` as a library call: write the variants' mill files,
+// run the DEM on those that need it (child processes, child_runs.h), then compute the rates and
+// write study.csv, report.html (and evolution.csv with [evolution]).
+//
+// What is on disk, and why it survives an interruption:
+//  - DIR/variant_<k>/ is the study's resumable state, and is deliberately NOT staged: each variant
+//    is written as soon as it is known (mill.toml, atomically) and run into its own folder by
+//    `millpbm dem`, whose own output set makes spectra.h5 and the rest appear at once. Only then
+//    is DIR/variant_<k>/.millpbm-study.done written (atomically), holding a hash of the mill.toml
+//    the outputs were made from. A variant counts as done when that stamp matches the hash of the
+//    variant's current mill text and spectra.h5 is there; anything else is (re)run. An interrupted
+//    study so keeps every variant that finished, and a rerun runs only the rest.
+//  - A variant interrupted mid-run leaves its periodic DEM checkpoint beside its folder
+//    (DIR/variant_<k>.checkpoint.bin, dem/mill_run.h); a rerun with the same mill.toml continues
+//    from it (`millpbm dem --restart`). A variant whose mill.toml changed loses its folder's
+//    contents and that checkpoint (study_file.h, write_variants).
+//  - The summary files (study.csv, report.html, evolution.csv) are one output set of the study
+//    (OutputSet "study", src/common/output_set.h): staged beside DIR and moved in at the end, so
+//    they are never half-written and never stale beside newer variants.
+// A refused input (the study file, the material file, [evolution]) is reported before anything
+// is written.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "src/study/evolution.h"
+#include "src/study/study_file.h"
+#include "src/study/study_table.h"
+
+namespace millpbm::study {
+
+struct StudyRunOptions {
+  std::filesystem::path out_dir;
+  // DEM runs at the same time (child processes). Default 1.
+  int jobs = 1;
+  // The millpbm executable the children run (`millpbm dem ...`); the CLI passes itself.
+  std::string executable;
+  // Progress lines ("variant 2 of 3: t = ... ETA 14 s") go here; stdout when empty.
+  std::function<void(const std::string&)> print;
+};
+
+struct StudySummary {
+  int variants = 0;
+  int runs = 0;    // DEM runs made by this call (variants and evolution steps)
+  int reused = 0;  // DEM runs found done and not rerun
+  std::vector<VariantResult> results;
+  std::vector<EvolutionStep> evolution;  // empty without [evolution]
+};
+
+// Runs the study (see above). Throws InputError on bad input (before anything is written) and when
+// a variant's run refuses its input; std::runtime_error when a run fails.
+StudySummary run_study(const StudyDefinition& study, const StudyRunOptions& options);
+
+// The stamp of a finished run: DIR/variant_<k>/.millpbm-study.done (or a step's folder).
+std::filesystem::path done_stamp_path(const std::filesystem::path& run_folder);
+// The text the stamp holds for a mill text: "mill.toml fnv1a64 <16 hex digits>\n".
+std::string done_stamp_text(const std::string& mill_toml);
+
+}  // namespace millpbm::study

@@ -1,0 +1,384 @@
+// `millpbm study` through the executable (issue 10, item 4): a tiny two-variant study runs, writes
+// study.csv with the issue's columns and report.html; a second run reruns nothing and gives an
+// identical study.csv; a changed or unfinished variant is the only one rerun; the rate columns are
+// what `millpbm rates` gives on the variant's spectra.h5; a bad key or value is refused before any
+// DEM runs, with exit code 2 and nothing written; the evolution writes evolution.csv. The mill is
+// tiny (a hundred particles, 70 ms of simulated time), so each run takes a fraction of a second.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "dem/mill_config.h"
+#include "dem/spectra.h"
+#include "src/rates/vogel_peukert_rates.h"
+#include "src/common/input_error.h"
+#include "src/study/child_runs.h"
+#include "src/study/evolution.h"
+#include "src/study/study_runner.h"
+#include "src/study/study_table.h"
+
+namespace millpbm::study {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string read_text(const fs::path& path) {
+  std::ifstream is(path, std::ios::binary);
+  std::ostringstream s;
+  s << is.rdbuf();
+  return s.str();
+}
+
+// A small drum with 24 balls and two feed classes: enough impacts per class for a rate, and
+// ~100 particles so that 70 ms of simulated time takes well under a second.
+const char* const kTinyMill = R"(# tiny mill for the study tests
+[drum]
+diameter_m = 0.04
+length_m = 0.02
+speed_fraction_critical = 0.7
+facets = 0
+[materials.steel]
+density_kg_m3 = 7800
+youngs_modulus_Pa = 1.0e8
+poisson_ratio = 0.3
+[materials.glass]
+density_kg_m3 = 2500
+youngs_modulus_Pa = 1.0e8
+poisson_ratio = 0.3
+[[interactions]]
+pair = ["steel", "steel"]
+restitution = 0.8
+friction = 0.4
+[[interactions]]
+pair = ["steel", "glass"]
+restitution = 0.6
+friction = 0.5
+[[interactions]]
+pair = ["glass", "glass"]
+restitution = 0.6
+friction = 0.5
+[balls]
+material = "steel"
+diameter_m = 0.005
+count = 24
+[feed]
+material = "glass"
+diameter_m = [0.002, 0.0014]
+mass_fraction = [0.5, 0.5]
+mass_kg = 0.0004
+[run]
+settle_s = 0.02
+record_s = 0.05
+dt_s = "auto"
+seed = 3
+progress_interval_s = 0
+)";
+
+// The material of datasets/materials/lab_mill_illustrative.toml: W_min = 0.01 J/kg at 1 mm.
+const char* const kMaterial = "f_mat_kg_per_J_m = 1.0\nx_w_min_J_m_per_kg = 1.0e-5\n";
+
+struct Result {
+  int code = -1;
+  std::string output;
+};
+
+class StudyCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("millpbm_study_cmd_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    std::ofstream(dir_ / "tiny.toml") << kTinyMill;
+    std::ofstream(dir_ / "glass.toml") << kMaterial;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  fs::path write_study(const std::string& body) {
+    std::ofstream(dir_ / "study.toml") << "mill = \"tiny.toml\"\nmaterial = \"glass.toml\"\n" << body;
+    return dir_ / "study.toml";
+  }
+  // Runs millpbm with `args`, stdout and stderr together.
+  Result millpbm(const std::string& args) {
+    const fs::path log = dir_ / "log.txt";
+    const std::string cmd = std::string("'") + MILLPBM_EXECUTABLE + "' " + args + " > '" + log.string() + "' 2>&1";
+    const int status = std::system(cmd.c_str());
+    return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, read_text(log)};
+  }
+  Result study(const std::string& extra = "") {
+    return millpbm("study '" + (dir_ / "study.toml").string() + "' --out '" + out().string() + "' " + extra);
+  }
+  fs::path out() const { return dir_ / "out"; }
+
+  fs::path dir_;
+};
+
+const char* const kTwoBallSizes = "[vary]\n\"balls.diameter_m\" = [0.005, 0.004]\n\"balls.count\" = [24, 46]\n";
+
+std::vector<std::string> split(const std::string& line, char sep) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream is(line);
+  while (std::getline(is, cell, sep)) out.push_back(cell);
+  return out;
+}
+
+// study.csv as rows of name -> text.
+std::vector<std::map<std::string, std::string>> read_csv(const fs::path& path) {
+  std::istringstream is(read_text(path));
+  std::string line;
+  std::getline(is, line);
+  const std::vector<std::string> header = split(line, ',');
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(is, line)) {
+    const std::vector<std::string> cells = split(line, ',');
+    std::map<std::string, std::string> row;
+    for (std::size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+fs::file_time_type mtime(const fs::path& p) { return fs::last_write_time(p); }
+
+TEST_F(StudyCommand, ATinyTwoVariantStudyWritesStudyCsvWithTheIssuesColumnsAndAReport) {
+  write_study(kTwoBallSizes);
+  const Result r = study("--jobs 2");
+  ASSERT_EQ(r.code, 0) << r.output;
+  // Progress names the variant and forwards the child's lines.
+  EXPECT_NE(r.output.find("variant 1 of 2: millpbm dem:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("variant 2 of 2: summary:"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(", ETA "), std::string::npos) << r.output;
+  const std::string csv = read_text(out() / "study.csv");
+  const std::string required =
+      "variant,parameter,value,class,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,"
+      "impact_share_above_threshold,energy_share_above_threshold,rate_A_per_s,rate_B_per_s,rate_no_threshold_per_s,"
+      "power_W,specific_energy_kWh_per_t_per_min";
+  ASSERT_EQ(csv.rfind(required, 0), 0U) << csv.substr(0, 400);
+  const auto rows = read_csv(out() / "study.csv");
+  ASSERT_EQ(rows.size(), 4U);  // 2 variants x 2 feed classes
+  EXPECT_EQ(rows[0].at("parameter"), "balls.diameter_m;balls.count");
+  EXPECT_EQ(rows[0].at("value"), "0.005;24");
+  EXPECT_EQ(rows[3].at("value"), "0.004;46");
+  EXPECT_EQ(rows[3].at("variant"), "2");
+  EXPECT_EQ(rows[3].at("class"), "2");
+  // Each variant's mill file holds its values, and its run is beside it.
+  const std::string mill2 = read_text(out() / "variant_2/mill.toml");
+  EXPECT_NE(mill2.find("diameter_m = 0.004"), std::string::npos) << mill2;
+  EXPECT_NE(mill2.find("count = 46"), std::string::npos) << mill2;
+  EXPECT_TRUE(fs::exists(out() / "variant_2/spectra.h5"));
+  // Physical sanity: impacts happened, the drum did work, and the energy columns follow from it.
+  for (const auto& row : rows) {
+    EXPECT_GT(std::stod(row.at("collision_freq_per_s")), 0.0);
+    EXPECT_GE(std::stod(row.at("rate_no_threshold_per_s")), std::stod(row.at("rate_A_per_s")));
+    const double power = std::stod(row.at("power_W")), mass = std::stod(row.at("feed_mass_kg"));
+    EXPECT_GT(power, 0.0);
+    // 4e-4 kg of feed (mass_kg), to the rounding of the particle counts.
+    EXPECT_NEAR(mass, 4e-4, 4e-4 * 0.1);
+    EXPECT_NEAR(std::stod(row.at("specific_energy_kWh_per_t_per_min")), power / (60.0 * mass), 1e-12 * power / mass);
+  }
+  const std::string html = read_text(out() / "report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_EQ(html.find("<script"), std::string::npos);
+  EXPECT_EQ(html.find("http://www.w3.org/2000/svg'"), html.find("http://"));  // no external resource
+}
+
+TEST_F(StudyCommand, ASecondRunRerunsNothingAndGivesAnIdenticalStudyCsv) {
+  write_study(kTwoBallSizes);
+  ASSERT_EQ(study().code, 0);
+  const std::string csv = read_text(out() / "study.csv");
+  const auto t1 = mtime(out() / "variant_1/spectra.h5"), t2 = mtime(out() / "variant_2/spectra.h5");
+  const Result again = study();
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("0 DEM runs made, 2 done earlier"), std::string::npos) << again.output;
+  EXPECT_EQ(mtime(out() / "variant_1/spectra.h5"), t1);
+  EXPECT_EQ(mtime(out() / "variant_2/spectra.h5"), t2);
+  EXPECT_EQ(read_text(out() / "study.csv"), csv);
+}
+
+TEST_F(StudyCommand, OnlyAChangedOrUnfinishedVariantIsRerun) {
+  write_study(kTwoBallSizes);
+  ASSERT_EQ(study().code, 0);
+  const auto t1 = mtime(out() / "variant_1/spectra.h5");
+  // Variant 2 changes: only it runs again.
+  write_study("[vary]\n\"balls.diameter_m\" = [0.005, 0.0045]\n\"balls.count\" = [24, 33]\n");
+  Result r = study();
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 DEM run made, 1 done earlier"), std::string::npos) << r.output;
+  EXPECT_EQ(mtime(out() / "variant_1/spectra.h5"), t1);
+  EXPECT_NE(read_text(out() / "variant_2/mill.toml").find("count = 33"), std::string::npos);
+  // A variant that was interrupted before it finished has no done stamp: it is rerun, alone.
+  fs::remove(done_stamp_path(out() / "variant_2"));
+  r = study();
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("1 DEM run made, 1 done earlier"), std::string::npos) << r.output;
+  EXPECT_EQ(mtime(out() / "variant_1/spectra.h5"), t1);
+}
+
+TEST_F(StudyCommand, TheRateColumnsAreWhatMillpbmRatesGivesOnTheVariantsSpectra) {
+  write_study(kTwoBallSizes);
+  ASSERT_EQ(study().code, 0);
+  const auto rows = read_csv(out() / "study.csv");
+  const fs::path spectra_path = out() / "variant_2/spectra.h5";
+  // The library call behind `millpbm rates`, to 1e-12 (study.csv holds shortest round-trip doubles).
+  const dem::Spectra spectra = dem::read_spectra_h5(spectra_path.string());
+  const VogelPeukertMaterial material = load_vogel_peukert_material((dir_ / "glass.toml").string());
+  RateOptions a, b, none;
+  b.form = RateForm::kB;
+  none.threshold = false;
+  const auto ka = vogel_peukert_rates(spectra, material, a), kb = vogel_peukert_rates(spectra, material, b),
+             kn = vogel_peukert_rates(spectra, material, none);
+  ASSERT_EQ(ka.size(), 2U);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& row = rows[2 + i];
+    ASSERT_GT(ka[i].rate_per_s, 0.0);
+    EXPECT_NEAR(std::stod(row.at("rate_A_per_s")), ka[i].rate_per_s, 1e-12 * ka[i].rate_per_s);
+    EXPECT_NEAR(std::stod(row.at("rate_B_per_s")), kb[i].rate_per_s, 1e-12 * kb[i].rate_per_s);
+    EXPECT_NEAR(std::stod(row.at("rate_no_threshold_per_s")), kn[i].rate_per_s, 1e-12 * kn[i].rate_per_s);
+    EXPECT_NEAR(std::stod(row.at("collision_freq_per_s")), ka[i].collision_freq_per_s, 1e-12 * ka[i].collision_freq_per_s);
+  }
+  // And the command itself: rates.csv carries 9 significant digits, so it agrees to 1e-8.
+  const std::vector<std::pair<std::string, std::string>> forms = {
+      {"", "rate_A_per_s"}, {"--form B", "rate_B_per_s"}, {"--no-threshold", "rate_no_threshold_per_s"}};
+  for (const auto& [flag, column] : forms) {
+    const fs::path rates_dir = dir_ / ("rates" + std::to_string(column.size()));
+    const Result r = millpbm("rates '" + spectra_path.string() + "' '" + (dir_ / "glass.toml").string() + "' --out '" +
+                             rates_dir.string() + "' --quiet " + flag);
+    ASSERT_EQ(r.code, 0) << r.output;
+    const auto rates = read_csv(rates_dir / "rates.csv");
+    ASSERT_EQ(rates.size(), 2U);
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double cli = std::stod(rates[i].at("rate_per_s")), ours = std::stod(rows[2 + i].at(column));
+      EXPECT_NEAR(ours, cli, 1e-8 * cli) << column;
+    }
+  }
+}
+
+TEST_F(StudyCommand, ABadKeyOrValueIsRefusedBeforeAnyRunWithExitTwoAndNothingWritten) {
+  write_study("[vary]\n\"balls.diamter_m\" = [0.005, 0.004]\n");
+  Result r = study();
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("study.toml:4: key 'balls.diamter_m': not a key of the mill file format"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out()));
+  write_study("[vary]\n\"balls.diameter_m\" = [0.005, -0.004]\n");
+  r = study();
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("variant 2 (balls.diameter_m = -0.004): key 'balls.diameter_m'"), std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out()));
+  // A bad [evolution] likewise.
+  write_study("[evolution]\ntimes_min = [1, 3]\nbreakage = { phi = 0.5, gamma = 1.0, beta = 4.0 }\n");
+  r = study();
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("study.toml:4: key 'evolution.times_min': expected the first time to be 0"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out()));
+  // A bad material file is refused before anything is written, too.
+  std::ofstream(dir_ / "glass.toml") << "f_mat_kg_per_J_m = -1\nx_w_min_J_m_per_kg = 1e-5\n";
+  write_study(kTwoBallSizes);
+  r = study();
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("f_mat_kg_per_J_m"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out()));
+}
+
+TEST_F(StudyCommand, TheEvolutionRunsTheDemAtTheForecastPsdAndWritesEvolutionCsv) {
+  write_study("[evolution]\ntimes_min = [0, 3]\nbreakage = { phi = 0.5, gamma = 1.0, beta = 4.0 }\n");
+  const Result r = study();
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("evolution step 1 of 1 (3 min): millpbm dem:"), std::string::npos) << r.output;
+  const std::string csv = read_text(out() / "evolution.csv");
+  ASSERT_EQ(csv.rfind("step,time_min,class,mass_fraction,rate_A_per_s\n", 0), 0U) << csv;
+  const auto rows = read_csv(out() / "evolution.csv");
+  ASSERT_EQ(rows.size(), 6U);  // 2 steps x (2 DEM classes + the pan)
+  double sum0 = 0.0, sum1 = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    sum0 += std::stod(rows[i].at("mass_fraction"));
+    sum1 += std::stod(rows[3 + i].at("mass_fraction"));
+  }
+  EXPECT_NEAR(sum0, 1.0, 1e-12);
+  EXPECT_NEAR(sum1, 1.0, 1e-12);  // the PBM conserves mass
+  // The coarse class lost mass, at the rate the feed's DEM gave it: m1 = m0 exp(-k0 t) exactly
+  // for the coarsest class (nothing breaks into it).
+  const double k0 = std::stod(rows[0].at("rate_A_per_s"));
+  EXPECT_GT(k0, 0.0);
+  EXPECT_NEAR(std::stod(rows[3].at("mass_fraction")), 0.5 * std::exp(-k0 * 180.0), 1e-9);
+  EXPECT_EQ(rows[5].at("rate_A_per_s"), "0");  // the pan never breaks
+  EXPECT_GT(std::stod(rows[4].at("rate_A_per_s")), 0.0);  // the step's own DEM
+  // Step 1's DEM feed is that PSD, the pan's mass carried in the finest class.
+  const toml::table step_mill = toml::parse(read_text(out() / "variant_1/step_1/mill.toml"));
+  const toml::array& w = *step_mill["feed"]["mass_fraction"].as_array();
+  EXPECT_NEAR(w[0].value<double>().value(), std::stod(rows[3].at("mass_fraction")), 1e-12);
+  EXPECT_NEAR(w[1].value<double>().value(),
+              std::stod(rows[4].at("mass_fraction")) + std::stod(rows[5].at("mass_fraction")), 1e-12);
+  // Rerun: nothing runs again, evolution.csv is the same.
+  const Result again = study();
+  ASSERT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("0 DEM runs made, 2 done earlier"), std::string::npos) << again.output;
+  EXPECT_EQ(read_text(out() / "evolution.csv"), csv);
+}
+
+TEST(ChildRuns, AFailedChildFailsTheRunWithItsMessageAndStopsTheOthers) {
+  std::vector<std::string> lines;
+  std::vector<ChildRun> runs(2);
+  runs[0].label = "variant 1 of 2";
+  runs[0].argv = {"/bin/sh", "-c", "exec sleep 30"};
+  runs[1].label = "variant 2 of 2";
+  runs[1].argv = {"/bin/sh", "-c", "echo started; echo 'millpbm: error: the charge does not fit' >&2; exit 2"};
+  bool second_succeeded = false;
+  runs[1].on_success = [&] { second_succeeded = true; };
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    run_children(runs, 2, [&](const std::string& l) { lines.push_back(l); });
+    FAIL() << "no exception";
+  } catch (const InputError& e) {  // exit code 2: the child's input was refused
+    EXPECT_STREQ(e.what(), "variant 2 of 2: millpbm dem exited with code 2: millpbm: error: the charge does not fit");
+  }
+  // The sleeping sibling was stopped, not waited out.
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0);
+  EXPECT_FALSE(second_succeeded);
+  ASSERT_FALSE(lines.empty());
+  EXPECT_EQ(lines[0], "variant 2 of 2: started");
+  // Another exit code is a failure, not bad input.
+  std::vector<ChildRun> crash(1);
+  crash[0].label = "variant 1 of 1";
+  crash[0].argv = {"/bin/sh", "-c", "kill -SEGV $$"};
+  EXPECT_THROW(run_children(crash, 1, [](const std::string&) {}), std::runtime_error);
+}
+
+TEST(StudyTable, SpecificEnergyAndEnergySpecificRateFollowTheirDefinitions) {
+  VariantResult v;
+  v.power_W = 2.0;        // W
+  v.feed_mass_kg = 0.05;  // kg
+  // 2 W for a minute into 0.05 kg: 120 J / 0.05 kg = 2400 J/kg = 0.6667 kWh/t.
+  EXPECT_NEAR(v.specific_energy_kWh_per_t_per_min(), 2400.0 / 3600.0, 1e-15);
+  // k = 0.01 /s: k M / P = 2.5e-4 kg/J = 2.5e-4 * 3.6e6 / 1000 t/kWh = 0.9 t/kWh.
+  EXPECT_NEAR(v.energy_specific_rate_t_per_kWh(0.01), 0.9, 1e-14);
+}
+
+TEST(Evolution, ForecastConservesMassAndTheTopClassDecaysExponentially) {
+  const SizeGrid grid = SizeGrid::from_upper_edges({2e-3, 1.4e-3, 1e-3, 0.7e-3});
+  const std::vector<double> m0{0.6, 0.3, 0.1, 0.0};
+  const std::vector<double> k{0.01, 0.006, 0.003};
+  const std::vector<double> m = forecast_psd(grid, {0.5, 1.0, 4.0, 0.0}, m0, k, 60.0);
+  ASSERT_EQ(m.size(), 4U);
+  EXPECT_NEAR(std::accumulate(m.begin(), m.end(), 0.0), 1.0, 1e-12);
+  EXPECT_NEAR(m[0], 0.6 * std::exp(-0.6), 1e-10);
+  EXPECT_GT(m[3], 0.0);
+}
+
+}  // namespace
+}  // namespace millpbm::study
