@@ -1,7 +1,6 @@
 // `millpbm study STUDY.toml --out DIR [--jobs N]`: a thin shell over src/study/study_runner.h.
 #include <fmt/format.h>
 
-#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -24,8 +23,10 @@ void run_study_command(const StudyArguments& a) {
   study::StudyRunOptions options;
   options.out_dir = a.out_dir;
   options.jobs = a.jobs;
-  // The variants run as `millpbm dem` in child processes: this very executable.
-  options.executable = std::filesystem::read_symlink("/proc/self/exe").string();
+  // The variants run as `millpbm dem` in child processes: this very executable, by /proc/self/exe
+  // rather than its resolved path, so that a rebuild of millpbm during a long study (which
+  // replaces the file) still starts the same program.
+  options.executable = "/proc/self/exe";
   (void)study::run_study(definition, options);
 }
 

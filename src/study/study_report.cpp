@@ -42,9 +42,29 @@ const char* const kColors[] = {"#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7
                                "#8c564b", "#e377c2", "#17becf", "#7f7f7f", "#bcbd22"};
 const char* color(std::size_t k) { return kColors[k % std::size(kColors)]; }
 
-// Round tick values 1, 2 or 5 times a power of ten apart (whole decades on a log axis).
-double tick_step(double span, bool log_axis) {
-  const double raw = span / 4.0;
+// Tick positions in axis units (log10 of the value on a log axis): round values 1, 2 or 5 times a
+// power of ten apart on a linear axis; on a log axis whole decades, or 1, 2, 5 (and within one
+// decade every digit) times a power of ten when the range spans under two decades, and round
+// linear values under a third of a decade.
+std::vector<double> ticks(double lo, double hi, bool log_axis) {
+  std::vector<double> out;
+  if (log_axis && hi - lo < 0.3) {
+    // Under a third of a decade: round values on the linear scale, placed on the log axis.
+    for (double v : ticks(std::pow(10.0, lo), std::pow(10.0, hi), false))
+      if (v > 0.0) out.push_back(std::log10(v));
+    return out;
+  }
+  if (log_axis && hi - lo < 2.0) {
+    const std::vector<double> digits = hi - lo < 1.0 ? std::vector<double>{1, 2, 3, 4, 5, 6, 7, 8, 9}
+                                                     : std::vector<double>{1, 2, 5};
+    for (int d = static_cast<int>(std::floor(lo)); d <= static_cast<int>(std::ceil(hi)); ++d)
+      for (double m : digits) {
+        const double v = std::log10(m) + d;
+        if (v >= lo - 1e-9 && v <= hi + 1e-9) out.push_back(v);
+      }
+    return out;
+  }
+  const double raw = (hi - lo) / 4.0;
   const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
   double step = magnitude;
   for (double f : {1.0, 2.0, 5.0, 10.0})
@@ -52,13 +72,15 @@ double tick_step(double span, bool log_axis) {
       step = f * magnitude;
       break;
     }
-  return log_axis ? std::max(1.0, std::round(step)) : step;
+  if (log_axis) step = std::max(1.0, std::round(step));
+  for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) out.push_back(v);
+  return out;
 }
 
 // An SVG chart of several series on log or linear axes (the fit report's chart, estimation/report.cpp,
 // with a linear x axis too, for time and for variant numbers).
 std::string svg_chart(const Axes& a, const std::vector<Series>& series) {
-  const double W = 600, H = 340, L = 70, R = 170, T = 28, B = 46;
+  const double W = 600, H = 340, L = 70, R = 190, T = 28, B = 46;
   auto usable = [&](double x, double y) {
     return std::isfinite(x) && std::isfinite(y) && (!a.log_x || x > 0.0) && (!a.log_y || y > 0.0);
   };
@@ -96,15 +118,13 @@ std::string svg_chart(const Axes& a, const std::vector<Series>& series) {
   auto label = [](double v, bool log_axis) {
     return log_axis ? fmt::format("{:g}", std::pow(10.0, v)) : fmt::format("{:g}", std::abs(v) < 1e-12 ? 0.0 : v);
   };
-  const double sx = tick_step(x1 - x0, a.log_x);
-  for (double v = std::ceil(x0 / sx - 1e-9) * sx; v <= x1 + 1e-9 * sx; v += sx) {
+  for (double v : ticks(x0, x1, a.log_x)) {
     const double x = L + (v - x0) / (x1 - x0) * (W - L - R);
     s += fmt::format("<line x1='{0:.1f}' x2='{0:.1f}' y1='{1}' y2='{2}' stroke='#ddd'/><text x='{0:.1f}' y='{3}' "
                      "text-anchor='middle'>{4}</text>",
                      x, T, H - B, H - B + 14, label(v, a.log_x));
   }
-  const double sy = tick_step(y1 - y0, a.log_y);
-  for (double v = std::ceil(y0 / sy - 1e-9) * sy; v <= y1 + 1e-9 * sy; v += sy) {
+  for (double v : ticks(y0, y1, a.log_y)) {
     const double y = H - B - (v - y0) / (y1 - y0) * (H - T - B);
     s += fmt::format("<line x1='{0}' x2='{1}' y1='{2:.1f}' y2='{2:.1f}' stroke='#eee'/>", L, W - R, y);
     s += fmt::format("<text x='{}' y='{:.1f}' text-anchor='end'>{}</text>", L - 4, y + 4, label(v, a.log_y));
@@ -125,8 +145,11 @@ std::string svg_chart(const Axes& a, const std::vector<Series>& series) {
     if (se.line && !path.empty())
       s += fmt::format("<path d='{}' fill='none' stroke='{}' stroke-width='1.4'{}/>", path, se.color,
                        se.dashed ? " stroke-dasharray='5,3'" : "");
-    s += fmt::format("<text x='{}' y='{}' fill='{}'>{}</text>", W - R + 8, T + 12 + 13.0 * static_cast<double>(k),
-                     se.color, html_escape(se.label));
+    // The legend: a line sample (dashed like its curve) and the label.
+    const double ly = T + 12 + 13.0 * static_cast<double>(k);
+    s += fmt::format("<line x1='{}' x2='{}' y1='{}' y2='{}' stroke='{}' stroke-width='1.4'{}/>", W - R + 6, W - R + 22,
+                     ly - 4, ly - 4, se.color, se.dashed ? " stroke-dasharray='4,2'" : "");
+    s += fmt::format("<text x='{}' y='{}' fill='{}'>{}</text>", W - R + 26, ly, se.color, html_escape(se.label));
   }
   return s + "</svg>";
 }
@@ -234,7 +257,7 @@ std::string study_report_html(const StudyDefinition& study, const StudySummary& 
       s.dashed = true;
       error.push_back(std::move(s));
     }
-    h += svg_chart({"No-threshold error k(no thr.) / k(thr.)", "class size x (mm)", "ratio"}, error);
+    h += svg_chart({"No-threshold error k(no thr.) / k(thr.)", "class size x (mm)", "ratio", true, false}, error);
   }
   h += "</div>";
 
