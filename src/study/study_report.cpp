@@ -154,8 +154,12 @@ std::string svg_chart(const Axes& a, const std::vector<Series>& series) {
   return s + "</svg>";
 }
 
+// A legend entry: the variant's values when they are short, else its number (the table above the
+// charts lists the values).
 std::string variant_label(const VariantResult& v) {
-  return v.value.empty() ? fmt::format("variant {}", v.index) : fmt::format("{}: {}", v.index, v.value);
+  constexpr std::size_t kLegendChars = 22;
+  if (v.value.empty() || v.value.size() > kLegendChars) return fmt::format("variant {}", v.index);
+  return fmt::format("{}: {}", v.index, v.value);
 }
 
 std::vector<double> sizes_mm(const VariantResult& v) {
