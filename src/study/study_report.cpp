@@ -111,7 +111,9 @@ std::string svg_chart(const Axes& a, const std::vector<Series>& series) {
   auto px = [&](double x) { return L + (tx(x) - x0) / (x1 - x0) * (W - L - R); };
   auto py = [&](double y) { return H - B - (ty(y) - y0) / (y1 - y0) * (H - T - B); };
   std::string s = fmt::format(
-      "<svg xmlns='http://www.w3.org/2000/svg' width='{}' height='{}' font-family='sans-serif' font-size='11'>", W, H);
+      "<svg xmlns='http://www.w3.org/2000/svg' width='{0}' height='{1}' font-family='sans-serif' font-size='11'>"
+      "<rect width='{0}' height='{1}' fill='white'/>",  // opaque, also when a chart is copied out (scripts/report_chart.py)
+      W, H);
   s += fmt::format("<text x='{}' y='16' font-size='13'>{}</text>", L, html_escape(a.title));
   s += fmt::format("<rect x='{}' y='{}' width='{}' height='{}' fill='none' stroke='#444'/>", L, T, W - L - R,
                    H - T - B);

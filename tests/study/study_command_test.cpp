@@ -175,8 +175,12 @@ TEST_F(StudyCommand, ATinyTwoVariantStudyWritesStudyCsvWithTheIssuesColumnsAndAR
   EXPECT_EQ(rows[3].at("class"), "2");
   // Each variant's mill file holds its values, and its run is beside it.
   const std::string mill2 = read_text(out() / "variant_2/mill.toml");
-  EXPECT_NE(mill2.find("diameter_m = 0.004"), std::string::npos) << mill2;
-  EXPECT_NE(mill2.find("count = 46"), std::string::npos) << mill2;
+  const dem::MillConfig c2 = dem::parse_mill_config(mill2, "variant_2/mill.toml");
+  EXPECT_EQ(c2.balls.diameter_m, 0.004);  // metres, as given: the study converts nothing
+  EXPECT_EQ(c2.balls.count, 46U);
+  ASSERT_EQ(c2.feed.size(), 2U);  // everything else as in the base
+  EXPECT_EQ(c2.feed[1].diameter_m, 0.0014);
+  EXPECT_EQ(c2.run.seed, 3U);
   EXPECT_TRUE(fs::exists(out() / "variant_2/spectra.h5"));
   // Physical sanity: impacts happened, the drum did work, and the energy columns follow from it.
   for (const auto& row : rows) {
