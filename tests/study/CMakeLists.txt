@@ -9,6 +9,7 @@ gtest_discover_tests(study_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60
 # runner's pieces (child processes, energy columns, the evolution's forecast).
 add_executable(study_command_tests study_command_test.cpp)
 target_link_libraries(study_command_tests PRIVATE millpbm_study millpbm_warnings GTest::gtest_main)
-target_compile_definitions(study_command_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>")
+target_compile_definitions(study_command_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>"
+                           MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(study_command_tests millpbm)
 gtest_discover_tests(study_command_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)

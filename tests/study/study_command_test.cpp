@@ -363,6 +363,23 @@ TEST(ChildRuns, AFailedChildFailsTheRunWithItsMessageAndStopsTheOthers) {
   EXPECT_THROW(run_children(crash, 1, [](const std::string&) {}), std::runtime_error);
 }
 
+TEST(ShippedStudies, EveryStudyOfDatasetsStudiesIsAcceptedBeforeItRuns) {
+  // What `millpbm study` checks before anything is written: the study, every variant's mill file,
+  // the material and [evolution].
+  int studies = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(MILLPBM_SOURCE_DIR) / "datasets/studies")) {
+    if (entry.path().extension() != ".toml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const StudyDefinition s = read_study_file(entry.path());
+    EXPECT_NO_THROW((void)load_vogel_peukert_material(s.material_path.string()));
+    if (s.evolution) {
+      EXPECT_GE(read_evolution(s).times_min.size(), 2U);
+    }
+    ++studies;
+  }
+  EXPECT_GE(studies, 6);
+}
+
 TEST(StudyTable, SpecificEnergyAndEnergySpecificRateFollowTheirDefinitions) {
   VariantResult v;
   v.power_W = 2.0;        // W
