@@ -6,7 +6,10 @@
 // tiny (a hundred particles, 70 ms of simulated time), so each run takes a fraction of a second.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -228,6 +231,53 @@ TEST_F(StudyCommand, OnlyAChangedOrUnfinishedVariantIsRerun) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("1 DEM run made, 1 done earlier"), std::string::npos) << r.output;
   EXPECT_EQ(mtime(out() / "variant_1/spectra.h5"), t1);
+}
+
+TEST_F(StudyCommand, AnInterruptedStudyKeepsItsFinishedVariantsAndTheRerunRunsOnlyTheRest) {
+  // Variant 2 records ten times longer, so that the study is still running it when variant 1 is done.
+  write_study("[vary]\n\"run.record_s\" = [0.05, 0.5]\n");
+  const fs::path log = dir_ / "interrupted.txt";
+  const std::string study_path = (dir_ / "study.toml").string(), out_path = out().string();
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::setpgid(0, 0);  // its own process group, as a shell gives a job: Ctrl-C reaches the children too
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(fd, 1);
+    ::dup2(fd, 2);
+    ::execl(MILLPBM_EXECUTABLE, MILLPBM_EXECUTABLE, "study", study_path.c_str(), "--out", out_path.c_str(), nullptr);
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);
+  const fs::path stamp1 = done_stamp_path(out() / "variant_1");
+  int status = 0;
+  bool exited = false;
+  for (int i = 0; i < 60000 && !fs::exists(stamp1); ++i) {
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      exited = true;
+      break;
+    }
+    ::usleep(1000);
+  }
+  ASSERT_FALSE(exited) << "the study ended before it could be interrupted: " << read_text(log);
+  ASSERT_TRUE(fs::exists(stamp1));
+  ::kill(-pid, SIGINT);  // Ctrl-C
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  // Whether the study was waiting for variant 2 or writing its outputs, it stopped without them.
+  ASSERT_TRUE(WIFEXITED(status)) << read_text(log);
+  EXPECT_EQ(WEXITSTATUS(status), 130) << read_text(log);
+  EXPECT_FALSE(fs::exists(out() / "study.csv"));
+  EXPECT_FALSE(fs::exists(out() / "variant_2/spectra.h5"));
+  for (const auto& entry : fs::directory_iterator(out()))  // no staging folder left behind
+    EXPECT_EQ(entry.path().filename().string().find(".partial-"), std::string::npos) << entry.path();
+  const auto t1 = mtime(out() / "variant_1/spectra.h5");
+  const Result r = study();
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("variant 1 of 2: done earlier with this mill.toml, not rerun"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("1 DEM run made, 1 done earlier"), std::string::npos) << r.output;
+  EXPECT_EQ(mtime(out() / "variant_1/spectra.h5"), t1);
+  EXPECT_EQ(read_csv(out() / "study.csv").size(), 4U);
 }
 
 TEST_F(StudyCommand, TheRateColumnsAreWhatMillpbmRatesGivesOnTheVariantsSpectra) {
