@@ -288,7 +288,7 @@ std::string study_report_html(const StudyDefinition& study, const StudySummary& 
   h += "</div>";
 
   if (results.size() > 1) {
-    h += "<h2>Power across variants</h2><div class='charts'>";
+    h += "<h2>Across variants</h2><div class='charts'>";
     Series p{"drum power", color(0), {}, {}};
     Series e{"specific energy", color(1), {}, {}};
     for (const VariantResult& v : results) {
@@ -299,6 +299,32 @@ std::string study_report_html(const StudyDefinition& study, const StudySummary& 
     }
     h += svg_chart({"Drum power", "variant", "P (W)", false, false}, {p});
     h += svg_chart({"Specific energy input", "variant", "kWh/t per min of grinding", false, false}, {e});
+    // The class quantities across variants, a curve per class, when every variant has the same
+    // classes (a sweep of the mill, not of the feed): readable also when the feed is one class.
+    bool same_classes = true;
+    for (const VariantResult& v : results) same_classes = same_classes && v.rate_a.size() == results[0].rate_a.size();
+    if (same_classes) {
+      auto across = [&](auto value) {
+        std::vector<Series> out;
+        for (std::size_t i = 0; i < results[0].rate_a.size(); ++i) {
+          Series c{fmt::format("class {} ({:.3g} mm)", i + 1, results[0].rate_a[i].representative_m * 1e3), color(i), {}, {}};
+          for (const VariantResult& v : results) {
+            c.x.push_back(v.index);
+            c.y.push_back(value(v, i));
+          }
+          out.push_back(std::move(c));
+        }
+        return out;
+      };
+      h += svg_chart({"k_A across variants", "variant", "k_A (1/s)", false, true},
+                     across([](const VariantResult& v, std::size_t i) { return v.rate_a[i].rate_per_s; }));
+      h += svg_chart({"Collision frequency across variants", "variant", "nu_i (1/s)", false, true},
+                     across([](const VariantResult& v, std::size_t i) { return v.rate_a[i].collision_freq_per_s; }));
+      h += svg_chart({"k^E across variants", "variant", "k^E (t/kWh)", false, true},
+                     across([](const VariantResult& v, std::size_t i) {
+                       return v.energy_specific_rate_t_per_kWh(v.rate_a[i].rate_per_s);
+                     }));
+    }
     h += "</div>";
   }
 
