@@ -1,12 +1,12 @@
 # The millpbm executable: a thin shell over the libraries that loads what a command uses and no
 # more. PETSc (`--solver petsc`, the plugin of src/pbm/petsc) is a shared object opened on demand
-# and Ceres lives in the `fit` executable below, so `--help`, `predict`, `dem` and `rates` start in
-# a few milliseconds (bench/RESULTS.md, start-up).
+# and Ceres lives in the `fit` executable below, so `--help`, `predict`, `dem`, `rates` and `study`
+# start in a few milliseconds (bench/RESULTS.md, start-up).
 add_library(millpbm_cli_shell STATIC shell.cpp petsc_arguments.cpp)
 target_link_libraries(millpbm_cli_shell PUBLIC millpbm_common CLI11::CLI11 PRIVATE millpbm_warnings)
-add_library(millpbm_cli_commands STATIC predict_command.cpp dem_command.cpp)
-target_link_libraries(millpbm_cli_commands PUBLIC millpbm_cli_shell millpbm_core millpbm_dem millpbm_rates CLI11::CLI11
-                      fmt::fmt-header-only PRIVATE millpbm_warnings)
+add_library(millpbm_cli_commands STATIC predict_command.cpp dem_command.cpp study_command.cpp)
+target_link_libraries(millpbm_cli_commands PUBLIC millpbm_cli_shell millpbm_core millpbm_dem millpbm_rates millpbm_study
+                      CLI11::CLI11 fmt::fmt-header-only PRIVATE millpbm_warnings)
 
 # `millpbm fit` is an executable of its own, build/lib/millpbm-fit (estimation/ with Ceres linked
 # statically, the top-level CMakeLists.txt says how), which `millpbm` execs when the command line

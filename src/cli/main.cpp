@@ -92,6 +92,7 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   app.set_version_flag("--version", millpbm::cli::kVersion);
   millpbm::cli::register_predict_command(app);
   millpbm::cli::register_dem_commands(app);
+  millpbm::cli::register_study_command(app);
   const std::string named = named_subcommand(args);
   try {
     register_fit_command(app, named == "fit", argv);
