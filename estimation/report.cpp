@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "src/common/hdf5_file.h"
+#include "src/common/html.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
 #include "src/pbm/params_file.h"
@@ -21,21 +22,6 @@ std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) 
 // A value that is read back (params.csv into `predict --params`): the shortest text that reads
 // back as the same double, so that the prediction uses exactly the fitted parameters.
 std::string exact(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else
-      out += c;
-  }
-  return out;
-}
 
 void write_text(const std::filesystem::path& target, const std::string& text) {
   std::FILE* f = std::fopen(target.c_str(), "wb");

@@ -5,18 +5,16 @@
 
 #include <algorithm>
 #include <cerrno>
-#include <cstring>
-#include <filesystem>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "src/cli/commands.h"
-#include "src/cli/petsc_arguments.h"
 #include "src/cli/shell.h"
-#include "src/common/output_set.h"
 #include "src/common/plugin.h"
 
 namespace {
@@ -80,16 +78,9 @@ void register_fit_command(CLI::App& app, bool run, char** argv) {
 
 // Only allocation can throw outside the handlers (bad_alloc at start-up ends the process anyway).
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
-  // Ctrl-C or SIGTERM removes the staging folders of unfinished output sets (src/common/output_set.h).
-  millpbm::install_interrupt_cleanup();
-  // PETSc options (-ts_type bdf, -ts_monitor, ...) are taken out before CLI11 sees the command
-  // line and passed through to the PETSc back end untouched.
-  std::vector<std::string> args(argv + 1, argv + argc);
-  millpbm::cli::petsc_arguments() = millpbm::cli::extract_petsc_arguments(args);
-
-  CLI::App app{millpbm::cli::kAppDescription, "millpbm"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", millpbm::cli::kVersion);
+  const std::vector<std::string> args = millpbm::cli::start_command_line(argc, argv);
+  CLI::App app;
+  millpbm::cli::describe_app(app);
   millpbm::cli::register_predict_command(app);
   millpbm::cli::register_dem_commands(app);
   millpbm::cli::register_study_command(app);

@@ -4,9 +4,25 @@
 #include <exception>
 
 #include "src/cli/commands.h"
+#include "src/cli/petsc_arguments.h"
 #include "src/common/input_error.h"
+#include "src/common/output_set.h"
 
 namespace millpbm::cli {
+
+std::vector<std::string> start_command_line(int argc, char** argv) {
+  install_interrupt_cleanup();
+  std::vector<std::string> args(argv + 1, argv + argc);
+  petsc_arguments() = extract_petsc_arguments(args);
+  return args;
+}
+
+void describe_app(CLI::App& app) {
+  app.description(kAppDescription);
+  app.name("millpbm");
+  app.require_subcommand(1);
+  app.set_version_flag("--version", kVersion);
+}
 
 int run_command_line(CLI::App& app, const std::vector<std::string>& args) {
   try {

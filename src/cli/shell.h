@@ -13,6 +13,14 @@ namespace millpbm::cli {
 inline constexpr const char* kAppDescription = "millpbm: population balance models and DEM of batch dry milling";
 inline constexpr const char* kVersion = "millpbm 0.1.0";
 
+// What both mains do first: Ctrl-C or SIGTERM removes the staging folders of unfinished output sets
+// (src/common/output_set.h), and the PETSc options (-ts_type bdf, -ts_monitor, ...) are taken out
+// of the command line into petsc_arguments() before CLI11 sees it. Returns the rest.
+std::vector<std::string> start_command_line(int argc, char** argv);
+
+// The application's description and version flag, and its one required subcommand.
+void describe_app(CLI::App& app);
+
 int run_command_line(CLI::App& app, const std::vector<std::string>& args);
 
 }  // namespace millpbm::cli

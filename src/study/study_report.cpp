@@ -7,23 +7,10 @@
 #include <iterator>
 #include <limits>
 
+#include "src/common/html.h"
+
 namespace millpbm::study {
 namespace {
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else
-      out += c;
-  }
-  return out;
-}
 
 // One curve of a chart.
 struct Series {

@@ -13,29 +13,17 @@
 #include <string>
 #include <vector>
 
+#include "tests/dem/cli_run.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using Result = millpbm::test::CliResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(MILLPBM_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 512> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+Result run(const std::string& args) { return millpbm::test::run_millpbm(args); }
 
-std::string read_file(const std::string& path) {
-  std::ifstream is(path);
-  return std::string(std::istreambuf_iterator<char>(is), {});
-}
+std::string read_file(const std::string& path) { return millpbm::test::read_text_file(path); }
 
 fs::path test_dir() {
   const fs::path d = fs::temp_directory_path() /

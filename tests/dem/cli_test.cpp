@@ -19,6 +19,8 @@
 #include <thread>
 #include <vector>
 
+#include "tests/dem/cli_run.h"
+
 namespace {
 
 // A folder of this test's own: ctest runs the tests of this file in parallel processes.
@@ -29,25 +31,11 @@ std::filesystem::path unique_dir(const std::string& name) {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using Result = millpbm::test::CliResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(MILLPBM_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 512> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+Result run(const std::string& args) { return millpbm::test::run_millpbm(args); }
 
-std::string read_file(const std::string& path) {
-  std::ifstream is(path);
-  return std::string(std::istreambuf_iterator<char>(is), {});
-}
+std::string read_file(const std::string& path) { return millpbm::test::read_text_file(path); }
 
 const std::string kLabMill = std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml";
 

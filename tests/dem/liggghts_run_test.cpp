@@ -13,25 +13,15 @@
 
 #include "dem/liggghts_run.h"
 #include "dem/spectra.h"
+#include "tests/dem/cli_run.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int exit_code;
-  std::string output;
-};
+using Result = millpbm::test::CliResult;
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(MILLPBM_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 512> buf{};
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = p ? pclose(p) : -1;
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+Result run(const std::string& args) { return millpbm::test::run_millpbm(args); }
 
 // The lab mill with a short schedule: 0.05 s of settling, 0.01 s recorded.
 fs::path short_lab_mill(const fs::path& dir) {
