@@ -20,6 +20,7 @@ gtest_discover_tests(millpbm_dem_breakage_tests PROPERTIES LABELS sanitize DISCO
 
 if(TARGET millpbm)
   add_executable(millpbm_dem_cli_tests cli_test.cpp breakage_cli_test.cpp)
+  target_include_directories(millpbm_dem_cli_tests PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(millpbm_dem_cli_tests PRIVATE millpbm_warnings GTest::gtest_main)
   target_compile_definitions(millpbm_dem_cli_tests PRIVATE MILLPBM_EXE="$<TARGET_FILE:millpbm>"
                              MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
