@@ -173,17 +173,27 @@ const dem::EnergySummary& class_summary(const dem::Spectra& spectra, const dem::
   return energy == ImpactEnergy::kWork ? c.work_summary : c.onset_summary;
 }
 
+namespace {
+
+// A class of the spectra as the rate formula sees it, before its energies (raw or summary) are set.
+ClassImpacts class_without_energies(const dem::Spectra& spectra, const dem::ClassSpectrum& c) {
+  ClassImpacts in;
+  in.upper_m = c.upper_m;
+  in.lower_m = c.lower_m;
+  in.representative_m = c.representative_m;
+  in.particles = c.particles;
+  in.window_s = spectra.window_s;
+  return in;
+}
+
+}  // namespace
+
 std::vector<ClassRate> vogel_peukert_rates_from_summary(const dem::Spectra& spectra,
                                                         const VogelPeukertMaterial& material,
                                                         const RateOptions& options) {
   std::vector<ClassRate> out;
   for (const auto& c : spectra.classes) {
-    ClassImpacts in;
-    in.upper_m = c.upper_m;
-    in.lower_m = c.lower_m;
-    in.representative_m = c.representative_m;
-    in.particles = c.particles;
-    in.window_s = spectra.window_s;
+    ClassImpacts in = class_without_energies(spectra, c);
     in.summary = &class_summary(spectra, c, options.energy).by_x_energy;
     out.push_back(vogel_peukert_rate(in, material, options));
   }
@@ -198,12 +208,7 @@ std::vector<ClassRate> vogel_peukert_rates(const dem::Spectra& spectra, const Vo
   if (!raw) return vogel_peukert_rates_from_summary(spectra, material, options);
   std::vector<ClassRate> out;
   for (const auto& c : spectra.classes) {
-    ClassImpacts in;
-    in.upper_m = c.upper_m;
-    in.lower_m = c.lower_m;
-    in.representative_m = c.representative_m;
-    in.particles = c.particles;
-    in.window_s = spectra.window_s;
+    ClassImpacts in = class_without_energies(spectra, c);
     in.energy_J_per_kg = options.energy == ImpactEnergy::kWork ? std::span<const double>(c.contact_work_J_per_kg)
                                                                : std::span<const double>(c.onset_J_per_kg);
     in.diameter_m = c.diameter_m;
