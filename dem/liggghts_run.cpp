@@ -127,13 +127,7 @@ std::vector<LoopTime> loop_times(const fs::path& log) {
 MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOptions& options) {
   const MillConfig& cfg = run.config;
   check_liggghts_can_run(cfg);
-  auto say = [&](const std::string& s) {
-    if (options.quiet) return;
-    if (options.print)
-      options.print(s);
-    else
-      std::fputs((s + "\n").c_str(), stdout), std::fflush(stdout);
-  };
+  auto say = [&](const std::string& s) { say_line(options.quiet, options.print, s); };
   const std::string liggghts = find_on_path("liggghts");
   if (liggghts.empty())
     throw std::runtime_error(fmt::format("--engine liggghts: no `liggghts` on PATH; {}", kLiggghtsInstallHint));

@@ -45,15 +45,17 @@ std::filesystem::path side_checkpoint_path(const std::string& out_dir) {
   return dir.parent_path() / (dir.filename().string() + ".checkpoint.bin");
 }
 
+void say_line(bool quiet, const std::function<void(const std::string&)>& print, const std::string& line) {
+  if (quiet) return;
+  if (print)
+    print(line);
+  else
+    std::fputs((line + "\n").c_str(), stdout), std::fflush(stdout);
+}
+
 MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const MillConfig& cfg = run.config;
-  auto say = [&](const std::string& s) {
-    if (options.quiet) return;
-    if (options.print)
-      options.print(s);
-    else
-      std::fputs((s + "\n").c_str(), stdout), std::fflush(stdout);
-  };
+  auto say = [&](const std::string& s) { say_line(options.quiet, options.print, s); };
   MillRunSummary sum;
   sum.limit = run.limit;
   sum.dt_s = run.dt_s;

@@ -29,6 +29,10 @@ struct MillRunOptions {
   std::function<void(const std::string&)> print;
 };
 
+// One progress or summary line of a run: to `print` when given, else to stdout (flushed, so that a
+// study or a pipe sees it at once); nothing when `quiet`. Shared by both engines' runners.
+void say_line(bool quiet, const std::function<void(const std::string&)>& print, const std::string& line);
+
 struct MillRunSummary {
   TimeStepLimit limit;
   double dt_s = 0.0;
