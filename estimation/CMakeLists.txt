@@ -4,6 +4,7 @@ add_library(millpbm_estimation STATIC
   psd_data.cpp
   parametrised_model.cpp
   sensitivities.cpp
+  exact_sensitivities.cpp
   fit.cpp
   kinetics_comparison.cpp
   report.cpp

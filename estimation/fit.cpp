@@ -14,7 +14,9 @@
 #include <numeric>
 #include <random>
 #include <string_view>
+#include <tuple>
 
+#include "estimation/exact_sensitivities.h"
 #include "estimation/student_t.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
@@ -107,17 +109,7 @@ struct FitProblem::Impl {
     for (std::size_t k = 0; k < nf; ++k) chain[k] = parameters[free[k]].log_scale ? values[free[k]] : 1.0;
     SensitivityTrajectory traj;
     try {
-      // The sensitivities of every free parameter in one call each (SensitivityKernel).
-      std::optional<SensitivityKernel> kernel;
-      SensitivityTerms terms;
-      if (jac) {
-        kernel.emplace(instance, std::vector<std::size_t>(free.begin(), free.end()), chain);
-        terms.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
-        terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
-          kernel->newton_solve(gamma, prediction, b, x);
-        };
-      }
-      traj = solve_with_sensitivities(*instance.model, feed, data.times_s, jac ? nf : 0, terms, options.integration);
+      traj = forward(instance, data.times_s, jac != nullptr, chain);
     } catch (const std::runtime_error&) {
       return false;
     }
@@ -140,6 +132,34 @@ struct FitProblem::Impl {
     }
     return true;
   }
+
+  // The model at times_s and, with `sensitivities`, ∂m/∂θ of every free parameter (each scaled by
+  // `chain`): in closed form where it applies (estimation/exact_sensitivities.h), integrated by CVODES
+  // otherwise, the sensitivities of every free parameter in one call (SensitivityKernel). Throws
+  // std::runtime_error when CVODES fails.
+  SensitivityTrajectory forward(const ModelInstance& instance, std::span<const double> times_s, bool sensitivities,
+                                const std::vector<double>& chain) const {
+    const std::size_t nf = sensitivities ? free.size() : 0;
+    if (options.forward_solver == ForwardSolverType::kAuto) {
+      const std::span<const std::size_t> params(free.data(), nf);
+      if (auto exact = exact_sensitivities(instance, params, std::span<const double>(chain.data(), nf), feed, times_s)) {
+        ++closed_form_solves;
+        return std::move(*exact);
+      }
+    }
+    ++integrated_solves;
+    std::optional<SensitivityKernel> kernel;
+    SensitivityTerms terms;
+    if (nf > 0) {
+      kernel.emplace(instance, std::vector<std::size_t>(free.begin(), free.end()), chain);
+      terms.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
+      terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
+        kernel->newton_solve(gamma, prediction, b, x);
+      };
+    }
+    return solve_with_sensitivities(*instance.model, feed, times_s, nf, terms, options.integration);
+  }
+  mutable std::size_t closed_form_solves = 0, integrated_solves = 0;
 
   // The distributed strength has no sensitivity kernel (its state has sub-classes): ∂r/∂internal by
   // central differences of the forward solve, step h = 1e-3 (|x| + 0.1) in internal coordinates,
@@ -442,6 +462,10 @@ bool FitProblem::evaluate(const std::vector<double>& internal, std::vector<doubl
 
 void FitProblem::reuse_jacobians(bool on) { impl_->always_sensitivities = on; }
 
+std::pair<std::size_t, std::size_t> FitProblem::forward_solve_counts() const {
+  return {impl_->closed_form_solves, impl_->integrated_solves};
+}
+
 std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values) const {
   const Impl& d = *impl_;
   // An evaluation at these values already integrated the model (the optimum, evaluated by Ceres).
@@ -450,17 +474,14 @@ std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& 
   for (const auto& c : d.cache)
     if (c.ok && !c.predicted.empty() && d.to_values(c.x) == all_values) return c.predicted;
   const ModelInstance instance = d.model->instantiate(all_values);
-  SensitivityTrajectory traj =
-      solve_with_sensitivities(*instance.model, d.feed, d.data.times_s, 0, {}, d.options.integration);
-  return d.to_sieve_grid(traj.mass_fraction);
+  return d.to_sieve_grid(d.forward(instance, d.data.times_s, false, {}).mass_fraction);
 }
 
 std::vector<std::vector<double>> FitProblem::predict(const std::vector<double>& all_values,
                                                      const std::vector<double>& times_s) const {
   const Impl& d = *impl_;
   const ModelInstance instance = d.model->instantiate(all_values);
-  SensitivityTrajectory traj = solve_with_sensitivities(*instance.model, d.feed, times_s, 0, {}, d.options.integration);
-  return d.to_sieve_grid(traj.mass_fraction);
+  return d.to_sieve_grid(d.forward(instance, times_s, false, {}).mass_fraction);
 }
 
 namespace {
@@ -569,9 +590,12 @@ FitResult fit_from_start_fit(const MeasuredPsd& data, const FitOptions& inner, F
                              std::chrono::steady_clock::time_point clock_start,
                              const std::function<void(const FitResult&, const FitProblem&, FitOptions&)>& take) {
   double first_seconds = 0.0;
+  std::size_t first_closed_form = 0, first_integrated = 0;
   try {
     const FitResult first = fit(data, inner);
     first_seconds = first.seconds;
+    first_closed_form = first.forward_solves_closed_form;
+    first_integrated = first.forward_solves_integrated;
     const FitProblem probe(data, outer);
     take(first, probe, outer);
   } catch (const std::runtime_error&) {
@@ -580,6 +604,8 @@ FitResult fit_from_start_fit(const MeasuredPsd& data, const FitOptions& inner, F
   FitResult res = fit(data, outer);
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   res.start_fit_seconds += first_seconds;
+  res.forward_solves_closed_form += first_closed_form;
+  res.forward_solves_integrated += first_integrated;
   res.start_fit = res.start_fit.empty() ? std::string(name) : std::string(name) + ", " + res.start_fit;
   return res;
 }
@@ -1036,6 +1062,19 @@ bool StringToJacobianType(std::string_view value, JacobianType* type) {
   return false;
 }
 
+const char* ForwardSolverTypeToString(ForwardSolverType type) {
+  return type == ForwardSolverType::kCvode ? "cvode" : "auto";
+}
+
+bool StringToForwardSolverType(std::string_view value, ForwardSolverType* type) {
+  for (ForwardSolverType t : {ForwardSolverType::kAuto, ForwardSolverType::kCvode})
+    if (value == ForwardSolverTypeToString(t)) {
+      *type = t;
+      return true;
+    }
+  return false;
+}
+
 const char* LossTypeToString(LossType type) {
   switch (type) {
     case LossType::kHuber:
@@ -1156,6 +1195,7 @@ FitResult fit(const MeasuredPsd& data, const FitOptions& options) {
   assemble_parameters(fp, values, cov_int, id.identifiable, t95, res);
   assemble_predictions(data, fp, values, r, jac, cov_int, t95, res);
   assemble_rates(fp, values, cov_int, id.identifiable, t95, res);
+  std::tie(res.forward_solves_closed_form, res.forward_solves_integrated) = fp.forward_solve_counts();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   return res;
 }

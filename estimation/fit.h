@@ -36,6 +36,13 @@ enum class JacobianType {
   kSensitivities,  // CVODES forward sensitivities (estimation/sensitivities.h): exact, the default
   kNumeric,        // Ceres central differences of the forward solve, for checking
 };
+// How the model and its sensitivities are solved at each evaluation.
+enum class ForwardSolverType {
+  kAuto,   // the closed form where it applies and is well conditioned (estimation/exact_sensitivities.h:
+           // first-order kinetics, constant rates, up to kExactSensitivityMaxClasses classes), CVODES
+           // otherwise: the default
+  kCvode,  // CVODES forward sensitivities at every evaluation (estimation/sensitivities.h), for checking
+};
 // The robust loss ρ(r²) of the weighted residuals (Ceres' loss functions), with FitOptions::loss_scale.
 enum class LossType { kNone, kHuber, kCauchy, kSoftL1 };
 
@@ -44,6 +51,8 @@ enum class LossType { kNone, kHuber, kCauchy, kSoftL1 };
 // know. (KineticsForm's are beside it, in parametrised_model.h.)
 const char* JacobianTypeToString(JacobianType type);
 bool StringToJacobianType(std::string_view value, JacobianType* type);
+const char* ForwardSolverTypeToString(ForwardSolverType type);  // "auto", "cvode"
+bool StringToForwardSolverType(std::string_view value, ForwardSolverType* type);
 const char* LossTypeToString(LossType type);
 bool StringToLossType(std::string_view value, LossType* type);
 
@@ -109,6 +118,8 @@ struct FitOptions {
   // 1e-13, and the state alone steers the steps (sensitivity_error_control false: the state meets
   // the tolerances on its own; sensitivities within ~1e-6 relative of the error-controlled ones
   // at rtol 1e-8); --sensitivity-error-control turns it back on.
+  // Closed form where it applies (default), or CVODES always. The tolerances below are CVODES'.
+  ForwardSolverType forward_solver = ForwardSolverType::kAuto;
   SensitivityOptions integration = [] {
     SensitivityOptions s;
     s.sensitivity_error_control = false;
@@ -176,6 +187,10 @@ struct FitResult {
   std::string start_fit;           // what that fit was: "power-law", "first-order"; empty if none
   std::size_t starts_at_best = 0;  // starts whose final cost is within 1e-6 (relative) of the best
   std::string jacobian;            // JacobianTypeToString of the option used
+  // Forward solves of the whole fit (every start, the covariance and the report's curves): in
+  // closed form, and integrated by CVODES (non-first-order kinetics, time-variant rates, repeated or
+  // ill-conditioned rates, --solver cvode).
+  std::size_t forward_solves_closed_form = 0, forward_solves_integrated = 0;
 };
 
 // The least-squares problem itself, for fits and for checks of its Jacobian.
@@ -202,6 +217,8 @@ class FitProblem {
   // Compute the Jacobian at every evaluation and keep the last one, so that the Jacobian Ceres asks
   // for at an accepted point costs nothing (fit() turns it on with the sensitivity Jacobian).
   void reuse_jacobians(bool on);
+  // Forward solves so far: {closed form, integrated}.
+  std::pair<std::size_t, std::size_t> forward_solve_counts() const;
   // Model mass fractions on the sieve grid at the data times.
   std::vector<std::vector<double>> predict(const std::vector<double>& all_values) const;
   // ... and at other times (non-decreasing, from the feed's time): the curves of a report.

@@ -219,6 +219,8 @@ std::string summary_text(const FitResult& r) {
     s += fmt::format("  time: {:.4g} s in ceres::Solve, {:.4g} s for the rest (set-up, covariance, identifiability, "
                      "predictions)\n",
                      r.solver_seconds, r.seconds - r.solver_seconds);
+  s += fmt::format("  forward solves: {} in closed form (exact), {} integrated by CVODES\n", r.forward_solves_closed_form,
+                   r.forward_solves_integrated);
   if (r.starts.size() > 1) {
     double worst = 0.0;
     for (const auto& st : r.starts)
@@ -567,6 +569,8 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       if (!r.non_identifiable.empty()) h5.write_strings("/parameters/non_identifiable", r.non_identifiable);
       h5.create_group("/solver");
       h5.attribute("/solver", "jacobian", r.jacobian);
+      h5.attribute("/solver", "forward_solves_closed_form", static_cast<double>(r.forward_solves_closed_form));
+      h5.attribute("/solver", "forward_solves_integrated", static_cast<double>(r.forward_solves_integrated));
       h5.attribute("/solver", "termination", r.termination);
       h5.attribute("/solver", "converged", r.converged ? 1.0 : 0.0);
       h5.attribute("/solver", "iterations", static_cast<double>(r.iterations));

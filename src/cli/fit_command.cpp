@@ -24,6 +24,7 @@ namespace {
 struct FitArguments {
   std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work",
                                   jacobian = "sensitivities", loss = "none";
+  std::string solver = "auto";
   std::string kinetics = "first-order";
   std::string delimiter, quantity;  // of a text table; empty: detected, or the file's `# quantity:`
   std::string spectra_outside = "nearest";
@@ -90,6 +91,8 @@ void run_fit(const FitArguments& a) {
   // CLI11 has checked the names; StringTo... turns them into the options' enums.
   if (!estimation::StringToJacobianType(a.jacobian, &o.jacobian))
     throw InputError("command line: --jacobian " + a.jacobian + ": expected sensitivities or numeric");
+  if (!estimation::StringToForwardSolverType(a.solver, &o.forward_solver))
+    throw InputError("command line: --solver " + a.solver + ": expected auto or cvode");
   if (!estimation::StringToLossType(a.loss, &o.loss))
     throw InputError("command line: --loss " + a.loss + ": expected none, huber, cauchy or soft_l1");
   if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
@@ -208,6 +211,10 @@ void register_fit_command(CLI::App& app) {
   cmd->add_option("--jacobian", args->jacobian,
                   "sensitivities (default, exact) or numeric (central differences, for checking)")
       ->check(CLI::IsMember({"sensitivities", "numeric"}));
+  cmd->add_option("--solver", args->solver,
+                  "auto (default: the exact closed-form solution and sensitivities where the model is first order "
+                  "with constant rates, CVODES otherwise) or cvode (always integrate, for checking)")
+      ->check(CLI::IsMember({"auto", "cvode"}));
   cmd->add_option("--loss", args->loss, "Robust loss: none (default), huber, cauchy, soft_l1")
       ->check(CLI::IsMember({"none", "huber", "cauchy", "soft_l1"}));
   cmd->add_option("--loss-scale", args->loss_scale, "Scale of the robust loss, in weighted-residual units (default 1)")

@@ -19,24 +19,7 @@ namespace {
 
 using testing::AustinCase;
 using testing::geometric_edges;
-
-// A synthetic DEM side for vogel-peukert: exponential energies (mean 30 J/kg, as quantiles) and,
-// from class 3 on, each impact's own diameter spread ±10 % about x̄_i.
-ImpactSpectrum synthetic_spectrum(const std::vector<double>& edges_m) {
-  const SizeGrid grid = SizeGrid::from_upper_edges(edges_m);
-  ImpactSpectrum s;
-  for (std::size_t i = 0; i + 1 < grid.size(); ++i) {
-    s.frequency_per_s.push_back(40.0 + static_cast<double>(i));
-    std::vector<double> e, x;
-    for (int q = 0; q < 200; ++q) {
-      e.push_back(-30.0 * std::log(1.0 - (q + 0.5) / 200.0));
-      x.push_back(grid.representative_m(i) * (0.9 + 0.2 * ((q * 7) % 200) / 200.0));
-    }
-    s.energies_J_per_kg.push_back(e);
-    s.diameters_m.push_back(i >= 2 ? x : std::vector<double>{});
-  }
-  return s;
-}
+using testing::synthetic_spectrum;
 
 TEST(ParametrisedModel, ItsParametersAreTheRegistrysBlockByBlock) {
   AustinCase c;
