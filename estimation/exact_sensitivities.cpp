@@ -5,24 +5,10 @@
 #include <limits>
 #include <vector>
 
+#include "src/pbm/solver.h"
+
 namespace millpbm::estimation {
 namespace {
-
-// The Reid forward solver's test (src/pbm/reid_solver.cpp) on the classes that break: a gap below
-// 1e-9 of the largest rate counts as a repeated eigenvalue, which may have no eigenvector of its own.
-// Classes that do not break (k = 0: the pan, classes below a threshold) are exempt: their columns of
-// A are zero, so each is its own eigenvector, however many share the eigenvalue 0.
-bool breaking_rates_distinct(std::span<const double> k) {
-  std::vector<double> sorted;
-  for (const double r : k)
-    if (r != 0.0) sorted.push_back(r);
-  if (sorted.empty()) return true;
-  std::sort(sorted.begin(), sorted.end());
-  const double scale = sorted.back() > 0.0 ? sorted.back() : 1.0;
-  for (std::size_t i = 1; i < sorted.size(); ++i)
-    if (sorted[i] - sorted[i - 1] <= 1e-9 * scale) return false;
-  return true;
-}
 
 // ∫_0^t e^{−k_j (t−τ)} e^{−k_l τ} dτ without cancellation for close rates.
 double exponential_integral(double k_j, double k_l, double t) {

@@ -3,9 +3,13 @@
 # classes x 7 measured times, 7 Austin parameters), at the same integration tolerances. The two
 # alternate, three rounds (millpbm best of 5 per round, SciPy one fit per round), so that a noisy
 # spell of the machine hits both; the ratio is of the best times.
-# Usage: bench/estimation/compare_with_scipy.sh [MILLPBM] ; prints one line per run and the ratio.
+# Usage: bench/estimation/compare_with_scipy.sh [MILLPBM [FIT OPTIONS...]] ; prints one line per run
+# and the ratio. FIT OPTIONS go to every millpbm fit, e.g. `--solver cvode` to integrate as SciPy does
+# (by default millpbm solves first-order models in closed form, estimation/README.md).
 set -eu
 millpbm=${1:-build/millpbm}
+shift || true
+extra=("$@")
 root=$(cd "$(dirname "$0")/../.." && pwd)
 data=$root/datasets/psd/austin_30_synthetic.csv
 out=$(mktemp -d)
@@ -16,7 +20,7 @@ for tol in "1e-8 1e-12" "1e-6 1e-10"; do
   ours="" theirs=""
   for round in 1 2 3; do
     for rep in 1 2 3 4 5; do
-      s=$("$millpbm" fit "$data" --relative-error 0.01 --rtol "$1" --atol "$2" --out "$out/fit" |
+      s=$("$millpbm" fit "$data" --relative-error 0.01 --rtol "$1" --atol "$2" --out "$out/fit" ${extra[@]+"${extra[@]}"} |
         sed -n 's/.* start(s), \([0-9.e-]*\) s$/\1/p')
       ours="$ours $s"
     done

@@ -2,6 +2,7 @@
 // m_i(t) = Σ_{j<=i} a_ij exp(−k_j t). Where two rates coincide or Reid's coefficients grow so large
 // that cancellation would cost accuracy, it falls back to the matrix exponential (Eigen's
 // scaling-and-squaring Padé), which needs a dense n×n matrix and is therefore limited in size.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -35,7 +36,7 @@ class ReidSolver final : public ForwardSolver {
     model.selection().rates_per_s(times_s.empty() ? 0.0 : times_s[0], k);
     Trajectory out;
     out.stats.solver = "reid";
-    bool reid_ok = n <= kMaxReidClasses && rates_distinct(k);
+    bool reid_ok = n <= kMaxReidClasses && breaking_rates_distinct(k);
     std::vector<double> a;
     if (reid_ok) reid_ok = reid_coefficients(model.breakage(), k, initial, a);
     const double t0 = times_s.empty() ? 0.0 : times_s[0];
@@ -85,17 +86,9 @@ class ReidSolver final : public ForwardSolver {
   }
 
  private:
-  static bool rates_distinct(std::span<const double> k) {
-    std::vector<double> sorted(k.begin(), k.end());
-    std::sort(sorted.begin(), sorted.end());
-    const double scale = sorted.back() > 0.0 ? sorted.back() : 1.0;
-    for (std::size_t i = 1; i < sorted.size(); ++i)
-      if (sorted[i] - sorted[i - 1] <= 1e-9 * scale) return false;
-    return true;
-  }
-
   // a[j*n + i] = a_ij, column by column: a_ij (k_i − k_j) = Σ_{j<=l<i} b_il k_l a_lj for i > j, and
-  // a_jj = m_j(0) − Σ_{l<j} a_jl. Each column is one forward substitution, O(n) for structured b.
+  // a_jj = m_j(0) − Σ_{l<j} a_jl. Each column is one forward substitution, O(n) for structured b; a
+  // class that does not break (k_j = 0) keeps its mass, a_ij = 0 below it.
   static bool reid_coefficients(const BreakageDistribution& b, std::span<const double> k,
                                 std::span<const double> initial, std::vector<double>& a) {
     const std::size_t n = k.size();
@@ -106,7 +99,7 @@ class ReidSolver final : public ForwardSolver {
       std::fill(y.begin(), y.end(), 0.0);
       y[j] = initial[j] - row_sum[j];
       for (std::size_t i = 0; i < n; ++i) d[i] = k[i] - k[j];
-      if (j + 1 < n) b.solve_lower_from(j + 1, k, d, c, y);
+      if (j + 1 < n && k[j] != 0.0) b.solve_lower_from(j + 1, k, d, c, y);
       for (std::size_t i = j; i < n; ++i) {
         a[j * n + i] = y[i];
         if (i > j) row_sum[i] += y[i];
@@ -118,6 +111,18 @@ class ReidSolver final : public ForwardSolver {
 };
 
 }  // namespace
+
+bool breaking_rates_distinct(std::span<const double> rate_per_s) {
+  std::vector<double> sorted;
+  for (const double k : rate_per_s)
+    if (k != 0.0) sorted.push_back(k);
+  if (sorted.empty()) return true;
+  std::sort(sorted.begin(), sorted.end());
+  const double scale = std::abs(sorted.back()) > 0.0 ? std::abs(sorted.back()) : 1.0;
+  for (std::size_t i = 1; i < sorted.size(); ++i)
+    if (sorted[i] - sorted[i - 1] <= 1e-9 * scale) return false;
+  return true;
+}
 
 std::unique_ptr<ForwardSolver> make_reid_solver() { return std::make_unique<ReidSolver>(); }
 

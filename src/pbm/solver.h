@@ -72,6 +72,14 @@ std::unique_ptr<ForwardSolver> make_solver(const std::string& name);
 std::unique_ptr<ForwardSolver> make_cvode_solver();
 std::unique_ptr<ForwardSolver> make_reid_solver();
 
+// Whether the classes that break (k_i ≠ 0) have distinct rates, so that A = (B − I) diag(k) has an
+// eigenvector per class, the condition of Reid's solution (and of the fit's closed form,
+// estimation/exact_sensitivities.h): a gap below 1e-9 of the largest rate counts as a repeated
+// eigenvalue, which may have no eigenvector of its own. Classes with k = 0 (the pan, classes below
+// a threshold) are exempt: their columns of A are zero, so each is its own eigenvector, however many
+// share the eigenvalue 0.
+bool breaking_rates_distinct(std::span<const double> rate_per_s);
+
 // Entry point the PETSc plugin exports (C linkage keeps its name unmangled for dlsym).
 using CreateSolverFunction = ForwardSolver* (*)();
 inline constexpr const char* kPetscPluginSymbol = "millpbm_create_petsc_solver";

@@ -88,6 +88,33 @@ TEST(ReidSolver, FallsBackToMatrixExponentialWhenRatesRepeat) {
   EXPECT_NEAR(reid.mass_fraction[1][1], model->breakage().b(1, 0) * 1.0 * std::exp(-1.0), 1e-13);
 }
 
+TEST(ReidSolver, ClassesThatDoNotBreakMayShareTheRateZero) {
+  // Classes below a breakage threshold (k = 0) and the pan share the eigenvalue 0 without a
+  // Jordan block (their columns of A are zero): still Reid's formula, equal to the matrix exponential.
+  SizeGrid g = SizeGrid::geometric(4e-3, 2.0, 6);
+  auto sel = std::shared_ptr<const SelectionFunction>(make_table_selection(g, {0.02, 0.01, 0.0, 0.004, 0.0, 0.0}));
+  auto model = std::make_shared<BatchGrindingModel>(g, sel, BreakageDistribution::austin(g, {0.5, 1.0, 4.0, 0.0}));
+  const std::vector<double> m0{0.6, 0.2, 0.1, 0.1, 0.0, 0.0};
+  auto reid = make_reid_solver()->solve(*model, m0, std::vector<double>{0.0, 100.0}, {});
+  ASSERT_EQ(reid.stats.method, "Reid (1965) analytic solution");
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(6, 6);
+  const std::vector<double> k{0.02, 0.01, 0.0, 0.004, 0.0, 0.0};
+  for (std::size_t j = 0; j < 6; ++j) {
+    A(j, j) = -k[j];
+    for (std::size_t i = j + 1; i < 6; ++i) A(i, j) = model->breakage().b(i, j) * k[j];
+  }
+  // expm by Taylor series with squaring, as above: independent of Reid's formula.
+  Eigen::MatrixXd X = A * 100.0 / 1024.0, E = Eigen::MatrixXd::Identity(6, 6), term = E;
+  for (int p = 1; p < 30; ++p) {
+    term = term * X / p;
+    E += term;
+  }
+  for (int s = 0; s < 10; ++s) E = E * E;
+  const Eigen::VectorXd m = E * Eigen::Map<const Eigen::VectorXd>(m0.data(), 6);
+  for (std::size_t i = 0; i < 6; ++i) EXPECT_NEAR(reid.mass_fraction[1][i], m[i], 1e-13) << "class " << i;
+  EXPECT_GT(reid.mass_fraction[1][2], m0[2]);  // class 3 does not break, it only gains
+}
+
 TEST(ReidSolver, RefusesTimeVariantAndNonLinearModels) {
   auto model = austin_model(10, 2.0, make_population_kinetics(SizeGrid::per_octave(4e-3, 2.0, 10),
                                                                make_cushioning_factor(1.0), 5e-4));
