@@ -62,16 +62,17 @@ std::string unknown_subcommand_message(const CLI::App& app, const std::string& n
 }
 
 // `fit` is an executable of its own (lib/millpbm-fit, with Ceres linked in statically): when the
-// command line names it, this process becomes it (execv, same arguments), so no other command
-// loads Ceres. Otherwise a placeholder with the same description keeps `--help` complete.
-void register_fit_command(CLI::App& app, bool run, char** argv) {
-  if (!run) {
-    app.add_subcommand("fit", millpbm::cli::kFitDescription)->allow_extras()->prefix_command();
-    return;
-  }
+// command line names it, this process becomes it (execv, same arguments) before anything else is
+// built, so no other command loads Ceres and a fit pays for nothing here. Returns only on failure.
+void become_fit(char** argv) {
   const std::filesystem::path fit = millpbm::helper_executable_path("millpbm-fit");
   ::execv(fit.c_str(), argv);
   throw std::runtime_error("cannot run the fit back end " + fit.string() + ": " + std::strerror(errno));
+}
+
+// Otherwise a placeholder with the same description keeps `--help` complete.
+void register_fit_placeholder(CLI::App& app) {
+  app.add_subcommand("fit", millpbm::cli::kFitDescription)->allow_extras()->prefix_command();
 }
 
 }  // namespace
@@ -79,18 +80,21 @@ void register_fit_command(CLI::App& app, bool run, char** argv) {
 // Only allocation can throw outside the handlers (bad_alloc at start-up ends the process anyway).
 int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   const std::vector<std::string> args = millpbm::cli::start_command_line(argc, argv);
+  const std::string named = named_subcommand(args);
+  if (named == "fit") {
+    try {
+      become_fit(argv);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "millpbm: failed: %s\n", e.what());
+      return 1;
+    }
+  }
   CLI::App app;
   millpbm::cli::describe_app(app);
   millpbm::cli::register_predict_command(app);
   millpbm::cli::register_dem_commands(app);
   millpbm::cli::register_study_command(app);
-  const std::string named = named_subcommand(args);
-  try {
-    register_fit_command(app, named == "fit", argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "millpbm: failed: %s\n", e.what());
-    return 1;
-  }
+  register_fit_placeholder(app);
   if (!named.empty()) {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
