@@ -17,9 +17,9 @@ target_link_libraries(millpbm_fit PRIVATE millpbm_cli_shell millpbm_estimation C
 set_target_properties(millpbm_fit PROPERTIES OUTPUT_NAME millpbm-fit RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
                       SKIP_BUILD_RPATH TRUE)
 # It opens no plugin, so it can carry its own copy of the C++ runtime: ~2 ms less of symbol binding.
-# Not position-independent: the 8 400 relative relocations of the PIE (Ceres' vtables and tables)
-# would double the loader's time (3.3 M against 1.9 M cycles), at the price of a fixed load address, which a local, unprivileged
-# command-line tool can afford (bench/RESULTS.md, start-up).
+# Not position-independent: the 8 400 relative relocations of a PIE (Ceres' vtables and tables)
+# would nearly double the loader's time (3.3 M against 1.9 M cycles); a fixed load address is a
+# price a local, unprivileged command-line tool can pay (bench/RESULTS.md, start-up).
 if(NOT MILLPBM_SANITIZE)
   target_link_options(millpbm_fit PRIVATE -static-libstdc++ -no-pie)
 endif()
