@@ -150,13 +150,7 @@ struct FitProblem::Impl {
     ++integrated_solves;
     std::optional<SensitivityKernel> kernel;
     SensitivityTerms terms;
-    if (nf > 0) {
-      kernel.emplace(instance, std::vector<std::size_t>(free.begin(), free.end()), chain);
-      terms.augmented_rhs = [&](const double* y, double* ydot) { kernel->augmented_rhs(y, ydot); };
-      terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
-        kernel->newton_solve(gamma, prediction, b, x);
-      };
-    }
+    if (nf > 0) terms = kernel.emplace(instance, std::vector<std::size_t>(free.begin(), free.end()), chain).terms();
     return solve_with_sensitivities(*instance.model, feed, times_s, nf, terms, options.integration);
   }
   mutable std::size_t closed_form_solves = 0, integrated_solves = 0;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "dem/impact_summary.h"
+#include "estimation/sensitivities.h"
 #include "src/pbm/batch_grinding.h"
 #include "src/common/size_grid.h"
 
@@ -149,6 +150,13 @@ class SensitivityKernel {
   // coupling blocks are dropped (a modified Newton iteration: slower convergence, same converged
   // step). x may alias b.
   void newton_solve(double gamma, const double* prediction, const double* b, double* x);
+  // The two as solve_with_sensitivities takes them; they refer to this kernel, which must outlive them.
+  SensitivityTerms terms() {
+    return {[this](const double* y, double* ydot) { augmented_rhs(y, ydot); },
+            [this](double gamma, const double* prediction, const double* b, double* x) {
+              newton_solve(gamma, prediction, b, x);
+            }};
+  }
 
  private:
   // Adds scale_p (∂b/∂θ_p) v to lane p of the interleaved `out` for the breakage parameters;

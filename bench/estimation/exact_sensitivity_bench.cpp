@@ -47,12 +47,7 @@ void compare(const char* name, const ModelDefinition& def, const std::vector<dou
   });
   const double integrated = best_seconds(repeats, [&] {
     SensitivityKernel kernel(instance, parameters, scale);
-    SensitivityTerms terms;
-    terms.augmented_rhs = [&](const double* y, double* ydot) { kernel.augmented_rhs(y, ydot); };
-    terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
-      kernel.newton_solve(gamma, prediction, b, x);
-    };
-    solve_with_sensitivities(*instance.model, feed, times_s, parameters.size(), terms, defaults.integration);
+    solve_with_sensitivities(*instance.model, feed, times_s, parameters.size(), kernel.terms(), defaults.integration);
   });
   fmt::print("{:<7} n = {:>3}, {:>3} parameters: closed form {:9.3f} ms{}, CVODES {:9.3f} ms, CVODES / closed {:6.2f}\n",
              name, def.upper_edges_m.size(), parameters.size(), closed * 1e3, accepted ? "" : " (declined)",

@@ -31,16 +31,11 @@ std::vector<double> times_s() {
 SensitivityTrajectory integrated(const ModelInstance& instance, const std::vector<std::size_t>& parameters,
                                  const std::vector<double>& scale, const std::vector<double>& feed) {
   SensitivityKernel kernel(instance, parameters, scale);
-  SensitivityTerms terms;
-  terms.augmented_rhs = [&](const double* y, double* ydot) { kernel.augmented_rhs(y, ydot); };
-  terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
-    kernel.newton_solve(gamma, prediction, b, x);
-  };
   SensitivityOptions options;
   options.sensitivity_error_control = true;
   options.relative_tolerance = 1e-12;
   options.absolute_tolerance = 1e-16;
-  return solve_with_sensitivities(*instance.model, feed, times_s(), parameters.size(), terms, options);
+  return solve_with_sensitivities(*instance.model, feed, times_s(), parameters.size(), kernel.terms(), options);
 }
 
 // Largest |exact − integrated| of the state, and of each sensitivity relative to its largest entry.

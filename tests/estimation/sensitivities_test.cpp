@@ -102,16 +102,11 @@ TEST(Sensitivities, TheStateOfTheAugmentedSystemIsTheForwardSolversTrajectory) {
   std::vector<double> scale(c.truth.size(), 1.0);
   for (std::size_t p = 0; p < all.size(); ++p) all[p] = p;
   SensitivityKernel kernel(in, all, scale);
-  SensitivityTerms terms;
-  terms.augmented_rhs = [&](const double* y, double* ydot) { kernel.augmented_rhs(y, ydot); };
-  terms.newton_solve = [&](double gamma, const double* prediction, const double* b, double* x) {
-    kernel.newton_solve(gamma, prediction, b, x);
-  };
   SensitivityOptions o;
   o.sensitivity_error_control = false;
   o.relative_tolerance = 1e-10;
   o.absolute_tolerance = 1e-14;
-  const SensitivityTrajectory with = solve_with_sensitivities(*in.model, c.feed, times_s, all.size(), terms, o);
+  const SensitivityTrajectory with = solve_with_sensitivities(*in.model, c.feed, times_s, all.size(), kernel.terms(), o);
   SolverOptions so;
   so.relative_tolerance = 1e-12;
   so.absolute_tolerance = 1e-16;
