@@ -370,6 +370,18 @@ Spectra read_spectra_h5_in_process(const std::string& path) {
   s.window_s = r.attr_double(file, "/", "window_s");
   s.dt_s = r.attr_double(file, "/", "dt_s");
   if (!(s.window_s > 0.0)) r.fail("/@window_s", "expected a positive recording window");
+  // The run's counts, where the file has them (every millpbm writer does).
+  const auto count = [&](const char* name) -> std::int64_t {
+    if (H5Aexists(file, name) <= 0) return 0;
+    const double v = r.attr_double(file, "/", name);
+    if (!(v >= 0.0 && v <= 9.0e15) || v != std::floor(v))
+      r.fail(std::string("/@") + name, "expected a non-negative whole number");
+    return static_cast<std::int64_t>(v);
+  };
+  s.steps = count("steps");
+  s.particles = count("particles");
+  s.feed_particles = count("feed_particles");
+  s.balls = count("balls");
   s.bin_edges_J_per_kg = r.vec<double>(file, "", "energy_bin_edges_J_per_kg");
   if (H5Lexists(file, "classes", H5P_DEFAULT) <= 0) r.fail("/classes", "missing group");
   H5Id cg(H5Gopen2(file, "classes", H5P_DEFAULT), H5Gclose);

@@ -46,6 +46,10 @@ TEST(Spectra, FileRoundTripKeepsCountsEnergiesAndBalance) {
   const Spectra r = read_spectra_h5(path);
   std::filesystem::remove(path);
   EXPECT_EQ(r.window_s, s.window_s);
+  EXPECT_EQ(r.steps, s.steps);
+  EXPECT_EQ(r.particles, 300);
+  EXPECT_EQ(r.feed_particles, 150);
+  EXPECT_EQ(r.balls, 150);
   EXPECT_EQ(r.classes[0].onset_J_per_kg, cs.onset_J_per_kg);
   EXPECT_EQ(r.classes[0].contact_work_J_per_kg, cs.contact_work_J_per_kg);
   EXPECT_EQ(r.classes[0].upper_m, cs.upper_m);
