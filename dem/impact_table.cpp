@@ -265,4 +265,18 @@ void write_impact_table(const std::string& path, const ImpactTableHeader& h, con
   if (!os) throw std::runtime_error("error writing " + path);
 }
 
+void write_spectra_impact_table(const Spectra& s, const std::string& path) {
+  ImpactTableHeader h;
+  h.engine = "millpbm " + s.engine;
+  h.window_s = s.window_s;
+  h.particles = s.particles;
+  h.balls = s.balls;
+  for (const ClassSpectrum& c : s.classes) {
+    h.class_particles.push_back(c.particles);
+    h.class_representative_m.push_back(c.representative_m);
+  }
+  h.dt_s = s.dt_s;
+  write_impact_table(path, h, s.raw_impacts, s.has_contact_work);
+}
+
 }  // namespace millpbm::dem

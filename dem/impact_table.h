@@ -39,4 +39,9 @@ Spectra import_impact_table(const std::string& table_path, const MillConfig& cfg
 void write_impact_table(const std::string& path, const ImpactTableHeader& header, const std::vector<Impact>& impacts,
                         bool with_contact_work = true);
 
+// Writes the raw impacts of a run (`s.raw_impacts`, kept with [spectra] raw_impacts = true) as an
+// impact table whose header comes from `s` (window, particle counts, N_i and mean diameters per
+// class, dt): `DIR/impacts.csv` of `millpbm dem` with [spectra] impact_table = true.
+void write_spectra_impact_table(const Spectra& s, const std::string& path);
+
 }  // namespace millpbm::dem

@@ -26,6 +26,7 @@
 #include <stdexcept>
 #include <thread>
 
+#include "dem/impact_table.h"
 #include "dem/liggghts_dump.h"
 #include "dem/liggghts_input.h"
 #include "dem/spectra_recording.h"
@@ -308,6 +309,7 @@ MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOption
   w.drum_speed_rad_per_s = 2.0 * std::numbers::pi * cfg.drum.speed_rev_per_s;
   const Spectra spectra = build_spectra(w, cfg);
   write_spectra_h5(spectra, outputs.path("spectra.h5").string());
+  if (cfg.spectra.impact_table) write_spectra_impact_table(spectra, outputs.path("impacts.csv").string());
   const std::vector<LoopTime> loops = loop_times(dir / kLiggghtsLog);
   outputs.commit();
 

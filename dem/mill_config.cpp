@@ -388,6 +388,9 @@ void read_spectra(TableReader& top, const toml::table& root, MillConfig& cfg) {
   if (cfg.spectra.bins_per_decade < 1 || cfg.spectra.bins_per_decade > 100)
     r.fail("bins_per_decade", "expected 1 ... 100");
   cfg.spectra.raw_impacts = r.flag_or("raw_impacts", false);
+  cfg.spectra.impact_table = r.flag_or("impact_table", false);
+  if (cfg.spectra.impact_table && !cfg.spectra.raw_impacts)
+    r.fail("impact_table", "the impact table is written from the kept impacts: set raw_impacts = true too");
   cfg.spectra.onset_convention = r.choice("onset_convention", {"reduced_mass", "pfm", "musen"}, "reduced_mass");
   finish(r, raw(&root, "spectra"));
 }
@@ -495,7 +498,7 @@ const std::vector<std::string>& mill_file_keys() {
       "run.settle_s", "run.record_s", "run.dt_s", "run.seed", "run.max_impact_speed_m_per_s", "run.threads",
       "run.vtk_interval_s", "run.checkpoint_interval_s", "run.progress_interval_s", "run.gravity_m_s2",
       "spectra.energy_min_J_per_kg", "spectra.energy_max_J_per_kg", "spectra.bins_per_decade",
-      "spectra.raw_impacts", "spectra.onset_convention",
+      "spectra.raw_impacts", "spectra.onset_convention", "spectra.impact_table",
       "breakage.f_mat_kg_per_J_m", "breakage.x_w_min_J_m_per_kg", "breakage.energy", "breakage.phi",
       "breakage.gamma", "breakage.beta", "breakage.min_diameter_m", "breakage.psd_interval_s",
       "breakage.psd_upper_um"};

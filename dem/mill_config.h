@@ -70,6 +70,9 @@ struct SpectraOptions {
   // false (default): impacts are streamed into the per-class summary and forgotten (memory bounded);
   // true: every impact kept, its energies per class and its record in /impacts of spectra.h5.
   bool raw_impacts = false;
+  // true (needs raw_impacts): the kept impacts are also written as DIR/impacts.csv, the impact table
+  // of `millpbm impacts` (dem/impact_table.h) with each impact's time and particle id.
+  bool impact_table = false;
   // Onset-energy convention used for the histograms (all are stored in raw impacts):
   // "reduced_mass" (default, docs/science.md §5), "pfm" (LIGGGHTS-PFM, / (m_p + m_q)), "musen" (2 m*).
   std::string onset_convention = "reduced_mass";

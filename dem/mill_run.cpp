@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "dem/impact_table.h"
 #include "dem/psd_dem_output.h"
 #include "dem/simulation.h"
 #include "dem/spectra_recording.h"
@@ -149,6 +150,7 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   const Spectra spectra = build_spectra(sim, cfg, e.kinetic_J + e.potential_J - sim.window_start_energy_J(),
                                        streamed ? &summary : nullptr);
   write_spectra_h5(spectra, outputs.path("spectra.h5").string());
+  if (cfg.spectra.impact_table) write_spectra_impact_table(spectra, outputs.path("impacts.csv").string());
   if (const BreakageState* b = sim.breakage()) {
     write_psd_dem_csv(*b, cfg.source_path, outputs.path("psd_dem.csv").string());
     write_psd_dem_h5(*b, cfg.source_path, sim.max_fragment_speed_m_per_s(), outputs.path("psd_dem.h5").string());

@@ -97,6 +97,18 @@ TEST(MillConfig, MissingKeyNamesTheKeyAndTheTableLine) {
   EXPECT_EQ(refusal(path), path + ":4: key 'drum.length_m': missing (required)");
 }
 
+// The impact table is written from the kept impacts: asking for it without them is refused.
+TEST(MillConfig, ImpactTableWithoutRawImpactsIsRefusedNamingTheKey) {
+  int line = 0;
+  const std::string path = mutated("impact_table", "[run]", "[spectra]\nimpact_table = true\n[run]", &line);
+  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line + 1) +
+                               ": key 'spectra.impact_table': the impact table is written from the kept impacts: set "
+                               "raw_impacts = true too");
+  EXPECT_TRUE(load_mill_config(mutated("impact_table_raw", "[run]",
+                                       "[spectra]\nraw_impacts = true\nimpact_table = true\n[run]"))
+                  .spectra.impact_table);
+}
+
 TEST(MillConfig, LabMillKeepsItsValuesAndTheDocumentedDefaults) {
   const MillConfig c = load_mill_config(kLabMill);
   EXPECT_EQ(c.drum.diameter_m, 0.10);

@@ -3,6 +3,7 @@
 #include "dem/spectra_recording.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "dem/impact_table.h"
+#include "dem/mill_run.h"
 #include "dem/simulation.h"
 #include "dem_test_util.h"
 #include "src/common/input_error.h"
@@ -205,6 +207,66 @@ TEST(ImpactTableRoundTrip, BuiltInImpactsExportedAndImportedGiveTheSameSpectra) 
         const double b = vogel_peukert_rates_from_summary(w.raw, {1.0, xw}, o)[0].rate_per_s;
         EXPECT_NEAR(vogel_peukert_rates_from_summary(t, {1.0, xw}, o)[0].rate_per_s, b, 1e-12 * b);
       }
+}
+
+// `millpbm dem` with [spectra] impact_table = true: DIR/impacts.csv holds every impact of
+// spectra.h5, with its time inside the window and its particle's id, and imported back
+// (`millpbm impacts`) it gives the file's counts and raw energies bit for bit (two feed classes).
+TEST(ImpactTableRoundTrip, ImpactsCsvOfARunHoldsTheImpactsOfItsSpectra) {
+  std::ifstream is(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
+  std::string text((std::istreambuf_iterator<char>(is)), {});
+  auto sub = [&](const std::string& from, const std::string& to) {
+    const auto pos = text.find(from);
+    ASSERT_NE(pos, std::string::npos) << from;
+    text.replace(pos, from.size(), to);
+  };
+  sub("count = 625", "count = 40");
+  sub("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
+      "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
+  sub("settle_s = 0.5", "settle_s = 0.1");
+  sub("record_s = 1.0", "record_s = 0.1");
+  sub("[run]", "[spectra]\nraw_impacts = true\nimpact_table = true\n[run]");
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("millpbm_impacts_csv_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string mill = (dir / "tiny.toml").string();
+  std::ofstream(mill) << text;
+  const PreparedRun run = prepare_mill_run(mill);
+  const MillRunSummary sum = run_mill(run, {(dir / "out").string(), "", true, {}});
+  const Spectra s = read_spectra_h5((dir / "out" / "spectra.h5").string());
+  const Spectra t = import_impact_table((dir / "out" / "impacts.csv").string(), run.config);
+  ASSERT_EQ(s.classes.size(), 2u);
+  ASSERT_EQ(t.classes.size(), 2u);
+  EXPECT_GT(sum.impacts, 100u);
+  std::size_t rows = 0;
+  for (std::size_t c = 0; c < 2; ++c) {
+    EXPECT_EQ(t.classes[c].impacts, s.classes[c].impacts);
+    EXPECT_EQ(t.classes[c].particles, s.classes[c].particles);
+    EXPECT_EQ(t.classes[c].onset_J_per_kg, s.classes[c].onset_J_per_kg);
+    EXPECT_EQ(t.classes[c].contact_work_J_per_kg, s.classes[c].contact_work_J_per_kg);
+    rows += t.classes[c].onset_J_per_kg.size();
+  }
+  EXPECT_EQ(rows, sum.impacts);
+  EXPECT_EQ(t.window_s, s.window_s);
+  EXPECT_EQ(t.particles, static_cast<std::int64_t>(sum.particles));
+  // Each row's time lies in the recording window and its particle is a feed particle (ids after
+  // the balls'), as in spectra.h5's /impacts table.
+  std::ifstream csv(dir / "out" / "impacts.csv");
+  std::string line;
+  std::size_t data = 0;
+  const double t0 = 0.1, t1 = 0.2;
+  while (std::getline(csv, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("time_s", 0) == 0) continue;
+    const double time = std::stod(line);
+    const long id = std::stol(line.substr(line.find(',') + 1));
+    EXPECT_GE(time, t0 - run.dt_s);  // the window starts and ends on a step
+    EXPECT_LE(time, t1 + run.dt_s);
+    EXPECT_GE(id, static_cast<long>(sum.particles - sum.feed_particles));
+    EXPECT_LT(id, static_cast<long>(sum.particles));
+    ++data;
+  }
+  EXPECT_EQ(data, sum.impacts);
+  fs::remove_all(dir);
 }
 
 // A version 1 spectra.h5 (written before the summary; the fuzz seed of tests/fuzz/corpus/spectra/):
