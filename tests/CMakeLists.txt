@@ -7,6 +7,7 @@ add_subdirectory(dem)
 add_subdirectory(estimation)
 add_subdirectory(study)
 add_subdirectory(cli)
+add_subdirectory(experiments)
 
 # The folder include graph points down only (src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

@@ -1,0 +1,43 @@
+#!/bin/bash
+# The exposure analysis of the virtual experiment (issue 9; docs/virtual_experiment.md, "Why the
+# fitted k is below form B"): what per-impact sampling gives on the impact sequences of the unbroken
+# feed, with no Poisson assumption, its controls, the burst statistic, and the spread of the fitted
+# top-class k over seeds. Run after run.sh with the same OUT (it reads its fits and PSDs):
+#   datasets/experiments/exposure.sh [MILLPBM] [OUT]     (from the repository root)
+# Five more DEM runs, niced, one thread, one at a time: the breakage-free mills again with every
+# impact kept (impact_table.toml; the packed bed records 1.2 s to cover its onset run, whose first
+# 1.0 s are the run.sh spectra run's), and the packed bed with the contact work at seeds 2 and 3
+# (with and without [breakage]). 1-4 min each on a quiet machine.
+set -euo pipefail
+exe=${1:-build/millpbm}
+out=${2:-experiments_out}
+here=datasets/experiments
+for f in low_work low_onset packed_work packed_onset; do
+  [ -f "$out/fit_$f/rates.csv" ] || { echo "exposure.sh: $out/fit_$f/rates.csv is missing: run datasets/experiments/run.sh $exe $out first" >&2; exit 2; }
+done
+for run in low:1 packed:1 packed:2 packed:3; do
+  filling=${run%:*} seed=${run#*:}
+  tag=${filling}$([ "$seed" = 1 ] || echo "_seed$seed")
+  # Without breakage, every impact kept (impacts.csv).
+  mill="$out/mill_${tag}_impacts.toml"
+  cat "$here/mill_$filling.toml" "$here/impact_table.toml" | sed "s/^seed = 1$/seed = $seed/" > "$mill"
+  if [ "$tag" = packed ]; then sed -i 's/^record_s = 1.0/record_s = 1.2/' "$mill"; fi
+  grep -q "^seed = $seed$" "$mill"
+  [ -f "$out/impacts_$tag/impacts.csv" ] ||
+    nice -n 10 "$exe" dem "$mill" --out "$out/impacts_$tag" > "$out/impacts_$tag.log"
+  [ "$seed" = 1 ] && continue
+  # The breakage run of the packed bed with the contact work at this seed, and its fit.
+  mill="$out/mill_packed_breakage_work_seed$seed.toml"
+  cat "$here/mill_packed.toml" "$here/breakage_work.toml" | sed "s/^seed = 1$/seed = $seed/" > "$mill"
+  grep -q "^seed = $seed$" "$mill"
+  [ -f "$out/psd_packed_work_seed$seed/psd_dem.csv" ] ||
+    nice -n 10 "$exe" dem "$mill" --out "$out/psd_packed_work_seed$seed" > "$out/psd_packed_work_seed$seed.log"
+  "$exe" fit "$out/psd_packed_work_seed$seed/psd_dem.csv" --model free-k \
+    --spectra "$out/impacts_$tag/spectra.h5" --material "$here/material.toml" --spectrum-energy work \
+    --out "$out/fit_packed_work_seed$seed" --quiet
+  for form in A B; do
+    "$exe" rates "$out/impacts_$tag/spectra.h5" "$here/material.toml" --form $form --energy work \
+      --out "$out/rates_${tag}_work_$form" --quiet
+  done
+done
+/usr/bin/python3 "$here/exposure.py" "$out" | tee "$out/exposure.md"
