@@ -194,6 +194,8 @@ def analyse(out, tag, energy, psd_tag, fit_tag, rates_tag, f_mat, xw_min, rng, e
     mats = {name: survival_matrix(*ctl[name], ex.n, times) for name in (*KINDS, "a")}
     boot_rows = [rng.integers(0, ex.n, ex.n) for _ in range(n_boot)]
     k, boot = first_order_ks(mats, times, boot_rows)
+    s_p = np.bincount(ex.p[inside], weights=-np.expm1(-a[inside]), minlength=ex.n) / window
+    boot["B"] = np.array([s_p[rows].mean() for rows in boot_rows])
     fit = rows(f"{out}/fit_{fit_tag}/rates.csv")[0]
     rates = {form: float(rows(f"{out}/rates_{rates_tag}_{form}/rates.csv")[0]["rate_per_s"]) for form in "AB"}
     s_seq = mats["seq"].mean(axis=0)
@@ -217,22 +219,23 @@ def share_table(results):
         kc = k["seq"] * (1 - res["r"])
         print(f"| {res['tag']} | {res['energy']} | {res['k_B_py']:.3f} | {cell('P')} | {cell('n')} | {cell('e')} | "
               f"{cell('o')} | {cell('seq')} | {kc:.3f} | {res['k_fit']:.3f} | {res['k_fit'] / kc:.3f} | "
-              f"{res['k_fit'] / (res['k_B'] * (1 - res['r'])):.3f} |")
+              f"{res['k_fit'] / (res['k_B_py'] * (1 - res['r'])):.3f} |")
 
 
 def gap_table(results):
-    print("| filling | energy | gap k_B − k_seq (1/s) | count spread (P→n) | energy spread (n→e) | arrival times (e→o) | "
-          "order of strong impacts (o→seq) | machinery (B − P) | control a (pooled energies, own times) |")
+    print("| filling | energy | gap k_B − k_seq (1/s) | count spread (B→n) | energy spread (n→e) | arrival times (e→o) | "
+          "order of strong impacts (o→seq) | machinery check (B − P) | control a (pooled energies, own times) |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for res in results:
         k, b = res["k"], res["boot"]
-        gap = res["k_B_py"] - k["seq"]
-        steps = [("P", "n"), ("n", "e"), ("e", "o"), ("o", "seq")]
+        kk = dict(k, B=res["k_B_py"])
+        gap = kk["B"] - k["seq"]
+        steps = [("B", "n"), ("n", "e"), ("e", "o"), ("o", "seq")]
         cells = []
         for x, y in steps:
-            d, sd = k[x] - k[y], (b[x] - b[y]).std(ddof=1)
+            d, sd = kk[x] - kk[y], (b[x] - b[y]).std(ddof=1)
             cells.append(f"{d:+.3f} ± {sd:.3f} ({100 * d / gap:.0f} %)")
-        print(f"| {res['tag']} | {res['energy']} | {gap:.3f} ± {b['seq'].std(ddof=1):.3f} | {' | '.join(cells)} | "
+        print(f"| {res['tag']} | {res['energy']} | {gap:.3f} ± {(b['B'] - b['seq']).std(ddof=1):.3f} | {' | '.join(cells)} | "
               f"{res['k_B_py'] - k['P']:+.3f} ± {b['P'].std(ddof=1):.3f} | {k['a']:.3f} ± {b['a'].std(ddof=1):.3f} |")
 
 
@@ -245,8 +248,8 @@ def main(out):
     runs = [("low", e, f"low_{e}", f"low_{e}", f"low_{e}") for e in ("work", "onset")]
     runs += [("packed", e, f"packed_{e}", f"packed_{e}", f"packed_{e}") for e in ("work", "onset")]
     results = [analyse(out, *run, f_mat, xw_min, rng, cache) for run in runs]
-    seeds = [analyse(out, f"packed_seed{s}", "work", f"packed_work_seed{s}", f"packed_work_seed{s}",
-                     f"packed_seed{s}_work", f_mat, xw_min, rng, cache) for s in (2, 3)]
+    seeds = [analyse(out, f"packed_seed{s}", e, f"packed_{e}_seed{s}", f"packed_{e}_seed{s}", f"packed_seed{s}_{e}",
+                     f_mat, xw_min, rng, cache) for e in ("work", "onset") for s in (2, 3)]
 
     print("### Form B from the impact tables, against `millpbm rates`\n")
     print("| filling | energy | window (s) | feed particles | impacts | k_A python | k_A rates | k_B python | k_B rates |")
@@ -295,19 +298,24 @@ def main(out):
         print(f"| {res['tag']} | {res['energy']} | {counts.var() / counts.mean():.2f} | {big_a.var() / compound:.2f} | "
               f"{100 * np.mean(big_a == 0):.1f} % |")
 
-    print("\n### Packed bed, contact work: three seeds\n")
-    trio = [results[2]] + seeds
-    print("| seed | k fit (1/s) | fit's 95 % interval | r | k_B (1/s) | k_B (1 − r) | k_seq (1 − r) | fit / k_B(1 − r) | fit / k_seq(1 − r) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    for s, res in zip((1, 2, 3), trio):
-        kb, ks = res["k_B"] * (1 - res["r"]), res["k"]["seq"] * (1 - res["r"])
-        print(f"| {s} | {res['k_fit']:.3f} | {res['k_fit_lo']:.3f}–{res['k_fit_hi']:.3f} | {res['r']:.3f} | {res['k_B']:.3f} | "
-              f"{kb:.3f} | {ks:.3f} | {res['k_fit'] / kb:.3f} | {res['k_fit'] / ks:.3f} |")
-    for name, key in (("k fit", lambda r: r["k_fit"]), ("fit / k_B(1 − r)", lambda r: r["k_fit"] / (r["k_B"] * (1 - r["r"]))),
-                      ("fit / k_seq(1 − r)", lambda r: r["k_fit"] / (r["k"]["seq"] * (1 - r["r"])))):
-        v = np.array([key(r) for r in trio])
-        print(f"\n{name}: mean {v.mean():.3f}, sd {v.std(ddof=1):.3f} over the three seeds")
-
+    for energy in ("work", "onset"):
+        trio = [r for r in results + seeds if r["energy"] == energy and r["tag"].startswith("packed")]
+        print(f"\n### Packed bed, {energy}: three seeds\n")
+        print("| seed | k fit (1/s) | fit's 95 % interval | r | k_B (1/s) | k_B (1 − r) | k_seq (1 − r) | fit / k_B(1 − r) | "
+              "fit / k_seq(1 − r) |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        for s, res in zip((1, 2, 3), trio):
+            kb, ks = res["k_B_py"] * (1 - res["r"]), res["k"]["seq"] * (1 - res["r"])
+            print(f"| {s} | {res['k_fit']:.3f} | {res['k_fit_lo']:.3f}–{res['k_fit_hi']:.3f} | {res['r']:.3f} | "
+                  f"{res['k_B_py']:.3f} | {kb:.3f} | {ks:.3f} | {res['k_fit'] / kb:.3f} | {res['k_fit'] / ks:.3f} |")
+        print()
+        for name, key in (("k fit (1/s)", lambda r: r["k_fit"]),
+                          ("half width of the fit's 95 % interval (1/s)", lambda r: (r["k_fit_hi"] - r["k_fit_lo"]) / 2),
+                          ("k_B (1/s)", lambda r: r["k_B_py"]), ("k_seq (1/s)", lambda r: r["k"]["seq"]),
+                          ("fit / k_B(1 − r)", lambda r: r["k_fit"] / (r["k_B_py"] * (1 - r["r"]))),
+                          ("fit / k_seq(1 − r)", lambda r: r["k_fit"] / (r["k"]["seq"] * (1 - r["r"])))):
+            v = np.array([key(r) for r in trio])
+            print(f"- {name}: mean {v.mean():.3f}, sd {v.std(ddof=1):.3f} over the three seeds")
 
 if __name__ == "__main__":
     main(sys.argv[1] if len(sys.argv) > 1 else "experiments_out")
