@@ -34,7 +34,9 @@ P → n: between-particle spread of the impact count; n → e: of the energies; 
 structure of a particle's impact arrivals; o → seq: the order of its strong and weak impacts
 (bursts of strong impacts). The control the issue asked for, "pooled energies, own times", is "a".
 """
+import csv
 import math
+import os
 import sys
 import tomllib
 
@@ -156,7 +158,6 @@ def burst_statistic(t, p, a, window_s, level, delta_s):
 
 
 def rows(path):
-    import csv
     with open(path) as f:
         return list(csv.DictReader(line for line in f if not line.startswith("#")))
 
@@ -240,7 +241,7 @@ def gap_table(results):
 
 
 def main(out):
-    with open("datasets/experiments/material.toml", "rb") as f:
+    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "material.toml"), "rb") as f:
         mat = tomllib.load(f)
     f_mat, xw_min = mat["f_mat_kg_per_J_m"], mat["x_w_min_J_m_per_kg"]
     rng = np.random.default_rng(20261215)
