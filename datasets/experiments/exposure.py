@@ -76,6 +76,9 @@ class Exposure:
         self.n = int(header["particles"]) - balls
         self.t = col["time_s"] - mill["run"]["settle_s"]
         self.p = col["particle"].astype(np.int64) - balls
+        if len(self.p) and (self.p.min() < 0 or self.p.max() >= self.n):
+            # The built-in engine numbers the balls first, then the feed (dem/README.md, "Impact tables").
+            raise SystemExit(f"exposure.py: {table_path}: particle ids outside the feed's {balls}..{balls + self.n - 1}")
         x = col["diameter_m"]
         m_p = density * math.pi * x**3 / 6
         energy = {"work": col["contact_work_J_per_kg"],
