@@ -215,14 +215,14 @@ def analyse(out, tag, energy, psd_tag, fit_tag, rates_tag, f_mat, xw_min, rng, e
 
 def share_table(results):
     print("| filling | energy | k_B | P (Poisson) | n (own counts) | e (+ own energies) | o (+ own times) | "
-          "seq (as recorded) | k_seq (1 − r) | k fit | fit / k_seq(1 − r) | fit / k_B(1 − r) |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+          "seq (as recorded) | k_seq (1 − r) | k fit | top class alone | fit / k_seq(1 − r) | fit / k_B(1 − r) |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for res in results:
         k, b = res["k"], res["boot"]
         cell = lambda name: f"{k[name]:.3f} ± {b[name].std(ddof=1):.3f}"
         kc = k["seq"] * (1 - res["r"])
         print(f"| {res['tag']} | {res['energy']} | {res['k_B_py']:.3f} | {cell('P')} | {cell('n')} | {cell('e')} | "
-              f"{cell('o')} | {cell('seq')} | {kc:.3f} | {res['k_fit']:.3f} | {res['k_fit'] / kc:.3f} | "
+              f"{cell('o')} | {cell('seq')} | {kc:.3f} | {res['k_fit']:.3f} | {res['k_direct']:.3f} | {res['k_fit'] / kc:.3f} | "
               f"{res['k_fit'] / (res['k_B_py'] * (1 - res['r'])):.3f} |")
 
 
@@ -264,6 +264,9 @@ def main(out):
 
     print("\n### First-order k of the survival under per-impact sampling (1/s; ± bootstrap sd over particles)\n")
     share_table(results + seeds)
+    worst = max(abs(r["k_direct"] / r["k_fit"] - 1) for r in results + seeds)
+    print(f"\n(top class alone: exp(−k t) fitted to the breakage run's top class by itself, as k_seq is fitted to"
+          f" S_seq; it differs from the free-k fit's k_1 by at most {worst:.1e} relative)")
     print("\n### The gap k_B − k_seq, step by step (1/s; share of the gap)\n")
     gap_table(results + seeds)
 
