@@ -6,6 +6,7 @@
 #   datasets/experiments/run.sh [MILLPBM] [OUT]     (from the repository root)
 # MILLPBM defaults to build/millpbm, OUT to experiments_out. Each DEM run takes 0.5-5 min on one
 # core (niced, one thread); all six about 15 min on a quiet machine.
+# datasets/experiments/exposure.sh [MILLPBM] [OUT] then measures why the fitted k lies below form B.
 set -euo pipefail
 exe=${1:-build/millpbm}
 out=${2:-experiments_out}
