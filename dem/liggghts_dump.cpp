@@ -103,6 +103,35 @@ std::vector<DumpAtom> read_liggghts_atoms(const std::string& path) {
   return atoms;
 }
 
+DrumTorque read_liggghts_drum_torque(const std::string& path, std::int64_t block_steps) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open (LIGGGHTS did not write the drum torque?)");
+  DrumTorque t;
+  double sum = 0.0;
+  std::int64_t previous = -1, line_no = 0;
+  std::string line;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    std::int64_t step = 0;
+    double torque = 0.0;
+    std::string rest;
+    if (!(fields >> step >> torque) || (fields >> rest) || !std::isfinite(torque))
+      throw std::runtime_error(fmt::format("{}:{}: '{}' is not 'step torque'", path, line_no, line));
+    if (previous >= 0 && step != previous + block_steps)
+      throw std::runtime_error(fmt::format("{}:{}: step {} after {} (blocks of {} steps expected)", path, line_no, step,
+                                           previous, block_steps));
+    previous = step;
+    sum += torque;
+    ++t.blocks;
+  }
+  if (t.blocks == 0) throw std::runtime_error(path + ": no torque lines (the recording was shorter than one block?)");
+  t.mean_N_m = sum / static_cast<double>(t.blocks);
+  t.steps = t.blocks * block_steps;
+  return t;
+}
+
 ChargeAtoms charge_atoms(const MillConfig& cfg, const std::vector<DumpAtom>& atoms, const std::vector<int>& types) {
   ChargeAtoms c;
   const std::vector<InsertedKind> kinds = liggghts_insertion_order(cfg);

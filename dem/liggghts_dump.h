@@ -51,6 +51,18 @@ struct DumpAtom {
 // Indexed by id - 1. Throws std::runtime_error naming the file.
 std::vector<DumpAtom> read_liggghts_atoms(const std::string& path);
 
+// The drum torque file of the recording (dem/liggghts_input.h, kLiggghtsTorqueFile): `fix ave/time`
+// block means of the torque of the particles on the drum mesh about its axis, one "step torque" line
+// per block of `block_steps` steps, after two '#' header lines.
+struct DrumTorque {
+  double mean_N_m = 0.0;       // mean over the blocks' steps (the particles' torque on the drum)
+  std::int64_t blocks = 0;     // full blocks in the file
+  std::int64_t steps = 0;      // blocks * block_steps: the steps the mean covers
+};
+// Throws std::runtime_error naming the file for a missing file, a malformed line, or steps that are
+// not increasing by block_steps.
+DrumTorque read_liggghts_drum_torque(const std::string& path, std::int64_t block_steps);
+
 // Who each atom is, checked against the mill file: ids 1..N_balls are the balls, then each feed
 // class in order (the insertion order of dem/liggghts_input.h).
 struct ChargeAtoms {

@@ -69,6 +69,7 @@ LiggghtsSchedule liggghts_schedule(const MillConfig& cfg, const TimeStepLimit& l
   s.record_every_steps = liggghts_record_interval_steps(limit, dt_s);
   // About one progress line per 10 ms of simulated time.
   s.thermo_every_steps = std::max<std::uint64_t>(1000, static_cast<std::uint64_t>(std::llround(0.01 / dt_s)));
+  s.torque_every_steps = std::max<std::uint64_t>(1, s.record_steps / 1000);
   return s;
 }
 
@@ -169,7 +170,10 @@ std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule&
                    cfg.drum.facets,
                    cfg.drum.lifters.count > 0 ? fmt::format(", {} lifters", cfg.drum.lifters.count) : std::string(),
                    g(cfg.drum.speed_rev_per_s)));
-  line(fmt::format("fix             cad all mesh/surface file {} type {}", kLiggghtsDrumMesh, type_of(cfg.drum.material)));
+  // The stress module sums the force and the torque (about reference_point, on the axis) that the
+  // particles exert on the mesh each step: the drum torque, from which the drum power follows.
+  line(fmt::format("fix             cad all mesh/surface/stress file {} type {} stress on reference_point 0. 0. 0.",
+                   kLiggghtsDrumMesh, type_of(cfg.drum.material)));
   line("fix             walls all wall/gran model hertz tangential history rolling_friction epsd2 mesh n_meshes 1 "
        "meshes cad");
   if (cfg.drum.speed_rev_per_s > 0.0)
@@ -218,8 +222,12 @@ std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule&
                    g(cfg.run.record_s), s.record_every_steps));
   line(fmt::format("write_dump      all custom {} id type radius mass", kLiggghtsStaticFile));
   line(fmt::format("dump            traj all custom {} {} id x y z vx vy vz", s.record_every_steps, kLiggghtsTrajectory));
+  // f_cad[6]: the z component of the mesh torque (components 4-6 of the stress module's vector).
+  line(fmt::format("fix             torque all ave/time 1 {} {} f_cad[6] file {}", s.torque_every_steps,
+                   s.torque_every_steps, kLiggghtsTorqueFile));
   line("print           \"MILLPBM stage record\"");
   line(fmt::format("run             {}", s.record_steps));
+  line("unfix           torque");
   line("undump          traj");
   line("print           \"MILLPBM stage end atoms=$(atoms)\"");
   return o;

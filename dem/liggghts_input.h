@@ -28,6 +28,10 @@ struct LiggghtsSchedule {
   std::uint64_t record_steps = 0;    // record_s / dt
   std::uint64_t record_every_steps = 1;  // trajectory dump interval
   std::uint64_t thermo_every_steps = 1;  // progress lines of LIGGGHTS
+  // Block length of the drum torque's averages (`fix ave/time`) over the recording: about 1000
+  // blocks, so that the partial blocks at the two ends of the window, which ave/time leaves out,
+  // are at most 0.2 % of it.
+  std::uint64_t torque_every_steps = 1;
 };
 
 // The dump interval for a mill: floor(t_c / (kFramesPerContact dt)), at least 1.
@@ -66,6 +70,9 @@ inline constexpr const char* kLiggghtsDrumMesh = "drum.stl";
 inline constexpr const char* kLiggghtsStaticFile = "static.txt";  // id type radius mass, at recording start
 inline constexpr const char* kLiggghtsTrajectory = "traj.bin";    // binary dump: id x y z vx vy vz
 inline constexpr const char* kLiggghtsLog = "log.liggghts";
+// The drum torque over the recording: `fix ave/time` block means of the z torque of the particles on
+// the drum mesh about its axis (`fix mesh/surface/stress`), "step torque" per line.
+inline constexpr const char* kLiggghtsTorqueFile = "drum_torque.txt";
 
 // The input script (text) for `cfg` with `schedule`.
 std::string liggghts_input_script(const MillConfig& cfg, const LiggghtsSchedule& schedule);

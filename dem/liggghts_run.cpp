@@ -19,6 +19,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <mutex>
 #include <numbers>
 #include <regex>
@@ -306,6 +307,29 @@ MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOption
   w.feed_diameter_m = std::move(feed_diameter);
   w.impacts = &impacts;
   w.drum_speed_rad_per_s = 2.0 * std::numbers::pi * cfg.drum.speed_rev_per_s;
+  // The drum work from the mean torque of the particles on the mesh (the motor holds the speed, so
+  // it supplies the opposite torque): W = -T_mean omega window. LIGGGHTS gives no dissipation.
+  const double not_measured = std::numeric_limits<double>::quiet_NaN();
+  w.dissipated_J = w.mechanical_energy_change_J = not_measured;
+  std::string power_line;
+  try {
+    const DrumTorque torque = read_liggghts_drum_torque((dir / kLiggghtsTorqueFile).string(),
+                                                        static_cast<std::int64_t>(schedule.torque_every_steps));
+    w.drum_work_J = -torque.mean_N_m * w.drum_speed_rad_per_s * window_s;
+    w.power_method = fmt::format(
+        "liggghts: torque of the particles on the drum mesh about its axis (fix mesh/surface/stress), mean over {} of "
+        "the {} recorded steps in blocks of {}; wall rolling torques not included; dissipated_J and "
+        "mechanical_energy_change_J not measured (NaN)",
+        torque.steps, schedule.record_steps, schedule.torque_every_steps);
+    power_line = fmt::format("  drum power {:.4g} W (torque {:.4g} N m over {} of {} recorded steps, fix "
+                             "mesh/surface/stress); dissipation not measured by this engine (NaN in spectra.h5)",
+                             w.drum_work_J / window_s, -torque.mean_N_m, torque.steps, schedule.record_steps);
+  } catch (const std::runtime_error& e) {
+    // The impacts are good without it: keep the run, and say that the power is missing.
+    w.drum_work_J = not_measured;
+    w.power_method = std::string("liggghts: not measured: ") + e.what();
+    power_line = fmt::format("  WARNING: drum power not measured ({}); NaN in spectra.h5", e.what());
+  }
   const Spectra spectra = build_spectra(w, cfg);
   write_spectra_h5(spectra, outputs.path("spectra.h5").string());
   const std::vector<LoopTime> loops = loop_times(dir / kLiggghtsLog);
@@ -338,8 +362,8 @@ MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOption
   say(fmt::format("  window {:.4g} s ({} frames): {} impacts on feed particles, {:.1f} impacts per feed particle per s",
                   spectra.window_s, frames, sum.impacts,
                   sum.feed_particles ? nu / static_cast<double>(sum.feed_particles) : 0.0));
-  say(fmt::format("  drum power and energy balance: not measured by this engine (0 in spectra.h5); wrote {}",
-                  (outputs.dir() / "spectra.h5").string()));
+  say(power_line);
+  say(fmt::format("  wrote {}", (outputs.dir() / "spectra.h5").string()));
   return sum;
 }
 

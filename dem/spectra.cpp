@@ -255,6 +255,7 @@ void write_spectra_h5(const Spectra& s, const std::string& path) {
       attr_double(g, "torque_N_m", s.torque_N_m());
       attr_double(g, "drum_speed_rad_per_s", s.drum_speed_rad_per_s);
       attr_double(g, "balance_relative", s.drum_work_J > 0 ? (s.drum_work_J - s.dissipated_J) / s.drum_work_J : 0.0);
+      if (!s.power_method.empty()) attr_string(g, "method", s.power_method);
     }
     H5Id cg(H5Gcreate2(file, "classes", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
     const std::size_t nc = s.classes.size();
@@ -421,6 +422,7 @@ Spectra read_spectra_h5_in_process(const std::string& path) {
     s.drum_work_J = r.attr_double(g, "/power", "drum_work_J");
     s.dissipated_J = r.attr_double(g, "/power", "dissipated_J");
     s.drum_speed_rad_per_s = r.attr_double(g, "/power", "drum_speed_rad_per_s");
+    if (H5Aexists(g, "method") > 0) s.power_method = r.attr_string(g, "/power", "method");
   }
   return s;
 }

@@ -51,6 +51,9 @@ struct Spectra {
   // Energy balance over the window.
   double drum_work_J = 0.0, dissipated_J = 0.0, mechanical_energy_change_J = 0.0;
   double drum_speed_rad_per_s = 0.0;
+  // How the drum work was measured (`/power` attribute `method`); NaN in the numbers above means
+  // "not measured by this engine" (the LIGGGHTS engine has no dissipation), never 0.
+  std::string power_method;
   double power_W() const { return window_s > 0 ? drum_work_J / window_s : 0.0; }
   double dissipation_W() const { return window_s > 0 ? dissipated_J / window_s : 0.0; }
   double torque_N_m() const { return drum_speed_rad_per_s > 0 ? power_W() / drum_speed_rad_per_s : 0.0; }

@@ -23,6 +23,7 @@ Spectra build_spectra(const RecordedWindow& w, const MillConfig& cfg, const Spec
   s.dissipated_J = w.dissipated_J;
   s.mechanical_energy_change_J = w.mechanical_energy_change_J;
   s.drum_speed_rad_per_s = w.drum_speed_rad_per_s;
+  s.power_method = w.power_method;
   std::vector<double> dsum(cfg.feed.size(), 0.0);
   std::vector<std::int64_t> count(cfg.feed.size(), 0);
   for (std::size_t k = 0; k < w.feed_size_class.size(); ++k) {
@@ -55,6 +56,7 @@ Spectra build_spectra(const Simulation& sim, const MillConfig& cfg, double mecha
   w.dissipated_J = sim.dissipated_J();
   w.mechanical_energy_change_J = mechanical_energy_change_J;
   w.drum_speed_rad_per_s = sim.drum_omega_rad_per_s();
+  w.power_method = "builtin: work of the wall contact forces and rolling torques on the moving walls, every step";
   return build_spectra(w, cfg, streamed);
 }
 

@@ -23,6 +23,7 @@ struct RecordedWindow {
   std::vector<double> feed_diameter_m;        // per feed particle
   const std::vector<Impact>* impacts = nullptr;
   double drum_work_J = 0.0, dissipated_J = 0.0, mechanical_energy_change_J = 0.0, drum_speed_rad_per_s = 0.0;
+  std::string power_method;  // Spectra::power_method
 };
 
 // Builds the spectra from a recorded window: its kept impacts, added to `streamed` (the impacts

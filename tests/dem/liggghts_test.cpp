@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <string>
@@ -133,7 +134,7 @@ TEST(LiggghtsInput, RefusesKeysLiggghtsCannotHonourNamingThem) {
   EXPECT_NO_THROW(check_liggghts_can_run(load_mill_config(kLabMill)));
 }
 
-TEST(SpectraEngine, EngineAttributeRoundTripsAndOlderFilesReadAsBuiltin) {
+TEST(SpectraEngine, EngineAndPowerAttributesRoundTripAndOlderFilesReadAsBuiltin) {
   Spectra s;
   s.engine = "liggghts";
   s.window_s = 0.1;
@@ -143,8 +144,19 @@ TEST(SpectraEngine, EngineAttributeRoundTripsAndOlderFilesReadAsBuiltin) {
   s.classes[0].onset_histogram.assign(6, 0);
   s.classes[0].work_histogram.assign(6, 0);
   const std::string path = ::testing::TempDir() + "/engine_attribute.h5";
+  // What the LIGGGHTS engine does not measure is NaN (never a 0 that reads as a measurement), and
+  // how the power was measured travels with it.
+  s.drum_work_J = 0.5;
+  s.dissipated_J = s.mechanical_energy_change_J = std::numeric_limits<double>::quiet_NaN();
+  s.drum_speed_rad_per_s = 10.0;
+  s.power_method = "liggghts: torque of the particles on the drum mesh";
   write_spectra_h5(s, path);
-  EXPECT_EQ(read_spectra_h5_in_process(path).engine, "liggghts");
+  const Spectra r = read_spectra_h5_in_process(path);
+  EXPECT_EQ(r.engine, "liggghts");
+  EXPECT_EQ(r.power_method, s.power_method);
+  EXPECT_DOUBLE_EQ(r.power_W(), 5.0);
+  EXPECT_DOUBLE_EQ(r.torque_N_m(), 0.5);
+  EXPECT_TRUE(std::isnan(r.dissipated_J));
   std::remove(path.c_str());
   // Written by the built-in engine before the attribute existed.
   EXPECT_EQ(read_spectra_h5_in_process(kSource + "/tests/fuzz/corpus/spectra/two_classes.h5").engine, "builtin");
@@ -230,6 +242,38 @@ TEST(LiggghtsDump, TruncatedDumpIsRefusedNamingIt) {
     EXPECT_NE(std::string(e.what()).find("cut.bin"), std::string::npos) << e.what();
   }
   std::fclose(f);
+}
+
+// The drum torque as the engine measures it (fix mesh/surface/stress, fix ave/time), recorded by
+// LIGGGHTS on a sphere at rest on a plate (tests/dem/liggghts/resting_sphere.in): the particle
+// presses on the mesh with m g at x = 0.02 m, so the z torque on the mesh is exactly -m g x (the sign
+// that makes a drum lifting its charge on the +x side, counter-clockwise, draw positive power).
+TEST(LiggghtsDump, DrumTorqueOfARestingSphereIsMinusMgX) {
+  const DrumTorque t = read_liggghts_drum_torque(kDumpDir + "/resting_sphere_torque.txt", 100);
+  EXPECT_EQ(t.blocks, 10);
+  EXPECT_EQ(t.steps, 1000);
+  const double mass_kg = 2500.0 * 4.0 / 3.0 * std::numbers::pi * std::pow(0.0005, 3);
+  const double expected_N_m = -mass_kg * 9.81 * 0.02;
+  EXPECT_NEAR(t.mean_N_m / expected_N_m, 1.0, 1e-5);  // the file's 6 significant digits
+}
+
+TEST(LiggghtsDump, MalformedTorqueFileIsRefusedNamingFileAndLine) {
+  const std::string path = testing::TempDir() + "/bad_torque.txt";
+  auto refused = [&](const std::string& text, const std::string& what) {
+    std::ofstream(path) << text;
+    try {
+      read_liggghts_drum_torque(path, 100);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + what), std::string::npos) << e.what();
+    }
+  };
+  refused("# Time-averaged data\n# TimeStep f_cad[6]\n100 -1.0\n200 x\n", ":4:");
+  refused("# Time-averaged data\n# TimeStep f_cad[6]\n100 -1.0\n300 -1.0\n", ":4: step 300 after 100");
+  refused("# Time-averaged data\n# TimeStep f_cad[6]\n100 -1.0 2.0\n", ":3:");
+  refused("# Time-averaged data\n# TimeStep f_cad[6]\n", ": no torque lines");
+  refused("100 nan\n", ":1:");
+  EXPECT_THROW(read_liggghts_drum_torque(path + ".absent", 100), std::runtime_error);
 }
 
 TEST(LiggghtsDump, HeadOnImpactGivesTheExactOnsetEnergyAndContactWork) {
