@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -35,6 +36,14 @@ fs::path short_lab_mill(const fs::path& dir) {
   return p;
 }
 
+// The LIGGGHTS engine's drum power against the built-in engine's on the short schedule, relative:
+// measured +8 % with 1 rank (0.479 against 0.443 W; two built-in seeds differ by 0.5 %), the
+// spin-up of a charge inserted at rest depending on where insertion put it (LIGGGHTS places the
+// smallest particles first). At steady state, over 1 s, the two agree within 1 % (bench/RESULTS.md,
+// issue 12). 20 % leaves room for the other realisations of 2 ranks and still fails on a wrong sign,
+// component or unit.
+constexpr double kPowerTolerance = 0.2;
+
 class LiggghtsRun : public ::testing::TestWithParam<int> {};
 
 TEST_P(LiggghtsRun, ShortLabMillGivesTheBuiltinLayoutWithEngineLiggghts) {
@@ -59,6 +68,22 @@ TEST_P(LiggghtsRun, ShortLabMillGivesTheBuiltinLayoutWithEngineLiggghts) {
   for (int t = 0; t < 3; ++t) EXPECT_GT(s.classes[0].impacts[t], 0) << millpbm::dem::partner_name(t);
   EXPECT_GT(s.classes[0].collision_freq_per_s(s.window_s), 20.0);
   for (double w : s.classes[0].contact_work_J_per_kg) ASSERT_GE(w, 0.0);
+  // The drum power from the mesh torque (fix mesh/surface/stress): measured, so neither 0 nor NaN,
+  // and the dissipation, which LIGGGHTS does not give, NaN rather than a 0 that reads as measured.
+  ASSERT_TRUE(std::isfinite(s.drum_work_J)) << s.power_method;
+  EXPECT_NE(s.power_method.find("mesh/surface/stress"), std::string::npos) << s.power_method;
+  EXPECT_TRUE(std::isnan(s.dissipated_J));
+  EXPECT_GT(s.power_W(), 0.0);
+  EXPECT_TRUE(fs::exists(out / "liggghts" / "drum_torque.txt"));
+  // Against the built-in engine on the same schedule (the charge is being spun up from rest here:
+  // 0.44 W for seeds 1 and 2 against 0.97 W at steady state).
+  const fs::path builtin = dir / "builtin";
+  const Result b = run("dem " + mill.string() + " --out " + builtin.string() + " --threads 1 --quiet");
+  ASSERT_EQ(b.exit_code, 0) << b.output;
+  const double builtin_W = millpbm::dem::read_spectra_h5((builtin / "spectra.h5").string()).power_W();
+  std::printf("drum power, short schedule: liggghts (%d rank%s) %.4g W, builtin %.4g W\n", ranks, ranks > 1 ? "s" : "",
+              s.power_W(), builtin_W);
+  EXPECT_NEAR(s.power_W() / builtin_W, 1.0, kPowerTolerance) << s.power_W() << " W against " << builtin_W << " W";
   // The input and the log stay, the trajectory FIFO does not (the disk use is bounded).
   EXPECT_TRUE(fs::exists(out / "liggghts" / "in.liggghts"));
   EXPECT_TRUE(fs::exists(out / "liggghts" / "drum.stl"));
