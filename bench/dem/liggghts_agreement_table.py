@@ -16,8 +16,9 @@ bin's smallest and largest energy, so a percentile is exact to within one bin (0
 
 The test of agreement between two engines a and b: |mean_b - mean_a| <= 2 sqrt(sd_a^2/n_a +
 sd_b^2/n_b) (two standard errors of the difference of the means; "yes" when it holds). An engine
-with one seed has no spread of its own: it borrows the standard deviation of liggghts1 (the same
-code and physics), marked with a '*'. Also printed: the ratio mean_b / mean_a. Needs numpy and h5py.
+with one seed has no spread of its own: it borrows the pooled seed-to-seed standard deviation of the
+engines with several seeds (sqrt of the sum of their squared deviations over the sum of their n - 1),
+marked with a '*'. Also printed: the ratio mean_b / mean_a. Needs numpy and h5py.
 """
 import csv
 import math
@@ -113,11 +114,20 @@ def main():
     qnames = [q for q, _ in quantities(next(iter(runs.values())), nclass)]
     vals = {n: dict(quantities(runs[n], nclass)) for n in names}
     stats = {}  # engine -> quantity -> (mean, sd or None, n)
+    pooled = {}  # quantity -> pooled sd over the engines with several seeds
     for e, g in groups.items():
         stats[e] = {}
         for q in qnames:
             v = np.array([vals[n][q] for n in g], dtype=float)
             stats[e][q] = (v.mean(), v.std(ddof=1) if len(v) > 1 else None, len(v))
+    for q in qnames:
+        ss = dof = 0.0
+        for e, g in groups.items():
+            if len(g) > 1:
+                v = np.array([vals[n][q] for n in g], dtype=float)
+                ss += ((v - v.mean()) ** 2).sum()
+                dof += len(v) - 1
+        pooled[q] = math.sqrt(ss / dof) if dof > 0 else None
 
     # Per run.
     print("Per run:\n")
@@ -148,7 +158,7 @@ def main():
             ma, sa, na = stats[a][q]
             mb, sb, nb = stats[b][q]
             borrowed = ""
-            ref = stats.get("liggghts1", {}).get(q, (None, None, 0))[1]
+            ref = pooled[q]
             if sa is None:
                 sa, borrowed = ref, "*"
             if sb is None:
