@@ -37,11 +37,11 @@ fs::path short_lab_mill(const fs::path& dir) {
 }
 
 // The LIGGGHTS engine's drum power against the built-in engine's on the short schedule, relative:
-// measured +8 % with 1 rank (0.479 against 0.443 W; two built-in seeds differ by 0.5 %), the
-// spin-up of a charge inserted at rest depending on where insertion put it (LIGGGHTS places the
-// smallest particles first). At steady state, over 1 s, the two agree within 1 % (bench/RESULTS.md,
-// issue 12). 20 % leaves room for the other realisations of 2 ranks and still fails on a wrong sign,
-// component or unit.
+// measured 0.479 W with 1 rank and 0.442 W with 2 against the built-in 0.443 W (+8 % and -0.2 %;
+// two built-in seeds differ by 0.5 %), the spin-up of a charge inserted at rest depending on where
+// insertion put it (LIGGGHTS places the smallest particles first). At steady state, over 1 s, the
+// two agree within 0.5 % (bench/RESULTS.md, issue 12). 20 % leaves room for other realisations and
+// still fails on a wrong sign, component or unit.
 constexpr double kPowerTolerance = 0.2;
 
 class LiggghtsRun : public ::testing::TestWithParam<int> {};
@@ -76,7 +76,7 @@ TEST_P(LiggghtsRun, ShortLabMillGivesTheBuiltinLayoutWithEngineLiggghts) {
   EXPECT_GT(s.power_W(), 0.0);
   EXPECT_TRUE(fs::exists(out / "liggghts" / "drum_torque.txt"));
   // Against the built-in engine on the same schedule (the charge is being spun up from rest here:
-  // 0.44 W for seeds 1 and 2 against 0.97 W at steady state).
+  // 0.44 W for built-in seeds 1 and 2 against 0.96 W at steady state).
   const fs::path builtin = dir / "builtin";
   const Result b = run("dem " + mill.string() + " --out " + builtin.string() + " --threads 1 --quiet");
   ASSERT_EQ(b.exit_code, 0) << b.output;
