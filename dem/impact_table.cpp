@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <numbers>
 #include <stdexcept>
@@ -238,6 +239,10 @@ Spectra import_impact_table(const std::string& table_path, const MillConfig& cfg
   out.particles = h.particles;
   out.balls = h.balls;
   out.feed_particles = feed;
+  // An impact table carries no drum work: not measured, so NaN (spectra.h's convention), not 0.
+  const double not_measured = std::numeric_limits<double>::quiet_NaN();
+  out.drum_work_J = out.dissipated_J = out.mechanical_energy_change_J = not_measured;
+  out.power_method = "table: not measured (an impact table carries no drum work)";
   for (std::size_t c = 0; c < out.classes.size(); ++c) {
     out.classes[c].particles = h.class_particles[c];
     if (!h.class_representative_m.empty()) out.classes[c].representative_m = h.class_representative_m[c];

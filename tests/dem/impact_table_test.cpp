@@ -71,6 +71,10 @@ TEST_F(ImpactTable, OnsetEnergyIsHalfReducedMassTimesSpeedSquaredOverParticleMas
   EXPECT_EQ(s.window_s, 0.5);
   EXPECT_EQ(s.engine, "table");
   EXPECT_TRUE(s.has_contact_work);
+  // The table has no drum work: not measured (NaN, with the method saying so), never a 0 power.
+  EXPECT_TRUE(std::isnan(s.drum_work_J));
+  EXPECT_TRUE(std::isnan(s.power_W()));
+  EXPECT_NE(s.power_method.find("not measured"), std::string::npos);
   EXPECT_NEAR(c.collision_freq_per_s(s.window_s), 3.0 / (500 * 0.5), 1e-15);
   // From the summary: form A without threshold is f Σ x E / (N T), here with E = 1/2 m* v^2 / m_p.
   const double sum_onset = 0.5 * 0.9 * 4.0 + 0.5 * 1.0 + 0.5 * 0.5 * 0.25;
