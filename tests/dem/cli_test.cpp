@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "tests/dem/cli_run.h"
+#include "tests/dem/dem_test_util.h"
 
 namespace {
 
@@ -140,17 +141,7 @@ namespace {
 // A tiny mill end to end: `millpbm dem` writes spectra.h5 (and nothing half-written: no .tmp
 // files left), `millpbm rates` writes rates.csv with exactly the issue's columns, class 1 first.
 TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
-  std::string text = read_file(kLabMill);
-  auto sub = [&](const std::string& from, const std::string& to) {
-    const auto pos = text.find(from);
-    ASSERT_NE(pos, std::string::npos) << from;
-    text.replace(pos, from.size(), to);
-  };
-  sub("count = 625", "count = 40");
-  sub("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
-      "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
-  sub("settle_s = 0.5", "settle_s = 0.03");
-  sub("record_s = 1.0", "record_s = 0.02");
+  const std::string text = millpbm::dem::testing::tiny_lab_mill_text(MILLPBM_SOURCE_DIR, 0.03, 0.02);
   const fs::path dir = unique_dir("millpbm_dem_cli_test");
   fs::create_directories(dir);
   const std::string mill = (dir / "tiny.toml").string();
@@ -190,17 +181,7 @@ namespace {
 
 // The tiny mill of the end-to-end test with extra [run] lines.
 std::string tiny_mill(const std::string& name, double record_s, const std::string& run_lines) {
-  std::string text = read_file(kLabMill);
-  auto sub = [&](const std::string& from, const std::string& to) {
-    const auto pos = text.find(from);
-    EXPECT_NE(pos, std::string::npos) << from;
-    if (pos != std::string::npos) text.replace(pos, from.size(), to);
-  };
-  sub("count = 625", "count = 40");
-  sub("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
-      "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
-  sub("settle_s = 0.5", "settle_s = 0.03");
-  sub("record_s = 1.0", "record_s = " + std::to_string(record_s) + "\n" + run_lines);
+  const std::string text = millpbm::dem::testing::tiny_lab_mill_text(MILLPBM_SOURCE_DIR, 0.03, record_s, "", run_lines);
   const fs::path dir = unique_dir("millpbm_dem_cli_faults");
   fs::create_directories(dir);
   const std::string mill = (dir / (name + ".toml")).string();

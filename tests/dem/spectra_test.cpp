@@ -217,19 +217,8 @@ TEST(ImpactTableRoundTrip, BuiltInImpactsExportedAndImportedGiveTheSameSpectra) 
 // spectra.h5, with its time inside the window and its particle's id, and imported back
 // (`millpbm impacts`) it gives the file's counts and raw energies bit for bit (two feed classes).
 TEST(ImpactTableRoundTrip, ImpactsCsvOfARunHoldsTheImpactsOfItsSpectra) {
-  std::ifstream is(std::string(MILLPBM_SOURCE_DIR) + "/datasets/mills/lab_mill.toml");
-  std::string text((std::istreambuf_iterator<char>(is)), {});
-  auto sub = [&](const std::string& from, const std::string& to) {
-    const auto pos = text.find(from);
-    ASSERT_NE(pos, std::string::npos) << from;
-    text.replace(pos, from.size(), to);
-  };
-  sub("count = 625", "count = 40");
-  sub("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
-      "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60");
-  sub("settle_s = 0.5", "settle_s = 0.1");
-  sub("record_s = 1.0", "record_s = 0.1");
-  sub("[run]", "[spectra]\nraw_impacts = true\nimpact_table = true\n[run]");
+  const std::string text = millpbm::dem::testing::tiny_lab_mill_text(MILLPBM_SOURCE_DIR, 0.1, 0.1,
+                                                             "[spectra]\nraw_impacts = true\nimpact_table = true\n");
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("millpbm_impacts_csv_" + std::to_string(::getpid()));
   fs::create_directories(dir);
