@@ -336,9 +336,10 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
       "</style></head><body>";
   h += fmt::format(
       "<h1>millpbm fit: {}</h1><p>Data: <code>{}</code> ({}, {} classes, {} times). Model <b>{}</b>, "
-      "Jacobian from {}, {} start(s).</p>",
+      "Jacobian from {}, {} start(s); forward solves: {} in closed form (exact), {} by CVODES.</p>",
       html_escape(r.model), html_escape(data.source.string()), html_escape(data.quantity), data.classes(),
-      data.times_s.size(), html_escape(options.model), html_escape(r.jacobian), r.starts.size());
+      data.times_s.size(), html_escape(options.model), html_escape(r.jacobian), r.starts.size(),
+      r.forward_solves_closed_form, r.forward_solves_integrated);
   h += fmt::format(
       "<p>Cost {:.6g}, {} iterations, {} ({}). RMSE {:.3g}, R² {:.6f}, AIC {:.2f}, BIC {:.2f}; residual variance "
       "{:.4g} on {} degrees of freedom.</p>",
