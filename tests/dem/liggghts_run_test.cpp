@@ -58,6 +58,9 @@ TEST_P(LiggghtsRun, ShortLabMillGivesTheBuiltinLayoutWithEngineLiggghts) {
   EXPECT_NE(r.output.find("liggghts: MILLPBM stage record"), std::string::npos) << r.output;  // progress streamed
   const millpbm::dem::Spectra s = millpbm::dem::read_spectra_h5((out / "spectra.h5").string());
   EXPECT_EQ(s.engine, "liggghts");
+  EXPECT_EQ(s.particles, 1125);
+  EXPECT_EQ(s.feed_particles, 500);
+  EXPECT_EQ(s.balls, 625);
   EXPECT_NE(r.output.find("summary: 1125 particles (500 feed)"), std::string::npos) << r.output;
   // 0.01 s less one frame interval of 2 steps.
   EXPECT_NEAR(s.window_s, 0.01, 2 * 1.5e-6 + 1e-12);
