@@ -61,7 +61,7 @@ endif()
 # Start-up is part of every command's time (a `--help` or a cvode `predict` answers in a few ms):
 # what Debian ships as static archives is linked statically, fmt is used header-only and toml++ is
 # compiled once into src/common (toml_impl.cpp), so the executable loads only the C and C++
-# runtimes and OpenMP. Ceres is linked into `fit` alone (lib/millpbm-fit, below and src/cli).
+# runtimes and OpenMP. Ceres is linked into `fit` alone (lib/millpbm-fit, below and app/cli).
 add_library(millpbm_toml INTERFACE)
 target_compile_definitions(millpbm_toml INTERFACE TOML_HEADER_ONLY=0 TOML_SHARED_LIB=0)
 set(MILLPBM_LIBDIR /usr/lib/x86_64-linux-gnu)
@@ -87,7 +87,7 @@ target_link_libraries(millpbm_hdf5 INTERFACE
   "$<$<NOT:$<STREQUAL:$<TARGET_PROPERTY:TYPE>,MODULE_LIBRARY>>:${MILLPBM_HDF5_LIBRARIES}>" ${CMAKE_DL_LIBS} m)
 target_compile_definitions(millpbm_hdf5 INTERFACE H5_USE_110_API)
 
-# Ceres for `fit` (lib/millpbm-fit, src/cli): libceres.a with the static archives of what it
+# Ceres for `fit` (lib/millpbm-fit, app/cli): libceres.a with the static archives of what it
 # links (glog, gflags, libunwind, SuiteSparse, CXSparse, ATLAS's LAPACK and BLAS, the Fortran
 # runtime), instead of the ~25 shared libraries Ceres::ceres brings (about 8 ms of loading and
 # relocation per fit). The fit never calls SuiteSparse or LAPACK (it uses Eigen's dense QR and
@@ -125,14 +125,19 @@ else()
 endif()
 
 # Layers that only point down (the folder include graph has no cycle, tests/layering_test.py):
-# src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli.
+# src/common <- dem <- src/rates <- src/pbm <- estimation <- app/study <- app/cli.
+# Top-level folders in layer order (tests/layering_test.py holds every include to it): src/ is the
+# library below everything (common, the spectra format, particle physics, rates, the PBM), dem/ the
+# DEM engine over it, estimation/ the fit over both, app/ the commands and studies over all of them.
 add_subdirectory(src/common)
-add_subdirectory(dem)
+add_subdirectory(src/spectra)
+add_subdirectory(src/particle)
 add_subdirectory(src/rates)
 add_subdirectory(src/pbm)
+add_subdirectory(dem)
 add_subdirectory(estimation)
-add_subdirectory(src/study)
-add_subdirectory(src/cli)
+add_subdirectory(app/study)
+add_subdirectory(app/cli)
 
 if(MILLPBM_BUILD_TESTS)
   enable_testing()

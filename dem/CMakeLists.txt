@@ -1,9 +1,6 @@
 # DEM of a ball mill: engine, impacts, spectra, VTK, checkpoints. See dem/README.md.
-# millpbm_spectra is what the layers above read (the spectra and spectra.h5); millpbm_dem is the
-# engine, which only the `dem` command and the DEM tests link.
-add_library(millpbm_spectra STATIC spectra.cpp impact_summary.cpp)
-target_include_directories(millpbm_spectra PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(millpbm_spectra PUBLIC millpbm_common PRIVATE millpbm_warnings millpbm_hdf5 fmt::fmt-header-only)
+# It writes the spectra format of src/spectra (what the layers above read); millpbm_dem is the
+# engine, which only the `dem` command, studies and the DEM tests link.
 
 add_library(millpbm_dem
   mill_config.cpp
@@ -22,12 +19,12 @@ add_library(millpbm_dem
   liggghts_input.cpp
   liggghts_dump.cpp
   liggghts_run.cpp
-  breakage.cpp
+  particle_breakage.cpp
   fragment_sampling.cpp
   simulation_breakage.cpp
   psd_dem_output.cpp
 )
 target_include_directories(millpbm_dem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_dem
-  PUBLIC millpbm_spectra millpbm_common fmt::fmt-header-only OpenMP::OpenMP_CXX Threads::Threads
+  PUBLIC millpbm_spectra millpbm_particle millpbm_common fmt::fmt-header-only OpenMP::OpenMP_CXX Threads::Threads
   PRIVATE millpbm_warnings millpbm_toml millpbm_hdf5)

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "dem/contact_history.h"
-#include "dem/impact.h"
+#include "src/spectra/impact.h"
 
 namespace millpbm::dem {
 
@@ -38,7 +38,7 @@ struct PendingContact {
   std::uint8_t is_end;  // 0 onset, 1 end, 2 end of the loading phase (breakage by contact work)
 };
 
-// When the breakage decision (dem/breakage.h) needs an impact's energy: never (no [breakage]),
+// When the breakage decision (dem/particle_breakage.h) needs an impact's energy: never (no [breakage]),
 // at the onset (onset energy) or at the end of the loading phase (contact work).
 enum class BreakageDecision : std::uint8_t { kNone = 0, kAtOnset = 1, kAtLoadingEnd = 2 };
 

@@ -11,7 +11,7 @@
 #include <numbers>
 #include <vector>
 
-#include "dem/impact.h"
+#include "src/spectra/impact.h"
 #include "dem/mill_config.h"
 
 namespace millpbm::dem {

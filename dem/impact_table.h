@@ -1,5 +1,5 @@
 // The impact table: one row per impact on a feed particle, a CSV file that any DEM code can export,
-// and its import into the spectra of dem/spectra.h (`millpbm impacts`, dem/README.md "Impact
+// and its import into the spectra of src/spectra/spectra.h (`millpbm impacts`, dem/README.md "Impact
 // tables"). The columns are exactly
 //
 //   time_s,particle,diameter_m,partner_type,normal_speed_m_per_s,reduced_mass_kg,contact_work_J_per_kg
@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "dem/impact.h"
+#include "src/spectra/impact.h"
 #include "dem/mill_config.h"
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 
 namespace millpbm::dem {
 

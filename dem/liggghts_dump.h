@@ -2,7 +2,7 @@
 // the binary per-atom dump `id x y z vx vy vz` (LIGGGHTS 3.8 DumpCustom::header_binary layout), the
 // `write_dump ... id type radius mass` text file of the charge, and ContactReconstructor, which
 // finds every contact of a feed particle with a ball, another feed particle or a wall frame by frame
-// and turns it into the built-in engine's impact record (dem/impact.h): the onset speed
+// and turns it into the built-in engine's impact record (src/spectra/impact.h): the onset speed
 // integrated back to zero overlap with the Hertz law, and the contact work of the loading phase
 // integrated along the cubic through the frames' overlaps and approach speeds.
 #pragma once
@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "dem/drum_walls.h"
-#include "dem/impact.h"
+#include "src/spectra/impact.h"
 #include "dem/mill_config.h"
 
 namespace millpbm::dem {

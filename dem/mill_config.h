@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "dem/ufrj_strength.h"
+#include "src/particle/ufrj_strength.h"
 
 namespace millpbm::dem {
 
@@ -110,17 +110,17 @@ struct RunConfig {
 };
 
 // [breakage] (optional, issue 9): feed particles break inside the DEM while recording
-// (dem/breakage.h). Every field is required in the file except `energy` and `model`; the
+// (dem/particle_breakage.h). Every field is required in the file except `energy` and `model`; the
 // material constants are those of the model (f_Mat and x·W_min, or the six UFRJ keys).
 struct BreakageConfig {
   bool enabled = false;  // true when the file has a [breakage] table
   // "vogel_peukert" (default: each impact breaks with the probability of docs/science.md §6) or
-  // "ufrj" (issue 22: each particle has a strength E that weakens under impacts, dem/ufrj_strength.h).
+  // "ufrj" (issue 22: each particle has a strength E that weakens under impacts, src/particle/ufrj_strength.h).
   std::string model = "vogel_peukert";
   double f_mat_kg_per_J_m = 0.0;    // Vogel–Peukert f_Mat (docs/science.md §6), >= 0
   double x_w_min_J_m_per_kg = 0.0;  // x·W_min, >= 0; the threshold of a particle of size x is this / x
   // model = "ufrj": e_inf_J_per_kg > 0, d0_m >= 0, phi_size >= 0, sigma_ln >= 0, e_max_ratio > 1,
-  // gamma_damage > 0 (dem/ufrj_strength.h).
+  // gamma_damage > 0 (src/particle/ufrj_strength.h).
   UfrjMaterial ufrj;
   bool is_ufrj() const { return model == "ufrj"; }
   // The impact energy that enters the probability: "work" (default, the contact work of the
@@ -169,7 +169,7 @@ MillConfig load_mill_config(const std::string& path);
 MillConfig parse_mill_config(const std::string& text, const std::string& path);
 
 // The keys of the mill file format as dotted paths ("drum.diameter_m", "run.record_s"), for tools
-// that address a mill file's keys by name (a study's [set] and [vary], src/study). A material's
+// that address a mill file's keys by name (a study's [set] and [vary], app/study). A material's
 // keys are listed as "materials.*.density_kg_m3": `*` stands for any material name. The
 // [[interactions]] are an array of tables and have no dotted key. The list names the tables of the
 // format too: every prefix of a key ("drum", "drum.lifters", "materials.*") is one. Keep it beside

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "dem/breakage.h"
+#include "dem/particle_breakage.h"
 
 namespace millpbm::dem {
 

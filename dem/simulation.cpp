@@ -153,7 +153,7 @@ void Simulation::pair_forces(std::size_t i_begin, std::size_t i_end, const Force
         }
         continue;
       }
-      // Fragments of one parent that still overlap feel no force from each other (dem/breakage.h).
+      // Fragments of one parent that still overlap feel no force from each other (dem/particle_breakage.h).
       if (gi >= 0 && group[j] == gi) continue;
       const double d = std::sqrt(d2);
       const double inv_d = 1.0 / d;

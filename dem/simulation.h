@@ -15,13 +15,13 @@
 #include <string>
 #include <vector>
 
-#include "dem/breakage.h"
+#include "dem/particle_breakage.h"
 #include "dem/checkpoint.h"
 #include "dem/contact_history.h"
 #include "dem/contact_ledger.h"
 #include "dem/contact_model.h"
 #include "dem/drum_walls.h"
-#include "dem/impact.h"
+#include "src/spectra/impact.h"
 #include "dem/insertion.h"
 #include "dem/mill_config.h"
 #include "dem/neighbour_list.h"
@@ -99,7 +99,7 @@ class Simulation {
   // Breakage (issue 9; null without [breakage] in the mill file): events, pan mass, PSD rows.
   const BreakageState* breakage() const { return breakage_.get(); }
   // Particles that currently do not feel their siblings (fragments still overlapping, see
-  // dem/breakage.h).
+  // dem/particle_breakage.h).
   std::size_t relaxing_fragments() const { return grouped_.size(); }
   // Largest speed of any fragment at its birth or at a PSD row [m/s] (the no-energy-blow-up check).
   double max_fragment_speed_m_per_s() const { return max_fragment_speed_; }

@@ -1,4 +1,4 @@
-// The engine's side of breakage (issue 9, dem/breakage.h): the decision on each impact whose
+// The engine's side of breakage (issue 9, dem/particle_breakage.h): the decision on each impact whose
 // energy the contact ledger now knows, the replacement of a broken particle by its fragments
 // (contacts closed, arrays grown or compacted, the neighbour list rebuilt), the relaxation of
 // overlapping siblings and the PSD rows. None of this runs in the contact loops: they only skip
@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "dem/simulation.h"
-#include "dem/ufrj_strength.h"
+#include "src/particle/ufrj_strength.h"
 
 namespace millpbm::dem {
 

@@ -1,4 +1,4 @@
-// Folding impacts one at a time into the impact spectra of dem/spectra.h (per-class counts, the
+// Folding impacts one at a time into the impact spectra of src/spectra/spectra.h (per-class counts, the
 // log-binned histograms, the streamed summary and optionally the raw energies), and the feed-class
 // edges: what the built-in engine (dem/spectra_recording.h) and the impact-table import
 // (dem/impact_table.h) share.
@@ -9,7 +9,7 @@
 #include <vector>
 
 #include "dem/mill_config.h"
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::dem {

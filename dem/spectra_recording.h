@@ -1,4 +1,4 @@
-// From a finished recording window of an engine to the impact spectra of dem/spectra.h (the
+// From a finished recording window of an engine to the impact spectra of src/spectra/spectra.h (the
 // impacts folded in by dem/spectra_accumulator.h, the run's counts and the energy balance).
 #pragma once
 
@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "dem/mill_config.h"
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "dem/spectra_accumulator.h"
 
 namespace millpbm::dem {

@@ -6,7 +6,7 @@
 #include <limits>
 #include <optional>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
 #include "src/rates/vogel_peukert_rates.h"

@@ -1,4 +1,4 @@
-// The bridge from DEM impact spectra (dem/spectra.h, `spectra.h5`) to estimation: the mill side of
+// The bridge from DEM impact spectra (src/spectra/spectra.h, `spectra.h5`) to estimation: the mill side of
 // the vogel-peukert model on the fit's model grid, and the DEM-predicted k_i (src/rates/vogel_peukert_rates.h,
 // form A) beside the fitted ones, with and without the threshold.
 #pragma once
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "estimation/parametrised_model.h"
 #include "src/pbm/dem_selection.h"
 #include "src/common/size_grid.h"

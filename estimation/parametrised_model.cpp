@@ -6,8 +6,9 @@
 #include <stdexcept>
 
 #include "src/common/input_error.h"
-#include "src/pbm/breakage.h"
+#include "src/pbm/breakage_function.h"
 #include "src/pbm/kinetics.h"
+#include "src/pbm/kinetics_table.h"
 #include "src/pbm/parameters.h"
 #include "src/pbm/selection.h"
 #include "src/rates/vogel_peukert_rates.h"
@@ -31,19 +32,8 @@ Parameter to_parameter(const ParameterSpec& s) {
 }  // namespace
 
 const char* KineticsFormToString(KineticsForm form) {
-  switch (form) {
-    case KineticsForm::cushioning:
-      return "cushioning";
-    case KineticsForm::power:
-      return "power";
-    case KineticsForm::distributed_strength:
-      return "distributed-strength";
-    case KineticsForm::two_population:
-      return "two-population";
-    case KineticsForm::first_order:
-      break;
-  }
-  return "first-order";
+  // The enum follows the table's order (tests/estimation/parametrised_model_test.cpp holds them together).
+  return kinetics_models().at(static_cast<std::size_t>(form)).name.c_str();
 }
 
 bool StringToKineticsForm(std::string_view value, KineticsForm* form) {

@@ -19,7 +19,7 @@
 #include <string_view>
 #include <vector>
 
-#include "dem/impact_summary.h"
+#include "src/spectra/impact_summary.h"
 #include "estimation/sensitivities.h"
 #include "src/pbm/batch_grinding.h"
 #include "src/common/size_grid.h"
@@ -45,9 +45,8 @@ enum class KineticsForm { first_order, cushioning, power, distributed_strength, 
 inline constexpr KineticsForm kKineticsForms[] = {KineticsForm::first_order, KineticsForm::cushioning,
                                                   KineticsForm::power, KineticsForm::distributed_strength,
                                                   KineticsForm::two_population};
-// "first-order", "cushioning", "power", "distributed-strength", "two-population": the command line's
-// names, and the registry's kinetics models (src/pbm/parameters.h). StringToKineticsForm returns
-// false for another.
+// The names of src/pbm/kinetics_table.h, whose order the enum follows (the fit's sensitivities
+// differ per form, hence an enum here). StringToKineticsForm returns false for another name.
 const char* KineticsFormToString(KineticsForm form);
 bool StringToKineticsForm(std::string_view value, KineticsForm* form);
 
@@ -60,7 +59,7 @@ struct ImpactSpectrum {
   // diameter for x"); empty: x̄_i for every impact of class i.
   std::vector<std::vector<double>> diameters_m;
   // Where the spectra keep no raw energies (energies_J_per_kg[i] empty): class i's summary
-  // (dem/impact_summary.h) and the x it is taken at (0: a summary of x·E; src/rates/vogel_peukert_rates.h).
+  // (src/spectra/impact_summary.h) and the x it is taken at (0: a summary of x·E; src/rates/vogel_peukert_rates.h).
   std::vector<dem::LogMoments> summaries;
   std::vector<double> summary_x_m;
 };

@@ -10,7 +10,7 @@ add_subdirectory(study)
 add_subdirectory(cli)
 add_subdirectory(experiments)
 
-# The folder include graph points down only (src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli).
+# The folder include graph points down only (src/common <- dem <- src/rates <- src/pbm <- estimation <- app/study <- app/cli).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_test(NAME layering COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/layering_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(layering PROPERTIES LABELS sanitize)

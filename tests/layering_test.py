@@ -1,15 +1,23 @@
 #!/usr/bin/env python3
-"""The source folders only include downwards: src/common <- dem <- src/rates <- src/pbm <- estimation <- src/study <- src/cli.
+"""The source folders only include downwards:
+src/common <- src/spectra <- src/particle <- src/rates <- src/pbm <- dem <- estimation <- app/study <- app/cli.
 
 Reads every #include "..." of the library folders, builds the folder graph and fails on an edge
-that points up (or sideways), which would also be a cycle. Run by ctest as `layering`."""
+that points up (or sideways), which would also be a cycle. The same order holds between the
+top-level folders (src <- dem <- estimation <- app): no file includes from a top-level folder
+above its own, so no two top-level folders include each other. Run by ctest as `layering`."""
 import pathlib
 import re
 import sys
 
-LAYERS = ["src/common", "dem", "src/rates", "src/pbm", "estimation", "src/study", "src/cli"]
-# Folders below a layer that belong to it (the PETSc plugin is part of the PBM layer).
-PARTS = {"src/pbm/petsc": "src/pbm"}
+LAYERS = ["src/common", "src/spectra", "src/particle", "src/rates", "src/pbm", "dem", "estimation", "app/study",
+          "app/cli"]
+TOP_LEVEL = ["src", "dem", "estimation", "app"]
+# Folders below a layer that belong to it (the PETSc plugin and the kinetics models are part of the PBM layer).
+PARTS = {"src/pbm/petsc": "src/pbm", "src/pbm/kinetics_models": "src/pbm"}
+# The layers' top-level folders come in TOP_LEVEL's order, so the two checks below agree.
+assert [TOP_LEVEL.index(layer.split("/")[0]) for layer in LAYERS] == sorted(
+    TOP_LEVEL.index(layer.split("/")[0]) for layer in LAYERS)
 
 
 def layer_of(path: str):
@@ -42,6 +50,9 @@ def main(root: pathlib.Path) -> int:
                 edges.add((here, there))
                 if LAYERS.index(there) > LAYERS.index(here):
                     bad.append(f"{rel}:{number}: {here} includes {m.group(1)} of the higher layer {there}")
+                top_here, top_there = here.split("/")[0], there.split("/")[0]
+                if TOP_LEVEL.index(top_there) > TOP_LEVEL.index(top_here):
+                    bad.append(f"{rel}:{number}: top-level folder {top_here}/ includes {m.group(1)} of {top_there}/ above it")
     for b in bad:
         print(b)
     print(f"layering: {len(edges)} folder edges, {len(bad)} pointing up")

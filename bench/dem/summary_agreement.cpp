@@ -11,7 +11,7 @@
 #include <cstdio>
 #include <vector>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 int main(int argc, char** argv) {

@@ -1,4 +1,4 @@
-// Text for the self-contained HTML reports (estimation/report.cpp, src/study/study_report.cpp).
+// Text for the self-contained HTML reports (estimation/report.cpp, app/study/study_report.cpp).
 #pragma once
 
 #include <string>

@@ -5,8 +5,15 @@
 add_library(millpbm_core STATIC
   austin_selection.cpp
   table_selection.cpp
-  breakage.cpp
+  breakage_function.cpp
   kinetics.cpp
+  kinetics_table.cpp
+  kinetics_models/first_order.cpp
+  kinetics_models/factor_kinetics.cpp
+  kinetics_models/cushioning.cpp
+  kinetics_models/power.cpp
+  kinetics_models/distributed_strength.cpp
+  kinetics_models/two_population.cpp
   parameters.cpp
   batch_grinding.cpp
   solver.cpp

@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "src/pbm/breakage.h"
+#include "src/pbm/breakage_function.h"
 #include "src/pbm/kinetics.h"
 #include "src/pbm/selection.h"
 #include "src/common/size_grid.h"

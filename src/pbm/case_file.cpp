@@ -15,6 +15,7 @@
 #include "src/common/toml_reader.h"
 #include "src/common/units.h"
 #include "src/pbm/dem_selection.h"
+#include "src/pbm/kinetics_table.h"
 #include "src/pbm/parameters.h"
 
 namespace millpbm {
@@ -118,17 +119,17 @@ class ParameterValues {
   // kinetics_<first_order|cushioning|power|distributed_strength|two_population> = 1
   // (estimation/report.h), or nothing when the overrides have none.
   std::optional<std::string> kinetics_override() {
-    std::optional<std::string> found;
-    for (const std::string form : {"first-order", "cushioning", "power", "distributed-strength", "two-population"}) {
-      std::string name = "kinetics_" + form;
-      std::replace(name.begin(), name.end(), '-', '_');
+    std::optional<std::string> found, found_row;
+    for (const KineticsModel& model : kinetics_models()) {
+      const std::string name = model.params_row();
       const auto it = overrides_.find(name);
       if (it == overrides_.end()) continue;
       if (it->second != 1.0)
         throw InputError(source_ + ": parameter '" + name + "': expected 1 (the fit's kinetics), found " +
                          TableReader::format(it->second));
-      if (found) throw InputError(source_ + ": two kinetics rows (kinetics_" + *found + " and " + name + ")");
-      found = form;
+      if (found) throw InputError(source_ + ": two kinetics rows (" + *found_row + " and " + name + ")");
+      found = model.name;
+      found_row = name;
       taken_.insert(name);
     }
     return found;
@@ -315,47 +316,27 @@ BreakageDistribution read_breakage(TableReader& brk, const toml::table& root, co
 
 // [kinetics] (optional): first order, or a non-first-order factor with c and its reference size.
 PopulationKinetics read_kinetics(TableReader& kin, const SizeGrid& grid, ParameterValues& values, std::string& model) {
-  model = kin.present() ? kin.text("model") : "first-order";
-  if (model != "first-order" && model != "cushioning" && model != "power" && model != "distributed-strength" &&
-      model != "two-population")
-    kin.fail("model", "unknown kinetics model '" + model +
-                          "'; expected first-order, cushioning, power, distributed-strength or two-population");
+  model = kin.present() ? kin.text("model") : first_order_kinetics().name;
+  if (find_kinetics_model(model) == nullptr)
+    kin.fail("model", "unknown kinetics model '" + model + "'; expected " + kinetics_model_list());
   // A fit's params.csv says which kinetics it was fitted with: predicting with another would not
   // reproduce the fit, so it replaces the case's (and the case's c, reference_um, cv, f or r with it).
   if (const auto fitted = values.kinetics_override()) {
     model = *fitted;
-    for (const char* key : {"c", "reference_um", "cv", "f", "r"}) {
-      bool used = false;
-      for (const ParameterSpec& s : kinetics_declarations(model)) used = used || s.case_key == key;
-      if (!used && kin.has(key)) kin.node(key);
-    }
+    for (const KineticsModel& other : kinetics_models())
+      for (const ParameterSpec& key : other.parameters) {
+        bool used = false;
+        for (const ParameterSpec& s : kinetics_declarations(model)) used = used || s.case_key == key.case_key;
+        if (!used && kin.has(key.case_key)) kin.node(key.case_key);
+      }
   }
-  if (model == "first-order") return {};
-  if (model == "two-population") {
-    const std::vector<ParameterSpec>& specs = kinetics_declarations(model);  // kinetics_f, kinetics_r
-    const double f = values.read(kin, specs[0]);
-    const double r = values.read(kin, specs[1]);
-    try {
-      return make_two_population_kinetics(f, r);
-    } catch (const std::invalid_argument& e) {
-      kin.fail(e.what()[0] == 'f' ? "f" : "r", e.what());
-    }
-  }
-  if (model == "distributed-strength") {
-    const double cv = values.read(kin, kinetics_declarations(model)[0]);
-    try {
-      return make_distributed_strength_kinetics(cv);
-    } catch (const std::invalid_argument& e) {
-      kin.fail("cv", e.what());
-    }
-  }
-  const std::vector<ParameterSpec>& specs = kinetics_declarations(model);  // kinetics_c, kinetics_reference_um
-  const double c = values.read(kin, specs[0]);
-  const double reference_m = values.read(kin, specs[1]) * specs[1].to_si;
+  const KineticsModel& chosen = *find_kinetics_model(model);
+  std::vector<double> v;
+  for (const ParameterSpec& s : chosen.parameters) v.push_back(values.read(kin, s));
   try {
-    return make_population_kinetics(grid, make_effectiveness_factor(model, c), reference_m);
-  } catch (const std::invalid_argument& e) {
-    kin.fail("reference_um", e.what());
+    return chosen.build(grid, v);
+  } catch (const KineticsParameterError& e) {
+    kin.fail(chosen.parameters[e.parameter].case_key, e.what());
   }
 }
 

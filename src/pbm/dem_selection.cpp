@@ -72,7 +72,7 @@ ClassImpacts class_impacts_on_grid(const dem::Spectra& spectra, const SizeGrid& 
   if (a.dem_class[i] < 0) return in;  // no impacts: k = 0
   const auto& c = spectra.classes[static_cast<std::size_t>(a.dem_class[i])];
   in.particles = c.particles;
-  if (!c.raw_energies) {  // the summary (dem/impact_summary.h): by x·E for the class itself, by E at x̄ otherwise
+  if (!c.raw_energies) {  // the summary (src/spectra/impact_summary.h): by x·E for the class itself, by E at x̄ otherwise
     const dem::EnergySummary& summary = class_summary(spectra, c, energy);
     in.summary = a.same_class[i] ? &summary.by_x_energy : &summary.by_energy;
     in.summary_x_m = a.same_class[i] ? 0.0 : grid.representative_m(i);

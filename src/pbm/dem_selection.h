@@ -6,7 +6,7 @@
 #include <memory>
 #include <string>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/pbm/selection.h"
 #include "src/rates/vogel_peukert_rates.h"
 

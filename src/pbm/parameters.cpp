@@ -8,6 +8,7 @@
 #include <string>
 
 #include "src/common/units.h"
+#include "src/pbm/kinetics_table.h"
 
 namespace millpbm {
 namespace {
@@ -23,19 +24,8 @@ using D = ParameterDomain;
 // answer.
 ParameterSpec spec(std::string name, std::string case_key, std::string unit, double to_si, D domain,
                    double case_default, double start, double lower, double upper, bool log_scale, std::string meaning) {
-  ParameterSpec s;
-  s.name = std::move(name);
-  s.case_key = std::move(case_key);
-  s.unit = std::move(unit);
-  s.to_si = to_si;
-  s.domain = domain;
-  s.case_default = case_default;
-  s.start = start;
-  s.lower = lower;
-  s.upper = upper;
-  s.log_scale = log_scale;
-  s.meaning = std::move(meaning);
-  return s;
+  return declare_parameter(std::move(name), std::move(case_key), std::move(unit), to_si, domain, case_default, start,
+                           lower, upper, log_scale, std::move(meaning));
 }
 
 const std::vector<ParameterSpec>& austin_selection() {
@@ -119,51 +109,6 @@ const std::vector<ParameterSpec>& free_breakage() {
   return specs;
 }
 
-std::vector<ParameterSpec> kinetics_specs(double c_upper) {
-  ParameterSpec reference = spec("kinetics_reference_um", "reference_um", "um", kMicrometre, D::kPositive, kRequired,
-                                 0.0, 0.0, 0.0, false, "F is the mass fraction in the classes at or below this size");
-  reference.fitted = false;
-  ParameterSpec c = spec("kinetics_c", "c", "1", 1.0, D::kNonNegative, kRequired, 0.1, 0.0, c_upper, false,
-                         "c: the strength of the non-first-order factor κ(F); 0 is first order");
-  c.first_order_value = 0.0;
-  return {c, reference};
-}
-
-// The distributed strength's one parameter (no reference size: every class is split alike).
-// Bounds [0, 2]: cv = 0 is first order; beyond 2 the gamma's mass near s = 0 is more than five nodes
-// resolve (docs/science.md §3.1), and the model is the five-point distribution, not the gamma.
-const std::vector<ParameterSpec>& distributed_strength_specs() {
-  static const std::vector<ParameterSpec> specs = [] {
-    std::vector<ParameterSpec> v{
-        spec("kinetics_cv", "cv", "1", 1.0, D::kNonNegative, kRequired, 0.5, 0.0, 2.0, false,
-             "cv: the coefficient of variation of the particles' strength in a class (distributed-strength, "
-             "5 sub-classes); 0 is first order")};
-    v[0].first_order_value = 0.0;
-    return v;
-  }();
-  return specs;
-}
-
-// Two populations (docs/science.md §3.2): f of each class breaks with k_i, 1 − f with r·k_i. f is
-// bounded strictly inside (0, 1) and r to [1e-3, 1]: r <= 1 makes the k_i population the faster one
-// (r > 1 would be the same model with the populations' names swapped, f ↔ 1 − f, k ↔ r k: two
-// optima), and at f = 1, f = 0 or r = 1 the model is first order and the other parameter has no
-// effect. r is fitted as ln r (rate ratios span decades, like the rates).
-const std::vector<ParameterSpec>& two_population_specs() {
-  static const std::vector<ParameterSpec> specs = [] {
-    std::vector<ParameterSpec> v{
-        spec("kinetics_f", "f", "1", 1.0, D::kNonNegative, kRequired, 0.5, 0.001, 0.999, false,
-             "f: the mass fraction of each class that breaks with k_i (two-population; fragments are shared "
-             "alike); 1 is first order"),
-        spec("kinetics_r", "r", "1", 1.0, D::kPositive, kRequired, 0.1, 1e-3, 1.0, true,
-             "r: the rate of the other 1 − f over k_i (two-population, r <= 1: k_i is the faster); 1 is first "
-             "order")};
-    v[1].first_order_value = 1.0;  // r = 1 is first order whatever f is
-    return v;
-  }();
-  return specs;
-}
-
 const std::vector<ParameterSpec> kNone;
 
 std::string expand(const std::string& pattern, std::size_t i) {
@@ -206,6 +151,24 @@ std::vector<ParameterSpec> expanded(const std::vector<ParameterSpec>& declared, 
 
 }  // namespace
 
+ParameterSpec declare_parameter(std::string name, std::string case_key, std::string unit, double to_si,
+                                ParameterDomain domain, double case_default, double start, double lower, double upper,
+                                bool log_scale, std::string meaning) {
+  ParameterSpec s;
+  s.name = std::move(name);
+  s.case_key = std::move(case_key);
+  s.unit = std::move(unit);
+  s.to_si = to_si;
+  s.domain = domain;
+  s.case_default = case_default;
+  s.start = start;
+  s.lower = lower;
+  s.upper = upper;
+  s.log_scale = log_scale;
+  s.meaning = std::move(meaning);
+  return s;
+}
+
 const std::vector<ParameterSpec>& selection_declarations(std::string_view model) {
   if (model == "austin") return austin_selection();
   if (model == "power-law") return power_law_selection();
@@ -222,13 +185,9 @@ const std::vector<ParameterSpec>& breakage_declarations(std::string_view model) 
 }
 
 const std::vector<ParameterSpec>& kinetics_declarations(std::string_view model) {
-  // c's upper bounds: κ at F = 1 is 1/51 and 0 there; beyond them the data cannot tell c apart.
-  static const std::vector<ParameterSpec> cushioning = kinetics_specs(50.0), power = kinetics_specs(20.0);
-  if (model == "cushioning") return cushioning;
-  if (model == "power") return power;
-  if (model == "distributed-strength") return distributed_strength_specs();
-  if (model == "two-population") return two_population_specs();
-  return kNone;
+  // First order is a model of the table without parameters; "unknown" is kNone, as for the others.
+  const KineticsModel* m = find_kinetics_model(model);
+  return m != nullptr && !m->parameters.empty() ? m->parameters : kNone;
 }
 
 std::vector<ParameterSpec> selection_parameters(std::string_view model, const SizeGrid& grid) {
@@ -240,10 +199,10 @@ std::vector<ParameterSpec> breakage_parameters(std::string_view model, const Siz
 }
 
 std::vector<ParameterSpec> kinetics_parameters(std::string_view model) {
-  const std::vector<ParameterSpec>& declared = kinetics_declarations(model);
-  if (&declared == &kNone) throw std::invalid_argument("unknown kinetics model '" + std::string(model) + "'");
+  const KineticsModel* m = find_kinetics_model(model);
+  if (m == nullptr) throw std::invalid_argument("unknown kinetics model '" + std::string(model) + "'");
   std::vector<ParameterSpec> out;
-  for (const ParameterSpec& s : declared)
+  for (const ParameterSpec& s : m->parameters)
     if (s.fitted) out.push_back(s);
   return out;
 }
@@ -339,15 +298,12 @@ void cumulative_breakage_derivative(std::string_view model, const SizeGrid& grid
     out[0] = std::pow(rho, v[0]) * log_rho;
     return;
   }
-  // B_ij = Φ_j ρ^γ + (1 − Φ_j) ρ^β, Φ_j = Φ (x̄_j/x0)^−δ, ρ = x_i/x_{j+1} (docs/science.md §4).
-  const double phi = v[0], gamma = v[1], beta = v[2], delta = v[3];
-  const double log_size = std::log(grid.representative_m(j) / kAustinReferenceSize_m);
-  const double scale = std::exp(-delta * log_size), phi_j = phi * scale;
-  const double rg = std::pow(rho, gamma), rb = std::pow(rho, beta);
-  out[0] = scale * (rg - rb);
-  out[1] = phi_j * rg * log_rho;
-  out[2] = (1.0 - phi_j) * rb * log_rho;
-  out[3] = -phi_j * log_size * (rg - rb);
+  // The Austin B (docs/science.md §4), its derivatives beside its value in src/pbm/breakage_function.h.
+  const AustinCumulative c = austin_cumulative(rho, grid.representative_m(j), {v[0], v[1], v[2], v[3]});
+  out[0] = c.d_phi;
+  out[1] = c.d_gamma;
+  out[2] = c.d_beta;
+  out[3] = c.d_delta;
 }
 
 AustinColumnWeights austin_column_weights(const SizeGrid& grid, double phi, double delta) {
@@ -357,19 +313,17 @@ AustinColumnWeights austin_column_weights(const SizeGrid& grid, double phi, doub
   w.dphi_j_dphi.assign(n, 0.0);
   w.dphi_j_ddelta.assign(n, 0.0);
   for (std::size_t j = 0; j + 1 < n; ++j) {
-    const double log_size = std::log(grid.representative_m(j) / kAustinReferenceSize_m);
-    // δ = 0 exactly gives Φ_j = Φ exactly, as BreakageDistribution::austin does.
-    const double scale = delta == 0.0 ? 1.0 : std::pow(grid.representative_m(j) / kAustinReferenceSize_m, -delta);
-    w.phi_j[j] = phi * scale;
-    w.dphi_j_dphi[j] = scale;
-    w.dphi_j_ddelta[j] = -w.phi_j[j] * log_size;
+    const AustinColumnWeight c = austin_column_weight(grid.representative_m(j), phi, delta);
+    w.phi_j[j] = c.value;
+    w.dphi_j_dphi[j] = c.d_phi;
+    w.dphi_j_ddelta[j] = c.d_delta;
   }
   return w;
 }
 
 std::unique_ptr<EffectivenessFactor> make_effectiveness_factor(std::string_view model, double c) {
-  if (model == "cushioning") return make_cushioning_factor(c);
-  if (model == "power") return make_power_factor(c);
+  const KineticsModel* m = find_kinetics_model(model);
+  if (m != nullptr && m->factor != nullptr) return m->factor(c);
   throw std::invalid_argument("unknown kinetics model '" + std::string(model) + "'");
 }
 
@@ -400,8 +354,7 @@ std::string parameter_table_markdown() {
   for (const char* m : {"austin", "power-law", "table", "vogel-peukert"})
     rows("selection", m, selection_declarations(m));
   for (const char* m : {"austin", "vogel", "free"}) rows("breakage", m, breakage_declarations(m));
-  for (const char* m : {"cushioning", "power", "distributed-strength", "two-population"})
-    rows("kinetics", m, kinetics_declarations(m));
+  for (const KineticsModel& m : kinetics_models()) rows("kinetics", m.name.c_str(), m.parameters);
   return out;
 }
 

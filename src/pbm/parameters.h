@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "src/common/size_grid.h"
-#include "src/pbm/breakage.h"
+#include "src/pbm/breakage_function.h"
 #include "src/pbm/kinetics.h"
 #include "src/pbm/selection.h"
 
@@ -55,11 +55,15 @@ struct ParameterSpec {
   std::string meaning;  // one line, for the docs
 };
 
+// A declaration, field by field (the model files of src/pbm/kinetics_models use it).
+ParameterSpec declare_parameter(std::string name, std::string case_key, std::string unit, double to_si,
+                                ParameterDomain domain, double case_default, double start, double lower, double upper,
+                                bool log_scale, std::string meaning);
+
 // The components and their models, as a case file and the fit name them.
 //   selection: "austin", "power-law", "table" (k_<i>_per_min), "vogel-peukert" (form A)
 //   breakage:  "austin", "vogel", "free" (B_<i>_1 of a free-b fit)
-//   kinetics:  "cushioning", "power" (kinetics_c and a reference size), "distributed-strength"
-//              (kinetics_cv), "two-population" (kinetics_f, kinetics_r); first order has no parameter
+//   kinetics:  the table of src/pbm/kinetics_table.h (first order has no parameter)
 // The declarations as written (families with <i>), for docs and messages; empty for an unknown model.
 const std::vector<ParameterSpec>& selection_declarations(std::string_view model);
 const std::vector<ParameterSpec>& breakage_declarations(std::string_view model);
@@ -70,8 +74,8 @@ const std::vector<ParameterSpec>& kinetics_declarations(std::string_view model);
 // absolute. Throws std::invalid_argument for an unknown model.
 std::vector<ParameterSpec> selection_parameters(std::string_view model, const SizeGrid& grid);
 std::vector<ParameterSpec> breakage_parameters(std::string_view model, const SizeGrid& grid);
-// Fitted parameters only (kinetics_c, kinetics_cv, kinetics_f and kinetics_r); kinetics_declarations
-// also lists the reference size.
+// Fitted parameters only (kinetics_c, kinetics_cv, kinetics_f and kinetics_r; none for first order);
+// kinetics_declarations also lists the reference size.
 std::vector<ParameterSpec> kinetics_parameters(std::string_view model);
 
 // The index i (from 1) of `name` in the family `pattern` ("k_<i>_per_min"); nullopt if it is not

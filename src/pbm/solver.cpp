@@ -27,13 +27,32 @@ bool StringToLinearSolver(const std::string& text, LinearSolver* out) {
   return true;
 }
 
-std::vector<std::string> solver_names() { return {"cvode", "petsc", "reid"}; }
+const std::vector<SolverModel>& solver_models() {
+  static const std::vector<SolverModel> table{
+      {"cvode", "SUNDIALS CVODES BDF with the structured O(n) Newton solve (the default)", make_cvode_solver, true, false},
+      {"petsc", "PETSc TS (a plugin loaded on first use); takes PETSc's -ts_* options", load_petsc_solver, false, true},
+      {"reid", "the exact solution for constant, distinct rates (first order only)", make_reid_solver, false, false},
+  };
+  return table;
+}
+
+const SolverModel* find_solver_model(std::string_view name) {
+  for (const SolverModel& m : solver_models())
+    if (name == m.name) return &m;
+  return nullptr;
+}
+
+std::vector<std::string> solver_names() {
+  std::vector<std::string> names;
+  for (const SolverModel& m : solver_models()) names.emplace_back(m.name);
+  return names;
+}
 
 std::unique_ptr<ForwardSolver> make_solver(const std::string& name) {
-  if (name == "cvode") return make_cvode_solver();
-  if (name == "reid") return make_reid_solver();
-  if (name == "petsc") return load_petsc_solver();
-  throw std::invalid_argument("unknown solver '" + name + "'; expected cvode, petsc or reid");
+  if (const SolverModel* m = find_solver_model(name)) return m->make();
+  std::string expected;
+  for (const std::string& n : solver_names()) expected += (expected.empty() ? "" : ", ") + n;
+  throw std::invalid_argument("unknown solver '" + name + "'; expected one of " + expected);
 }
 
 }  // namespace millpbm

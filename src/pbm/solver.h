@@ -10,6 +10,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "src/pbm/batch_grinding.h"
@@ -63,7 +64,20 @@ class ForwardSolver {
                            std::span<const double> times_s, const SolverOptions& options) = 0;
 };
 
-// The names make_solver accepts.
+// One descriptor per solver (issue 17): its name, its line of documentation, how to make it, and
+// which options apply to it, so that the command line's choices and checks iterate over the table.
+struct SolverModel {
+  const char* name;
+  const char* summary;
+  std::unique_ptr<ForwardSolver> (*make)();
+  bool takes_linear_solver = false;     // SolverOptions::linear_solver (structured or klu)
+  bool takes_backend_arguments = false; // SolverOptions::backend_arguments (PETSc's -ts_* options)
+};
+// The solvers, the default (cvode) first.
+const std::vector<SolverModel>& solver_models();
+// The solver of that name, or null.
+const SolverModel* find_solver_model(std::string_view name);
+// The names make_solver accepts, in the table's order.
 std::vector<std::string> solver_names();
 // Throws std::invalid_argument for an unknown name, std::runtime_error if the PETSc plugin cannot
 // be loaded.

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"

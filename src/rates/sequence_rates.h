@@ -6,7 +6,7 @@
 //
 // over every feed particle of the class (those never hit too). The reference definition for
 // Vogel–Peukert is datasets/experiments/exposure.py: per-impact sampling, so P = exp(−A_p(t)),
-// A_p(t) = Σ_{t_i ≤ t} f_Mat (x_i E_i − x·W_min)⁺. For a UFRJ material (dem/ufrj_strength.h) a
+// A_p(t) = Σ_{t_i ≤ t} f_Mat (x_i E_i − x·W_min)⁺. For a UFRJ material (src/particle/ufrj_strength.h) a
 // particle of initial strength E0 survives its impacts if each finds it stronger than itself, each
 // weaker one weakening it; P = Pr over E0 ~ F, evaluated by quadrature on `strength_nodes` equal-
 // probability nodes of F (midpoints u_j = (j + ½)/K, the node's E0 = F⁻¹(u_j)): the survivors are the
@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "dem/ufrj_strength.h"
+#include "src/particle/ufrj_strength.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm {

@@ -10,6 +10,7 @@
 
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
+#include "src/particle/vogel_peukert.h"
 
 namespace millpbm {
 
@@ -51,7 +52,7 @@ SummaryRate vogel_peukert_summary_rate(const dem::LogMoments& m, double x_m, dou
   const double s = x_m > 0.0 ? x_m : 1.0;
   const double c = material.x_w_min_J_m_per_kg / s;
   const double fs = material.f_mat_kg_per_J_m * s;
-  auto g = [&](double v) { return -std::expm1(-fs * std::max(0.0, v - c)); };  // 1 − e^(−f x (E − W_min)+)
+  auto g = [&](double v) { return vogel_peukert_probability_of_excess(material.f_mat_kg_per_J_m, s * (v - c)); };
   double est = 0.0, err = 0.0, above = 0.0, e_above = 0.0, e_total = 0.0;
   for (std::size_t k = 0; k < m.count.size(); ++k) {
     if (m.count[k] == 0) continue;
@@ -145,7 +146,7 @@ ClassRate vogel_peukert_rate(const ClassImpacts& in, const VogelPeukertMaterial&
     if (excess > 0.0) {
       ++above;
       energy_above += e;
-      if (options.form == RateForm::kB) sum_b += -std::expm1(-material.f_mat_kg_per_J_m * excess);
+      if (options.form == RateForm::kB) sum_b += vogel_peukert_probability_of_excess(material.f_mat_kg_per_J_m, excess);
     }
   }
   const std::size_t n = in.energy_J_per_kg.size();

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 
 namespace millpbm {
 
@@ -43,7 +43,7 @@ struct ClassImpacts {
   std::span<const double> energy_J_per_kg;  // one per impact
   std::span<const double> diameter_m;       // the impacted particle's own diameter, one per impact
   // Where the raw energies are not kept (energy_J_per_kg empty): the class's streamed summary
-  // (dem/impact_summary.h) of the chosen energy measure. summary_x_m = 0: the summary is of x·E with
+  // (src/spectra/impact_summary.h) of the chosen energy measure. summary_x_m = 0: the summary is of x·E with
   // each impact's own diameter (by_x_energy); > 0: it is of E (by_energy), every impact at this x.
   const dem::LogMoments* summary = nullptr;
   double summary_x_m = 0.0;
@@ -107,7 +107,7 @@ std::vector<ClassRate> vogel_peukert_rates_from_summary(const dem::Spectra& spec
                                                         const VogelPeukertMaterial& material,
                                                         const RateOptions& options);
 
-// The summary of `energy` for a class (dem/spectra.h); InputError when the spectra lack the measure
+// The summary of `energy` for a class (src/spectra/spectra.h); InputError when the spectra lack the measure
 // (imported without contact_work_J_per_kg).
 const dem::EnergySummary& class_summary(const dem::Spectra& spectra, const dem::ClassSpectrum& c, ImpactEnergy energy);
 void require_energy(const dem::Spectra& spectra, ImpactEnergy energy);

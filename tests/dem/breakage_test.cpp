@@ -1,4 +1,4 @@
-// Breakage inside the DEM (issue 9, dem/breakage.h, dem/fragment_sampling.h): the per-impact
+// Breakage inside the DEM (issue 9, dem/particle_breakage.h, dem/fragment_sampling.h): the per-impact
 // probability against its formula (binomial tests, in the engine and alone), fragment sizes
 // against the Austin B they are drawn from (Kolmogorov–Smirnov), exact mass conservation through
 // many breakage events, bit-identical restart in the middle of breakage, and the refusals of bad
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "dem/breakage.h"
+#include "dem/particle_breakage.h"
 #include "dem/fragment_sampling.h"
 #include "dem/mill_config.h"
 #include "dem/simulation.h"

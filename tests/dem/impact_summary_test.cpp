@@ -1,8 +1,8 @@
-// The streamed per-class summary (dem/impact_summary.h) against the raw energies it replaces: both
+// The streamed per-class summary (src/spectra/impact_summary.h) against the raw energies it replaces: both
 // Vogel–Peukert forms at any threshold within the error bound the evaluation reports
 // (docs/science.md §6, "Rates from the summary"), that bound far below 1e-3 where the threshold
 // lies in the bulk of the spectrum, and a size that does not grow with the number of impacts.
-#include "dem/impact_summary.h"
+#include "src/spectra/impact_summary.h"
 
 #include <gtest/gtest.h>
 

@@ -13,7 +13,7 @@
 #include <string>
 
 #include "dem/liggghts_run.h"
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "tests/dem/cli_run.h"
 
 namespace {

@@ -17,7 +17,7 @@
 #include "dem/liggghts_dump.h"
 #include "dem/liggghts_input.h"
 #include "dem/mill_run.h"
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::dem {

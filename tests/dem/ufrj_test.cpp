@@ -1,4 +1,4 @@
-// The UFRJ breakage model (issue 22, dem/ufrj_strength.h, [breakage] model = "ufrj"): the normal
+// The UFRJ breakage model (issue 22, src/particle/ufrj_strength.h, [breakage] model = "ufrj"): the normal
 // quantile, the upper-truncated log-normal strength (median, log sd, truncation, Kolmogorov–Smirnov,
 // with tolerances from the sample size), the damage equation (its root satisfies it, D → 0 for weak
 // impacts with the small-ratio limit, monotone in e/E), a small mill that breaks and conserves mass,
@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "dem/breakage.h"
+#include "dem/particle_breakage.h"
 #include "dem/mill_config.h"
 #include "dem/simulation.h"
 #include "dem/timestep.h"
-#include "dem/ufrj_strength.h"
+#include "src/particle/ufrj_strength.h"
 #include "dem_test_util.h"
 #include "src/common/input_error.h"
 

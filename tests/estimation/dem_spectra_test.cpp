@@ -7,7 +7,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "estimation/fit.h"
 #include "src/pbm/dem_selection.h"
 #include "src/common/input_error.h"

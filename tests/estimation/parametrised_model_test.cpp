@@ -10,6 +10,7 @@
 #include <cmath>
 #include <string>
 
+#include "src/pbm/kinetics_table.h"
 #include "src/pbm/parameters.h"
 #include "src/rates/vogel_peukert_rates.h"
 #include "tests/estimation/synthetic.h"
@@ -20,6 +21,17 @@ namespace {
 using testing::AustinCase;
 using testing::geometric_edges;
 using testing::synthetic_spectrum;
+
+// The fit's kinetics enum follows the table of src/pbm/kinetics_table.h one for one.
+TEST(ParametrisedModel, ItsKineticsFormsAreTheKineticsTableInOrder) {
+  ASSERT_EQ(std::size(kKineticsForms), kinetics_models().size());
+  for (std::size_t i = 0; i < kinetics_models().size(); ++i) {
+    EXPECT_EQ(KineticsFormToString(kKineticsForms[i]), kinetics_models()[i].name);
+    KineticsForm back{};
+    ASSERT_TRUE(StringToKineticsForm(kinetics_models()[i].name, &back));
+    EXPECT_EQ(back, kKineticsForms[i]);
+  }
+}
 
 TEST(ParametrisedModel, ItsParametersAreTheRegistrysBlockByBlock) {
   AustinCase c;
@@ -108,7 +120,7 @@ TEST(ParametrisedModel, VogelPeukertRatesAreTheRatesModulesFormA) {
 }
 
 TEST(ParametrisedModel, AnalyticBreakageDerivativesMatchTheLibrarysB) {
-  // ∂b/∂θ is written out independently of src/pbm/breakage.cpp; a central difference of the library's
+  // ∂b/∂θ is written out independently of src/pbm/breakage_function.cpp; a central difference of the library's
   // b(i, j) checks both the formula and the index convention.
   AustinCase c;
   ParametrisedModel model(c.def);

@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "estimation/fit.h"
 #include "estimation/parametrised_model.h"
 #include "estimation/psd_data.h"

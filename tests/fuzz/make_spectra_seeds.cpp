@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <string>
 
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 
 using millpbm::dem::ClassSpectrum;
 using millpbm::dem::kPartnerTypes;

@@ -1,4 +1,4 @@
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 #include "tests/fuzz/fuzz_targets.h"

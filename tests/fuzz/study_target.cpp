@@ -9,7 +9,7 @@
 #include <toml++/toml.h>
 
 #include "src/common/input_error.h"
-#include "src/study/study_file.h"
+#include "app/study/study_file.h"
 #include "tests/fuzz/fuzz_targets.h"
 
 namespace {

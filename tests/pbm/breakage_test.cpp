@@ -1,4 +1,4 @@
-#include "src/pbm/breakage.h"
+#include "src/pbm/breakage_function.h"
 
 #include <gtest/gtest.h>
 

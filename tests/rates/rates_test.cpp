@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "src/common/input_error.h"
+#include "src/particle/vogel_peukert.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm {
@@ -18,6 +19,37 @@ namespace {
 // Oracle numbers of docs/science.md §6: x = 1 mm, f_Mat = 1 kg/(J m), x W_min = 0.02 J m/kg (W_min =
 // 20 J/kg), theta = 10 J/kg, nu = 50 /s.
 constexpr double kX = 1e-3, kF = 1.0, kWmin = 20.0, kTheta = 10.0, kNu = 50.0;
+
+// The one Vogel–Peukert probability (src/particle/vogel_peukert.h), which the DEM's breakage and
+// both rate forms call: its derivatives against central differences (the step h = 1e-6 relative
+// leaves a truncation error of order h² and a rounding error of order 1e-16/h, both below 1e-8
+// relative), and its threshold: zero at and below x E = x·W_min, positive just above.
+TEST(VogelPeukertProbability, DerivativesMatchDifferencesAndTheThresholdIsSharp) {
+  for (double f : {0.3, 1.0, 80.0}) {
+    for (double z : {1e-4, 0.02, 0.5, 3.0}) {
+      const VogelPeukertProbability p = vogel_peukert_probability_with_derivatives(f, z);
+      EXPECT_DOUBLE_EQ(p.value, vogel_peukert_probability_of_excess(f, z));
+      EXPECT_NEAR(p.value, 1.0 - std::exp(-f * z), 1e-15);
+      const double hf = 1e-6 * f;
+      const double df = (vogel_peukert_probability_of_excess(f + hf, z) - vogel_peukert_probability_of_excess(f - hf, z)) /
+                        (2.0 * hf);
+      EXPECT_NEAR(p.d_f_mat, df, 1e-7 * std::abs(df) + 1e-12) << "f " << f << " z " << z;
+      // z = x E − x·W_min: ∂/∂(x·W_min) = −∂/∂z.
+      const double hz = 1e-6 * z;
+      const double dz = (vogel_peukert_probability_of_excess(f, z + hz) - vogel_peukert_probability_of_excess(f, z - hz)) /
+                        (2.0 * hz);
+      EXPECT_NEAR(p.d_x_w_min, -dz, 1e-7 * std::abs(dz) + 1e-12) << "f " << f << " z " << z;
+    }
+  }
+  // x = 2 mm, x·W_min = 0.02 J m/kg: the threshold is E = 10 J/kg.
+  EXPECT_EQ(vogel_peukert_probability(1.0, 0.02, 2e-3, 10.0), 0.0);
+  EXPECT_EQ(vogel_peukert_probability(1.0, 0.02, 2e-3, 9.0), 0.0);
+  EXPECT_GT(vogel_peukert_probability(1.0, 0.02, 2e-3, 10.0 * (1.0 + 1e-12)), 0.0);
+  const VogelPeukertProbability below = vogel_peukert_probability_with_derivatives(1.0, -1e-3);
+  EXPECT_EQ(below.value, 0.0);
+  EXPECT_EQ(below.d_f_mat, 0.0);
+  EXPECT_EQ(below.d_x_w_min, 0.0);
+}
 
 TEST(VogelPeukertOracle, ClosedFormsGiveTheDocumentedNumbers) {
   EXPECT_NEAR(exponential_spectrum_rate_A_per_s(kX, kF, kWmin, kTheta, kNu), 0.06767, 5e-6);

@@ -1,4 +1,4 @@
-# Tests of src/study: the study file reader and the variant writer (issue 10, item 4). Fast: label
+# Tests of app/study: the study file reader and the variant writer (issue 10, item 4). Fast: label
 # "sanitize" (rerun under ASan/UBSan by scripts/test.sh).
 add_executable(study_tests study_file_test.cpp)
 target_link_libraries(study_tests PRIVATE millpbm_study millpbm_warnings GTest::gtest_main)

@@ -24,15 +24,15 @@
 #include <vector>
 
 #include "dem/mill_config.h"
-#include "dem/spectra.h"
+#include "src/spectra/spectra.h"
 #include "src/rates/vogel_peukert_rates.h"
 #include "src/common/input_error.h"
-#include "src/study/child_runs.h"
-#include "src/study/slurm_runner.h"
-#include "src/study/variant_run.h"
-#include "src/study/evolution.h"
-#include "src/study/study_runner.h"
-#include "src/study/study_table.h"
+#include "app/study/child_runs.h"
+#include "app/study/slurm_runner.h"
+#include "app/study/variant_run.h"
+#include "app/study/evolution.h"
+#include "app/study/study_runner.h"
+#include "app/study/study_table.h"
 
 namespace millpbm::study {
 namespace {

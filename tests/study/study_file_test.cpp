@@ -1,4 +1,4 @@
-// The study file reader and the variant writer (src/study/study_file.h, issue 10 items 1 and 4):
+// The study file reader and the variant writer (app/study/study_file.h, issue 10 items 1 and 4):
 // overrides land in their keys with their types, sweeps and zipped keys give the right variants, a
 // bad key, value or length is refused naming the study file and the key before anything is
 // written, and an unchanged variant is recognised (the resume rule).
@@ -14,7 +14,7 @@
 
 #include "dem/mill_config.h"
 #include "src/common/input_error.h"
-#include "src/study/study_file.h"
+#include "app/study/study_file.h"
 
 namespace millpbm::study {
 namespace {

@@ -1,0 +1,267 @@
+// `millpbm dem MILL.toml --out DIR`, `millpbm impacts IMPACTS.csv --mill MILL.toml --out DIR` and
+// `millpbm rates SPECTRA.h5 MATERIAL.toml --out DIR`: thin shells over dem/mill_run.h,
+// dem/impact_table.h and src/rates/vogel_peukert_rates.h.
+#include <fmt/format.h>
+
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dem/impact_table.h"
+#include "dem/liggghts_run.h"
+#include "dem/mill_run.h"
+#include "src/spectra/spectra.h"
+#include "app/cli/commands.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+#include "src/rates/sequence_rates.h"
+#include "src/rates/vogel_peukert_rates.h"
+
+namespace millpbm::cli {
+namespace {
+
+struct DemArguments {
+  std::string mill_file, out_dir, restart_file;
+  std::string engine = "builtin";
+  std::string mpi_launcher;  // empty = not given (mpirun)
+  int threads = 0;
+  int ranks = 0;  // 0 = not given
+  bool quiet = false;
+};
+
+struct ImpactsArguments {
+  std::string table_file, mill_file, out_dir;
+  bool quiet = false;
+};
+
+struct RatesArguments {
+  std::string spectra_file, material_file, out_dir;
+  std::string form = "A", energy = "work";
+  bool no_threshold = false;
+  bool quiet = false;
+  // --form sequence (issue 22)
+  std::vector<double> times_s;
+  int points = 20;
+  double window_start_s = NAN;
+  int strength_nodes = 64;
+  std::size_t chunk = 65536;
+};
+
+// `--form sequence`: S_seq(t) per class from each particle's own impact sequence, streamed
+// (src/rates/sequence_rates.h): DIR/sequence.csv, DIR/sequence_rates.csv, DIR/sequence.h5.
+void run_sequence_rates(const RatesArguments& a) {
+  if (a.no_threshold) throw InputError("--no-threshold: not for --form sequence (the material file gives the model)");
+  const SequenceMaterial material = load_sequence_material(a.material_file);
+  SequenceOptions opt;
+  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
+  opt.times_s = a.times_s;
+  opt.points = a.points;
+  opt.window_start_s = a.window_start_s;
+  opt.strength_nodes = a.strength_nodes;
+  opt.chunk = a.chunk;
+  if (a.chunk < 1) throw InputError("--chunk: expected at least 1 impact");
+  if (a.strength_nodes < 1) throw InputError("--strength-nodes: expected at least 1");
+  const SequenceResult r = sequence_survival(a.spectra_file, material, opt);
+  const std::string model =
+      material.ufrj
+          ? fmt::format("ufrj (E_inf {:g} J/kg, d0 {:g} m, phi {:g}, sigma {:g}, E_max/E50 {:g}, gamma {:g}; {} "
+                        "strength nodes)",
+                        material.ufrj_material.e_inf_J_per_kg, material.ufrj_material.d0_m,
+                        material.ufrj_material.phi_size, material.ufrj_material.sigma_ln,
+                        material.ufrj_material.e_max_ratio, material.ufrj_material.gamma_damage, r.strength_nodes)
+          : fmt::format("vogel_peukert (f_Mat {:g} kg/(J m), x W_min {:g} J m/kg)",
+                        material.vogel_peukert.f_mat_kg_per_J_m, material.vogel_peukert.x_w_min_J_m_per_kg);
+  const std::string comment = fmt::format("millpbm rates {} {} --form sequence --energy {}: {}", a.spectra_file,
+                                          a.material_file, a.energy, model);
+  OutputSet outputs(a.out_dir, "rates");
+  write_sequence_csv(r, outputs.path("sequence.csv").string(), outputs.path("sequence_rates.csv").string(), comment);
+  write_sequence_h5(r, outputs.path("sequence.h5").string(), comment);
+  outputs.commit();
+  if (a.quiet) return;
+  fmt::print("millpbm rates: {} ({} energy, form sequence), {}\n", a.spectra_file, a.energy, model);
+  fmt::print("  {} impacts streamed; per-particle state {:.1f} kB; {} times over {:.4g} s\n", r.impacts_read,
+             static_cast<double>(r.state_bytes) / 1e3, r.times_s.size(), r.times_s.back());
+  for (std::size_t i = 0; i < r.classes.size(); ++i) {
+    const auto& c = r.classes[i];
+    fmt::print("  class {} ({:.4g} mm): {} particles ({} hit), S_seq(T) = {:.5g}, k = {:.5g} /s (fit), {:.5g} /s "
+               "(slope of -ln S), {:.5g} /s (-ln S(T)/T)\n",
+               i + 1, c.representative_m * 1e3, c.particles, c.particles_hit, c.survival.back(), c.k_fit_per_s,
+               c.k_slope_per_s, c.k_window_per_s);
+  }
+  fmt::print("wrote {}/sequence.csv, sequence_rates.csv, sequence.h5\n", a.out_dir);
+}
+
+void check_out_dir_usable(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(fmt::format("--out {}: exists and is not a folder", dir));
+}
+
+void run_dem(const DemArguments& a) {
+  check_out_dir_usable(a.out_dir);
+  require_file(a.mill_file, "a mill TOML");
+  if (!a.restart_file.empty()) require_file(a.restart_file, "a checkpoint");
+  if (a.engine == "liggghts") {
+    if (!a.restart_file.empty()) throw InputError("--restart: the LIGGGHTS engine writes no checkpoints");
+    if (a.threads > 0) throw InputError("--threads: the LIGGGHTS engine runs on MPI ranks; use --ranks N");
+    dem::LiggghtsRunOptions opt;
+    opt.out_dir = a.out_dir;
+    opt.ranks = a.ranks > 0 ? a.ranks : 1;
+    if (!a.mpi_launcher.empty()) opt.launcher = a.mpi_launcher;
+    opt.quiet = a.quiet;
+    dem::run_mill_liggghts(dem::prepare_mill_run(a.mill_file), opt);
+    return;
+  }
+  if (a.ranks > 0) throw InputError("--ranks: MPI ranks are for --engine liggghts; the built-in engine uses --threads");
+  if (!a.mpi_launcher.empty()) throw InputError("--mpi-launcher: MPI is for --engine liggghts --ranks N");
+  dem::PreparedRun run = dem::prepare_mill_run(a.mill_file);
+  if (a.threads > 0) run.config.run.threads = a.threads;
+  if (!a.restart_file.empty() && !std::filesystem::exists(a.restart_file))
+    throw InputError(fmt::format("--restart {}: no such file", a.restart_file));
+  // run_mill stages the outputs beside DIR and moves them in at the end: a refused input, a
+  // failure or Ctrl-C leave DIR as it was.
+  dem::MillRunOptions opt;
+  opt.out_dir = a.out_dir;
+  opt.restart_file = a.restart_file;
+  opt.quiet = a.quiet;
+  dem::run_mill(run, opt);
+}
+
+void run_impacts(const ImpactsArguments& a) {
+  check_out_dir_usable(a.out_dir);
+  require_file(a.table_file, "an impact table (CSV)");
+  require_file(a.mill_file, "a mill TOML");
+  const dem::MillConfig cfg = dem::load_mill_config(a.mill_file);
+  // Read and checked in full before anything is written.
+  const dem::Spectra spectra = dem::import_impact_table(a.table_file, cfg);
+  OutputSet outputs(a.out_dir, "impacts");
+  dem::write_spectra_h5(spectra, outputs.path("spectra.h5").string());
+  outputs.commit();
+  if (a.quiet) return;
+  std::int64_t total = 0;
+  for (const auto& c : spectra.classes)
+    for (const std::int64_t n : c.impacts) total += n;
+  fmt::print("millpbm impacts: {} ({} impacts on {} feed particles in {} classes, window {:.4g} s{}), mill {}\n",
+             a.table_file, total, spectra.feed_particles, spectra.classes.size(), spectra.window_s,
+             spectra.has_contact_work ? "" : ", no contact work: use --energy onset", a.mill_file);
+  for (std::size_t i = 0; i < spectra.classes.size(); ++i) {
+    const auto& c = spectra.classes[i];
+    fmt::print("  class {} ({:.4g} mm): {} particles, nu {:.4g} /s (ball {}, wall {}, feed {})\n", i + 1,
+               c.representative_m * 1e3, c.particles, c.collision_freq_per_s(spectra.window_s), c.impacts[0],
+               c.impacts[1], c.impacts[2]);
+  }
+  fmt::print("wrote {}\n", (std::filesystem::path(a.out_dir) / "spectra.h5").string());
+}
+
+void run_rates(const RatesArguments& a) {
+  check_out_dir_usable(a.out_dir);
+  require_file(a.spectra_file, "a spectra.h5");
+  require_file(a.material_file, "a material TOML");
+  if (a.form == "sequence") {
+    run_sequence_rates(a);
+    return;
+  }
+  const dem::Spectra spectra = dem::read_spectra_h5(a.spectra_file);
+  const VogelPeukertMaterial material = load_vogel_peukert_material(a.material_file);
+  RateOptions opt;
+  opt.form = a.form == "B" ? RateForm::kB : RateForm::kA;
+  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
+  opt.threshold = !a.no_threshold;
+  if (opt.energy == ImpactEnergy::kWork && !spectra.has_contact_work)
+    throw InputError(a.spectra_file +
+                     ": no contact work in these spectra (imported from an impact table without "
+                     "contact_work_J_per_kg); use --energy onset");
+  const auto rates = vogel_peukert_rates(spectra, material, opt);
+  OutputSet outputs(a.out_dir, "rates");
+  write_rates_csv(rates, outputs.path("rates.csv").string());
+  outputs.commit();
+  if (a.quiet) return;
+  fmt::print("millpbm rates: {} ({} energy, form {}, {}), f_Mat = {:g} kg/(J m), x W_min = {:g} J m/kg\n",
+             a.spectra_file, a.energy, a.form, opt.threshold ? "with threshold" : "no threshold",
+             material.f_mat_kg_per_J_m, opt.threshold ? material.x_w_min_J_m_per_kg : 0.0);
+  for (std::size_t i = 0; i < rates.size(); ++i) {
+    const auto& r = rates[i];
+    fmt::print(
+        "  class {} ({:.4g} mm): nu {:.4g} /s, above threshold {:.4g} /s ({:.2f} % of impacts, {:.2f} % of "
+        "impact energy), k = {:.5g} /s\n",
+        i + 1, r.representative_m * 1e3, r.collision_freq_per_s, r.above_threshold_freq_per_s,
+        100.0 * r.share_impacts_above, 100.0 * r.share_energy_above, r.rate_per_s);
+  }
+  fmt::print("wrote {}\n", (std::filesystem::path(a.out_dir) / "rates.csv").string());
+}
+
+}  // namespace
+
+void register_dem_commands(CLI::App& app) {
+  auto d = std::make_shared<DemArguments>();
+  CLI::App* dem = app.add_subcommand("dem", "DEM of a ball mill: impact spectra per feed size class (spectra.h5)");
+  dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")
+      ->required();
+  dem->add_option("--out", d->out_dir,
+                  "Output folder for spectra.h5, checkpoint_final.bin and vtk/, moved into place when the run "
+                  "ends (an interrupted run leaves DIR as it was)")
+      ->type_name("DIR")
+      ->required();
+  dem->add_option("--restart", d->restart_file,
+                  "Continue from a checkpoint of the same mill file and thread count: DIR.checkpoint.bin, "
+                  "written beside DIR every run.checkpoint_interval_s (default 10 % of settle_s + record_s) "
+                  "and left there after an interruption, or DIR/checkpoint_final.bin")
+      ->type_name("FILE");
+  dem->add_option("--threads", d->threads, "OpenMP threads (overrides run.threads)")->check(kPositive);
+  dem->add_option("--engine", d->engine,
+                  "builtin (default) or liggghts: the same mill file on LIGGGHTS 3.8 (`liggghts` on PATH), its "
+                  "input and log in DIR/liggghts/, the same spectra.h5")
+      ->check(CLI::IsMember({"builtin", "liggghts"}));
+  dem->add_option("--ranks", d->ranks, "MPI ranks for --engine liggghts (mpirun -n N liggghts; default 1: plain liggghts)")
+      ->check(kPositive);
+  dem->add_option("--mpi-launcher", d->mpi_launcher,
+                  "How --ranks N > 1 start LIGGGHTS: mpirun (default: mpirun -n N liggghts) or srun (srun -n N "
+                  "liggghts, inside a Slurm job of N tasks; millpbm study --scheduler slurm passes it)")
+      ->check(CLI::IsMember({"mpirun", "srun"}));
+  dem->add_flag("--quiet", d->quiet, "Print nothing on success");
+  dem->callback([d] { run_dem(*d); });
+
+  auto im = std::make_shared<ImpactsArguments>();
+  CLI::App* impacts = app.add_subcommand(
+      "impacts", "Impact spectra (spectra.h5) from an impact table that any DEM code can export (dem/README.md)");
+  impacts
+      ->add_option("table", im->table_file,
+                   "Impact table (CSV): '# key: value' header lines, then time_s,particle,diameter_m,partner_type,"
+                   "normal_speed_m_per_s,reduced_mass_kg[,contact_work_J_per_kg]")
+      ->required();
+  impacts->add_option("--mill", im->mill_file, "Mill file (TOML) of the run: feed classes, feed density, spectra bins")
+      ->type_name("MILL.toml")
+      ->required();
+  impacts->add_option("--out", im->out_dir, "Output folder for spectra.h5")->type_name("DIR")->required();
+  impacts->add_flag("--quiet", im->quiet, "Print nothing on success");
+  impacts->callback([im] { run_impacts(*im); });
+
+  auto r = std::make_shared<RatesArguments>();
+  CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (rates.csv)");
+  rates->add_option("spectra", r->spectra_file, "spectra.h5 written by millpbm dem")->required();
+  rates->add_option("material", r->material_file, "Material file (TOML): f_mat_kg_per_J_m, x_w_min_J_m_per_kg")
+      ->required();
+  rates->add_option("--out", r->out_dir, "Output folder for rates.csv")->required();
+  rates->add_option("--form", r->form,
+                    "A (damage accumulates, default), B (memory-less) or sequence (each particle's own recorded "
+                    "impacts, streamed from /impacts; needs [spectra] raw_impacts = true)")
+      ->check(CLI::IsMember({"A", "B", "sequence"}));
+  rates->add_option("--times", r->times_s, "--form sequence: times [s of recording] at which to evaluate S_seq")
+      ->delimiter(',');
+  rates->add_option("--points", r->points, "--form sequence without --times: intervals over the window (default 20)");
+  rates->add_option("--window-start-s", r->window_start_s,
+                    "--form sequence: the simulated time the window began (default: the file's window_start_s)");
+  rates->add_option("--strength-nodes", r->strength_nodes,
+                    "--form sequence, UFRJ material: quadrature nodes of the strength distribution (default 64)");
+  rates->add_option("--chunk", r->chunk, "--form sequence: impacts read from /impacts at a time (default 65536)");
+  rates->add_option("--energy", r->energy, "work (contact work of the loading phase, default) or onset")
+      ->check(CLI::IsMember({"onset", "work"}));
+  rates->add_flag("--no-threshold", r->no_threshold, "Set x W_min = 0 (the no-threshold analysis)");
+  rates->add_flag("--quiet", r->quiet, "Print nothing on success");
+  rates->callback([r] { run_rates(*r); });
+}
+
+}  // namespace millpbm::cli
