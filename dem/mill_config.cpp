@@ -9,6 +9,7 @@
 #include <numbers>
 #include <set>
 
+#include "src/particle/material_parameters.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
 
@@ -417,19 +418,12 @@ void read_breakage(TableReader& top, const toml::table& root, MillConfig& cfg) {
   require(r, {"phi", "gamma", "beta", "min_diameter_m", "psd_interval_s", "psd_upper_um"});
   if (b.is_ufrj()) {
     require(r, ufrj_keys);
-    UfrjMaterial& u = b.ufrj;
-    u.e_inf_J_per_kg = r.positive("e_inf_J_per_kg");
-    u.d0_m = r.non_negative("d0_m");
-    u.phi_size = r.non_negative("phi_size");
-    u.sigma_ln = r.non_negative("sigma_ln");
-    u.e_max_ratio = r.number("e_max_ratio");
-    if (!(u.e_max_ratio > 1.0) || std::isinf(u.e_max_ratio))
-      r.fail("e_max_ratio", fmt::format("expected a finite E_max / E50 > 1, got {}", u.e_max_ratio));
-    u.gamma_damage = r.positive("gamma_damage");
+    b.ufrj = read_ufrj_material(r);
   } else {
     require(r, vp_keys);
-    b.f_mat_kg_per_J_m = r.non_negative("f_mat_kg_per_J_m");
-    b.x_w_min_J_m_per_kg = r.non_negative("x_w_min_J_m_per_kg");
+    const VogelPeukertConstants vp = read_vogel_peukert_constants(r);
+    b.f_mat_kg_per_J_m = vp.f_mat_kg_per_J_m;
+    b.x_w_min_J_m_per_kg = vp.x_w_min_J_m_per_kg;
   }
   b.energy = r.choice("energy", {"work", "onset"}, "work");
   b.phi = r.number("phi");
@@ -508,7 +502,8 @@ double critical_speed_rev_per_s(double drum_diameter_m, double ball_diameter_m, 
 // Every key the table readers above read, in their order; no reader consults this list (it is
 // for tools that address keys by name), so a key added to a reader must be added here too.
 const std::vector<std::string>& mill_file_keys() {
-  static const std::vector<std::string> keys = {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> k = {
       "drum.diameter_m", "drum.length_m", "drum.speed_fraction_critical", "drum.speed_rpm", "drum.facets",
       "drum.material", "drum.lifters.count", "drum.lifters.height_m", "drum.lifters.width_m",
       "materials.*.density_kg_m3", "materials.*.youngs_modulus_Pa", "materials.*.poisson_ratio",
@@ -521,10 +516,13 @@ const std::vector<std::string>& mill_file_keys() {
       "run.vtk_interval_s", "run.checkpoint_interval_s", "run.progress_interval_s", "run.gravity_m_s2",
       "spectra.energy_min_J_per_kg", "spectra.energy_max_J_per_kg", "spectra.bins_per_decade",
       "spectra.raw_impacts", "spectra.onset_convention", "spectra.impact_table",
-      "breakage.f_mat_kg_per_J_m", "breakage.x_w_min_J_m_per_kg", "breakage.energy", "breakage.phi",
-      "breakage.gamma", "breakage.beta", "breakage.min_diameter_m", "breakage.psd_interval_s",
-      "breakage.psd_upper_um", "breakage.model", "breakage.e_inf_J_per_kg", "breakage.d0_m", "breakage.phi_size",
-      "breakage.sigma_ln", "breakage.e_max_ratio", "breakage.gamma_damage"};
+      "breakage.energy", "breakage.phi", "breakage.gamma", "breakage.beta", "breakage.min_diameter_m",
+      "breakage.psd_interval_s", "breakage.psd_upper_um", "breakage.model"};
+    // The material constants from their declarations (src/particle/material_parameters.h).
+    for (const auto* specs : {&vogel_peukert_parameters(), &ufrj_parameters()})
+      for (const ParameterSpec& s : *specs) k.push_back("breakage." + s.case_key);
+    return k;
+  }();
   return keys;
 }
 

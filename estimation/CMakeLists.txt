@@ -11,6 +11,7 @@ add_library(millpbm_estimation STATIC
   profile_likelihood.cpp
   report.cpp
   dem_spectra.cpp
+  fit_models.cpp
   student_t.cpp
 )
 target_include_directories(millpbm_estimation PUBLIC ${PROJECT_SOURCE_DIR})

@@ -269,7 +269,7 @@ void start_rates_from_coarsest_class(const MeasuredPsd& data, const Parametrised
     }
     const double shape = austin_rate(grid.representative_m(0), p).rate_per_s;  // k_1 / a, in any unit of a
     a.value = std::clamp(k1_per_min / shape, a.lower * 1.0001, a.upper * 0.9999);
-  } else if (model.selection_model() == "table") {
+  } else if (model.fit_model().rates_are_parameters) {
     const std::string& family = selection_declarations("table")[0].name;
     for (Parameter& p : params)
       if (const auto i = family_index(family, p.name))
@@ -290,7 +290,7 @@ void start_breakage_from_bii(const MeasuredPsd& data, const ParametrisedModel& m
     return s;
   };
   const double den = std::log((1.0 - passing(0, 1)) / (1.0 - passing(1, 1)));
-  if (model.breakage_model() == "free" && options.refine == 1) {
+  if (model.fit_model().free_breakage && options.refine == 1) {
     // The BII values themselves start the nonparametric B, made non-increasing and positive.
     const std::vector<ParameterSpec> cumulative = breakage_parameters("free", model.grid());  // B_3_1 .. B_n_1
     double previous = 1.0;
@@ -1289,7 +1289,8 @@ FitResult estimate(const MeasuredPsd& data, const FitOptions& options) {
   if (std::string error; !options.Validate(&error)) throw InputError(error);
   if (options.kinetics != KineticsForm::first_order && options.first_order_start_for_kinetics)
     return fit_from_first_order(data, options, clock_start);
-  if (options.model == "free-k" && options.austin_start_for_free_k) return fit_from_power_law(data, options, clock_start);
+  const FitModel* fit_model = find_fit_model(options.model);
+  if (fit_model != nullptr && fit_model->rates_are_parameters && options.austin_start_for_free_k) return fit_from_power_law(data, options, clock_start);
 
   FitProblem fp(data, options);
   // Not for the distributed strength: its Jacobian costs 2P forward solves (central differences),

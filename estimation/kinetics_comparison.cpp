@@ -12,6 +12,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "estimation/fit_models.h"
 #include "estimation/profile_likelihood.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
@@ -209,7 +210,7 @@ std::string KineticsComparison::verdict() const {
 KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& options,
                                     const KineticsComparisonOptions& comparison) {
   if (std::string error; !options.Validate(&error)) throw InputError(error);
-  if (options.model == "free-b")
+  if (const FitModel* m = find_fit_model(options.model); m != nullptr && m->free_breakage)
     throw InputError(
         "--compare-kinetics: model free-b has first-order kinetics only (a free B with κ(F) or sub-classes "
         "is not supported)");

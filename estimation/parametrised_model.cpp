@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "estimation/fit_models.h"
 #include "src/common/input_error.h"
 #include "src/pbm/breakage_function.h"
 #include "src/pbm/kinetics.h"
@@ -16,13 +17,10 @@
 namespace millpbm::estimation {
 namespace {
 
-// The registry's models (src/pbm/parameters.h) that make up each model a fit can choose.
-const char* selection_model_of(const std::string& model) {
-  if (model == "austin" || model == "free-b") return "austin";
-  if (model == "power-law") return "power-law";
-  if (model == "free-k") return "table";
-  if (model == "vogel-peukert") return "vogel-peukert";
-  throw InputError(fmt::format("unknown model '{}'; expected austin, power-law, free-k, vogel-peukert or free-b", model));
+// The fit model of that name (estimation/fit_models.h).
+const FitModel& fit_model_of(const std::string& model) {
+  if (const FitModel* m = find_fit_model(model)) return *m;
+  throw InputError(fmt::format("unknown model '{}'; expected {}", model, fit_model_list()));
 }
 
 Parameter to_parameter(const ParameterSpec& s) {
@@ -48,24 +46,25 @@ bool StringToKineticsForm(std::string_view value, KineticsForm* form) {
 ParametrisedModel::ParametrisedModel(ModelDefinition definition)
     : definition_(std::move(definition)), grid_(SizeGrid::from_upper_edges(definition_.upper_edges_m)) {
   const std::size_t n = grid_.size();
-  const std::string& m = definition_.model;
-  selection_model_ = selection_model_of(m);
-  breakage_model_ = m == "free-b" ? "free" : "austin";
-  if (m == "vogel-peukert" &&
+  fit_model_ = &fit_model_of(definition_.model);
+  const std::string& m = fit_model_->name;
+  selection_model_ = fit_model_->selection;
+  breakage_model_ = fit_model_->breakage;
+  if (fit_model_->needs_spectrum &&
       (definition_.spectrum.frequency_per_s.size() < n - 1 || definition_.spectrum.energies_J_per_kg.size() < n - 1))
-    throw InputError("model vogel-peukert: the DEM spectrum must cover every breaking class (--spectra)");
-  if (m == "free-b") {
+    throw InputError("model " + m + ": the DEM spectrum must cover every breaking class (--spectra)");
+  if (fit_model_->free_breakage) {
     if (definition_.kinetics != KineticsForm::first_order)
-      throw InputError("model free-b: non-first-order kinetics are not supported with a free B");
+      throw InputError("model " + m + ": non-first-order kinetics are not supported with a free B");
     // b_ij = b_{i−j+1,1} needs the same ratio between every pair of edges (the pan excluded).
     for (std::size_t i = 1; i + 1 < n; ++i) {
       const double r0 = grid_.upper_m(0) / grid_.upper_m(1), ri = grid_.upper_m(i) / grid_.upper_m(i + 1);
       // 1e-4: edges written with six digits in a data file still count as one ratio.
       if (std::abs(ri / r0 - 1.0) > 1e-4)
         throw InputError(
-            fmt::format("model free-b assumes a normalisable B (b_ij = b_(i-j+1),1), which needs a geometric "
+            fmt::format("model {} assumes a normalisable B (b_ij = b_(i-j+1),1), which needs a geometric "
                         "grid; class {} has edge ratio {:.6g}, class 1 {:.6g}",
-                        i + 1, ri, r0));
+                        m, i + 1, ri, r0));
     }
   }
   // Selection, breakage, then kinetics: each block as its registry declares it.
@@ -96,7 +95,7 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   const std::span<const double> selection_values = v.subspan(0, breakage_first_);
   const std::span<const double> breakage_values = v.subspan(breakage_first_, breakage_count_);
   std::shared_ptr<const SelectionFunction> selection;
-  if (selection_model_ == "vogel-peukert") {
+  if (fit_model_->needs_spectrum) {
     // Form A (docs/science.md §6) from src/rates, with each impact's own diameter where the spectrum has them.
     const VogelPeukertMaterial material{selection_values[0], selection_values[1]};
     const auto& sp = definition_.spectrum;
@@ -129,7 +128,7 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
   out.breakage_first = breakage_first_;
   out.breakage_count = breakage_count_;
   BreakageDistribution breakage = breakage_from_parameters(breakage_model_, grid_, breakage_values);
-  if (breakage_model_ == "free") {
+  if (fit_model_->free_breakage) {
     out.free_b = true;
     out.model =
         std::make_shared<BatchGrindingModel>(grid_, std::move(selection), std::move(breakage), PopulationKinetics{});

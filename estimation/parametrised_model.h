@@ -19,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "estimation/fit_models.h"
 #include "src/spectra/impact_summary.h"
 #include "estimation/sensitivities.h"
 #include "src/pbm/batch_grinding.h"
@@ -104,6 +105,8 @@ class ParametrisedModel {
   // The registry's models of the blocks ("austin", "table", "vogel-peukert"; "austin", "free").
   const std::string& selection_model() const { return selection_model_; }
   const std::string& breakage_model() const { return breakage_model_; }
+  // The fit model's descriptor (estimation/fit_models.h).
+  const FitModel& fit_model() const { return *fit_model_; }
   std::size_t index_of(const std::string& name) const;  // npos-like size() when unknown
 
   // Builds the model at `values` (one per parameter, in order). Throws std::invalid_argument when
@@ -126,6 +129,7 @@ class ParametrisedModel {
   ModelDefinition definition_;
   SizeGrid grid_;
   std::vector<Parameter> defaults_;
+  const FitModel* fit_model_ = nullptr;  // of estimation/fit_models.h
   std::string selection_model_, breakage_model_;
   std::size_t breakage_first_ = 0, breakage_count_ = 0;                 // the breakage block
   std::size_t kinetics_parameter_ = static_cast<std::size_t>(-1);      // kinetics_c, if present

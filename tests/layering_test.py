@@ -14,7 +14,8 @@ LAYERS = ["src/common", "src/spectra", "src/particle", "src/rates", "src/pbm", "
           "app/cli"]
 TOP_LEVEL = ["src", "dem", "estimation", "app"]
 # Folders below a layer that belong to it (the PETSc plugin and the kinetics models are part of the PBM layer).
-PARTS = {"src/pbm/petsc": "src/pbm", "src/pbm/kinetics_models": "src/pbm"}
+PARTS = {"src/pbm/petsc": "src/pbm", "src/pbm/kinetics_models": "src/pbm", "src/pbm/selection_models": "src/pbm",
+         "src/pbm/breakage_models": "src/pbm"}
 # The layers' top-level folders come in TOP_LEVEL's order, so the two checks below agree.
 assert [TOP_LEVEL.index(layer.split("/")[0]) for layer in LAYERS] == sorted(
     TOP_LEVEL.index(layer.split("/")[0]) for layer in LAYERS)

@@ -5,6 +5,7 @@ add_library(millpbm_common STATIC
   toml_reader.cpp
   toml_impl.cpp
   output_set.cpp
+  parameter_spec.cpp
   plugin.cpp
   size_grid.cpp
 )

@@ -8,6 +8,15 @@ add_library(millpbm_core STATIC
   breakage_function.cpp
   kinetics.cpp
   kinetics_table.cpp
+  component_tables.cpp
+  selection_models/austin.cpp
+  selection_models/table.cpp
+  selection_models/time_table.cpp
+  selection_models/vogel_peukert.cpp
+  breakage_models/austin.cpp
+  breakage_models/vogel.cpp
+  breakage_models/free.cpp
+  breakage_models/table.cpp
   kinetics_models/first_order.cpp
   kinetics_models/factor_kinetics.cpp
   kinetics_models/cushioning.cpp

@@ -14,6 +14,7 @@
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
 #include "src/common/units.h"
+#include "src/pbm/component_tables.h"
 #include "src/pbm/dem_selection.h"
 #include "src/pbm/kinetics_table.h"
 #include "src/pbm/parameters.h"
@@ -202,7 +203,7 @@ void skip_keys(TableReader& t, const toml::table& root, const char* name) {
 std::shared_ptr<const SelectionFunction> read_vogel_peukert_selection(TableReader& sel, const SizeGrid& grid,
                                                                        const std::filesystem::path& case_path,
                                                                        ParameterValues& values) {
-  const std::vector<double> v = values.read_all(sel, selection_parameters("vogel-peukert", grid));
+  const std::vector<double> v = values.read_all(sel, selection_parameters(vogel_peukert_selection_model().name, grid));
   const VogelPeukertMaterial material{v[0], v[1]};
   RateOptions options;
   options.form = sel.choice("form", {"A", "B"}, "A") == "A" ? RateForm::kA : RateForm::kB;
@@ -228,53 +229,60 @@ std::shared_ptr<const SelectionFunction> read_selection(TableReader& sel, const 
                                                         const std::filesystem::path& path, ParameterValues& values,
                                                         std::string& model) {
   const std::size_t n = grid.size();
-  if (values.any_of_family(selection_declarations("table")[0])) {
+  const SelectionModel& rates = table_selection_model();
+  if (values.any_of_family(rates.parameters[0])) {
     skip_keys(sel, root, "selection");
-    model = "table";
-    const std::vector<double> k = values.read_family(selection_declarations("table")[0], selection_parameters("table", grid), n);
+    model = rates.name;
+    const std::vector<double> k = values.read_family(rates.parameters[0], selection_parameters(model, grid), n);
     try {
-      return selection_with_derivatives("table", grid, k).selection;
+      return rates.build(grid, k).selection;
     } catch (const std::invalid_argument& e) {
       throw InputError(values.source() + ": " + e.what());
     }
   }
   model = sel.text("model");
-  if (model == "vogel-peukert") return read_vogel_peukert_selection(sel, grid, path, values);
-  if (model == "time-table") {
-    std::vector<double> times = sel.numbers("times_min");
-    for (double& v : times) v = units::minutes_to_s(v);
-    auto rows = sel.matrix("rate_per_min");
-    for (auto& row : rows)
-      for (double& v : row) v = units::per_minute_to_per_s(v);
-    try {
-      return make_time_table_selection(grid, std::move(times), std::move(rows));
-    } catch (const std::invalid_argument& e) {
-      sel.fail("rate_per_min", e.what());
+  const SelectionModel* chosen = find_selection_model(model);
+  if (chosen == nullptr)
+    sel.fail("model", "unknown selection model '" + model + "'; expected " + selection_model_list());
+  switch (chosen->case_form) {
+    case CaseForm::kSpectra:
+      return read_vogel_peukert_selection(sel, grid, path, values);
+    case CaseForm::kTimeTable: {
+      std::vector<double> times = sel.numbers("times_min");
+      for (double& v : times) v = units::minutes_to_s(v);
+      auto rows = sel.matrix("rate_per_min");
+      for (auto& row : rows)
+        for (double& v : row) v = units::per_minute_to_per_s(v);
+      try {
+        return make_time_table_selection(grid, std::move(times), std::move(rows));
+      } catch (const std::invalid_argument& e) {
+        sel.fail("rate_per_min", e.what());
+      }
     }
+    case CaseForm::kRateArray: {
+      // n values with the pan's 0, or n − 1: the array form of k_<i>_per_min.
+      std::vector<double> k = sel.numbers(chosen->parameters[0].case_key);
+      const std::vector<ParameterSpec> specs = selection_parameters(model, grid);
+      for (std::size_t i = 0; i < k.size(); ++i) {
+        if (i < specs.size()) values.record(specs[i], k[i]);
+        k[i] *= specs.front().to_si;
+      }
+      try {
+        return make_table_selection(grid, std::move(k));
+      } catch (const std::invalid_argument& e) {
+        sel.fail(chosen->parameters[0].case_key, e.what());
+      }
+    }
+    default:
+      break;
   }
-  if (model == "table") {
-    // n values with the pan's 0, or n − 1: the array form of k_<i>_per_min.
-    std::vector<double> k = sel.numbers("rate_per_min");
-    const std::vector<ParameterSpec> specs = selection_parameters("table", grid);
-    for (std::size_t i = 0; i < k.size(); ++i) {
-      if (i < specs.size()) values.record(specs[i], k[i]);
-      k[i] *= specs.front().to_si;
-    }
-    try {
-      return make_table_selection(grid, std::move(k));
-    } catch (const std::invalid_argument& e) {
-      sel.fail("rate_per_min", e.what());
-    }
-  }
-  if (model != "austin" && model != "power-law")
-    sel.fail("model", "unknown selection model '" + model +
-                          "'; expected austin, power-law, table, time-table or vogel-peukert");
   const std::vector<ParameterSpec> specs = selection_parameters(model, grid);
   const std::vector<double> v = values.read_all(sel, specs);
   // μ may be left out without the hump (Λ = 0); with it, μ is required.
-  if (model == "austin" && v[3] > 0.0 && !values.overridden("mu_um") && !sel.has("mu_um")) sel.positive("mu_um");
+  if (chosen == &austin_selection_model() && v[3] > 0.0 && !values.overridden("mu_um") && !sel.has("mu_um"))
+    sel.positive("mu_um");
   try {
-    return selection_with_derivatives(model, grid, v).selection;
+    return chosen->build(grid, v).selection;
   } catch (const std::invalid_argument& e) {
     refuse(sel, values, specs, e.what(), "model");
   }
@@ -284,27 +292,29 @@ std::shared_ptr<const SelectionFunction> read_selection(TableReader& sel, const 
 // the overrides make it that fit's normalisable B.
 BreakageDistribution read_breakage(TableReader& brk, const toml::table& root, const SizeGrid& grid,
                                    ParameterValues& values, std::string& model) {
-  if (values.any_of_family(breakage_declarations("free")[0])) {
+  const BreakageModel& free_b = free_breakage_model();
+  if (values.any_of_family(free_b.parameters[0])) {
     skip_keys(brk, root, "breakage");
-    model = "table";
-    const ParameterSpec& declared = breakage_declarations("free")[0];
-    const std::vector<double> b = values.read_family(declared, breakage_parameters("free", grid), grid.size());
+    model = table_breakage_model().name;
+    const ParameterSpec& declared = free_b.parameters[0];
+    const std::vector<double> b = values.read_family(declared, breakage_parameters(free_b.name, grid), grid.size());
     try {
-      return breakage_from_parameters("free", grid, b);
+      return free_b.build(grid, b);
     } catch (const std::invalid_argument& e) {
       values.family_mismatch(declared, grid.size(), e.what());
     }
   }
   model = brk.text("model");
-  if (model == "table") {
+  const BreakageModel* chosen = find_breakage_model(model);
+  if (chosen == nullptr || chosen->case_form == CaseForm::kFitOnly)
+    brk.fail("model", "unknown breakage model '" + model + "'; expected " + breakage_model_list());
+  if (chosen->case_form == CaseForm::kMatrix) {
     try {
       return BreakageDistribution::tabulated(grid, brk.matrix("b"));
     } catch (const std::invalid_argument& e) {
       brk.fail("b", e.what());
     }
   }
-  if (model != "austin" && model != "vogel")
-    brk.fail("model", "unknown breakage model '" + model + "'; expected austin, vogel or table");
   const std::vector<ParameterSpec> specs = breakage_parameters(model, grid);
   const std::vector<double> v = values.read_all(brk, specs);
   try {

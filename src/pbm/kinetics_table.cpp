@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "src/common/model_table.h"
+
 namespace millpbm {
 
 std::string KineticsModel::params_row() const {
@@ -21,24 +23,8 @@ const std::vector<KineticsModel>& kinetics_models() {
   return table;
 }
 
-const KineticsModel* find_kinetics_model(std::string_view name) {
-  for (const KineticsModel& m : kinetics_models())
-    if (m.name == name) return &m;
-  return nullptr;
-}
-
-std::vector<std::string> kinetics_model_names() {
-  std::vector<std::string> names;
-  for (const KineticsModel& m : kinetics_models()) names.push_back(m.name);
-  return names;
-}
-
-std::string kinetics_model_list() {
-  const std::vector<std::string> names = kinetics_model_names();
-  std::string out;
-  for (std::size_t i = 0; i < names.size(); ++i)
-    out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
-  return out;
-}
+const KineticsModel* find_kinetics_model(std::string_view name) { return find_by_name(kinetics_models(), name); }
+std::vector<std::string> kinetics_model_names() { return names_of(kinetics_models()); }
+std::string kinetics_model_list() { return as_sentence(kinetics_model_names()); }
 
 }  // namespace millpbm

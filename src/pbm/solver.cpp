@@ -1,5 +1,6 @@
 #include "src/pbm/solver.h"
 
+#include "src/common/model_table.h"
 #include "src/common/plugin.h"
 
 #include <dlfcn.h>
@@ -36,23 +37,13 @@ const std::vector<SolverModel>& solver_models() {
   return table;
 }
 
-const SolverModel* find_solver_model(std::string_view name) {
-  for (const SolverModel& m : solver_models())
-    if (name == m.name) return &m;
-  return nullptr;
-}
+const SolverModel* find_solver_model(std::string_view name) { return find_by_name(solver_models(), name); }
 
-std::vector<std::string> solver_names() {
-  std::vector<std::string> names;
-  for (const SolverModel& m : solver_models()) names.emplace_back(m.name);
-  return names;
-}
+std::vector<std::string> solver_names() { return names_of(solver_models()); }
 
 std::unique_ptr<ForwardSolver> make_solver(const std::string& name) {
   if (const SolverModel* m = find_solver_model(name)) return m->make();
-  std::string expected;
-  for (const std::string& n : solver_names()) expected += (expected.empty() ? "" : ", ") + n;
-  throw std::invalid_argument("unknown solver '" + name + "'; expected one of " + expected);
+  throw std::invalid_argument("unknown solver '" + name + "'; expected " + as_sentence(solver_names()));
 }
 
 }  // namespace millpbm

@@ -21,18 +21,9 @@ SequenceMaterial load_sequence_material(const std::string& path) {
   const std::string model = t.choice("model", {"vogel_peukert", "ufrj"}, "vogel_peukert");
   m.ufrj = model == "ufrj";
   if (m.ufrj) {
-    dem::UfrjMaterial& u = m.ufrj_material;
-    u.e_inf_J_per_kg = t.positive("e_inf_J_per_kg");
-    u.d0_m = t.non_negative("d0_m");
-    u.phi_size = t.non_negative("phi_size");
-    u.sigma_ln = t.non_negative("sigma_ln");
-    u.e_max_ratio = t.number("e_max_ratio");
-    if (!(u.e_max_ratio > 1.0) || std::isinf(u.e_max_ratio))
-      t.fail("e_max_ratio", fmt::format("expected a finite E_max / E50 > 1, got {}", u.e_max_ratio));
-    u.gamma_damage = t.positive("gamma_damage");
+    m.ufrj_material = read_ufrj_material(t);
   } else {
-    m.vogel_peukert.f_mat_kg_per_J_m = t.positive("f_mat_kg_per_J_m");
-    m.vogel_peukert.x_w_min_J_m_per_kg = t.non_negative("x_w_min_J_m_per_kg");
+    m.vogel_peukert = read_vogel_peukert_constants(t);
   }
   t.text_or("name", "");  // free text for the user, not used
   t.text_or("source", "");

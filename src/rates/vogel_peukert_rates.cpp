@@ -17,9 +17,7 @@ namespace millpbm {
 VogelPeukertMaterial load_vogel_peukert_material(const std::string& path) {
   const toml::table root = read_toml_file(path);
   TableReader t(&root, "", path);
-  VogelPeukertMaterial m;
-  m.f_mat_kg_per_J_m = t.positive("f_mat_kg_per_J_m");
-  m.x_w_min_J_m_per_kg = t.non_negative("x_w_min_J_m_per_kg");
+  const VogelPeukertMaterial m = read_vogel_peukert_constants(t);
   t.text_or("name", "");  // free text for the user, not used
   t.text_or("source", "");
   t.finish();

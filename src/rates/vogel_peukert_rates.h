@@ -12,14 +12,13 @@
 #include <string>
 #include <vector>
 
+#include "src/particle/material_parameters.h"
 #include "src/spectra/spectra.h"
 
 namespace millpbm {
 
-struct VogelPeukertMaterial {
-  double f_mat_kg_per_J_m = 0.0;    // f_Mat [kg/(J m)]
-  double x_w_min_J_m_per_kg = 0.0;  // x W_min [J m / kg]
-};
+// f_Mat [kg/(J m)] and x W_min [J m / kg], declared in src/particle/material_parameters.h.
+using VogelPeukertMaterial = VogelPeukertConstants;
 
 // Reads MATERIAL.toml with keys f_mat_kg_per_J_m and x_w_min_J_m_per_kg (InputError on bad input).
 VogelPeukertMaterial load_vogel_peukert_material(const std::string& path);

@@ -7,8 +7,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
+#include "src/particle/material_parameters.h"
+#include "src/pbm/kinetics_table.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm {
@@ -21,19 +24,52 @@ std::string read_text(const std::filesystem::path& path) {
   return s.str();
 }
 
-const std::vector<const char*> kSelection{"austin", "power-law", "table", "vogel-peukert"};
-const std::vector<const char*> kBreakage{"austin", "vogel", "free"};
-const std::vector<const char*> kKinetics{"cushioning", "power"};
+// Every model of the tables with parameters of its own (a new model is checked without a line here).
+std::vector<std::string> models_with_parameters(const auto& table) {
+  std::vector<std::string> names;
+  for (const auto& m : table)
+    if (!m.parameters.empty()) names.push_back(m.name);
+  return names;
+}
+const std::vector<std::string> kSelection = models_with_parameters(selection_models());
+const std::vector<std::string> kBreakage = models_with_parameters(breakage_models());
+const std::vector<std::string> kKinetics = models_with_parameters(kinetics_models());
 
 std::vector<ParameterSpec> every_declaration() {
   std::vector<ParameterSpec> all;
-  for (const char* m : kSelection)
+  for (const std::string& m : kSelection)
     for (const auto& s : selection_declarations(m)) all.push_back(s);
-  for (const char* m : kBreakage)
+  for (const std::string& m : kBreakage)
     for (const auto& s : breakage_declarations(m)) all.push_back(s);
-  for (const char* m : kKinetics)
+  for (const std::string& m : kKinetics)
     for (const auto& s : kinetics_declarations(m)) all.push_back(s);
+  for (const auto& s : ufrj_parameters()) all.push_back(s);
   return all;
+}
+
+TEST(ParameterRegistry, TheTablesNameEachModelOnceAndTheListsNameThem) {
+  for (const auto* names : {&kSelection, &kBreakage, &kKinetics}) {
+    std::set<std::string> seen(names->begin(), names->end());
+    EXPECT_EQ(seen.size(), names->size());
+  }
+  for (const SelectionModel& m : selection_models()) {
+    EXPECT_EQ(find_selection_model(m.name), &m);
+    EXPECT_FALSE(m.summary.empty()) << m.name;
+    EXPECT_NE(selection_model_list().find(m.name), std::string::npos) << m.name;
+    // A model a case file gives by its parameters needs a closed form to build it from them.
+    if (m.case_form == CaseForm::kParameters) {
+      EXPECT_NE(m.build, nullptr) << m.name;
+    }
+  }
+  for (const BreakageModel& m : breakage_models()) {
+    EXPECT_EQ(find_breakage_model(m.name), &m);
+    EXPECT_FALSE(m.summary.empty()) << m.name;
+    EXPECT_EQ(breakage_model_list().find(m.name) != std::string::npos, m.case_form != CaseForm::kFitOnly) << m.name;
+    if (!m.parameters.empty()) {
+      EXPECT_NE(m.build, nullptr) << m.name;
+      EXPECT_NE(m.cumulative_derivative, nullptr) << m.name;
+    }
+  }
 }
 
 TEST(ParameterRegistry, EveryUnitAgreesWithItsFactorToSiAndItsNameCarriesIt) {
@@ -59,12 +95,12 @@ TEST(ParameterRegistry, EveryUnitAgreesWithItsFactorToSiAndItsNameCarriesIt) {
 
 TEST(ParameterRegistry, FitStartsLieInsideTheirBoundsOnAGrid) {
   const SizeGrid grid = SizeGrid::geometric(4e-3, std::sqrt(2.0), 12);
-  for (const char* m : kSelection)
+  for (const std::string& m : kSelection)
     for (const auto& s : selection_parameters(m, grid)) {
       EXPECT_GE(s.start, s.lower) << s.name;
       EXPECT_LE(s.start, s.upper) << s.name;
     }
-  for (const char* m : kBreakage)
+  for (const std::string& m : kBreakage)
     for (const auto& s : breakage_parameters(m, grid)) {
       EXPECT_GE(s.start, s.lower) << s.name;
       EXPECT_LE(s.start, s.upper) << s.name;

@@ -11,6 +11,7 @@
 
 #include "src/common/input_error.h"
 #include "src/particle/vogel_peukert.h"
+#include "src/rates/sequence_rates.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm {
@@ -137,5 +138,40 @@ TEST(MaterialFile, MessagesNameFileLineAndKey) {
   EXPECT_EQ(message_for("f_mat_kg_per_J_m = 1\nx_w_min_J_m_per_kg = 1e-5\nx_wmin = 3\n"), p + ":3: unknown key 'x_wmin'");
   EXPECT_EQ(message_for("f_mat_kg_per_J_m = 1\n"), p + ":1: missing key 'x_w_min_J_m_per_kg'");
   EXPECT_EQ(message_for("f_mat_kg_per_J_m = 2.5\nx_w_min_J_m_per_kg = 0\nsource = \"illustrative\"\n"), "(accepted)");
+  std::filesystem::remove(path);
+}
+
+// Every reader of the material constants takes them through their one declaration
+// (src/particle/material_parameters.h): the same bad value gets the same rule and the same
+// message from a MATERIAL.toml for form A/B and for the sequence form, for every constant.
+TEST(MaterialFile, EveryConstantHasOneRuleInEveryReader) {
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("millpbm_material_rule_" + std::to_string(::getpid()) + ".toml");
+  auto messages_for = [&](const std::string& text) {
+    std::ofstream(path) << text;
+    std::vector<std::string> out;
+    for (int reader = 0; reader < 2; ++reader) {
+      try {
+        if (reader == 0) millpbm::load_vogel_peukert_material(path.string());
+        else millpbm::load_sequence_material(path.string());
+        out.emplace_back("(accepted)");
+      } catch (const millpbm::InputError& e) {
+        out.emplace_back(e.what());
+      }
+    }
+    return out;
+  };
+  for (const millpbm::ParameterSpec& s : millpbm::vogel_peukert_parameters()) {
+    // Just outside the domain: 0 for a positive constant, −1 for a non-negative one.
+    const bool positive = s.domain == millpbm::ParameterDomain::kPositive;
+    std::string text;
+    for (const millpbm::ParameterSpec& other : millpbm::vogel_peukert_parameters())
+      text += other.case_key + " = " + (other.name == s.name ? (positive ? "0" : "-1") : "1") + "\n";
+    const std::vector<std::string> m = messages_for(text);
+    EXPECT_EQ(m[0], m[1]) << s.name;
+    EXPECT_NE(m[0].find("key '" + s.case_key + "': expected a " + (positive ? "positive number" : "number >= 0")),
+              std::string::npos)
+        << m[0];
+  }
   std::filesystem::remove(path);
 }
