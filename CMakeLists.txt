@@ -66,9 +66,15 @@ add_library(millpbm_toml INTERFACE)
 target_compile_definitions(millpbm_toml INTERFACE TOML_HEADER_ONLY=0 TOML_SHARED_LIB=0)
 set(MILLPBM_LIBDIR /usr/lib/x86_64-linux-gnu)
 add_library(millpbm_klu INTERFACE)  # SUNDIALS' KLU linear solver with SuiteSparse's KLU, static
-target_link_libraries(millpbm_klu INTERFACE ${MILLPBM_LIBDIR}/libsundials_sunlinsolklu.a
-                      ${MILLPBM_LIBDIR}/libsundials_sunmatrixsparse.a ${MILLPBM_LIBDIR}/libklu.a ${MILLPBM_LIBDIR}/libamd.a
-                      ${MILLPBM_LIBDIR}/libcolamd.a ${MILLPBM_LIBDIR}/libbtf.a ${MILLPBM_LIBDIR}/libsuitesparseconfig.a m)
+# A shared object (the Python module, app/python) links the shared ones: SuiteSparse's archives are
+# not position-independent.
+set(MILLPBM_KLU_NAMES sundials_sunlinsolklu sundials_sunmatrixsparse klu amd colamd btf suitesparseconfig)
+list(TRANSFORM MILLPBM_KLU_NAMES PREPEND ${MILLPBM_LIBDIR}/lib OUTPUT_VARIABLE MILLPBM_KLU_STATIC)
+list(TRANSFORM MILLPBM_KLU_STATIC APPEND .a)
+list(TRANSFORM MILLPBM_KLU_NAMES PREPEND ${MILLPBM_LIBDIR}/lib OUTPUT_VARIABLE MILLPBM_KLU_SHARED)
+list(TRANSFORM MILLPBM_KLU_SHARED APPEND .so)
+set(MILLPBM_MODULE "$<STREQUAL:$<TARGET_PROPERTY:TYPE>,MODULE_LIBRARY>")
+target_link_libraries(millpbm_klu INTERFACE "$<IF:${MILLPBM_MODULE},${MILLPBM_KLU_SHARED},${MILLPBM_KLU_STATIC}>" m)
 target_include_directories(millpbm_klu SYSTEM INTERFACE /usr/include/suitesparse)
 
 # HDF5: the serial library, linked statically, so that a `predict` or `fit` loads no MPI, PMIx,
@@ -117,18 +123,22 @@ add_library(millpbm_ceres INTERFACE)
 if(MILLPBM_CERES_STATIC AND MILLPBM_METIS_SHARED AND MILLPBM_UNWIND_SHARED)
   get_target_property(ceres_include Ceres::ceres INTERFACE_INCLUDE_DIRECTORIES)
   target_include_directories(millpbm_ceres SYSTEM INTERFACE ${ceres_include})
-  target_link_libraries(millpbm_ceres INTERFACE ${MILLPBM_CERES_STATIC_LIBRARIES} ${MILLPBM_METIS_SHARED} gcc_s ${MILLPBM_UNWIND_SHARED}
-                        Eigen3::Eigen OpenMP::OpenMP_CXX Threads::Threads ${CMAKE_DL_LIBS} m)
+  # A shared object linking the fit (the Python module, app/python) takes Ceres as Debian ships it:
+  # libgflags.a and libgfortran.a are not position-independent.
+  target_link_libraries(millpbm_ceres INTERFACE
+    "$<$<NOT:${MILLPBM_MODULE}>:${MILLPBM_CERES_STATIC_LIBRARIES};${MILLPBM_METIS_SHARED};gcc_s;${MILLPBM_UNWIND_SHARED}>"
+    "$<${MILLPBM_MODULE}:Ceres::ceres>" Eigen3::Eigen OpenMP::OpenMP_CXX Threads::Threads ${CMAKE_DL_LIBS} m)
 else()
   message(STATUS "millpbm: static archives of Ceres' dependencies not all found; linking Ceres::ceres as Debian ships it")
   target_link_libraries(millpbm_ceres INTERFACE Ceres::ceres)
 endif()
 
 # Layers that only point down (the folder include graph has no cycle, tests/layering_test.py):
-# src/common <- dem <- src/rates <- src/pbm <- estimation <- app/study <- app/cli.
+# src/common <- dem <- src/rates <- src/pbm <- estimation <- app/study <- app/api <- app/cli.
 # Top-level folders in layer order (tests/layering_test.py holds every include to it): src/ is the
 # library below everything (common, the spectra format, particle physics, rates, the PBM), dem/ the
-# DEM engine over it, estimation/ the fit over both, app/ the commands and studies over all of them.
+# DEM engine over it, estimation/ the fit over both, app/ the studies, the library API (app/api) and its faces (app/cli,
+# app/python) over all of them.
 add_subdirectory(src/common)
 add_subdirectory(src/spectra)
 add_subdirectory(src/particle)
@@ -137,7 +147,9 @@ add_subdirectory(src/pbm)
 add_subdirectory(dem)
 add_subdirectory(estimation)
 add_subdirectory(app/study)
+add_subdirectory(app/api)
 add_subdirectory(app/cli)
+add_subdirectory(app/python)
 
 if(MILLPBM_BUILD_TESTS)
   enable_testing()

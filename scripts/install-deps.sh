@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages millpbm needs to build, test and benchmark.
 # Idempotent: asks apt only for what is missing, so a second run costs a few dpkg queries.
+# pybind11-dev, python3-pybind11, python3-pytest, python3-pandas: the Python module (app/python) and its tests.
 # slurm-wlm and munge: `millpbm study --scheduler slurm` and its test (scripts/local-slurm.sh).
 #   bash scripts/install-deps.sh [--liggghts]
 # --liggghts (or MILLPBM_WITH_LIGGGHTS=1) adds the Debian `liggghts` package, which only
@@ -17,6 +18,7 @@ packages=(
   petsc-dev libsundials-dev libceres-dev libeigen3-dev libhdf5-dev libhdf5-openmpi-dev libsuitesparse-dev
   libcli11-dev libtomlplusplus-dev libfmt-dev libgtest-dev libbenchmark-dev
   clang-tidy openmpi-bin python3-numpy python3-scipy python3-h5py python3-matplotlib
+  pybind11-dev python3-pybind11 python3-pytest python3-pandas
   slurm-wlm munge
 )
 if [[ "${MILLPBM_WITH_LIGGGHTS:-0}" == 1 ]]; then packages+=(liggghts); fi

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The source folders only include downwards:
-src/common <- src/spectra <- src/particle <- src/rates <- src/pbm <- dem <- estimation <- app/study <- app/cli.
+src/common <- src/spectra <- src/particle <- src/rates <- src/pbm <- dem <- estimation <- app/study <- app/api <- app/cli
+(and app/python, the other face over app/api).
 
 Reads every #include "..." of the library folders, builds the folder graph and fails on an edge
 that points up (or sideways), which would also be a cycle. The same order holds between the
@@ -11,7 +12,7 @@ import re
 import sys
 
 LAYERS = ["src/common", "src/spectra", "src/particle", "src/rates", "src/pbm", "dem", "estimation", "app/study",
-          "app/cli"]
+          "app/api", "app/cli", "app/python"]
 TOP_LEVEL = ["src", "dem", "estimation", "app"]
 # Folders below a layer that belong to it (the PETSc plugin and the kinetics models are part of the PBM layer).
 PARTS = {"src/pbm/petsc": "src/pbm", "src/pbm/kinetics_models": "src/pbm"}

@@ -5,14 +5,14 @@
 add_library(millpbm_cli_shell STATIC shell.cpp petsc_arguments.cpp)
 target_link_libraries(millpbm_cli_shell PUBLIC millpbm_common CLI11::CLI11 PRIVATE millpbm_warnings)
 add_library(millpbm_cli_commands STATIC predict_command.cpp dem_command.cpp study_command.cpp)
-target_link_libraries(millpbm_cli_commands PUBLIC millpbm_cli_shell millpbm_core millpbm_dem millpbm_rates millpbm_study
+target_link_libraries(millpbm_cli_commands PUBLIC millpbm_cli_shell millpbm_api millpbm_core millpbm_dem millpbm_rates millpbm_study
                       CLI11::CLI11 fmt::fmt-header-only PRIVATE millpbm_warnings)
 
 # `millpbm fit` is an executable of its own, build/lib/millpbm-fit (estimation/ with Ceres linked
 # statically, the top-level CMakeLists.txt says how), which `millpbm` execs when the command line
 # names `fit`: no other command loads Ceres, and the fit loads no shared library for it.
 add_executable(millpbm_fit fit_main.cpp fit_command.cpp)
-target_link_libraries(millpbm_fit PRIVATE millpbm_cli_shell millpbm_estimation CLI11::CLI11 fmt::fmt-header-only
+target_link_libraries(millpbm_fit PRIVATE millpbm_cli_shell millpbm_api_fit millpbm_estimation CLI11::CLI11 fmt::fmt-header-only
                       millpbm_warnings)
 set_target_properties(millpbm_fit PROPERTIES OUTPUT_NAME millpbm-fit RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib
                       SKIP_BUILD_RPATH TRUE)

@@ -5,10 +5,11 @@
 #include <CLI/CLI.hpp>
 
 #include <cmath>
-#include <filesystem>
 #include <stdexcept>
 #include <string>
 
+#include "app/api/input_checks.h"
+#include "app/api/option_error.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::cli {
@@ -30,12 +31,19 @@ inline CLI::Validator number_above(double lowest, bool inclusive, const char* wh
 inline const CLI::Validator kPositive = number_above(0.0, false, "a positive number", "POSITIVE");
 inline const CLI::Validator kNonNegative = number_above(0.0, true, "a number >= 0", "NONNEGATIVE");
 
-// A path given where a file is expected. A folder gets its own message: opening one fails with a
-// message about reading (or, for std::ifstream on Linux, not at all until the first read).
-inline void require_file(const std::string& path, const char* what) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(path + ": is a directory; expected " + what + " file");
+// A path given where a file is expected (app/api/input_checks.h).
+using api::require_file;
+
+// Runs a command's API call, naming the options its messages name as this command line's flags
+// (app/api/option_error.h): "{kinetics} power" reads "--kinetics power" here.
+template <class Call>
+void with_flag_names(Call&& call) {
+  try {
+    call();
+  } catch (const api::OptionError& e) {
+    throw InputError(std::string(e.command_line_prefix() ? "command line: " : "") +
+                     api::OptionError::render(e.message_template(), true));
+  }
 }
 
 // The exit code of a command that ran and wrote its outputs but whose result is not trusted

@@ -1,6 +1,6 @@
 // `millpbm dem MILL.toml --out DIR`, `millpbm impacts IMPACTS.csv --mill MILL.toml --out DIR` and
 // `millpbm rates SPECTRA.h5 MATERIAL.toml --out DIR`: thin shells over dem/mill_run.h,
-// dem/impact_table.h and src/rates/vogel_peukert_rates.h.
+// dem/impact_table.h and app/api/rates.h.
 #include <fmt/format.h>
 
 #include <cmath>
@@ -12,12 +12,11 @@
 #include "dem/impact_table.h"
 #include "dem/liggghts_run.h"
 #include "dem/mill_run.h"
+#include "app/api/rates.h"
 #include "src/spectra/spectra.h"
 #include "app/cli/commands.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
-#include "src/rates/sequence_rates.h"
-#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::cli {
 namespace {
@@ -49,56 +48,7 @@ struct RatesArguments {
   std::size_t chunk = 65536;
 };
 
-// `--form sequence`: S_seq(t) per class from each particle's own impact sequence, streamed
-// (src/rates/sequence_rates.h): DIR/sequence.csv, DIR/sequence_rates.csv, DIR/sequence.h5.
-void run_sequence_rates(const RatesArguments& a) {
-  if (a.no_threshold) throw InputError("--no-threshold: not for --form sequence (the material file gives the model)");
-  const SequenceMaterial material = load_sequence_material(a.material_file);
-  SequenceOptions opt;
-  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
-  opt.times_s = a.times_s;
-  opt.points = a.points;
-  opt.window_start_s = a.window_start_s;
-  opt.strength_nodes = a.strength_nodes;
-  opt.chunk = a.chunk;
-  if (a.chunk < 1) throw InputError("--chunk: expected at least 1 impact");
-  if (a.strength_nodes < 1) throw InputError("--strength-nodes: expected at least 1");
-  const SequenceResult r = sequence_survival(a.spectra_file, material, opt);
-  const std::string model =
-      material.ufrj
-          ? fmt::format("ufrj (E_inf {:g} J/kg, d0 {:g} m, phi {:g}, sigma {:g}, E_max/E50 {:g}, gamma {:g}; {} "
-                        "strength nodes)",
-                        material.ufrj_material.e_inf_J_per_kg, material.ufrj_material.d0_m,
-                        material.ufrj_material.phi_size, material.ufrj_material.sigma_ln,
-                        material.ufrj_material.e_max_ratio, material.ufrj_material.gamma_damage, r.strength_nodes)
-          : fmt::format("vogel_peukert (f_Mat {:g} kg/(J m), x W_min {:g} J m/kg)",
-                        material.vogel_peukert.f_mat_kg_per_J_m, material.vogel_peukert.x_w_min_J_m_per_kg);
-  const std::string comment = fmt::format("millpbm rates {} {} --form sequence --energy {}: {}", a.spectra_file,
-                                          a.material_file, a.energy, model);
-  OutputSet outputs(a.out_dir, "rates");
-  write_sequence_csv(r, outputs.path("sequence.csv").string(), outputs.path("sequence_rates.csv").string(), comment);
-  write_sequence_h5(r, outputs.path("sequence.h5").string(), comment);
-  outputs.commit();
-  if (a.quiet) return;
-  fmt::print("millpbm rates: {} ({} energy, form sequence), {}\n", a.spectra_file, a.energy, model);
-  fmt::print("  {} impacts streamed; per-particle state {:.1f} kB; {} times over {:.4g} s\n", r.impacts_read,
-             static_cast<double>(r.state_bytes) / 1e3, r.times_s.size(), r.times_s.back());
-  for (std::size_t i = 0; i < r.classes.size(); ++i) {
-    const auto& c = r.classes[i];
-    fmt::print("  class {} ({:.4g} mm): {} particles ({} hit), S_seq(T) = {:.5g}, k = {:.5g} /s (fit), {:.5g} /s "
-               "(slope of -ln S), {:.5g} /s (-ln S(T)/T)\n",
-               i + 1, c.representative_m * 1e3, c.particles, c.particles_hit, c.survival.back(), c.k_fit_per_s,
-               c.k_slope_per_s, c.k_window_per_s);
-  }
-  fmt::print("wrote {}/sequence.csv, sequence_rates.csv, sequence.h5\n", a.out_dir);
-}
-
-void check_out_dir_usable(const std::string& dir) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
-    throw InputError(fmt::format("--out {}: exists and is not a folder", dir));
-}
+using api::check_out_dir_usable;
 
 void run_dem(const DemArguments& a) {
   check_out_dir_usable(a.out_dir);
@@ -158,27 +108,39 @@ void run_impacts(const ImpactsArguments& a) {
 
 void run_rates(const RatesArguments& a) {
   check_out_dir_usable(a.out_dir);
-  require_file(a.spectra_file, "a spectra.h5");
-  require_file(a.material_file, "a material TOML");
-  if (a.form == "sequence") {
-    run_sequence_rates(a);
+  api::RatesRequest q;
+  q.spectra_file = a.spectra_file;
+  q.material_file = a.material_file;
+  q.form = a.form;
+  q.energy = a.energy;
+  q.no_threshold = a.no_threshold;
+  q.times_s = a.times_s;
+  q.points = a.points;
+  q.window_start_s = a.window_start_s;
+  q.strength_nodes = a.strength_nodes;
+  q.chunk = a.chunk;
+  const api::RatesOutcome outcome = api::rates(q);
+  api::write_rates(outcome, a.out_dir);
+  if (a.quiet) return;
+  if (outcome.sequence) {
+    // `--form sequence`: S_seq(t) per class from each particle's own impact sequence.
+    const SequenceResult& r = *outcome.sequence;
+    fmt::print("millpbm rates: {} ({} energy, form sequence), {}\n", a.spectra_file, a.energy, outcome.sequence_model);
+    fmt::print("  {} impacts streamed; per-particle state {:.1f} kB; {} times over {:.4g} s\n", r.impacts_read,
+               static_cast<double>(r.state_bytes) / 1e3, r.times_s.size(), r.times_s.back());
+    for (std::size_t i = 0; i < r.classes.size(); ++i) {
+      const auto& c = r.classes[i];
+      fmt::print("  class {} ({:.4g} mm): {} particles ({} hit), S_seq(T) = {:.5g}, k = {:.5g} /s (fit), {:.5g} /s "
+                 "(slope of -ln S), {:.5g} /s (-ln S(T)/T)\n",
+                 i + 1, c.representative_m * 1e3, c.particles, c.particles_hit, c.survival.back(), c.k_fit_per_s,
+                 c.k_slope_per_s, c.k_window_per_s);
+    }
+    fmt::print("wrote {}/sequence.csv, sequence_rates.csv, sequence.h5\n", a.out_dir);
     return;
   }
-  const dem::Spectra spectra = dem::read_spectra_h5(a.spectra_file);
-  const VogelPeukertMaterial material = load_vogel_peukert_material(a.material_file);
-  RateOptions opt;
-  opt.form = a.form == "B" ? RateForm::kB : RateForm::kA;
-  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
-  opt.threshold = !a.no_threshold;
-  if (opt.energy == ImpactEnergy::kWork && !spectra.has_contact_work)
-    throw InputError(a.spectra_file +
-                     ": no contact work in these spectra (imported from an impact table without "
-                     "contact_work_J_per_kg); use --energy onset");
-  const auto rates = vogel_peukert_rates(spectra, material, opt);
-  OutputSet outputs(a.out_dir, "rates");
-  write_rates_csv(rates, outputs.path("rates.csv").string());
-  outputs.commit();
-  if (a.quiet) return;
+  const RateOptions& opt = outcome.options;
+  const VogelPeukertMaterial& material = outcome.material;
+  const auto& rates = outcome.rates;
   fmt::print("millpbm rates: {} ({} energy, form {}, {}), f_Mat = {:g} kg/(J m), x W_min = {:g} J m/kg\n",
              a.spectra_file, a.energy, a.form, opt.threshold ? "with threshold" : "no threshold",
              material.f_mat_kg_per_J_m, opt.threshold ? material.x_w_min_J_m_per_kg : 0.0);
@@ -222,7 +184,7 @@ void register_dem_commands(CLI::App& app) {
                   "liggghts, inside a Slurm job of N tasks; millpbm study --scheduler slurm passes it)")
       ->check(CLI::IsMember({"mpirun", "srun"}));
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
-  dem->callback([d] { run_dem(*d); });
+  dem->callback([d] { with_flag_names([&] { run_dem(*d); }); });
 
   auto im = std::make_shared<ImpactsArguments>();
   CLI::App* impacts = app.add_subcommand(
@@ -237,7 +199,7 @@ void register_dem_commands(CLI::App& app) {
       ->required();
   impacts->add_option("--out", im->out_dir, "Output folder for spectra.h5")->type_name("DIR")->required();
   impacts->add_flag("--quiet", im->quiet, "Print nothing on success");
-  impacts->callback([im] { run_impacts(*im); });
+  impacts->callback([im] { with_flag_names([&] { run_impacts(*im); }); });
 
   auto r = std::make_shared<RatesArguments>();
   CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (rates.csv)");
@@ -261,7 +223,7 @@ void register_dem_commands(CLI::App& app) {
       ->check(CLI::IsMember({"onset", "work"}));
   rates->add_flag("--no-threshold", r->no_threshold, "Set x W_min = 0 (the no-threshold analysis)");
   rates->add_flag("--quiet", r->quiet, "Print nothing on success");
-  rates->callback([r] { run_rates(*r); });
+  rates->callback([r] { with_flag_names([&] { run_rates(*r); }); });
 }
 
 }  // namespace millpbm::cli

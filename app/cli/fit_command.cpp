@@ -1,37 +1,21 @@
-// `millpbm fit`: a thin shell over estimation/ (read the data, fit, write the results).
+// `millpbm fit`: argument parsing over app/api/fit.h (read the data, fit, write the results), and
+// the summary it prints.
 #include <fmt/format.h>
 
 #include <cmath>
-#include <ctime>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include "estimation/dem_spectra.h"
-#include "estimation/fit.h"
-#include "estimation/kinetics_comparison.h"
-#include "estimation/psd_data.h"
-#include "estimation/report.h"
+#include "app/api/fit.h"
 #include "app/cli/commands.h"
 #include "app/cli/shell.h"
 #include "src/common/input_error.h"
-#include "src/common/units.h"
-#include "src/common/output_set.h"
 #include "src/pbm/kinetics_table.h"
-#include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::cli {
 namespace {
-
-// Now, UTC, as 2026-12-20T18:30:05Z.
-std::string utc_now_iso8601() {
-  const std::time_t now = std::time(nullptr);
-  std::tm utc{};
-  gmtime_r(&now, &utc);
-  char text[32];
-  return std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc) > 0 ? text : "";
-}
 
 struct FitArguments {
   std::string data_file, out_dir, model = "austin", spectra, material, spectrum_energy = "work",
@@ -73,123 +57,69 @@ double to_number(const std::string& s, const std::string& context) {
 }
 
 void run_fit(const FitArguments& a) {
-  // Everything is read and checked, and the fit done, before the output folder is touched.
-  require_file(a.data_file, "a PSD data");
-  if (!a.spectra.empty()) require_file(a.spectra, "a spectra.h5");
-  if (!a.material.empty()) require_file(a.material, "a material TOML");
-  estimation::PsdReadOptions read_options;
-  read_options.normalize = a.normalize;
-  read_options.quantity = a.quantity;
-  if (!a.delimiter.empty()) read_options.delimiter = a.delimiter == "tab" ? '\t' : a.delimiter[0];
-  estimation::MeasuredPsd data = estimation::read_psd_file(a.data_file, read_options);
-  estimation::FitOptions o;
-  o.model = a.model;
+  api::FitRequest r;
+  r.data_file = a.data_file;
+  r.model = a.model;
+  r.spectra = a.spectra;
+  r.material = a.material;
+  r.spectrum_energy = a.spectrum_energy;
+  r.jacobian = a.jacobian;
+  r.loss = a.loss;
+  r.solver = a.solver;
+  r.kinetics = a.kinetics;
+  r.spectra_outside = a.spectra_outside;
+  r.delimiter = a.delimiter;
+  r.quantity = a.quantity;
   for (const auto& f : a.fix) {
     auto [name, value] = split_assignment(f, "--fix");
-    o.fixed[name] = to_number(value, "--fix " + f);
+    r.fix[name] = to_number(value, "--fix " + f);
   }
   for (const auto& f : a.start) {
     auto [name, value] = split_assignment(f, "--start");
-    o.start[name] = to_number(value, "--start " + f);
+    r.start[name] = to_number(value, "--start " + f);
   }
   for (const auto& f : a.bound) {
     auto [name, value] = split_assignment(f, "--bound");
     const std::size_t colon = value.find(':');
     if (colon == std::string::npos) throw InputError("command line: --bound " + f + ": expected name=lower:upper");
-    o.bounds[name] = {to_number(value.substr(0, colon), "--bound " + f),
-                      to_number(value.substr(colon + 1), "--bound " + f)};
+    r.bound[name] = {to_number(value.substr(0, colon), "--bound " + f),
+                     to_number(value.substr(colon + 1), "--bound " + f)};
   }
-  o.freed = a.free;
-  o.refine = a.refine;
-  // CLI11 has checked the names; StringTo... turns them into the options' enums.
-  if (!estimation::StringToJacobianType(a.jacobian, &o.jacobian))
-    throw InputError("command line: --jacobian " + a.jacobian + ": expected sensitivities or numeric");
-  if (!estimation::StringToForwardSolverType(a.solver, &o.forward_solver))
-    throw InputError("command line: --solver " + a.solver + ": expected auto or cvode");
-  if (!estimation::StringToLossType(a.loss, &o.loss))
-    throw InputError("command line: --loss " + a.loss + ": expected none, huber, cauchy or soft_l1");
-  if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
-    throw InputError("command line: --kinetics " + a.kinetics +
-                     ": expected first-order, cushioning, power, distributed-strength or two-population");
-  if (a.compare_kinetics && a.kinetics != "first-order")
-    throw InputError("command line: --compare-kinetics fits every kinetics; leave out --kinetics " + a.kinetics);
-  o.loss_scale = a.loss_scale;
-  o.relative_error = a.relative_error;
-  o.absolute_error = a.absolute_error;
-  o.latin_hypercube_starts = static_cast<std::size_t>(a.starts);
-  o.seed = a.seed;
-  o.integration.relative_tolerance = a.rtol;
-  o.integration.absolute_tolerance = a.atol;
-  o.integration.sensitivity_error_control = a.sensitivity_error_control;
-  o.function_tolerance = a.ftol;
-  o.parameter_tolerance = a.xtol;
-  o.gradient_tolerance = a.gtol;
-  o.max_iterations = a.max_iterations;
-  o.profile_intervals = !a.no_profile_intervals;
-  o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
-  if (a.model == "vogel-peukert" && a.spectra.empty())
-    throw InputError("command line: --model vogel-peukert needs --spectra spectra.h5 (the DEM side of the rates)");
-  if (!a.material.empty() && a.spectra.empty()) throw InputError("command line: --material needs --spectra");
-  const auto energy =
-      a.spectrum_energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
-  const SizeGrid model_grid = SizeGrid::from_upper_edges(estimation::model_grid_edges(data, a.refine));
-  const OutsideSpectrum outside = a.spectra_outside == "zero"    ? OutsideSpectrum::kZero
-                                  : a.spectra_outside == "error" ? OutsideSpectrum::kError
-                                                                 : OutsideSpectrum::kNearest;
-  std::optional<estimation::SpectraFile> spectra;  // read once: the fit and the DEM comparison share it
-  if (!a.spectra.empty()) {
-    spectra = estimation::load_spectra(a.spectra);
-    if (a.model == "vogel-peukert") o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
-    const std::string note = estimation::borrowed_spectrum_note(
-        model_grid, estimation::classes_outside_spectra(*spectra, model_grid), outside);
-    if (!note.empty()) o.input_warnings.push_back(a.spectra + ": " + note);
-  }
-  if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
-    throw InputError("command line: comparing a " + a.model +
-                     " fit with DEM rates needs --material MATERIAL.toml "
-                     "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
-  VogelPeukertMaterial material;
-  if (!a.material.empty()) material = load_vogel_peukert_material(a.material);
+  r.free = a.free;
+  r.loss_scale = a.loss_scale;
+  r.relative_error = a.relative_error;
+  r.absolute_error = a.absolute_error;
+  r.kinetics_reference_um = a.kinetics_reference_um;
+  r.rtol = a.rtol;
+  r.atol = a.atol;
+  r.ftol = a.ftol;
+  r.xtol = a.xtol;
+  r.gtol = a.gtol;
+  r.max_iterations = a.max_iterations;
+  r.starts = static_cast<std::size_t>(a.starts);
+  r.refine = a.refine;
+  r.seed = a.seed;
+  r.normalize = a.normalize;
+  r.sensitivity_error_control = a.sensitivity_error_control;
+  r.compare_kinetics = a.compare_kinetics;
+  r.no_profile_intervals = a.no_profile_intervals;
   if (!a.quiet && a.starts > 0)
-    o.on_start_done = [](std::size_t index, std::size_t count, const estimation::StartSummary& s) {
+    r.on_start_done = [](std::size_t index, std::size_t count, const estimation::StartSummary& s) {
       fmt::print(stderr, "  start {}/{}: cost {:.6g}, {} iterations, {}, {:.3g} s\n", index, count, s.final_cost,
                  s.iterations, s.converged ? "converged" : (s.usable ? "not converged" : "failed"), s.seconds);
     };
-  // Doubts about the data are printed now, before a fit that may fail because of them, and kept
-  // for the summary and the report.
-  if (!a.quiet)
-    for (const std::string& w : data.warnings) fmt::print(stderr, "millpbm: warning: {}\n", w);
-  o.input_warnings.insert(o.input_warnings.end(), data.warnings.begin(), data.warnings.end());
-  // --compare-kinetics: every candidate is fitted; the outputs are those of the lowest AIC, with
-  // kinetics.csv and the comparison in the report beside them.
-  std::optional<estimation::KineticsComparison> comparison;
-  if (a.compare_kinetics) {
-    comparison = estimation::compare_kinetics(data, o);
-    o = comparison->preferred_options;
-  }
-  const estimation::FitResult result = comparison ? comparison->best().result : estimation::fit(data, o);
-  std::optional<estimation::DemRates> dem;
-  if (spectra) {
-    if (a.model == "vogel-peukert" && a.material.empty())
-      for (const auto& p : result.parameters) {
-        if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
-        if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
-      }
-    dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy,
-                                outside);
-  }
-  OutputSet outputs(a.out_dir, "fit");
-  estimation::FitProvenance provenance{invoked_command_line(), kVersion, utc_now_iso8601()};
-  estimation::write_fit(outputs.staging(), data, o, result, dem ? &*dem : nullptr, comparison ? &*comparison : nullptr,
-                        provenance);
-  outputs.commit();
+  // Doubts about the data are printed as soon as it is read, before a fit that may fail because of them.
+  if (!a.quiet) r.on_warning = [](const std::string& w) { fmt::print(stderr, "millpbm: warning: {}\n", w); };
+  const api::FitOutcome outcome = api::fit(r);
+  const estimation::FitResult& result = outcome.result;
+  api::write_fit(outcome, a.out_dir, {invoked_command_line(), kVersion, api::utc_now_iso8601()});
   if (!a.quiet) {
-    if (comparison) fmt::print("{}", estimation::comparison_summary_text(*comparison));
+    if (outcome.comparison) fmt::print("{}", estimation::comparison_summary_text(*outcome.comparison));
     fmt::print("{}", estimation::summary_text(result));
     fmt::print(
         "  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/psd_stats.csv, {1}{0}/fit.h5 and "
         "{0}/report.html\n",
-        a.out_dir, comparison ? a.out_dir + "/kinetics.csv, " : "");
+        a.out_dir, outcome.comparison ? a.out_dir + "/kinetics.csv, " : "");
   }
   // The files are written (they show where the optimiser stopped), but a script must not take the
   // parameters for an optimum: exit code 3.
@@ -288,7 +218,7 @@ void register_fit_command(CLI::App& app) {
       ->check(CLI::IsMember(estimation::psd_quantities()));
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
-  cmd->callback([args] { run_fit(*args); });
+  cmd->callback([args] { with_flag_names([&] { run_fit(*args); }); });
 }
 
 }  // namespace millpbm::cli

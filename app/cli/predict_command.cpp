@@ -1,18 +1,14 @@
+// `millpbm predict`: argument parsing over app/api/predict.h, and the summary it prints.
 #include <fmt/format.h>
 
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 
-#include "src/pbm/case_file.h"
-#include "src/pbm/params_file.h"
+#include "app/api/predict.h"
 #include "app/cli/commands.h"
 #include "app/cli/petsc_arguments.h"
-#include "src/common/input_error.h"
 #include "src/common/units.h"
-#include "src/common/output_set.h"
-#include "src/common/units.h"
-#include "src/pbm/psd_output.h"
 #include "src/pbm/solver.h"
 
 namespace millpbm::cli {
@@ -31,49 +27,22 @@ struct PredictArguments {
 };
 
 void run_predict(const PredictArguments& a) {
-  // Everything is read and checked before the output folder is touched.
-  require_file(a.case_file, "a case TOML");
-  if (!a.params_file.empty()) require_file(a.params_file, "a params.csv");
-  CaseReadOptions read_options;
-  read_options.normalize_feed = a.normalize_feed;
-  if (!a.params_file.empty()) {
-    read_options.parameter_overrides = read_params_csv(a.params_file);
-    read_options.overrides_source = a.params_file;
-  }
-  GrindingCase grinding_case = read_case_file(a.case_file, read_options);
-  if (!a.quiet)
-    for (const std::string& w : grinding_case.model->breakage().warnings())
-      fmt::print(stderr, "millpbm: warning: {}: [breakage] {}\n", a.case_file, w);
-  SolverOptions options;
-  options.relative_tolerance = a.rtol;
-  options.absolute_tolerance = a.atol;
-  options.backend_arguments = petsc_arguments();
-  StringToLinearSolver(a.linear_solver, &options.linear_solver);  // CLI11 checked the name
-  const SolverModel& chosen = *find_solver_model(a.solver);  // CLI11 checked the name
-  auto solvers_that = [](bool SolverModel::*takes) {
-    std::string names;
-    for (const SolverModel& m : solver_models())
-      if (m.*takes) names += std::string(names.empty() ? "" : " or ") + "--solver " + m.name;
-    return names;
-  };
-  if (options.linear_solver != LinearSolver::kStructured && !chosen.takes_linear_solver)
-    throw InputError("command line: --linear-solver " + a.linear_solver + " needs " +
-                     solvers_that(&SolverModel::takes_linear_solver));
-  if (!options.backend_arguments.empty() && !chosen.takes_backend_arguments)
-    throw InputError("command line: PETSc options (" + options.backend_arguments.front() + " ...) need " +
-                     solvers_that(&SolverModel::takes_backend_arguments));
-  std::unique_ptr<ForwardSolver> solver = make_solver(a.solver);
-  Trajectory result;
-  try {
-    result = solver->solve(*grinding_case.model, grinding_case.feed_mass_fraction, grinding_case.times_s, options);
-  } catch (const std::invalid_argument& e) {
-    throw InputError(a.case_file + ": " + e.what());
-  }
-  if (!result.writes_output) return;
-  OutputSet outputs(a.out_dir, "predict");
-  write_prediction(outputs.staging(), grinding_case, result, options);
-  outputs.commit();
+  api::PredictOptions o;
+  o.case_file = a.case_file;
+  o.params_file = a.params_file;
+  o.solver = a.solver;
+  o.linear_solver = a.linear_solver;
+  o.rtol = a.rtol;
+  o.atol = a.atol;
+  o.backend_arguments = petsc_arguments();
+  o.normalize_feed = a.normalize_feed;
+  if (!a.quiet) o.on_warning = [](const std::string& w) { fmt::print(stderr, "millpbm: warning: {}\n", w); };
+  const api::PredictResult r = api::predict(o);
+  if (!r.trajectory.writes_output) return;
+  api::write_predict(r, a.out_dir);
   if (a.quiet) return;
+  const GrindingCase& grinding_case = r.grinding_case;
+  const Trajectory& result = r.trajectory;
   const auto& last = result.mass_fraction.back();
   double mass = 0.0, lowest = 0.0;
   for (double v : last) {
@@ -110,7 +79,7 @@ void register_predict_command(CLI::App& app) {
   cmd->add_flag("--normalize-feed", args->normalize_feed, "Rescale a feed that does not sum to 1 instead of refusing it");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
   cmd->footer("PETSc options (-ts_type bdf, -ts_monitor, -pc_type ...) pass through to --solver petsc.");
-  cmd->callback([args] { run_predict(*args); });
+  cmd->callback([args] { with_flag_names([&] { run_predict(*args); }); });
 }
 
 }  // namespace millpbm::cli

@@ -1,0 +1,140 @@
+#include "app/api/fit.h"
+
+#include <ctime>
+
+#include "app/api/input_checks.h"
+#include "app/api/option_error.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+#include "src/common/units.h"
+#include "src/pbm/kinetics_table.h"
+#include "src/rates/vogel_peukert_rates.h"
+
+namespace millpbm::api {
+
+std::string utc_now_iso8601() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&now, &utc);
+  char text[32];
+  return std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &utc) > 0 ? text : "";
+}
+
+estimation::MeasuredPsd read_psd(const std::string& path, bool normalize, const std::string& delimiter,
+                                 const std::string& quantity) {
+  require_file(path, "a PSD data");
+  estimation::PsdReadOptions read_options;
+  read_options.normalize = normalize;
+  read_options.quantity = quantity;
+  if (!delimiter.empty()) read_options.delimiter = delimiter == "tab" ? '\t' : delimiter[0];
+  return estimation::read_psd_file(path, read_options);
+}
+
+FitOutcome fit(const FitRequest& a) {
+  // Everything is read and checked, and the fit done, before any output is written.
+  if (!a.data) require_file(a.data_file, "a PSD data");
+  if (!a.spectra.empty()) require_file(a.spectra, "a spectra.h5");
+  if (!a.material.empty()) require_file(a.material, "a material TOML");
+  FitOutcome out;
+  out.data = a.data ? *a.data : read_psd(a.data_file, a.normalize, a.delimiter, a.quantity);
+  const estimation::MeasuredPsd& data = out.data;
+  estimation::FitOptions& o = out.options;
+  o.model = a.model;
+  o.fixed = a.fix;
+  o.start = a.start;
+  o.bounds = a.bound;
+  o.freed = a.free;
+  o.refine = a.refine;
+  if (!estimation::StringToJacobianType(a.jacobian, &o.jacobian))
+    throw OptionError("{jacobian} " + a.jacobian + ": expected sensitivities or numeric");
+  if (!estimation::StringToForwardSolverType(a.solver, &o.forward_solver))
+    throw OptionError("{solver} " + a.solver + ": expected auto or cvode");
+  if (!estimation::StringToLossType(a.loss, &o.loss))
+    throw OptionError("{loss} " + a.loss + ": expected none, huber, cauchy or soft_l1");
+  if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
+    throw OptionError("{kinetics} " + a.kinetics + ": expected " + kinetics_model_list());
+  if (a.compare_kinetics && a.kinetics != "first-order")
+    throw OptionError("{compare_kinetics} fits every kinetics; leave out {kinetics} " + a.kinetics);
+  o.loss_scale = a.loss_scale;
+  o.relative_error = a.relative_error;
+  o.absolute_error = a.absolute_error;
+  o.latin_hypercube_starts = a.starts;
+  o.seed = a.seed;
+  o.integration.relative_tolerance = a.rtol;
+  o.integration.absolute_tolerance = a.atol;
+  o.integration.sensitivity_error_control = a.sensitivity_error_control;
+  o.function_tolerance = a.ftol;
+  o.parameter_tolerance = a.xtol;
+  o.gradient_tolerance = a.gtol;
+  o.max_iterations = a.max_iterations;
+  o.profile_intervals = !a.no_profile_intervals;
+  o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
+  if (a.model == "vogel-peukert" && a.spectra.empty())
+    throw OptionError("{model} vogel-peukert needs {spectra} spectra.h5 (the DEM side of the rates)");
+  if (!a.material.empty() && a.spectra.empty()) throw OptionError("{material} needs {spectra}");
+  if (a.spectrum_energy != "work" && a.spectrum_energy != "onset")
+    throw OptionError("{spectrum_energy} " + a.spectrum_energy + ": expected work or onset");
+  if (a.spectra_outside != "nearest" && a.spectra_outside != "zero" && a.spectra_outside != "error")
+    throw OptionError("{spectra_outside} " + a.spectra_outside + ": expected nearest, zero or error");
+  const auto energy = a.spectrum_energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
+  const SizeGrid model_grid = SizeGrid::from_upper_edges(estimation::model_grid_edges(data, a.refine));
+  const OutsideSpectrum outside = a.spectra_outside == "zero"    ? OutsideSpectrum::kZero
+                                  : a.spectra_outside == "error" ? OutsideSpectrum::kError
+                                                                 : OutsideSpectrum::kNearest;
+  std::optional<estimation::SpectraFile> spectra;  // read once: the fit and the DEM comparison share it
+  if (!a.spectra.empty()) {
+    spectra = estimation::load_spectra(a.spectra);
+    if (a.model == "vogel-peukert") o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
+    const std::string note = estimation::borrowed_spectrum_note(
+        model_grid, estimation::classes_outside_spectra(*spectra, model_grid), outside);
+    if (!note.empty()) o.input_warnings.push_back(a.spectra + ": " + note);
+  }
+  if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
+    throw OptionError("comparing a " + a.model +
+                      " fit with DEM rates needs {material} MATERIAL.toml "
+                      "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
+  VogelPeukertMaterial material;
+  if (!a.material.empty()) material = load_vogel_peukert_material(a.material);
+  o.on_start_done = a.on_start_done;
+  // Doubts about the data are told now, before a fit that may fail because of them, and kept
+  // for the summary and the report.
+  if (a.on_warning)
+    for (const std::string& w : data.warnings) a.on_warning(w);
+  o.input_warnings.insert(o.input_warnings.end(), data.warnings.begin(), data.warnings.end());
+  // compare_kinetics: every candidate is fitted; the outputs are those of the lowest AIC, with
+  // kinetics.csv and the comparison in the report beside them.
+  if (a.compare_kinetics) {
+    out.comparison = estimation::compare_kinetics(data, o);
+    o = out.comparison->preferred_options;
+  }
+  out.result = out.comparison ? out.comparison->best().result : estimation::fit(data, o);
+  if (spectra) {
+    if (a.model == "vogel-peukert" && a.material.empty())
+      for (const auto& p : out.result.parameters) {
+        if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
+        if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
+      }
+    out.dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
+                                    energy, outside);
+  }
+  // The callbacks may refer to the caller's state: the options kept in the outcome have none.
+  o.on_start_done = nullptr;
+  return out;
+}
+
+void write_fit(const FitOutcome& r, const std::string& out_dir, const estimation::FitProvenance& provenance) {
+  OutputSet outputs(out_dir, "fit");
+  estimation::write_fit(outputs.staging(), r.data, r.options, r.result, r.dem ? &*r.dem : nullptr,
+                        r.comparison ? &*r.comparison : nullptr, provenance);
+  outputs.commit();
+}
+
+std::vector<std::string> fit_output_files(const FitOutcome& r) {
+  std::vector<std::string> files{"params.csv", "rates.csv", "psd_fit.csv", "psd_stats.csv"};
+  if (r.comparison) files.emplace_back("kinetics.csv");
+  files.emplace_back("fit.h5");
+  files.emplace_back("report.html");
+  return files;
+}
+
+}  // namespace millpbm::api

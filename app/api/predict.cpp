@@ -1,0 +1,72 @@
+#include "app/api/predict.h"
+
+#include <memory>
+#include <stdexcept>
+
+#include "app/api/input_checks.h"
+#include "app/api/option_error.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+#include "src/pbm/params_file.h"
+#include "src/pbm/psd_output.h"
+
+namespace millpbm::api {
+
+PredictResult predict(const PredictOptions& a) {
+  // Everything is read and checked before the output folder is touched.
+  if (!a.case_text) require_file(a.case_file, "a case TOML");
+  if (!a.params_file.empty()) require_file(a.params_file, "a params.csv");
+  CaseReadOptions read_options;
+  read_options.normalize_feed = a.normalize_feed;
+  if (!a.params_file.empty()) {
+    read_options.parameter_overrides = read_params_csv(a.params_file);
+    read_options.overrides_source = a.params_file;
+  }
+  PredictResult r;
+  r.grinding_case = a.case_text ? parse_case(*a.case_text, a.case_file, read_options)
+                                : read_case_file(a.case_file, read_options);
+  if (a.on_warning)
+    for (const std::string& w : r.grinding_case.model->breakage().warnings())
+      a.on_warning(a.case_file + ": [breakage] " + w);
+  SolverOptions& options = r.solver_options;
+  options.relative_tolerance = a.rtol;
+  options.absolute_tolerance = a.atol;
+  options.backend_arguments = a.backend_arguments;
+  const SolverModel* chosen = find_solver_model(a.solver);
+  if (chosen == nullptr) {
+    std::string names;
+    for (const SolverModel& m : solver_models()) names += std::string(names.empty() ? "" : ", ") + m.name;
+    throw OptionError("{solver} " + a.solver + ": expected " + names);
+  }
+  if (!StringToLinearSolver(a.linear_solver, &options.linear_solver))
+    throw OptionError("{linear_solver} " + a.linear_solver + ": expected structured or klu");
+  auto solvers_that = [](bool SolverModel::*takes) {
+    std::string names;
+    for (const SolverModel& m : solver_models())
+      if (m.*takes) names += std::string(names.empty() ? "" : " or ") + "{solver} " + m.name;
+    return names;
+  };
+  if (options.linear_solver != LinearSolver::kStructured && !chosen->takes_linear_solver)
+    throw OptionError("{linear_solver} " + a.linear_solver + " needs " +
+                      solvers_that(&SolverModel::takes_linear_solver));
+  if (!options.backend_arguments.empty() && !chosen->takes_backend_arguments)
+    throw OptionError("PETSc options (" + options.backend_arguments.front() + " ...) need " +
+                      solvers_that(&SolverModel::takes_backend_arguments));
+  std::unique_ptr<ForwardSolver> solver = make_solver(a.solver);
+  try {
+    r.trajectory = solver->solve(*r.grinding_case.model, r.grinding_case.feed_mass_fraction,
+                                 r.grinding_case.times_s, options);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(a.case_file + ": " + e.what());
+  }
+  return r;
+}
+
+void write_predict(const PredictResult& r, const std::string& out_dir) {
+  if (!r.trajectory.writes_output) return;
+  OutputSet outputs(out_dir, "predict");
+  write_prediction(outputs.staging(), r.grinding_case, r.trajectory, r.solver_options);
+  outputs.commit();
+}
+
+}  // namespace millpbm::api

@@ -1,0 +1,96 @@
+#include "app/api/rates.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+
+#include "app/api/input_checks.h"
+#include "app/api/option_error.h"
+#include "src/common/input_error.h"
+#include "src/common/output_set.h"
+
+namespace millpbm::api {
+namespace {
+
+// Form sequence: S_seq(t) per class from each particle's own impact sequence, streamed
+// (src/rates/sequence_rates.h).
+void sequence_rates(const RatesRequest& a, RatesOutcome& out) {
+  if (a.no_threshold)
+    throw OptionError("{no_threshold}: not for {form} sequence (the material file gives the model)", false);
+  const SequenceMaterial material = load_sequence_material(a.material_file);
+  SequenceOptions opt;
+  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
+  opt.times_s = a.times_s;
+  opt.points = a.points;
+  opt.window_start_s = a.window_start_s;
+  opt.strength_nodes = a.strength_nodes;
+  opt.chunk = a.chunk;
+  if (a.chunk < 1) throw OptionError("{chunk}: expected at least 1 impact", false);
+  if (a.strength_nodes < 1) throw OptionError("{strength_nodes}: expected at least 1", false);
+  out.sequence = sequence_survival(a.spectra_file, material, opt);
+  const SequenceResult& r = *out.sequence;
+  out.sequence_model =
+      material.ufrj
+          ? fmt::format("ufrj (E_inf {:g} J/kg, d0 {:g} m, phi {:g}, sigma {:g}, E_max/E50 {:g}, gamma {:g}; {} "
+                        "strength nodes)",
+                        material.ufrj_material.e_inf_J_per_kg, material.ufrj_material.d0_m,
+                        material.ufrj_material.phi_size, material.ufrj_material.sigma_ln,
+                        material.ufrj_material.e_max_ratio, material.ufrj_material.gamma_damage, r.strength_nodes)
+          : fmt::format("vogel_peukert (f_Mat {:g} kg/(J m), x W_min {:g} J m/kg)",
+                        material.vogel_peukert.f_mat_kg_per_J_m, material.vogel_peukert.x_w_min_J_m_per_kg);
+  out.sequence_comment = fmt::format("millpbm rates {} {} --form sequence --energy {}: {}", a.spectra_file,
+                                     a.material_file, a.energy, out.sequence_model);
+}
+
+}  // namespace
+
+void check_out_dir_usable(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw OptionError(fmt::format("{{out}} {}: exists and is not a folder", dir), false);
+}
+
+RatesOutcome rates(const RatesRequest& a) {
+  require_file(a.spectra_file, "a spectra.h5");
+  if (!a.material) require_file(a.material_file, "a material TOML");
+  if (a.form != "A" && a.form != "B" && a.form != "sequence")
+    throw OptionError("{form} " + a.form + ": expected A, B or sequence", false);
+  if (a.energy != "work" && a.energy != "onset")
+    throw OptionError("{energy} " + a.energy + ": expected work or onset", false);
+  RatesOutcome out;
+  out.form = a.form;
+  out.energy = a.energy;
+  if (a.form == "sequence") {
+    if (a.material) throw OptionError("{form} sequence: needs a material file (its model and parameters)", false);
+    sequence_rates(a, out);
+    return out;
+  }
+  out.spectra = dem::read_spectra_h5(a.spectra_file);
+  out.material = a.material ? *a.material : load_vogel_peukert_material(a.material_file);
+  RateOptions& opt = out.options;
+  opt.form = a.form == "B" ? RateForm::kB : RateForm::kA;
+  opt.energy = a.energy == "onset" ? ImpactEnergy::kOnset : ImpactEnergy::kWork;
+  opt.threshold = !a.no_threshold;
+  if (opt.energy == ImpactEnergy::kWork && !out.spectra.has_contact_work)
+    throw OptionError(a.spectra_file +
+                          ": no contact work in these spectra (imported from an impact table without "
+                          "contact_work_J_per_kg); use {energy} onset",
+                      false);
+  out.rates = vogel_peukert_rates(out.spectra, out.material, opt);
+  return out;
+}
+
+void write_rates(const RatesOutcome& r, const std::string& out_dir) {
+  OutputSet outputs(out_dir, "rates");
+  if (r.sequence) {
+    write_sequence_csv(*r.sequence, outputs.path("sequence.csv").string(), outputs.path("sequence_rates.csv").string(),
+                       r.sequence_comment);
+    write_sequence_h5(*r.sequence, outputs.path("sequence.h5").string(), r.sequence_comment);
+  } else {
+    write_rates_csv(r.rates, outputs.path("rates.csv").string());
+  }
+  outputs.commit();
+}
+
+}  // namespace millpbm::api
