@@ -9,6 +9,7 @@ add_subdirectory(estimation)
 add_subdirectory(study)
 add_subdirectory(cli)
 add_subdirectory(experiments)
+add_subdirectory(python)
 
 # The folder include graph points down only (src/common <- dem <- src/rates <- src/pbm <- estimation <- app/study <- app/cli).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)

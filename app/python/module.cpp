@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include <cstddef>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -204,7 +205,7 @@ PYBIND11_MODULE(_millpbm, m) {
       .def_property_readonly("steps", [](const api::PredictResult& r) { return r.trajectory.stats.steps; })
       .def_property_readonly("solve_seconds", [](const api::PredictResult& r) { return r.trajectory.stats.solve_seconds; })
       .def_property_readonly("warnings", [](const api::PredictResult& r) { return r.grinding_case.model->breakage().warnings(); })
-      .def("write", [](const api::PredictResult& r, const std::string& dir) { api::write_predict(r, dir); },
+      .def("write", [](const api::PredictResult& r, const std::filesystem::path& dir) { api::write_predict(r, dir.string()); },
            py::arg("dir"), py::call_guard<py::gil_scoped_release>(),
            "Write the output set of `millpbm predict --out DIR`: psd.csv, psd_stats.csv, psd.h5 (psd_sieve.csv).");
   m.def("_predict", [](const api::PredictOptions& o) { return std::make_shared<api::PredictResult>(api::predict(o)); },
@@ -396,7 +397,7 @@ PYBIND11_MODULE(_millpbm, m) {
         for (const auto& c : r.sequence->classes) v.push_back(c.k_fit_per_s);
         return vector_array(v);
       })
-      .def("write", [](const Rates& r, const std::string& dir) { api::write_rates(r, dir); }, py::arg("dir"),
+      .def("write", [](const Rates& r, const std::filesystem::path& dir) { api::write_rates(r, dir.string()); }, py::arg("dir"),
            py::call_guard<py::gil_scoped_release>(),
            "Write the output set of `millpbm rates --out DIR`: rates.csv (or the sequence files).");
   m.def("_rates", [](const api::RatesRequest& r) { return std::make_shared<Rates>(api::rates(r)); },

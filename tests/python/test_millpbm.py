@@ -1,0 +1,241 @@
+"""The Python module millpbm against the CLI: the same numbers, bit for bit in the files, the same
+messages, the GIL released in a thread pool. Run by ctest as python.millpbm (tests/python/CMakeLists.txt)."""
+import concurrent.futures
+import pathlib
+import warnings
+
+import numpy as np
+import pytest
+
+import millpbm
+
+try:
+    import h5py
+except ImportError:  # the files' datasets are compared where h5py is installed
+    h5py = None
+
+AUSTIN = "datasets/psd/austin_30_synthetic.csv"
+CASE = "datasets/cases/austin_20.toml"
+SPECTRA = "tests/fuzz/corpus/spectra/two_classes.h5"
+MATERIAL = "datasets/materials/lab_mill_illustrative.toml"
+
+
+def same_files(a: pathlib.Path, b: pathlib.Path, names, skip_h5_attributes=()):
+    """Byte for byte for text files (their provenance comment lines aside: the command line and date
+    differ); dataset for dataset, bit for bit, for HDF5."""
+    for name in names:
+        fa, fb = a / name, b / name
+        assert fa.exists() and fb.exists(), name
+        if name.endswith(".h5"):
+            if h5py is None:
+                continue
+            with h5py.File(fa, "r") as ha, h5py.File(fb, "r") as hb:
+                da, db = {}, {}
+                ha.visititems(lambda k, v: da.__setitem__(k, v[()]) if isinstance(v, h5py.Dataset) else None)
+                hb.visititems(lambda k, v: db.__setitem__(k, v[()]) if isinstance(v, h5py.Dataset) else None)
+                assert sorted(da) == sorted(db), name
+                for k in da:
+                    if k in skip_h5_attributes or "seconds" in k:  # timings
+                        continue
+                    va, vb = np.asarray(da[k]), np.asarray(db[k])
+                    if va.dtype.kind == "f":
+                        assert va.tobytes() == vb.tobytes(), f"{name}/{k}"
+                    else:
+                        assert np.array_equal(va, vb), f"{name}/{k}"
+        elif name.endswith(".html"):
+            continue  # the report: its provenance (command line, date) differs
+        else:
+            la = [line for line in fa.read_text().splitlines() if not line.startswith("#")]
+            lb = [line for line in fb.read_text().splitlines() if not line.startswith("#")]
+            assert la == lb, name
+
+
+# ---------------------------------------------------------------- predict
+
+def test_predict_equals_cli(root, cli, tmp_path):
+    cli("predict", root / CASE, "--out", tmp_path / "cli", "--quiet")
+    r = millpbm.predict(root / CASE)
+    r.write(tmp_path / "py")
+    same_files(tmp_path / "cli", tmp_path / "py", ["psd.csv", "psd_stats.csv", "psd.h5"])
+    assert r.mass_fraction.shape == (4, 20)
+    np.testing.assert_allclose(r.times_min, [0.0, 0.5, 2.0, 10.0])
+    np.testing.assert_allclose(r.mass_fraction.sum(axis=1), 1.0, atol=1e-10)
+    assert r.upper_um[0] == pytest.approx(4000.0)
+    assert np.all(np.diff(r.x50_um) < 0)  # grinding makes the median finer
+    assert np.all(r.x10_um <= r.x50_um) and np.all(r.x50_um <= r.x80_um)
+    assert r.solver == "cvode"
+
+
+def test_predict_from_text_and_solver(root):
+    text = (root / CASE).read_text()
+    a = millpbm.predict(text)
+    b = millpbm.predict(root / CASE)
+    assert a.mass_fraction.tobytes() == b.mass_fraction.tobytes()
+    reid = millpbm.predict(text.replace("a_per_min = 0.8", "a_per_min = 0.9"), solver="reid")
+    assert reid.solver == "reid"
+    assert reid.mass_fraction[-1, 0] < b.mass_fraction[-1, 0]  # a faster top class
+    np.testing.assert_allclose(reid.mass_fraction.sum(axis=1), 1.0, atol=1e-10)
+
+
+def test_predict_errors(root, cli, tmp_path):
+    with pytest.raises(millpbm.InputError) as e:
+        millpbm.predict(root / CASE, linear_solver="klu", solver="reid")
+    assert str(e.value) == "options: linear_solver klu needs solver cvode"
+    p = cli("predict", root / CASE, "--out", tmp_path / "x", "--solver", "reid", "--linear-solver", "klu", check=False)
+    assert p.returncode == 2
+    assert p.stderr.strip() == "millpbm: error: command line: --linear-solver klu needs --solver cvode"
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(ValueError):  # InputError is a ValueError
+        millpbm.predict((root / CASE).read_text().replace("a_per_min = 0.8", "a_per_min = -1"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text((root / CASE).read_text().replace("a_per_min = 0.8", "a_per_min = -1"))
+    p = cli("predict", bad, "--out", tmp_path / "y", check=False)
+    with pytest.raises(millpbm.InputError) as e:
+        millpbm.predict(bad)
+    assert p.stderr.strip() == f"millpbm: error: {e.value}"
+
+
+# ---------------------------------------------------------------- fit
+
+FIT_FILES = ["params.csv", "rates.csv", "psd_fit.csv", "psd_stats.csv", "fit.h5"]
+
+
+def test_fit_austin_equals_cli(root, cli, tmp_path):
+    cli("fit", root / AUSTIN, "--relative-error", "0.01", "--out", tmp_path / "cli", "--quiet")
+    f = millpbm.fit(root / AUSTIN, relative_error=0.01)
+    f.write(tmp_path / "py")
+    same_files(tmp_path / "cli", tmp_path / "py", FIT_FILES)
+    assert (tmp_path / "py" / "report.html").exists()
+    assert f.converged
+    a = f.parameters["a_per_min"]
+    assert a.unit == "1/min" and a.value == pytest.approx(0.8, rel=0.02)  # true value 0.8, 1 % noise
+    assert a.ci95_low < a.value < a.ci95_high and a.profile_low < a.value < a.profile_high
+    assert a.std_error > 0 and a.flags == ""
+    assert f.parameters["delta"].fixed
+    n = len(f.free_parameters)
+    assert f.covariance.shape == (n, n) and np.allclose(f.covariance, f.covariance.T)
+    assert f.covariance[0, 0] == pytest.approx(a.std_error ** 2, rel=1e-6)
+    assert f.measured.shape == f.predicted.shape == f.residual.shape == (8, 30)
+    np.testing.assert_allclose(f.residual, f.measured - f.predicted)
+    assert "converged" in f.summary and f.kinetics_table is None and f.verdict is None
+
+
+def test_fit_from_arrays_equals_file(root):
+    d = millpbm.read_psd(root / AUSTIN)
+    again = millpbm.PsdData(sizes_um=d.sizes_um, times_min=d.times_min, retained=d.retained)
+    assert again.retained.tobytes() == d.retained.tobytes() and again.sd is None
+    a = millpbm.fit(d, relative_error=0.01, no_profile_intervals=True)
+    b = millpbm.fit(again, relative_error=0.01, no_profile_intervals=True)
+    # The sizes go µm -> m -> µm -> m (a last-digit difference at most), the mass fractions exactly.
+    np.testing.assert_allclose(again.sizes_um, d.sizes_um, rtol=1e-15)
+    np.testing.assert_allclose([p.value for p in a.parameter_list], [p.value for p in b.parameter_list], rtol=1e-9)
+
+
+def test_fit_other_model_and_kinetics_equal_cli(root, cli, tmp_path):
+    cli("fit", root / AUSTIN, "--model", "power-law", "--kinetics", "cushioning", "--relative-error", "0.01",
+        "--fix", "delta=0", "--no-profile-intervals", "--out", tmp_path / "cli", "--quiet", check=False)
+    f = millpbm.fit(root / AUSTIN, model="power-law", kinetics="cushioning", relative_error=0.01,
+                    fix={"delta": 0}, no_profile_intervals=True)
+    f.write(tmp_path / "py")
+    same_files(tmp_path / "cli", tmp_path / "py", FIT_FILES)
+    assert f.model == "power-law" and f.kinetics == "cushioning"
+
+
+def test_fit_compare_kinetics_equals_cli(root, cli, tmp_path):
+    data = root / AUSTIN
+    cli("fit", data, "--compare-kinetics", "--relative-error", "0.01", "--no-profile-intervals", "--out",
+        tmp_path / "cli", "--quiet")
+    f = millpbm.fit(data, compare_kinetics=True, relative_error=0.01, no_profile_intervals=True)
+    f.write(tmp_path / "py")
+    same_files(tmp_path / "cli", tmp_path / "py", FIT_FILES + ["kinetics.csv"])
+    assert not f.first_order_rejected  # the data are first order
+    assert {c.kinetics for c in f.kinetics_table} >= {"first-order", "two-population"}
+    assert f.verdict.startswith("first-order kinetics: consistent")
+    assert (tmp_path / "cli" / "kinetics.csv").read_text() == f.kinetics_csv
+
+
+def test_fit_errors(root, cli, tmp_path):
+    with pytest.raises(millpbm.InputError) as e:
+        millpbm.fit(root / AUSTIN, compare_kinetics=True, kinetics="power")
+    assert str(e.value) == "options: compare_kinetics fits every kinetics; leave out kinetics power"
+    p = cli("fit", root / AUSTIN, "--compare-kinetics", "--kinetics", "power", "--out", tmp_path / "x", check=False)
+    assert p.returncode == 2
+    assert p.stderr.strip() == ("millpbm: error: command line: --compare-kinetics fits every kinetics; "
+                                "leave out --kinetics power")
+    with pytest.raises(TypeError):
+        millpbm.fit(root / AUSTIN, relative_errors=0.01)
+    missing = tmp_path / "missing.csv"
+    p = cli("fit", missing, "--out", tmp_path / "y", check=False)
+    with pytest.raises(millpbm.InputError) as e:
+        millpbm.read_psd(missing)
+    assert p.stderr.strip() == f"millpbm: error: {e.value}"
+    with pytest.raises(millpbm.InputError):
+        millpbm.PsdData(sizes_um=[2000, 1000], times_min=[0, 1], retained=[[0.5, 0.2], [0.4, 0.6]])
+    with pytest.raises(millpbm.InputError):
+        millpbm.PsdData(sizes_um=[2000, 1000], times_min=[0], retained=[[0.5, 0.5], [0.5, 0.5]])
+
+
+def test_fit_not_converged_warns(root):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        f = millpbm.fit(root / AUSTIN, relative_error=0.01, max_iterations=1, no_profile_intervals=True)
+    assert not f.converged
+    assert any(issubclass(w.category, RuntimeWarning) and "did not converge" in str(w.message) for w in caught)
+
+
+def test_fits_in_a_thread_pool_equal_fits_in_sequence(root):
+    data = millpbm.read_psd(root / AUSTIN)
+    options = [dict(relative_error=0.01), dict(relative_error=0.02), dict(model="power-law", relative_error=0.01),
+               dict(relative_error=0.01, fix={"beta": 4.5})]
+    for o in options:
+        o["no_profile_intervals"] = True
+    sequence = [millpbm.fit(data, **o) for o in options]
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        pooled = list(pool.map(lambda o: millpbm.fit(data, **o), options))
+    for s, p in zip(sequence, pooled):
+        assert [x.value for x in s.parameter_list] == [x.value for x in p.parameter_list]
+        assert s.covariance.tobytes() == p.covariance.tobytes()
+
+
+# ---------------------------------------------------------------- rates and spectra
+
+@pytest.mark.parametrize("form,energy", [("A", "work"), ("B", "onset")])
+def test_rates_equal_cli(root, cli, tmp_path, form, energy):
+    cli("rates", root / SPECTRA, root / MATERIAL, "--form", form, "--energy", energy, "--out", tmp_path / "cli",
+        "--quiet")
+    r = millpbm.rates(root / SPECTRA, root / MATERIAL, form=form, energy=energy)
+    r.write(tmp_path / "py")
+    assert (tmp_path / "cli" / "rates.csv").read_bytes() == (tmp_path / "py" / "rates.csv").read_bytes()
+    assert r.rate_per_s.shape == (2,) and r.rate_per_s[0] > 0
+    assert np.all(r.above_threshold_freq_per_s <= r.collision_freq_per_s)
+
+
+def test_rates_material_dict_and_errors(root):
+    s = millpbm.read_spectra(root / SPECTRA)
+    assert len(s.classes) == 2 and s.window_s > 0
+    assert s.classes[0].representative_m > s.classes[1].representative_m
+    a = millpbm.rates(root / SPECTRA, root / MATERIAL)
+    b = millpbm.rates(root / SPECTRA, {"f_mat_kg_per_J_m": a.f_mat_kg_per_J_m,
+                                       "x_w_min_J_m_per_kg": a.x_w_min_J_m_per_kg})
+    assert a.rate_per_s.tobytes() == b.rate_per_s.tobytes()
+    with pytest.raises(millpbm.InputError) as e:
+        millpbm.rates(root / SPECTRA, root / MATERIAL, form="sequence", no_threshold=True)
+    assert str(e.value).startswith("no_threshold: not for form sequence")
+    with pytest.raises(millpbm.InputError):
+        millpbm.read_spectra(root / AUSTIN)
+
+
+def test_to_pandas(root):
+    pd = pytest.importorskip("pandas")
+    f = millpbm.fit(root / AUSTIN, relative_error=0.01, no_profile_intervals=True)
+    table = f.to_pandas()
+    assert table.loc["a_per_min", "value"] == f.parameters["a_per_min"].value
+    assert isinstance(millpbm.predict(root / CASE).to_pandas(), pd.DataFrame)
+    assert millpbm.read_psd(root / AUSTIN).to_pandas().shape == (30, 8)
+    assert len(millpbm.rates(root / SPECTRA, root / MATERIAL).to_pandas()) == 2
+
+
+def test_docstrings():
+    for f in (millpbm.predict, millpbm.fit, millpbm.rates, millpbm.read_psd, millpbm.read_spectra, millpbm.PsdData):
+        assert f.__doc__ and len(f.__doc__) > 100
+    assert "relative_error" in millpbm.fit.__doc__ and "compare_kinetics" in millpbm.fit.__doc__
