@@ -9,6 +9,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstddef>
 #include <filesystem>
 #include <memory>
@@ -209,6 +211,19 @@ PYBIND11_MODULE(_millpbm, m) {
            py::arg("dir"), py::call_guard<py::gil_scoped_release>(),
            "Write the output set of `millpbm predict --out DIR`: psd.csv, psd_stats.csv, psd.h5 (psd_sieve.csv).");
   m.def("_predict", [](const api::PredictOptions& o) { return std::make_shared<api::PredictResult>(api::predict(o)); },
+        py::call_guard<py::gil_scoped_release>());
+  // The best wall time of `repeats` calls of api::predict from C++, s: the baseline of the Python
+  // call's overhead (bench/python/python_bench.py).
+  m.def("_time_cxx_predict",
+        [](const api::PredictOptions& o, int repeats) {
+          double best = 1e300;
+          for (int i = 0; i < repeats; ++i) {
+            const auto t0 = std::chrono::steady_clock::now();
+            const api::PredictResult r = api::predict(o);
+            best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+          }
+          return best;
+        },
         py::call_guard<py::gil_scoped_release>());
 
   // ---- fit
