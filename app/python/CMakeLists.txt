@@ -8,6 +8,11 @@
 set(MILLPBM_PYTHON_FOUND FALSE CACHE INTERNAL "the Python module is built")
 set(MILLPBM_PYTHON_INTERPRETER /usr/bin/python3 CACHE FILEPATH
     "The Python the module is built for (Debian's, with python3-numpy and python3-pybind11)")
+# Not in the sanitizer and fuzz builds: python3 is not built with ASan (the module could not be
+# imported without preloading it), and the CI time goes to what those builds test.
+if(MILLPBM_SANITIZE OR MILLPBM_FUZZ)
+  return()
+endif()
 if(NOT EXISTS ${MILLPBM_PYTHON_INTERPRETER})
   message(STATUS "millpbm: ${MILLPBM_PYTHON_INTERPRETER} not found; the Python module is not built")
   return()
