@@ -59,9 +59,12 @@ def main():
 
     # 2. fit against SciPy in this process.
     fit_b, fit_m = best(lambda: millpbm.fit(DATA, relative_error=0.01), args.repeats)
+    lean_b, lean_m = best(lambda: millpbm.fit(DATA, relative_error=0.01, no_profile_intervals=True), args.repeats)
     f = millpbm.fit(DATA, relative_error=0.01)
     print(f"millpbm.fit: {fit_b * 1e3:.1f} ms (best of {args.repeats}, median {fit_m * 1e3:.1f} ms), cost {f.cost:.6g}, "
           f"a_per_min {f.parameters['a_per_min'].value:.6g}")
+    print(f"millpbm.fit(no_profile_intervals=True) (what SciPy's least_squares computes: the fit, no profiles): "
+          f"{lean_b * 1e3:.1f} ms (best of {args.repeats}, median {lean_m * 1e3:.1f} ms)")
     try:
         import scipy  # noqa: F401
     except ImportError:
@@ -74,7 +77,8 @@ def main():
         text = out.getvalue()
         print(text.rstrip())
         scipy_s = float(text.split(" s per fit")[0].split(",")[-1])
-        print(f"SciPy / millpbm.fit = {scipy_s / fit_b:.0f}x (same process, best of each)")
+        print(f"SciPy / millpbm.fit = {scipy_s / fit_b:.0f}x with the profile intervals, "
+              f"{scipy_s / lean_b:.0f}x without (same process, best of each)")
 
     # 3. four fits, 2 threads against in sequence.
     options = [dict(relative_error=0.01), dict(relative_error=0.02), dict(model="power-law", relative_error=0.01),
