@@ -239,3 +239,35 @@ def test_docstrings():
     for f in (millpbm.predict, millpbm.fit, millpbm.rates, millpbm.read_psd, millpbm.read_spectra, millpbm.PsdData):
         assert f.__doc__ and len(f.__doc__) > 100
     assert "relative_error" in millpbm.fit.__doc__ and "compare_kinetics" in millpbm.fit.__doc__
+
+
+# ---------------------------------------------------------------- dem and study (child processes)
+
+def tiny_mill(root, path):
+    """The tiny lab mill of tests/dem/dem_test_util.h: 40 balls, 60 particles, 0.03 s + 0.02 s."""
+    text = (root / "datasets/mills/lab_mill.toml").read_text()
+    for a, b in [("count = 625", "count = 40"),
+                 ("diameter_m = [0.001]\nmass_fraction = [1.0]\ncount = 500",
+                  "diameter_m = [0.0014, 0.001]\nmass_fraction = [0.5, 0.5]\ncount = 60"),
+                 ("settle_s = 0.5", "settle_s = 0.03"), ("record_s = 1.0", "record_s = 0.02")]:
+        assert a in text
+        text = text.replace(a, b)
+    path.write_text(text)
+    return path
+
+
+def test_dem_and_study_run_the_cli(root, cli, tmp_path):
+    mill = tiny_mill(root, tmp_path / "tiny.toml")
+    lines = []
+    s = millpbm.dem(mill, tmp_path / "dem", threads=1, progress=lines.append)
+    assert len(s.classes) == 2 and s.window_s > 0 and lines
+    assert (tmp_path / "dem" / "spectra.h5").exists()
+    with pytest.raises(millpbm.InputError) as e:
+        millpbm.dem(mill, tmp_path / "bad", ranks=2)
+    assert "--ranks" in str(e.value)  # the CLI's own message
+    assert not (tmp_path / "bad").exists()
+    study = tmp_path / "study.toml"
+    study.write_text(f'mill = "{mill}"\nmaterial = "{root / MATERIAL}"\n[vary]\n"balls.count" = [30, 40]\n')
+    r = millpbm.study(study, tmp_path / "study", jobs=1)
+    assert {row["variant"] for row in r.rows} == {"1", "2"}
+    assert r.report.exists()

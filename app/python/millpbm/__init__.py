@@ -21,9 +21,10 @@ import os
 import warnings as _warnings
 
 import _millpbm
+from millpbm._child import StudyResult, dem, study
 
 __all__ = ["InputError", "PsdData", "Spectra", "PredictResult", "FitResult", "RatesResult", "Parameter",
-           "read_psd", "read_spectra", "predict", "fit", "rates", "__version__"]
+           "read_psd", "read_spectra", "predict", "fit", "rates", "dem", "study", "StudyResult", "__version__"]
 __version__ = "0.1.0"
 
 InputError = _millpbm.InputError

@@ -159,3 +159,16 @@ class RatesResult:
 def rates(spectra: _Path, material: Union[_Path, Mapping[str, float]], form: str = ..., energy: str = ...,
           no_threshold: bool = ..., times: Optional[Sequence[float]] = ..., points: int = ...,
           window_start_s: Optional[float] = ..., strength_nodes: int = ..., chunk: int = ...) -> RatesResult: ...
+
+def dem(mill: _Path, out: _Path, engine: Optional[str] = ..., threads: Optional[int] = ...,
+        ranks: Optional[int] = ..., mpi_launcher: Optional[str] = ..., restart: Optional[_Path] = ...,
+        progress: Optional[Any] = ...) -> Spectra: ...
+
+class StudyResult:
+    out: Any
+    report: Any
+    rows: list[dict[str, str]]
+    def to_pandas(self) -> Any: ...
+
+def study(study_file: _Path, out: _Path, jobs: Optional[int] = ..., engine: Optional[str] = ...,
+          ranks: Optional[int] = ..., progress: Optional[Any] = ..., **options: Any) -> StudyResult: ...
