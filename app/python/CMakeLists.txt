@@ -27,7 +27,7 @@ if(NOT Python_FOUND OR NOT pybind11_FOUND)
 endif()
 find_library(MILLPBM_HDF5_SHARED NAMES hdf5 PATHS /usr/lib/x86_64-linux-gnu/hdf5/serial NO_DEFAULT_PATH REQUIRED)
 pybind11_add_module(millpbm_python MODULE NO_EXTRAS module.cpp)  # NO_EXTRAS: no LTO (build time)
-target_link_libraries(millpbm_python PRIVATE millpbm_api millpbm_api_fit ${MILLPBM_HDF5_SHARED} fmt::fmt-header-only
+target_link_libraries(millpbm_python PRIVATE millpbm_api millpbm_api_fit millpbm_dem ${MILLPBM_HDF5_SHARED} fmt::fmt-header-only
                       millpbm_warnings)
 # The shared HDF5 comes before the archives that call it on the link line: keep it (gcc passes --as-needed).
 target_link_options(millpbm_python PRIVATE "LINKER:--no-as-needed")

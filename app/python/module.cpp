@@ -21,6 +21,7 @@
 #include "app/api/option_error.h"
 #include "app/api/predict.h"
 #include "app/api/rates.h"
+#include "dem/mill_config.h"
 #include "estimation/report.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
@@ -418,4 +419,8 @@ PYBIND11_MODULE(_millpbm, m) {
   m.def("_rates", [](const api::RatesRequest& r) { return std::make_shared<Rates>(api::rates(r)); },
         py::call_guard<py::gil_scoped_release>());
   m.def("_check_out_dir_usable", &api::check_out_dir_usable);
+  // The readers' own checks of the input files (millpbm.Case.check(), Mill.check(), Material.check()).
+  m.def("_check_case", [](const std::string& text, const std::string& name) { (void)parse_case(text, name); });
+  m.def("_check_mill", [](const std::string& path) { (void)dem::load_mill_config(path); });
+  m.def("_check_material", [](const std::string& path) { (void)load_vogel_peukert_material(path); });
 }

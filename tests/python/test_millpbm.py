@@ -271,3 +271,43 @@ def test_dem_and_study_run_the_cli(root, cli, tmp_path):
     r = millpbm.study(study, tmp_path / "study", jobs=1)
     assert {row["variant"] for row in r.rows} == {"1", "2"}
     assert r.report.exists()
+
+
+# ---------------------------------------------------------------- the input files as objects
+
+def test_case_attribute_tree_round_trips_and_predicts(root, tmp_path):
+    case = millpbm.Case.from_toml(root / CASE)
+    assert case.selection.a_per_min == 0.8 and case.grid.classes == 20
+    same = millpbm.predict(case)
+    assert same.mass_fraction.tobytes() == millpbm.predict(root / CASE).mass_fraction.tobytes()
+    case.selection.a_per_min = 0.9
+    faster = millpbm.predict(case)
+    assert faster.mass_fraction[-1, 0] < same.mass_fraction[-1, 0]
+    again = millpbm.Case.from_toml(case.to_toml())
+    assert again.to_dict() == case.to_dict()
+    case.check()
+    case.selection.a_per_min = -1.0
+    with pytest.raises(millpbm.InputError) as e:
+        case.check()
+    bad = tmp_path / "bad.toml"
+    case.save(bad)
+    with pytest.raises(millpbm.InputError) as from_file:
+        millpbm.predict(bad)
+    # The same rule and message as the CLI's reader, the file named as the case's source.
+    assert str(e.value).startswith(str(root / CASE) + ":")
+    assert str(e.value).split(":", 1)[1] == str(from_file.value).split(":", 1)[1]
+
+
+def test_mill_material_study_trees(root, tmp_path):
+    mill = millpbm.Mill.from_toml(root / "datasets/mills/lab_mill.toml")
+    mill.check()
+    assert mill.balls.count == 625
+    mill.balls.count = 40
+    assert millpbm.Mill.from_toml(mill.to_toml()).balls.count == 40
+    material = millpbm.Material.from_toml(root / MATERIAL)
+    material.check()
+    study = millpbm.Study.from_toml(root / "datasets/studies/threshold.toml")
+    study["vary"] = {"balls.count": [30, 40]}
+    assert millpbm.Study.from_toml(study.to_toml()).vary["balls.count"] == [30, 40]
+    with pytest.raises(millpbm.InputError):
+        millpbm.Case.from_toml("[grid\nclasses = 3")

@@ -22,9 +22,11 @@ import warnings as _warnings
 
 import _millpbm
 from millpbm._child import StudyResult, dem, study
+from millpbm._files import Case, Material, Mill, Study, Table
 
 __all__ = ["InputError", "PsdData", "Spectra", "PredictResult", "FitResult", "RatesResult", "Parameter",
-           "read_psd", "read_spectra", "predict", "fit", "rates", "dem", "study", "StudyResult", "__version__"]
+           "read_psd", "read_spectra", "predict", "fit", "rates", "dem", "study", "StudyResult",
+           "Case", "Mill", "Material", "Study", "Table", "__version__"]
 __version__ = "0.1.0"
 
 InputError = _millpbm.InputError
@@ -93,7 +95,7 @@ def read_spectra(path):
 def _case_text_or_path(case):
     """A Case object, TOML text, or a path."""
     if hasattr(case, "to_toml"):
-        return None, case.to_toml()
+        return getattr(case, "source", "<case>"), case.to_toml()
     if isinstance(case, os.PathLike):
         return _path(case), None
     text = str(case)
@@ -106,7 +108,7 @@ def predict(case, solver=None, linear_solver="structured", rtol=1e-8, atol=1e-12
             normalize_feed=False):
     """Forward prediction of a batch grinding case over time, as `millpbm predict CASE`.
 
-    case: a case TOML path, its TOML text, or an object with .to_toml().
+    case: a case TOML path, its TOML text, or a millpbm.Case (any object with .to_toml()).
     solver: cvode (default), reid, ... as --solver; linear_solver: structured or klu;
     rtol, atol: the integrator's tolerances; params: a params.csv of a fit whose values replace
     the case's (--params); normalize_feed: as --normalize-feed.
@@ -115,7 +117,7 @@ def predict(case, solver=None, linear_solver="structured", rtol=1e-8, atol=1e-12
     psd.h5 (and psd_sieve.csv) exactly as the CLI; .to_pandas()."""
     o = _millpbm._PredictOptions()
     path, text = _case_text_or_path(case)
-    o.case_file = path if path is not None else "<case text>"
+    o.case_file = path if path is not None and not path.startswith("<") else "<case>"  # named in messages
     if text is not None:
         o.case_text = text
     if params is not None:
