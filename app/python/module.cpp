@@ -125,14 +125,8 @@ Array characteristic_sizes_um(std::span<const double> upper_edges_m, const std::
 
 PYBIND11_MODULE(_millpbm, m) {
   m.doc() = "millpbm's library API (app/api/); use the package `millpbm`, which wraps it.";
-  static py::exception<InputError> input_error(m, "InputError", PyExc_ValueError);
-  py::register_exception_translator([](std::exception_ptr p) {
-    try {
-      if (p) std::rethrow_exception(p);
-    } catch (const InputError& e) {
-      input_error(e.what());
-    }
-  });
+  // InputError (and OptionError, derived from it) -> millpbm.InputError, a ValueError.
+  py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
 
   // ---- measured PSDs
   py::class_<estimation::MeasuredPsd>(m, "PsdData")
