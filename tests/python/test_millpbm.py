@@ -20,10 +20,15 @@ SPECTRA = "tests/fuzz/corpus/spectra/two_classes.h5"
 MATERIAL = "datasets/materials/lab_mill_illustrative.toml"
 
 
-def same_files(a: pathlib.Path, b: pathlib.Path, names, skip_h5_attributes=()):
+def same_files(a: pathlib.Path, b: pathlib.Path, names=None, skip_h5_attributes=()):
     """Byte for byte for text files (their provenance comment lines aside: the command line and date
-    differ); dataset for dataset, bit for bit, for HDF5."""
-    for name in names:
+    differ); dataset for dataset, bit for bit, for HDF5. Both folders hold the same files; `names`
+    must be among them (default: every file the CLI wrote)."""
+    listing = sorted(p.name for p in a.iterdir())
+    assert listing == sorted(p.name for p in b.iterdir())
+    for name in names or []:
+        assert name in listing, name
+    for name in listing:
         fa, fb = a / name, b / name
         assert fa.exists() and fb.exists(), name
         if name.endswith(".h5"):
@@ -56,7 +61,7 @@ def test_predict_equals_cli(root, cli, tmp_path):
     cli("predict", root / CASE, "--out", tmp_path / "cli", "--quiet")
     r = millpbm.predict(root / CASE)
     r.write(tmp_path / "py")
-    same_files(tmp_path / "cli", tmp_path / "py", ["psd.csv", "psd_stats.csv", "psd.h5"])
+    same_files(tmp_path / "cli", tmp_path / "py", ["psd_stats.csv", "psd.h5"])
     assert r.mass_fraction.shape == (4, 20)
     np.testing.assert_allclose(r.times_min, [0.0, 0.5, 2.0, 10.0])
     np.testing.assert_allclose(r.mass_fraction.sum(axis=1), 1.0, atol=1e-10)
@@ -97,7 +102,7 @@ def test_predict_errors(root, cli, tmp_path):
 
 # ---------------------------------------------------------------- fit
 
-FIT_FILES = ["params.csv", "rates.csv", "psd_fit.csv", "psd_stats.csv", "fit.h5"]
+FIT_FILES = ["params.csv", "psd_fit.csv", "psd_stats.csv", "fit.h5"]
 
 
 def test_fit_austin_equals_cli(root, cli, tmp_path):
@@ -205,7 +210,9 @@ def test_rates_equal_cli(root, cli, tmp_path, form, energy):
         "--quiet")
     r = millpbm.rates(root / SPECTRA, root / MATERIAL, form=form, energy=energy)
     r.write(tmp_path / "py")
-    assert (tmp_path / "cli" / "rates.csv").read_bytes() == (tmp_path / "py" / "rates.csv").read_bytes()
+    same_files(tmp_path / "cli", tmp_path / "py")
+    for f in (tmp_path / "cli").iterdir():  # the rates table, byte for byte
+        assert f.read_bytes() == (tmp_path / "py" / f.name).read_bytes()
     assert r.rate_per_s.shape == (2,) and r.rate_per_s[0] > 0
     assert np.all(r.above_threshold_freq_per_s <= r.collision_freq_per_s)
 
