@@ -4,9 +4,11 @@
 
 #include "app/api/input_checks.h"
 #include "app/api/option_error.h"
+#include "estimation/fit_models.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
 #include "src/common/units.h"
+#include "src/particle/material_parameters.h"
 #include "src/pbm/kinetics_table.h"
 #include "src/rates/vogel_peukert_rates.h"
 
@@ -53,7 +55,7 @@ FitOutcome fit(const FitRequest& a) {
     throw OptionError("{loss} " + a.loss + ": expected none, huber, cauchy or soft_l1");
   if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
     throw OptionError("{kinetics} " + a.kinetics + ": expected " + kinetics_model_list());
-  if (a.compare_kinetics && a.kinetics != "first-order")
+  if (a.compare_kinetics && a.kinetics != first_order_kinetics().name)
     throw OptionError("{compare_kinetics} fits every kinetics; leave out {kinetics} " + a.kinetics);
   o.loss_scale = a.loss_scale;
   o.relative_error = a.relative_error;
@@ -69,8 +71,11 @@ FitOutcome fit(const FitRequest& a) {
   o.max_iterations = a.max_iterations;
   o.profile_intervals = !a.no_profile_intervals;
   o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
-  if (a.model == "vogel-peukert" && a.spectra.empty())
-    throw OptionError("{model} vogel-peukert needs {spectra} spectra.h5 (the DEM side of the rates)");
+  // The model's descriptor (estimation/fit_models.h); an unknown name is refused by the fit itself.
+  const estimation::FitModel* fit_model = estimation::find_fit_model(a.model);
+  const bool rates_from_spectra = fit_model != nullptr && fit_model->needs_spectrum;
+  if (rates_from_spectra && a.spectra.empty())
+    throw OptionError("{model} " + a.model + " needs {spectra} spectra.h5 (the DEM side of the rates)");
   if (!a.material.empty() && a.spectra.empty()) throw OptionError("{material} needs {spectra}");
   if (a.spectrum_energy != "work" && a.spectrum_energy != "onset")
     throw OptionError("{spectrum_energy} " + a.spectrum_energy + ": expected work or onset");
@@ -84,12 +89,12 @@ FitOutcome fit(const FitRequest& a) {
   std::optional<estimation::SpectraFile> spectra;  // read once: the fit and the DEM comparison share it
   if (!a.spectra.empty()) {
     spectra = estimation::load_spectra(a.spectra);
-    if (a.model == "vogel-peukert") o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
+    if (rates_from_spectra) o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
     const std::string note = estimation::borrowed_spectrum_note(
         model_grid, estimation::classes_outside_spectra(*spectra, model_grid), outside);
     if (!note.empty()) o.input_warnings.push_back(a.spectra + ": " + note);
   }
-  if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
+  if (!a.spectra.empty() && !rates_from_spectra && a.material.empty())
     throw OptionError("comparing a " + a.model +
                       " fit with DEM rates needs {material} MATERIAL.toml "
                       "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
@@ -109,11 +114,14 @@ FitOutcome fit(const FitRequest& a) {
   }
   out.result = out.comparison ? out.comparison->best().result : estimation::fit(data, o);
   if (spectra) {
-    if (a.model == "vogel-peukert" && a.material.empty())
+    if (rates_from_spectra && a.material.empty()) {
+      // The fitted constants, by their declared names (src/particle/material_parameters.h).
+      const std::vector<ParameterSpec>& constants = vogel_peukert_parameters();
       for (const auto& p : out.result.parameters) {
-        if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
-        if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
+        if (p.name == constants[0].name) material.f_mat_kg_per_J_m = p.value;
+        if (p.name == constants[1].name) material.x_w_min_J_m_per_kg = p.value;
       }
+    }
     out.dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
                                     energy, outside);
   }
