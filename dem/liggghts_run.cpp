@@ -148,7 +148,7 @@ MillRunSummary run_mill_liggghts(const PreparedRun& run, const LiggghtsRunOption
   for (const char* a : {"-in", kLiggghtsScript, "-log", kLiggghtsLog}) argv.emplace_back(a);
 
   const LiggghtsSchedule schedule = liggghts_schedule(cfg, run.limit, run.dt_s);
-  OutputSet outputs(options.out_dir, "dem");
+  OutputSet outputs(options.out_dir, "dem", options.force);
   const fs::path dir = outputs.path("liggghts");
   fs::create_directories(dir);
   write_text(dir / kLiggghtsScript, liggghts_input_script(cfg, schedule));

@@ -21,6 +21,7 @@ struct LiggghtsRunOptions {
   // Slurm allocation of N tasks: `millpbm study --scheduler slurm`, docs/cluster.md).
   std::string launcher = "mpirun";
   bool quiet = false;
+  bool force = false;  // replace another command's file of the same name in out_dir (--force)
   std::function<void(const std::string&)> print;  // progress and summary lines (stdout by default)
 };
 

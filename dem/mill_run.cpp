@@ -76,7 +76,7 @@ MillRunSummary run_mill(const PreparedRun& run, const MillRunOptions& options) {
   }
   namespace fs = std::filesystem;
   // Everything is written into the staging folder; DIR changes only at commit().
-  OutputSet outputs(options.out_dir, "dem");
+  OutputSet outputs(options.out_dir, "dem", options.force);
   const fs::path side_checkpoint = side_checkpoint_path(options.out_dir);
 
   say(

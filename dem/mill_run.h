@@ -25,6 +25,7 @@ struct MillRunOptions {
   std::string out_dir;       // spectra.h5, checkpoint_final.bin, vtk/ go here
   std::string restart_file;  // empty = fresh start; else continue from this checkpoint
   bool quiet = false;
+  bool force = false;  // replace another command's file of the same name in out_dir (--force)
   // Progress and summary lines go here (stdout by default).
   std::function<void(const std::string&)> print;
 };

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "src/common/csv_number.h"
 #include "src/common/hdf5_file.h"
 
 namespace millpbm::dem {
@@ -52,8 +53,11 @@ void write_psd_dem_csv(const BreakageState& s, const std::string& mill_file, con
   }
   text += "\n";
   for (std::size_t c = 0; c < nc; ++c) {
-    text += fmt::format("{},{}", e[c], c + 1 < nc ? e[c + 1] : 0.0);
-    for (std::size_t t = 0; t < nt; ++t) text += fmt::format(",{:.12g}", f[t * nc + c]);
+    text += fmt::format("{},{}", csv_number(e[c]), csv_number(c + 1 < nc ? e[c + 1] : 0.0));
+    for (std::size_t t = 0; t < nt; ++t) {
+      text += ',';
+      text += csv_number(f[t * nc + c]);
+    }
     text += "\n";
   }
   std::ofstream os(path, std::ios::binary | std::ios::trunc);

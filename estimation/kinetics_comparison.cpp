@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "estimation/profile_likelihood.h"
+#include "src/common/csv_number.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
 #include "src/pbm/parameters.h"
@@ -376,7 +377,7 @@ KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& o
 }
 
 std::string kinetics_csv(const KineticsComparison& comparison) {
-  auto num = [](double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : std::string("nan"); };
+  auto num = [](double v) { return std::isfinite(v) ? csv_number(v) : std::string("nan"); };
   std::string out = "kinetics,free_parameters,cost,aic,bic,r2,delta_aic,flags\n";
   // Flags are words separated by "; ", quoted: a field holds commas ("on bounds: mu_um, lambda").
   auto quoted = [](const std::string& text) { return text.empty() ? std::string() : "\"" + text + "\""; };

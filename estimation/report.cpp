@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "src/common/csv_number.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/html.h"
 #include "src/common/input_error.h"
@@ -18,12 +19,13 @@
 namespace millpbm::estimation {
 namespace {
 
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+// A CSV number: the shortest text that reads back exactly (src/common/csv_number.h).
+std::string num(double v) { return std::isfinite(v) ? csv_number(v) : "nan"; }
 // A unit as a person reads it after a value: a dimensionless one as "–".
 std::string unit_text(const std::string& unit) { return unit == "1" || unit.empty() ? "–" : unit == "um" ? "µm" : unit; }
 std::string interval_end(double v, const char* open) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : open; }
 // An interval end that may be open: empty then (a spreadsheet reads an empty cell as no value).
-std::string empty_if_nan(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : ""; }
+std::string empty_if_nan(double v) { return std::isfinite(v) ? csv_number(v) : ""; }
 // A value that is read back (params.csv into `predict --params`): the shortest text that reads
 // back as the same double, so that the prediction uses exactly the fitted parameters.
 std::string exact(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
@@ -150,9 +152,9 @@ std::string psd_fit_csv(const FitResult& r) {
   const std::size_t n = r.sieve_upper_edges_m.size();
   for (std::size_t t = 0; t < r.times_s.size(); ++t)
     for (std::size_t i = 0; i < n; ++i) {
-      const double lower_um = i + 1 < n ? units::m_to_um(r.sieve_upper_edges_m[i + 1]) : 0.0;
-      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(units::s_to_minutes(r.times_s[t])), i + 1,
-                         num(units::m_to_um(r.sieve_upper_edges_m[i])), num(lower_um), num(r.measured[t][i]),
+      const double lower_m = i + 1 < n ? r.sieve_upper_edges_m[i + 1] : 0.0;
+      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", csv_number_min(r.times_s[t]), i + 1,
+                         csv_number_um(r.sieve_upper_edges_m[i]), csv_number_um(lower_m), num(r.measured[t][i]),
                          num(r.predicted[t][i]), num(r.predicted_ci95_low[t][i]), num(r.predicted_ci95_high[t][i]),
                          num(r.std_dev[t][i]), num(r.weighted_residual[t][i]));
     }
@@ -165,8 +167,8 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
   out += ",k_fit_profile_low_per_min,k_fit_profile_high_per_min,k_fit_flags\n";
   const std::size_t n = r.rate_per_min.size();
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    out += fmt::format("{},{},{},{},{},{}", i + 1, num(units::m_to_um(r.model_upper_edges_m[i])),
-                       num(units::m_to_um(r.model_upper_edges_m[i + 1])), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
+    out += fmt::format("{},{},{},{},{},{}", i + 1, csv_number_um(r.model_upper_edges_m[i]),
+                       csv_number_um(r.model_upper_edges_m[i + 1]), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
                        num(r.rate_ci95_high_per_min[i]));
     if (dem)
       out += fmt::format(",{},{},{},{}", num(dem->rate_per_min[i]), num(dem->rate_no_threshold_per_min[i]),
@@ -185,16 +187,30 @@ std::string psd_stats_csv(const FitResult& r) {
   std::string out = "time_min,x10_um,x50_um,x80_um,source\n";
   for (const auto& [source, table] : {std::pair{"measured", &r.measured}, std::pair{"fitted", &r.predicted}})
     for (std::size_t t = 0; t < r.times_s.size() && t < table->size(); ++t) {
-      out += num(units::s_to_minutes(r.times_s[t]));
+      out += csv_number_min(r.times_s[t]);
       for (double p : kCharacteristicPassing)
-        out += fmt::format(",{}", num(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, (*table)[t], p))));
+        out += fmt::format(",{}", csv_number_um(size_at_passing_m(r.sieve_upper_edges_m, (*table)[t], p)));
       out += fmt::format(",{}\n", source);
     }
   return out;
 }
 
-std::string params_csv(const FitResult& r, const FitOptions& options, const MeasuredPsd& data) {
-  std::string out = std::string(kParamsCsvHeader) + "\n";
+std::string params_csv(const FitResult& r, const FitOptions& options, const MeasuredPsd& data,
+                       const FitProvenance& provenance) {
+  // Provenance in '#' lines above the exact header (issue 19); `predict --params` reads the status.
+  auto one_line = [](std::string text) {
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    std::replace(text.begin(), text.end(), '\r', ' ');
+    return text;
+  };
+  std::string out = fmt::format("# {} {} ({})\n", kParamsStatusPrefix,
+                                r.converged ? kParamsStatusConverged : kParamsStatusNotConverged, one_line(r.termination));
+  if (!provenance.command_line.empty()) out += "# command: " + one_line(provenance.command_line) + "\n";
+  out += "# data: " + one_line(data.source.string()) + "\n";
+  if (!provenance.data_sha256.empty()) out += "# data_sha256: " + provenance.data_sha256 + "\n";
+  if (!provenance.version.empty()) out += "# millpbm_version: " + one_line(provenance.version) + "\n";
+  if (!provenance.date_utc.empty()) out += "# date_utc: " + provenance.date_utc + "\n";
+  out += std::string(kParamsCsvHeader) + "\n";
   for (const auto& p : r.parameters)
     out += fmt::format("{},{},{},{},{},{},{},{},{}\n", p.name, exact(p.value), num(p.std_error), num(p.ci95_low),
                        num(p.ci95_high), p.unit, empty_if_nan(p.profile_low), empty_if_nan(p.profile_high), p.flags);
@@ -207,8 +223,8 @@ std::string params_csv(const FitResult& r, const FitOptions& options, const Meas
     const double reference_m =
         options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m : data.upper_edges_m.back();
     // The size came from µm text (a sieve edge or --kinetics-reference-um) as text × 1e-6; back in µm
-    // with 10 digits it is that text again, which predict turns into the same metres.
-    out += fmt::format("kinetics_reference_um,{},nan,nan,nan,um,,,setting\n", num(units::m_to_um(reference_m)));
+    // it is that text again (csv_number_um), which predict turns into the same metres.
+    out += fmt::format("kinetics_reference_um,{},nan,nan,nan,um,,,setting\n", csv_number_um(reference_m));
   }
   return out;
 }
@@ -327,7 +343,7 @@ std::string comparison_section(const KineticsComparison& c) {
   return h;
 }
 
-// x80 against time, measured and fitted: the numbers of psd_stats.csv.
+// x80 against time, measured and fitted: the numbers of psd_fit_stats.csv.
 std::string p80_chart(const FitResult& r) {
   Series measured{"x80 measured", "#1f77b4", {}, {}, false}, fitted{"x80 fitted", "#1f77b4", {}, {}, true};
   for (std::size_t t = 0; t < r.times_s.size(); ++t) {
@@ -338,7 +354,7 @@ std::string p80_chart(const FitResult& r) {
     fitted.y.push_back(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, r.predicted[t], 0.80)));
   }
   return "<h2>P80 against time</h2><p>The size 80 % of the mass passes (x80, log-linear between sieve edges; "
-         "psd_stats.csv has x10, x50 and x80 of every time; a point in the pan is left out).</p>" +
+         "psd_fit_stats.csv has x10, x50 and x80 of every time; a point in the pan is left out).</p>" +
          svg_chart("x80 (P80) against grinding time", "time (min)", "x80 (um)", {measured, fitted}, false, false);
 }
 
@@ -547,7 +563,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
     rate_series.push_back(d0);
     h += fmt::format(
         "<p>DEM-predicted rates: src/rates/vogel_peukert_rates.h, form A, with f_Mat = {:.4g} kg/(J m), "
-        "x W_min = {:.4g} J m/kg; ratios in rates.csv.</p>",
+        "x W_min = {:.4g} J m/kg; ratios in k_fit.csv.</p>",
         dem->f_mat_kg_per_J_m, dem->x_w_min_J_m_per_kg);
   }
   h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)"
@@ -608,10 +624,10 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
                const FitResult& r, const DemRates* dem, const KineticsComparison* comparison,
                const FitProvenance& provenance) {
   try {
-    write_text(out_dir / "params.csv", params_csv(r, options, data));
-    write_text(out_dir / "rates.csv", rates_csv(r, dem));
+    write_text(out_dir / "params.csv", params_csv(r, options, data, provenance));
+    write_text(out_dir / "k_fit.csv", rates_csv(r, dem));
     write_text(out_dir / "psd_fit.csv", psd_fit_csv(r));
-    write_text(out_dir / "psd_stats.csv", psd_stats_csv(r));
+    write_text(out_dir / "psd_fit_stats.csv", psd_stats_csv(r));
     write_text(out_dir / "report.html", report_html(data, options, r, dem, comparison, provenance));
     if (comparison) write_text(out_dir / "kinetics.csv", kinetics_csv(*comparison));
     {
@@ -623,6 +639,7 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.attribute("/", "error_model", r.error_model);
       if (!provenance.command_line.empty()) h5.attribute("/", "command_line", provenance.command_line);
       if (!provenance.version.empty()) h5.attribute("/", "millpbm_version", provenance.version);
+      if (!provenance.data_sha256.empty()) h5.attribute("/", "data_sha256", provenance.data_sha256);
       if (!provenance.date_utc.empty()) h5.attribute("/", "date_utc", provenance.date_utc);
       h5.create_group("/data");
       if (!data.comments.empty()) h5.write_strings("/data/file_comments", data.comments);

@@ -1,13 +1,16 @@
 #!/usr/bin/env python3
-"""Plots the output folder of `millpbm predict` or of `millpbm fit` (told apart by their files):
+"""Plots the output folder of `millpbm predict`, `millpbm fit` or `millpbm dem` (told apart by their
+files, which no two commands share; a folder holding several kinds gets a plot of each):
 
-  predict folder (DIR/psd.h5): cumulative passing against size, one curve per time; the density
-      q3 = m_i / ln(x_i/x_{i+1}) on log axes; and x80 (P80) against time from DIR/psd_stats.csv.
+  predict folder (DIR/psd.csv, µm and min): cumulative passing against size, one curve per time;
+      the density q3 = m_i / ln(x_i/x_{i+1}) on log axes; and x80 (P80) against time from
+      DIR/psd_stats.csv.
   fit folder (DIR/psd_fit.csv): measured (circles) against fitted (lines) cumulative passing per
-      time; and x80 (P80) against time, measured and fitted, from DIR/psd_stats.csv.
+      time; and x80 (P80) against time, measured and fitted, from DIR/psd_fit_stats.csv.
+  dem folder with [breakage] (DIR/psd_dem.csv): the DEM-made size distributions.
 
-Writes DIR/psd.png (predict) or DIR/psd_fit.png (fit). Needs numpy and matplotlib (and h5py for a
-predict folder)."""
+Writes DIR/psd.png (predict), DIR/psd_fit.png (fit), DIR/psd_dem.png (dem). Needs numpy and
+matplotlib."""
 import argparse
 import csv
 import math
@@ -45,27 +48,30 @@ def p80_axis(ax, rows, time_key, size_key, scale, label_of):
         ax.legend(fontsize=8)
 
 
-def plot_predict(out_dir, plt, np):
-    import h5py
+def class_table(rows, time_key):
+    """Times (min), upper and lower edges (µm) and the mass fractions [time][class] of a class table
+    in psd.csv's layout (time_min,class,upper_um,lower_um,mass_fraction)."""
+    times = sorted({number(r[time_key]) for r in rows})
+    classes = sorted({int(r["class"]) for r in rows})
+    upper = [0.0] * len(classes)
+    lower = [0.0] * len(classes)
+    m = [[0.0] * len(classes) for _ in times]
+    for r in rows:
+        i = int(r["class"]) - 1
+        upper[i], lower[i] = number(r["upper_um"]), number(r["lower_um"])
+        m[times.index(number(r[time_key]))][i] = number(r["mass_fraction"])
+    return times, upper, lower, m
 
-    with h5py.File(os.path.join(out_dir, "psd.h5"), "r") as f:
-        upper = f["grid/upper_m"][:]
-        lower = f["grid/lower_m"][:]
-        times = f["times_s"][:]
-        m = f["mass_fraction"][:]
-        case = f.attrs.get("case_file", "")
-    if isinstance(case, bytes):
-        case = case.decode()
-    # passing fraction at each upper edge: everything in that class and finer
-    passing = np.cumsum(m[:, ::-1], axis=1)[:, ::-1]
-    stats = os.path.join(out_dir, "psd_stats.csv")
-    fig, axes = plt.subplots(1, 3 if os.path.exists(stats) else 2, figsize=(16 if os.path.exists(stats) else 11, 4.5))
-    ax1, ax2 = axes[0], axes[1]
+
+def size_axes(ax1, ax2, times, upper, lower, m, np, plt):
+    """Cumulative passing against size, and the density q3, one curve per time (min)."""
+    upper, lower, m = np.array(upper), np.array(lower), np.array(m)
+    passing = np.cumsum(m[:, ::-1], axis=1)[:, ::-1]  # everything in the class and finer
     colors = plt.cm.viridis(np.linspace(0, 0.9, len(times)))
     for t, p, mi, c in zip(times, passing, m, colors):
-        ax1.semilogx(upper * 1e6, p, "o-", ms=3, color=c, label=f"{t / 60:g} min")
+        ax1.semilogx(upper, p, "o-", ms=3, color=c, label=f"{t:g} min")
         width = np.log(upper[:-1] / lower[:-1])
-        ax2.loglog(np.sqrt(upper[:-1] * lower[:-1]) * 1e6, np.maximum(mi[:-1] / width, 1e-12), "-", color=c)
+        ax2.loglog(np.sqrt(upper[:-1] * lower[:-1]), np.maximum(mi[:-1] / width, 1e-12), "-", color=c)
     ax1.set_xlabel("size x [µm]")
     ax1.set_ylabel("mass fraction passing x [-]")
     ax1.set_ylim(0, 1.02)
@@ -75,19 +81,39 @@ def plot_predict(out_dir, plt, np):
     ax2.set_ylabel("density m_i / ln(x_i/x_{i+1}) [-]")
     ax2.set_ylim(1e-6, None)
     ax2.grid(True, which="both", alpha=0.3)
+
+
+def plot_predict(out_dir, plt, np):
+    """A `millpbm predict` folder: psd.csv (time_min, µm) and psd_stats.csv; no h5py needed."""
+    times, upper, lower, m = class_table(read_csv(os.path.join(out_dir, "psd.csv")), "time_min")
+    stats = os.path.join(out_dir, "psd_stats.csv")
+    fig, axes = plt.subplots(1, 3 if os.path.exists(stats) else 2, figsize=(16 if os.path.exists(stats) else 11, 4.5))
+    size_axes(axes[0], axes[1], times, upper, lower, m, np, plt)
     if os.path.exists(stats):
-        rows = read_csv(stats)
-        for row in rows:
-            row["time_min"] = str(number(row["time_s"]) / 60.0)
-        p80_axis(axes[2], rows, "time_min", "x80_m", 1e6, lambda row: "predicted")
-    fig.suptitle(f"millpbm predict: {os.path.basename(case)}")
+        p80_axis(axes[2], read_csv(stats), "time_min", "x80_um", 1.0, lambda row: "predicted")
+    fig.suptitle(f"millpbm predict: {os.path.abspath(out_dir)}")
     return fig, os.path.join(out_dir, "psd.png")
+
+
+def plot_dem_psd(out_dir, plt, np):
+    """A `millpbm dem` folder with [breakage]: psd_dem.csv (upper_um,lower_um,t_<T>_s ...)."""
+    with open(os.path.join(out_dir, "psd_dem.csv"), newline="") as f:
+        rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
+    time_columns = [k for k in rows[0] if k.startswith("t_") and k.endswith("_s")]
+    times = [number(k[2:-2]) / 60.0 for k in time_columns]
+    upper = [number(r["upper_um"]) for r in rows]
+    lower = [number(r["lower_um"]) for r in rows]
+    m = [[number(r[k]) for r in rows] for k in time_columns]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5))
+    size_axes(axes[0], axes[1], times, upper, lower, m, np, plt)
+    fig.suptitle(f"millpbm dem (breakage): {os.path.abspath(out_dir)}")
+    return fig, os.path.join(out_dir, "psd_dem.png")
 
 
 def plot_fit(out_dir, plt, np):
     rows = read_csv(os.path.join(out_dir, "psd_fit.csv"))
     times = sorted({number(r["time_min"]) for r in rows})
-    stats = os.path.join(out_dir, "psd_stats.csv")
+    stats = os.path.join(out_dir, "psd_fit_stats.csv")
     fig, axes = plt.subplots(1, 2 if os.path.exists(stats) else 1, figsize=(11 if os.path.exists(stats) else 6, 4.5),
                              squeeze=False)
     ax1 = axes[0][0]
@@ -111,16 +137,23 @@ def plot_fit(out_dir, plt, np):
     return fig, os.path.join(out_dir, "psd_fit.png")
 
 
+# The folder kinds, told apart by the file each command writes (src/common/output_names.h); a
+# folder holding several (predict --out into a fit folder) gets one plot of each.
+KINDS = [("psd_fit.csv", "fit", plot_fit), ("psd.csv", "predict", plot_predict), ("psd_dem.csv", "dem", plot_dem_psd)]
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(
-        description="Plot a `millpbm predict` folder (psd.h5) or a `millpbm fit` folder (psd_fit.csv): size "
-        "distributions and x80 (P80) against time. Writes DIR/psd.png or DIR/psd_fit.png.")
-    parser.add_argument("folder", help="output folder of millpbm predict or millpbm fit")
+        description="Plot a `millpbm predict` folder (psd.csv), a `millpbm fit` folder (psd_fit.csv) or a "
+        "`millpbm dem` folder with breakage (psd_dem.csv): size distributions, and x80 (P80) against time. "
+        "Writes DIR/psd.png, DIR/psd_fit.png or DIR/psd_dem.png, one for each kind the folder holds.")
+    parser.add_argument("folder", help="output folder of millpbm predict, fit or dem")
     args = parser.parse_args(argv)
     out_dir = args.folder
-    is_fit = os.path.exists(os.path.join(out_dir, "psd_fit.csv"))
-    if not is_fit and not os.path.exists(os.path.join(out_dir, "psd.h5")):
-        print(f"plot_psd.py: {out_dir}: neither psd.h5 (predict) nor psd_fit.csv (fit) is there", file=sys.stderr)
+    kinds = [k for k in KINDS if os.path.exists(os.path.join(out_dir, k[0]))]
+    if not kinds:
+        print(f"plot_psd.py: {out_dir}: none of psd.csv (predict), psd_fit.csv (fit) or psd_dem.csv (dem) is there",
+              file=sys.stderr)
         return 2
     import matplotlib
 
@@ -128,11 +161,13 @@ def main(argv=None):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    fig, target = (plot_fit if is_fit else plot_predict)(out_dir, plt, np)
-    fig.tight_layout()
-    fig.savefig(target + ".tmp.png", dpi=110)
-    os.replace(target + ".tmp.png", target)
-    print(f"wrote {target}")
+    for _, _, plot in kinds:
+        fig, target = plot(out_dir, plt, np)
+        fig.tight_layout()
+        fig.savefig(target + ".tmp.png", dpi=110)
+        plt.close(fig)
+        os.replace(target + ".tmp.png", target)
+        print(f"wrote {target}")
     return 0
 
 

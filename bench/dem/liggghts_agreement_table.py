@@ -6,7 +6,7 @@
 Runs are OUT/ENGINE_sSEED (ENGINE: builtin, liggghts1 = 1 MPI rank, liggghts2 = 2 ranks). Per
 engine: the mean and the seed-to-seed sample standard deviation (n - 1) of the collision frequency
 per feed particle (all partners and by partner), the p50/p90/p99 of the onset energy and of the
-contact work (J/kg, over all impacts on the class), k_A and k_B (OUT/RUN/rates_A|B/rates.csv:
+contact work (J/kg, over all impacts on the class), k_A and k_B (OUT/RUN/rates_A|B/dem_rates.csv:
 millpbm rates, contact work, threshold on) and the drum power (spectra.h5 /power).
 
 The percentiles come from the streamed per-class summary (`onset_summary/by_energy`,
@@ -79,7 +79,7 @@ def load(out, name):
             d["work"].append(summary_percentiles(g["work_summary/by_energy"], PCT))
         d["power_W"] = float(f["power"].attrs["power_W"])
     for form in "AB":
-        with open(os.path.join(out, name, "rates_" + form, "rates.csv")) as f:
+        with open(os.path.join(out, name, "rates_" + form, "dem_rates.csv")) as f:
             d["k_" + form] = np.array([float(r["rate_per_s"]) for r in csv.DictReader(f)])
     return d
 

@@ -267,8 +267,8 @@ def analyse(out, tag, energy, psd_tag, fit_tag, rates_tag, f_mat, xw_min, rng, e
     k, boot = first_order_ks(mats, times, boot_rows)
     s_p = np.bincount(ex.p[inside], weights=-np.expm1(-a[inside]), minlength=ex.n) / window
     boot["B"] = np.array([s_p[rows].mean() for rows in boot_rows])
-    fit = rows(f"{out}/fit_{fit_tag}/rates.csv")[0]
-    rates = {form: float(rows(f"{out}/rates_{rates_tag}_{form}/rates.csv")[0]["rate_per_s"]) for form in "AB"}
+    fit = rows(f"{out}/fit_{fit_tag}/k_fit.csv")[0]
+    rates = {form: float(rows(f"{out}/rates_{rates_tag}_{form}/dem_rates.csv")[0]["rate_per_s"]) for form in "AB"}
     s_seq = mats["seq"].mean(axis=0)
     return {
         "tag": tag, "energy": energy, "psd": psd_tag, "window": window, "n": ex.n, "impacts": int(inside.sum()),

@@ -13,7 +13,7 @@ exe=${1:-build/millpbm}
 out=${2:-experiments_out}
 here=datasets/experiments
 for f in low_work low_onset packed_work packed_onset; do
-  [ -f "$out/fit_$f/rates.csv" ] || { echo "exposure.sh: $out/fit_$f/rates.csv is missing: run datasets/experiments/run.sh $exe $out first" >&2; exit 2; }
+  [ -f "$out/fit_$f/k_fit.csv" ] || { echo "exposure.sh: $out/fit_$f/k_fit.csv is missing: run datasets/experiments/run.sh $exe $out first" >&2; exit 2; }
 done
 for run in low:1 packed:1 packed:2 packed:3; do
   filling=${run%:*} seed=${run#*:}

@@ -42,8 +42,8 @@ def main(out):
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for filling in ("low", "packed"):
         for energy in ("work", "onset"):
-            fit = rows(f"{out}/fit_{filling}_{energy}/rates.csv")
-            rate = {form: float(rows(f"{out}/rates_{filling}_{energy}_{form}/rates.csv")[0]["rate_per_s"]) for form in "AB"}
+            fit = rows(f"{out}/fit_{filling}_{energy}/k_fit.csv")
+            rate = {form: float(rows(f"{out}/rates_{filling}_{energy}_{form}/dem_rates.csv")[0]["rate_per_s"]) for form in "AB"}
             psd = rows(f"{out}/psd_{filling}_{energy}/psd_dem.csv")
             r_stay = stay_share(f"{out}/psd_{filling}_{energy}/psd_dem.csv")
             last = [k for k in psd[0] if k.startswith("t_")][-1]

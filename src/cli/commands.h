@@ -27,6 +27,9 @@ inline CLI::Validator number_above(double lowest, bool inclusive, const char* wh
       },
       help_name);
 }
+// --force of every command that writes an output set (src/common/output_set.h).
+inline constexpr const char* kForceHelp =
+    "Replace a file of another millpbm command that has the name of one of this command's (refused otherwise)";
 inline const CLI::Validator kPositive = number_above(0.0, false, "a positive number", "POSITIVE");
 inline const CLI::Validator kNonNegative = number_above(0.0, true, "a number >= 0", "NONNEGATIVE");
 

@@ -24,6 +24,7 @@ namespace {
 
 struct DemArguments {
   std::string mill_file, out_dir, restart_file;
+  bool force = false;
   std::string engine = "builtin";
   std::string mpi_launcher;  // empty = not given (mpirun)
   int threads = 0;
@@ -33,11 +34,12 @@ struct DemArguments {
 
 struct ImpactsArguments {
   std::string table_file, mill_file, out_dir;
-  bool quiet = false;
+  bool quiet = false, force = false;
 };
 
 struct RatesArguments {
   std::string spectra_file, material_file, out_dir;
+  bool force = false;
   std::string form = "A", energy = "work";
   bool no_threshold = false;
   bool quiet = false;
@@ -75,7 +77,7 @@ void run_sequence_rates(const RatesArguments& a) {
                         material.vogel_peukert.f_mat_kg_per_J_m, material.vogel_peukert.x_w_min_J_m_per_kg);
   const std::string comment = fmt::format("millpbm rates {} {} --form sequence --energy {}: {}", a.spectra_file,
                                           a.material_file, a.energy, model);
-  OutputSet outputs(a.out_dir, "rates");
+  OutputSet outputs(a.out_dir, "rates", a.force);
   write_sequence_csv(r, outputs.path("sequence.csv").string(), outputs.path("sequence_rates.csv").string(), comment);
   write_sequence_h5(r, outputs.path("sequence.h5").string(), comment);
   outputs.commit();
@@ -102,6 +104,7 @@ void check_out_dir_usable(const std::string& dir) {
 
 void run_dem(const DemArguments& a) {
   check_out_dir_usable(a.out_dir);
+  if (!a.force) check_foreign_files(a.out_dir, "dem");
   require_file(a.mill_file, "a mill TOML");
   if (!a.restart_file.empty()) require_file(a.restart_file, "a checkpoint");
   if (a.engine == "liggghts") {
@@ -112,6 +115,7 @@ void run_dem(const DemArguments& a) {
     opt.ranks = a.ranks > 0 ? a.ranks : 1;
     if (!a.mpi_launcher.empty()) opt.launcher = a.mpi_launcher;
     opt.quiet = a.quiet;
+    opt.force = a.force;
     dem::run_mill_liggghts(dem::prepare_mill_run(a.mill_file), opt);
     return;
   }
@@ -127,17 +131,19 @@ void run_dem(const DemArguments& a) {
   opt.out_dir = a.out_dir;
   opt.restart_file = a.restart_file;
   opt.quiet = a.quiet;
+  opt.force = a.force;
   dem::run_mill(run, opt);
 }
 
 void run_impacts(const ImpactsArguments& a) {
   check_out_dir_usable(a.out_dir);
+  if (!a.force) check_foreign_files(a.out_dir, "impacts");
   require_file(a.table_file, "an impact table (CSV)");
   require_file(a.mill_file, "a mill TOML");
   const dem::MillConfig cfg = dem::load_mill_config(a.mill_file);
   // Read and checked in full before anything is written.
   const dem::Spectra spectra = dem::import_impact_table(a.table_file, cfg);
-  OutputSet outputs(a.out_dir, "impacts");
+  OutputSet outputs(a.out_dir, "impacts", a.force);
   dem::write_spectra_h5(spectra, outputs.path("spectra.h5").string());
   outputs.commit();
   if (a.quiet) return;
@@ -158,6 +164,7 @@ void run_impacts(const ImpactsArguments& a) {
 
 void run_rates(const RatesArguments& a) {
   check_out_dir_usable(a.out_dir);
+  if (!a.force) check_foreign_files(a.out_dir, "rates");
   require_file(a.spectra_file, "a spectra.h5");
   require_file(a.material_file, "a material TOML");
   if (a.form == "sequence") {
@@ -175,8 +182,8 @@ void run_rates(const RatesArguments& a) {
                      ": no contact work in these spectra (imported from an impact table without "
                      "contact_work_J_per_kg); use --energy onset");
   const auto rates = vogel_peukert_rates(spectra, material, opt);
-  OutputSet outputs(a.out_dir, "rates");
-  write_rates_csv(rates, outputs.path("rates.csv").string());
+  OutputSet outputs(a.out_dir, "rates", a.force);
+  write_rates_csv(rates, outputs.path("dem_rates.csv").string());
   outputs.commit();
   if (a.quiet) return;
   fmt::print("millpbm rates: {} ({} energy, form {}, {}), f_Mat = {:g} kg/(J m), x W_min = {:g} J m/kg\n",
@@ -190,7 +197,7 @@ void run_rates(const RatesArguments& a) {
         i + 1, r.representative_m * 1e3, r.collision_freq_per_s, r.above_threshold_freq_per_s,
         100.0 * r.share_impacts_above, 100.0 * r.share_energy_above, r.rate_per_s);
   }
-  fmt::print("wrote {}\n", (std::filesystem::path(a.out_dir) / "rates.csv").string());
+  fmt::print("wrote {}\n", (std::filesystem::path(a.out_dir) / "dem_rates.csv").string());
 }
 
 }  // namespace
@@ -222,6 +229,7 @@ void register_dem_commands(CLI::App& app) {
                   "liggghts, inside a Slurm job of N tasks; millpbm study --scheduler slurm passes it)")
       ->check(CLI::IsMember({"mpirun", "srun"}));
   dem->add_flag("--quiet", d->quiet, "Print nothing on success");
+  dem->add_flag("--force", d->force, kForceHelp);
   dem->callback([d] { run_dem(*d); });
 
   auto im = std::make_shared<ImpactsArguments>();
@@ -237,14 +245,15 @@ void register_dem_commands(CLI::App& app) {
       ->required();
   impacts->add_option("--out", im->out_dir, "Output folder for spectra.h5")->type_name("DIR")->required();
   impacts->add_flag("--quiet", im->quiet, "Print nothing on success");
+  impacts->add_flag("--force", im->force, kForceHelp);
   impacts->callback([im] { run_impacts(*im); });
 
   auto r = std::make_shared<RatesArguments>();
-  CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (rates.csv)");
+  CLI::App* rates = app.add_subcommand("rates", "Vogel–Peukert breakage rates k_i from DEM spectra (dem_rates.csv)");
   rates->add_option("spectra", r->spectra_file, "spectra.h5 written by millpbm dem")->required();
   rates->add_option("material", r->material_file, "Material file (TOML): f_mat_kg_per_J_m, x_w_min_J_m_per_kg")
       ->required();
-  rates->add_option("--out", r->out_dir, "Output folder for rates.csv")->required();
+  rates->add_option("--out", r->out_dir, "Output folder for dem_rates.csv (--form sequence: sequence.csv, sequence_rates.csv, sequence.h5)")->required();
   rates->add_option("--form", r->form,
                     "A (damage accumulates, default), B (memory-less) or sequence (each particle's own recorded "
                     "impacts, streamed from /impacts; needs [spectra] raw_impacts = true)")
@@ -261,6 +270,7 @@ void register_dem_commands(CLI::App& app) {
       ->check(CLI::IsMember({"onset", "work"}));
   rates->add_flag("--no-threshold", r->no_threshold, "Set x W_min = 0 (the no-threshold analysis)");
   rates->add_flag("--quiet", r->quiet, "Print nothing on success");
+  rates->add_flag("--force", r->force, kForceHelp);
   rates->callback([r] { run_rates(*r); });
 }
 

@@ -18,6 +18,7 @@
 #include "src/common/input_error.h"
 #include "src/common/units.h"
 #include "src/common/output_set.h"
+#include "src/common/sha256.h"
 #include "src/rates/vogel_peukert_rates.h"
 
 namespace millpbm::cli {
@@ -51,6 +52,7 @@ struct FitArguments {
   unsigned seed = 1;
   bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false;
   bool no_profile_intervals = false;
+  bool force = false;
 };
 
 std::pair<std::string, std::string> split_assignment(const std::string& s, const char* option) {
@@ -74,6 +76,7 @@ double to_number(const std::string& s, const std::string& context) {
 void run_fit(const FitArguments& a) {
   // Everything is read and checked, and the fit done, before the output folder is touched.
   require_file(a.data_file, "a PSD data");
+  if (!a.force) check_foreign_files(a.out_dir, "fit");
   if (!a.spectra.empty()) require_file(a.spectra, "a spectra.h5");
   if (!a.material.empty()) require_file(a.material, "a material TOML");
   estimation::PsdReadOptions read_options;
@@ -177,8 +180,8 @@ void run_fit(const FitArguments& a) {
     dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg, energy,
                                 outside);
   }
-  OutputSet outputs(a.out_dir, "fit");
-  estimation::FitProvenance provenance{invoked_command_line(), kVersion, utc_now_iso8601()};
+  OutputSet outputs(a.out_dir, "fit", a.force);
+  estimation::FitProvenance provenance{invoked_command_line(), kVersion, utc_now_iso8601(), sha256_file_hex(a.data_file)};
   estimation::write_fit(outputs.staging(), data, o, result, dem ? &*dem : nullptr, comparison ? &*comparison : nullptr,
                         provenance);
   outputs.commit();
@@ -186,7 +189,7 @@ void run_fit(const FitArguments& a) {
     if (comparison) fmt::print("{}", estimation::comparison_summary_text(*comparison));
     fmt::print("{}", estimation::summary_text(result));
     fmt::print(
-        "  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/psd_stats.csv, {1}{0}/fit.h5 and "
+        "  wrote {0}/params.csv, {0}/k_fit.csv, {0}/psd_fit.csv, {0}/psd_fit_stats.csv, {1}{0}/fit.h5 and "
         "{0}/report.html\n",
         a.out_dir, comparison ? a.out_dir + "/kinetics.csv, " : "");
   }
@@ -204,7 +207,7 @@ void register_fit_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", kFitDescription);
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
       ->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, psd_fit.csv, fit.h5, report.html")->required();
+  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, k_fit.csv, psd_fit.csv, psd_fit_stats.csv, fit.h5, report.html (and kinetics.csv)")->required();
   cmd->add_option("--model", args->model, "austin (default; the hump with Λ in [0.5, 10]), power-law (no hump), free-k, vogel-peukert or free-b (mono-size feed)")
       ->check(CLI::IsMember({"austin", "power-law", "free-k", "vogel-peukert", "free-b"}));
   cmd->add_option("--spectra", args->spectra,
@@ -283,6 +286,7 @@ void register_fit_command(CLI::App& app) {
       ->check(CLI::IsMember(estimation::psd_quantities()));
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
+  cmd->add_flag("--force", args->force, kForceHelp);
   cmd->callback([args] { run_fit(*args); });
 }
 

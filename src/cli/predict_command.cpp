@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
+#include <string>
 
 #include "src/pbm/case_file.h"
 #include "src/pbm/params_file.h"
@@ -10,7 +12,9 @@
 #include "src/cli/petsc_arguments.h"
 #include "src/common/input_error.h"
 #include "src/common/units.h"
+#include "src/common/csv_number.h"
 #include "src/common/output_set.h"
+#include "src/common/sha256.h"
 #include "src/common/units.h"
 #include "src/pbm/psd_output.h"
 #include "src/pbm/solver.h"
@@ -28,19 +32,44 @@ struct PredictArguments {
   std::string linear_solver = "structured";
   bool normalize_feed = false;
   bool quiet = false;
+  bool force = false;
+  bool allow_unconverged = false;
 };
 
 void run_predict(const PredictArguments& a) {
   // Everything is read and checked before the output folder is touched.
   require_file(a.case_file, "a case TOML");
+  if (!a.force) check_foreign_files(a.out_dir, "predict");
   if (!a.params_file.empty()) require_file(a.params_file, "a params.csv");
   CaseReadOptions read_options;
   read_options.normalize_feed = a.normalize_feed;
+  std::string params_sha256;
   if (!a.params_file.empty()) {
     read_options.parameter_overrides = read_params_csv(a.params_file);
     read_options.overrides_source = a.params_file;
+    std::ifstream in(a.params_file, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    params_sha256 = sha256_hex(text);
+    // A fit that did not converge (exit 3) says so in params.csv: its values are where the
+    // optimiser stopped, not an optimum.
+    const ParamsFileInfo info = parse_params_info(text);
+    if (info.status == kParamsStatusNotConverged && !a.allow_unconverged)
+      throw InputError(a.params_file + ": the fit did not converge (" + info.status_line +
+                       "); its values are where the optimiser stopped. Refit, or pass --allow-unconverged to use them");
+    if (info.status == kParamsStatusNotConverged && !a.quiet)
+      fmt::print(stderr, "millpbm: warning: {}: the fit did not converge; its values are used (--allow-unconverged)\n",
+                 a.params_file);
   }
   GrindingCase grinding_case = read_case_file(a.case_file, read_options);
+  if (!a.params_file.empty() && !a.quiet) {
+    // Which values the fit replaced, old -> new, so that nothing changes unnoticed.
+    fmt::print("millpbm predict: {} replaced {} value{} of {}:\n", a.params_file, grinding_case.replaced.size(),
+               grinding_case.replaced.size() == 1 ? "" : "s", a.case_file);
+    for (const ParameterReplacement& r : grinding_case.replaced)
+      fmt::print("  {} {} → {}\n", r.case_key,
+                 std::isnan(r.old_value) ? std::string("(not in the case)") : csv_number(r.old_value),
+                 csv_number(r.new_value));
+  }
   if (!a.quiet)
     for (const std::string& w : grinding_case.model->breakage().warnings())
       fmt::print(stderr, "millpbm: warning: {}: [breakage] {}\n", a.case_file, w);
@@ -61,8 +90,8 @@ void run_predict(const PredictArguments& a) {
     throw InputError(a.case_file + ": " + e.what());
   }
   if (!result.writes_output) return;
-  OutputSet outputs(a.out_dir, "predict");
-  write_prediction(outputs.staging(), grinding_case, result, options);
+  OutputSet outputs(a.out_dir, "predict", a.force);
+  write_prediction(outputs.staging(), grinding_case, result, options, a.params_file, params_sha256);
   outputs.commit();
   if (a.quiet) return;
   const auto& last = result.mass_fraction.back();
@@ -99,6 +128,9 @@ void register_predict_command(CLI::App& app) {
                   "params.csv of `millpbm fit`: its values replace the case file's (k_<i>_per_min make a rate table)");
   cmd->add_flag("--normalize-feed", args->normalize_feed, "Rescale a feed that does not sum to 1 instead of refusing it");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
+  cmd->add_flag("--force", args->force, kForceHelp);
+  cmd->add_flag("--allow-unconverged", args->allow_unconverged,
+                "Take --params from a fit that did not converge (its params.csv says '# status: not converged')");
   cmd->footer("PETSc options (-ts_type bdf, -ts_monitor, -pc_type ...) pass through to --solver petsc.");
   cmd->callback([args] { run_predict(*args); });
 }

@@ -8,6 +8,7 @@
 
 #include "src/cli/commands.h"
 #include "src/common/input_error.h"
+#include "src/common/output_set.h"
 #include "src/study/study_file.h"
 #include "src/study/study_runner.h"
 
@@ -23,12 +24,13 @@ struct StudyArguments {
   std::string partition, time;
   int max_parallel = 0;
   std::vector<std::string> sbatch_args;
-  bool no_wait = false, collect = false;
+  bool no_wait = false, collect = false, force = false;
   double poll_s = 10.0;
 };
 
 void run_study_command(const StudyArguments& a) {
   require_file(a.study_file, "a study TOML");
+  if (!a.force) check_foreign_files(a.out_dir, "study");
   const bool slurm = a.scheduler == "slurm";
   if (slurm && a.jobs > 0)
     throw InputError("--jobs: the local runner's; with --scheduler slurm the array runs its tasks as the cluster "
@@ -52,6 +54,7 @@ void run_study_command(const StudyArguments& a) {
   const study::StudyDefinition definition = study::read_study_file(a.study_file);
   study::StudyRunOptions options;
   options.out_dir = a.out_dir;
+  options.force = a.force;
   options.jobs = a.jobs > 0 ? a.jobs : 1;
   options.engine.engine = a.engine;
   options.engine.ranks = a.ranks;
@@ -106,6 +109,7 @@ void register_study_command(CLI::App& app) {
                   "--sbatch-arg=--account=proj)")
       ->take_all()
       ->allow_extra_args(false);
+  cmd->add_flag("--force", s->force, kForceHelp);
   cmd->add_flag("--no-wait", s->no_wait, "Return after submitting the array (then --collect, or rerun, to gather)");
   cmd->add_flag("--collect", s->collect,
                 "Run and submit nothing: gather the finished variants into study.csv and report.html, and say "

@@ -7,6 +7,8 @@ add_library(millpbm_common STATIC
   output_set.cpp
   plugin.cpp
   size_grid.cpp
+  csv_number.cpp
+  sha256.cpp
 )
 target_include_directories(millpbm_common PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(millpbm_common

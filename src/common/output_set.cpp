@@ -11,9 +11,12 @@
 #include <cstring>
 #include <fstream>
 #include <set>
+#include <utility>
+#include <vector>
 #include <stdexcept>
 
 #include "src/common/input_error.h"
+#include "src/common/output_names.h"
 
 namespace fs = std::filesystem;
 
@@ -123,6 +126,42 @@ std::set<std::string> read_manifest(const fs::path& file) {
   return names;
 }
 
+// The manifests of the other commands in `dir`: command -> its listed names.
+std::vector<std::pair<std::string, std::set<std::string>>> other_manifests(const fs::path& dir, const std::string& command) {
+  std::vector<std::pair<std::string, std::set<std::string>>> out;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return out;
+  const std::string prefix = ".millpbm-", suffix = ".files";
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
+        name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string other = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    if (other != command) out.emplace_back(other, read_manifest(entry.path()));
+  }
+  return out;
+}
+
+// Refuses when one of `names`, present in `dir`, is listed by another command's manifest.
+void refuse_foreign(const fs::path& dir, const std::string& command, const std::set<std::string>& names) {
+  std::error_code ec;
+  for (const auto& [other, listed] : other_manifests(dir, command))
+    for (const std::string& n : names)
+      if (listed.count(n) && fs::exists(dir / n, ec))
+        throw InputError((dir / n).string() + ": written by `millpbm " + other + "` (listed in " +
+                         (dir / manifest_name(other)).string() + "); `millpbm " + command +
+                         "` writes a file of that name: choose another --out folder, or pass --force to replace it");
+}
+
+std::set<std::string> registered_names(const std::string& command) {
+  std::set<std::string> names;
+  for (const CommandFiles& c : command_files())
+    if (c.command == command)
+      for (std::string_view f : c.files) names.emplace(f);
+  return names;
+}
+
 // The folder `dir` holds nothing but `command`'s previous set (or nothing at all).
 bool holds_only_previous_set(const fs::path& dir, const std::string& command) {
   const std::string manifest = manifest_name(command);
@@ -163,10 +202,16 @@ void install_interrupt_cleanup() {
   ::sigaction(SIGTERM, &action, nullptr);
 }
 
-OutputSet::OutputSet(const fs::path& dir, std::string command) : dir_(normalised(dir)), command_(std::move(command)) {
+void check_foreign_files(const fs::path& dir, const std::string& command) {
+  refuse_foreign(normalised(dir), command, registered_names(command));
+}
+
+OutputSet::OutputSet(const fs::path& dir, std::string command, bool force)
+    : dir_(normalised(dir)), command_(std::move(command)), force_(force) {
   std::error_code ec;
   if (fs::exists(dir_, ec) && !fs::is_directory(dir_, ec))
     throw InputError(dir.string() + ": exists and is not a folder; --out needs a folder");
+  if (!force_) refuse_foreign(dir_, command_, registered_names(command_));
   const fs::path parent = dir_.parent_path();
   fs::create_directories(parent, ec);
   if (ec) throw InputError(dir.string() + ": cannot create the folder above it (" + ec.message() + ")");
@@ -194,6 +239,7 @@ void OutputSet::commit() {
   const std::string manifest = manifest_name(command_);
   std::set<std::string> names;
   for (const auto& entry : fs::directory_iterator(staging_)) names.insert(entry.path().filename().string());
+  if (!force_) refuse_foreign(dir_, command_, names);
   {
     std::ofstream out(staging_ / manifest, std::ios::trunc);
     for (const std::string& n : names) out << n << '\n';
@@ -217,6 +263,15 @@ void OutputSet::commit() {
       if (!names.count(n)) fs::remove_all(dir_ / n, ec);
     fs::rename(staging_ / manifest, dir_ / manifest);
     fs::remove_all(staging_, ec);
+    // --force: the files taken over leave the other commands' lists.
+    for (const auto& [other, listed] : other_manifests(dir_, command_)) {
+      std::set<std::string> kept;
+      for (const std::string& n : listed)
+        if (!names.count(n)) kept.insert(n);
+      if (kept.size() == listed.size()) continue;
+      std::ofstream out(dir_ / manifest_name(other), std::ios::trunc);
+      for (const std::string& n : kept) out << n << '\n';
+    }
   }
   committed_ = true;
   unregister_path(staging_);

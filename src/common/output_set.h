@@ -8,6 +8,12 @@
 // Either way a rerun leaves no file of an earlier run of the same command, and each command lists
 // its files in DIR/.millpbm-<command>.files.
 //
+// A file of another command is never replaced silently: when DIR holds a name that this command
+// writes (src/common/output_names.h, and at commit every staged name) and another command's list
+// claims it (report.html of `fit` under `study --out`), the set is refused with an InputError
+// (exit 2) naming the file and the command, before anything is computed where the command checks
+// early (check_foreign_files); with `force` the file is replaced and leaves the other list.
+//
 // SIGINT and SIGTERM (install_interrupt_cleanup()) remove every staging folder and exit with
 // 130 / 143, so DIR stays as it was before the run; a signal during commit() waits until the set
 // is complete and then exits. Single files outside a set (a checkpoint beside DIR) use
@@ -30,7 +36,8 @@ class OutputSet {
  public:
   // `command` names the set ("predict", "fit", "dem", ...). Nothing under `dir` changes before
   // commit(). Throws InputError when the staging folder cannot be created beside `dir`.
-  OutputSet(const std::filesystem::path& dir, std::string command);
+  // `force`: replace another command's files of the same name (--force) instead of refusing.
+  OutputSet(const std::filesystem::path& dir, std::string command, bool force = false);
   // Removes the staging folder unless the set was committed.
   ~OutputSet();
   OutputSet(const OutputSet&) = delete;
@@ -46,8 +53,14 @@ class OutputSet {
  private:
   std::filesystem::path dir_, staging_;
   std::string command_;
+  bool force_ = false;
   bool committed_ = false;
 };
+
+// Throws InputError (exit 2) when `dir` holds a file that `command` writes (output_names.h) and
+// another command's .millpbm-<other>.files lists it, naming both and --force. Nothing when `dir`
+// does not exist. Commands call it before their work, so that a long run is not refused at the end.
+void check_foreign_files(const std::filesystem::path& dir, const std::string& command);
 
 // Calls write(tmp) with a temporary path next to `target`, then renames it onto `target`. On any
 // exception the temporary file is removed and the exception propagates. The temporary path is

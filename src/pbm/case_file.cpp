@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <optional>
 #include <set>
@@ -11,6 +12,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "src/common/csv_number.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
 #include "src/common/units.h"
@@ -75,7 +77,14 @@ class ParameterValues {
     if (auto it = overrides_.find(spec.name); it != overrides_.end()) {
       v = it->second;
       taken_.insert(spec.name);
-      if (t.has(spec.case_key)) t.node(spec.case_key);  // replaced, not unknown
+      ParameterReplacement r{spec.name, t.full(spec.case_key), spec.case_default, v, 0};
+      if (t.has(spec.case_key)) {
+        const toml::node* node = t.node(spec.case_key);  // replaced, not unknown
+        r.old_value = node ? node->value<double>().value_or(std::numeric_limits<double>::quiet_NaN())
+                           : std::numeric_limits<double>::quiet_NaN();
+        r.line = t.line_of(spec.case_key);
+      }
+      replaced.push_back(std::move(r));
       const bool ok = spec.domain == ParameterDomain::kPositive      ? v > 0.0
                       : spec.domain == ParameterDomain::kNonNegative ? v >= 0.0
                                                                      : true;
@@ -93,6 +102,7 @@ class ParameterValues {
     record(spec, v);
     return v;
   }
+  std::vector<ParameterReplacement> replaced;  // what the overrides replaced, in the order read
   void record(const ParameterSpec& spec, double value) { record_->emplace_back(spec.name, value, spec.unit); }
   std::vector<double> read_all(TableReader& t, const std::vector<ParameterSpec>& specs) {
     std::vector<double> v;
@@ -361,6 +371,48 @@ PopulationKinetics read_kinetics(TableReader& kin, const SizeGrid& grid, Paramet
 
 }  // namespace
 
+// The case text with the replaced values: a key's value rewritten on its own line ("key = new  #
+// --params: was old"), the replacements without such a line in a comment block at the end.
+static std::string effective_case_text(const std::string& text, const std::vector<ParameterReplacement>& replaced,
+                                const std::string& source) {
+  if (replaced.empty()) return text;
+  std::vector<std::string> lines;
+  {
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+  }
+  const std::string from = source.empty() ? std::string("parameter overrides") : source;
+  std::string appended;
+  for (const ParameterReplacement& r : replaced) {
+    const std::string key = r.case_key.substr(r.case_key.rfind('.') == std::string::npos ? 0 : r.case_key.rfind('.') + 1);
+    bool done = false;
+    if (r.line > 0 && static_cast<std::size_t>(r.line) <= lines.size()) {
+      std::string& line = lines[static_cast<std::size_t>(r.line) - 1];
+      const std::size_t at = line.find_first_not_of(" \t");
+      const std::size_t eq = line.find('=');
+      // Only the plain form `key = value [# comment]` on one line is rewritten.
+      if (at != std::string::npos && eq != std::string::npos && line.compare(at, key.size(), key) == 0 &&
+          line.find_first_not_of(" \t", at + key.size()) == eq && line.find_first_of("[{\"'", eq) == std::string::npos) {
+        const std::string old_text = line.substr(eq + 1, line.find('#', eq) == std::string::npos ? std::string::npos
+                                                                                                : line.find('#', eq) - eq - 1);
+        std::string old_trimmed = old_text;
+        old_trimmed.erase(0, old_trimmed.find_first_not_of(" \t"));
+        old_trimmed.erase(old_trimmed.find_last_not_of(" \t") + 1);
+        line = line.substr(0, eq) + "= " + csv_number(r.new_value) + "  # --params " + from + ": was " + old_trimmed;
+        done = true;
+      }
+    }
+    if (!done)
+      appended += "#   " + r.case_key + " = " + csv_number(r.new_value) +
+                  (std::isnan(r.old_value) ? std::string(" (not in this case file)") : " (was " + csv_number(r.old_value) + ")") + "\n";
+  }
+  std::string out;
+  for (const std::string& line : lines) out += line + "\n";
+  if (!appended.empty())
+    out += "\n# --params " + from + " also set these values, which have no line of their own above:\n" + appended;
+  return out;
+}
+
 GrindingCase parse_case(const std::string& text, const std::filesystem::path& path, const CaseReadOptions& options) {
   const std::string file = path.string();
   toml::table root = parse_toml(text, file);
@@ -394,6 +446,8 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
   PopulationKinetics kinetics = read_kinetics(kin, grid, values, kin_model);
   if (kin.present()) kin.finish();
   values.finish(n);
+  out.replaced = values.replaced;
+  out.effective_text = effective_case_text(text, out.replaced, options.overrides_source);
 
   TableReader feed = section("feed");
   std::vector<double> m0 = feed.numbers("mass_fraction");

@@ -24,6 +24,15 @@ struct CaseReadOptions {
   std::string overrides_source;
 };
 
+// A value of the case that an override (`predict --params`) replaced.
+struct ParameterReplacement {
+  std::string name;      // registry name (a_per_min, k_3_per_min)
+  std::string case_key;  // dotted key of the case file (selection.a_per_min)
+  double old_value;      // NaN where the case file does not give it (a fit's k_<i>, B_<i>_1 rows)
+  double new_value;
+  int line = 0;          // the key's line in the case file; 0 where it has none
+};
+
 struct GrindingCase {
   std::filesystem::path source;
   std::string source_text;                      // the case file as read, stored with the results
@@ -35,6 +44,12 @@ struct GrindingCase {
   // Parameters as the user gave them (name, value, unit), for the results file.
   std::vector<std::tuple<std::string, double, std::string>> parameters;
   std::string selection_model, breakage_model, kinetics_model;
+  // What the overrides replaced, in the order read, and the case actually run: source_text with
+  // each replaced key's value rewritten on its line (and the old value in a comment), the values
+  // that have no key in the case file listed in a comment block at the end. Equal to source_text
+  // without overrides.
+  std::vector<ParameterReplacement> replaced;
+  std::string effective_text;
 };
 
 GrindingCase read_case_file(const std::filesystem::path& path, const CaseReadOptions& options = {});

@@ -14,11 +14,14 @@ namespace millpbm {
 std::vector<std::pair<std::string, double>> parse_params_csv(const std::string& text, const std::string& path) {
   std::istringstream in(text);
   std::string line;
-  std::getline(in, line);
+  int number = 1;
+  // '#' lines above the header are the fit's provenance (parse_params_info), skipped here.
+  while (std::getline(in, line) && !line.empty() && line[0] == '#') ++number;
   // Only name and value are used, so a hand-written name,value file is accepted too.
-  if (line.rfind("name,value", 0) != 0) throw InputError(path + ":1: expected the header " + std::string(kParamsCsvHeader));
+  if (line.rfind("name,value", 0) != 0)
+    throw InputError(path + ":" + std::to_string(number) + ": expected the header " + std::string(kParamsCsvHeader));
   std::vector<std::pair<std::string, double>> out;
-  for (int number = 2; std::getline(in, line); ++number) {
+  for (++number; std::getline(in, line); ++number) {
     if (line.empty()) continue;
     const auto comma = line.find(',');
     const auto next = line.find(',', comma + 1);
@@ -31,6 +34,27 @@ std::vector<std::pair<std::string, double>> parse_params_csv(const std::string& 
     out.emplace_back(line.substr(0, comma), value);
   }
   return out;
+}
+
+ParamsFileInfo parse_params_info(const std::string& text) {
+  ParamsFileInfo info;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line) && !line.empty() && line[0] == '#';) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::string comment = line.substr(1);
+    if (!comment.empty() && comment[0] == ' ') comment.erase(0, 1);
+    info.comments.push_back(comment);
+    if (comment.rfind(kParamsStatusPrefix, 0) != 0) continue;
+    info.status_line = comment;
+    std::string rest = comment.substr(kParamsStatusPrefix.size());
+    rest.erase(0, rest.find_first_not_of(' '));
+    // "not converged" first: "converged" is its suffix, not its prefix, but keep the order explicit.
+    if (rest.rfind(kParamsStatusNotConverged, 0) == 0)
+      info.status = kParamsStatusNotConverged;
+    else if (rest.rfind(kParamsStatusConverged, 0) == 0)
+      info.status = kParamsStatusConverged;
+  }
+  return info;
 }
 
 std::vector<std::pair<std::string, double>> read_params_csv(const std::string& path) {

@@ -15,6 +15,21 @@ namespace millpbm {
 inline constexpr std::string_view kParamsCsvHeader =
     "name,value,std_error,ci95_low,ci95_high,unit,profile_low,profile_high,flags";
 
+// Provenance of a params.csv (issue 19): '#' lines above the header, which every reader skips. The
+// fit writes "# status: converged (...)" or "# status: not converged (...)", then "# command: ",
+// "# data: ", "# data_sha256: ", "# millpbm_version: ", "# date_utc: " lines.
+inline constexpr std::string_view kParamsStatusPrefix = "status:";
+inline constexpr std::string_view kParamsStatusConverged = "converged";
+inline constexpr std::string_view kParamsStatusNotConverged = "not converged";
+
+struct ParamsFileInfo {
+  // "converged", "not converged", or empty when the file has no status line (hand-written).
+  std::string status;
+  std::string status_line;  // the whole line, without "# "
+  std::vector<std::string> comments;  // every '#' line above the header, without "# "
+};
+ParamsFileInfo parse_params_info(const std::string& text);
+
 // The (name, value) pairs of a params.csv; the other columns are not used. Throws InputError
 // naming the file and the line.
 std::vector<std::pair<std::string, double>> read_params_csv(const std::string& path);

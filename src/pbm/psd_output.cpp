@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "src/common/csv_number.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 #include "src/pbm/size_statistics.h"
@@ -15,20 +16,22 @@
 namespace millpbm {
 
 void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& grinding_case, const Trajectory& trajectory,
-                      const SolverOptions& options) {
+                      const SolverOptions& options, const std::string& params_file, const std::string& params_sha256) {
   const SizeGrid& grid = grinding_case.model->grid();
   const std::size_t n = grid.size();
 
-  // fmt's {} is the shortest representation that reads back exactly, so a CSV round trip is exact.
+  // Lab units (docs/science.md, "Units in files"): minutes and µm, each number the shortest text that
+  // the case reader's conversion turns back into the same double (src/common/csv_number.h).
   auto write_csv = [&](const std::string& name, const SizeGrid& g, const std::vector<std::vector<double>>& mass) {
     {
       const std::filesystem::path path = out_dir / name;
       std::FILE* f = std::fopen(path.c_str(), "wb");
       if (!f) throw InputError(out_dir.string() + ": cannot write into the output folder");
-      fmt::print(f, "time_s,class,upper_m,lower_m,mass_fraction\n");
+      fmt::print(f, "time_min,class,upper_um,lower_um,mass_fraction\n");
       for (std::size_t t = 0; t < trajectory.times_s.size(); ++t)
         for (std::size_t i = 0; i < g.size(); ++i)
-          fmt::print(f, "{},{},{},{},{}\n", trajectory.times_s[t], i + 1, g.upper_m(i), g.lower_m(i), mass[t][i]);
+          fmt::print(f, "{},{},{},{},{}\n", csv_number_min(trajectory.times_s[t]), i + 1, csv_number_um(g.upper_m(i)),
+                     csv_number_um(g.lower_m(i)), csv_number(mass[t][i]));
       if (std::fclose(f) != 0) throw InputError(out_dir.string() + "/" + name + ": write failed (disk full?)");
     }
   };
@@ -41,12 +44,12 @@ void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& 
       const std::filesystem::path path = out_dir / "psd_stats.csv";
       std::FILE* f = std::fopen(path.c_str(), "wb");
       if (!f) throw InputError(out_dir.string() + ": cannot write into the output folder");
-      fmt::print(f, "time_s,x10_m,x50_m,x80_m\n");
+      fmt::print(f, "time_min,x10_um,x50_um,x80_um\n");
       for (std::size_t t = 0; t < trajectory.times_s.size(); ++t) {
-        fmt::print(f, "{}", trajectory.times_s[t]);
+        fmt::print(f, "{}", csv_number_min(trajectory.times_s[t]));
         for (double p : kCharacteristicPassing) {
           const double x = size_at_passing_m(upper, trajectory.mass_fraction[t], p);
-          fmt::print(f, ",{}", std::isnan(x) ? std::string("nan") : fmt::format("{}", x));
+          fmt::print(f, ",{}", csv_number_um(x));
         }
         fmt::print(f, "\n");
       }
@@ -62,7 +65,19 @@ void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& 
       Hdf5File h5(out_dir / "psd.h5");
       h5.attribute("/", "format", "millpbm prediction 1");
       h5.attribute("/", "case_file", grinding_case.source.string());
-      h5.attribute("/", "case_text", grinding_case.source_text);
+      // The case actually run: with --params, the file's text with the replaced values (issue 19).
+      h5.attribute("/", "case_text", grinding_case.effective_text.empty() ? grinding_case.source_text
+                                                                          : grinding_case.effective_text);
+      if (!params_file.empty()) {
+        h5.attribute("/", "case_text_as_written", grinding_case.source_text);
+        h5.attribute("/", "params_file", params_file);
+        h5.attribute("/", "params_file_sha256", params_sha256);
+        std::vector<std::string> replaced;
+        for (const ParameterReplacement& r : grinding_case.replaced)
+          replaced.push_back(r.case_key + ": " + (std::isnan(r.old_value) ? std::string("-") : csv_number(r.old_value)) +
+                             " -> " + csv_number(r.new_value));
+        if (!replaced.empty()) h5.write_strings("/parameters_replaced", replaced);
+      }
       h5.create_group("/grid");
       std::vector<double> upper(n), lower(n), rep(n);
       for (std::size_t i = 0; i < n; ++i) {

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "dem/spectra.h"
+#include "src/common/csv_number.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
@@ -244,8 +245,8 @@ void write_sequence_csv(const SequenceResult& r, const std::string& curve_path, 
     for (std::size_t c = 0; c < r.classes.size(); ++c) os << fmt::format(",survival_class_{}_fraction", c + 1);
     os << "\n";
     for (std::size_t j = 0; j < r.times_s.size(); ++j) {
-      os << fmt::format("{:.17g}", r.times_s[j]);
-      for (const SequenceClass& c : r.classes) os << fmt::format(",{:.17g}", c.survival[j]);
+      os << csv_number(r.times_s[j]);
+      for (const SequenceClass& c : r.classes) os << "," << csv_number(c.survival[j]);
       os << "\n";
     }
     if (!os) throw std::runtime_error("error writing " + curve_path);
@@ -253,13 +254,13 @@ void write_sequence_csv(const SequenceResult& r, const std::string& curve_path, 
   std::ofstream os(rates_path, std::ios::trunc);
   if (!os) throw std::runtime_error("cannot write " + rates_path);
   os << "# " << header_comment << "\n";
-  os << "class,upper_m,lower_m,representative_m,particles,particles_hit,impacts,k_window_per_s,k_slope_per_s,k_fit_per_"
-        "s\n";
+  os << "class,upper_um,lower_um,representative_um,particles,particles_hit,impacts,k_window_per_s,k_slope_per_s,"
+        "k_fit_per_s\n";
   for (std::size_t i = 0; i < r.classes.size(); ++i) {
     const SequenceClass& c = r.classes[i];
-    os << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{},{},{:.12g},{:.12g},{:.12g}\n", i + 1, c.upper_m, c.lower_m,
-                      c.representative_m, c.particles, c.particles_hit, c.impacts, c.k_window_per_s, c.k_slope_per_s,
-                      c.k_fit_per_s);
+    os << fmt::format("{},{},{},{},{},{},{},{},{},{}\n", i + 1, csv_number_um(c.upper_m), csv_number_um(c.lower_m),
+                      csv_number_um(c.representative_m), c.particles, c.particles_hit, c.impacts,
+                      csv_number(c.k_window_per_s), csv_number(c.k_slope_per_s), csv_number(c.k_fit_per_s));
   }
   if (!os) throw std::runtime_error("error writing " + rates_path);
 }

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "src/common/csv_number.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
 
@@ -230,13 +231,15 @@ void write_rates_csv(const std::vector<ClassRate>& rates, const std::string& pat
   {
     std::ofstream os(path, std::ios::trunc);
     if (!os) throw std::runtime_error("cannot write " + path);
-    os << "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_"
-          "s\n";
+    // Sizes in µm, the DEM's own time axis in seconds (docs/science.md, "Units in files"); each
+    // number the shortest text that reads back exactly (src/common/csv_number.h).
+    os << "class,upper_um,lower_um,representative_um,particles,collision_freq_per_s,above_threshold_freq_per_s,"
+          "rate_per_s\n";
     for (std::size_t i = 0; i < rates.size(); ++i) {
       const auto& r = rates[i];
-      os << fmt::format("{},{:.9g},{:.9g},{:.9g},{},{:.9g},{:.9g},{:.9g}\n", i + 1, r.upper_m, r.lower_m,
-                        r.representative_m, r.particles, r.collision_freq_per_s, r.above_threshold_freq_per_s,
-                        r.rate_per_s);
+      os << fmt::format("{},{},{},{},{},{},{},{}\n", i + 1, csv_number_um(r.upper_m), csv_number_um(r.lower_m),
+                        csv_number_um(r.representative_m), r.particles, csv_number(r.collision_freq_per_s),
+                        csv_number(r.above_threshold_freq_per_s), csv_number(r.rate_per_s));
     }
     if (!os) throw std::runtime_error("error writing " + path);
   }

@@ -118,8 +118,9 @@ double exponential_spectrum_rate_A_per_s(double x_m, double f_mat, double w_min_
 double exponential_spectrum_rate_B_per_s(double x_m, double f_mat, double w_min_J_per_kg, double theta_J_per_kg,
                                          double nu_per_s);
 
-// Writes DIR/rates.csv (class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,
-// above_threshold_freq_per_s,rate_per_s; classes from 1 at the coarsest) atomically.
+// Writes DIR/dem_rates.csv (class,upper_um,lower_um,representative_um,particles,collision_freq_per_s,
+// above_threshold_freq_per_s,rate_per_s; classes from 1 at the coarsest; sizes in µm, the DEM's
+// time axis in seconds, every number the shortest text that reads back exactly).
 void write_rates_csv(const std::vector<ClassRate>& rates, const std::string& path);
 
 }  // namespace millpbm

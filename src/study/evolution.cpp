@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "dem/mill_config.h"
+#include "src/common/csv_number.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
 #include "src/pbm/batch_grinding.h"
@@ -110,7 +111,8 @@ std::string evolution_csv(const std::vector<EvolutionStep>& steps) {
   std::string out = "step,time_min,class,mass_fraction,rate_A_per_s\n";
   for (const EvolutionStep& s : steps)
     for (std::size_t i = 0; i < s.mass_fraction.size(); ++i)
-      out += fmt::format("{},{},{},{},{}\n", s.step, s.time_min, i + 1, s.mass_fraction[i], s.rate_A_per_s[i]);
+      out += fmt::format("{},{},{},{},{}\n", s.step, csv_number(s.time_min), i + 1, csv_number(s.mass_fraction[i]),
+                         csv_number(s.rate_A_per_s[i]));
   return out;
 }
 

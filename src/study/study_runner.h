@@ -53,6 +53,8 @@ struct StudyRunOptions {
   // --collect: run nothing, gather the finished variants (those whose done stamp matches their
   // mill.toml) into study.csv and report.html; the others are listed with where they stand.
   bool collect_only = false;
+  // --force: replace another command's report.html (or other file of a study's name) in out_dir.
+  bool force = false;
 };
 
 struct StudySummary {

@@ -6,6 +6,8 @@
 #include <limits>
 #include <numbers>
 
+#include "src/common/csv_number.h"
+
 namespace millpbm::study {
 namespace {
 
@@ -14,7 +16,7 @@ double sphere_mass_kg(double diameter_m, double density_kg_m3) {
 }
 
 // The shortest text that reads back as the same double.
-std::string exact(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
+std::string exact(double v) { return csv_number(v); }
 
 std::string csv_text(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -91,7 +93,7 @@ VariantResult variant_result(const StudyVariant& variant, const dem::Spectra& sp
 
 std::string study_csv(const std::vector<VariantResult>& results) {
   std::string out =
-      "variant,parameter,value,class,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,"
+      "variant,parameter,value,class,representative_um,particles,collision_freq_per_s,above_threshold_freq_per_s,"
       "impact_share_above_threshold,energy_share_above_threshold,rate_A_per_s,rate_B_per_s,rate_no_threshold_per_s,"
       "power_W,specific_energy_kWh_per_t_per_min,feed_mass_kg,rate_A_onset_per_s,rate_no_threshold_onset_per_s,"
       "energy_rate_A_t_per_kWh\n";
@@ -99,7 +101,7 @@ std::string study_csv(const std::vector<VariantResult>& results) {
     for (std::size_t i = 0; i < v.rate_a.size(); ++i) {
       const ClassRate& a = v.rate_a[i];
       out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", v.index, csv_text(v.parameter),
-                         csv_text(v.value), i + 1, exact(a.representative_m), a.particles,
+                         csv_text(v.value), i + 1, csv_number_um(a.representative_m), a.particles,
                          exact(a.collision_freq_per_s), exact(a.above_threshold_freq_per_s),
                          exact(a.share_impacts_above), exact(a.share_energy_above), exact(a.rate_per_s),
                          exact(v.rate_b[i].rate_per_s), exact(v.rate_a_no_threshold[i].rate_per_s), exact(v.power_W),

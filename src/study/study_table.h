@@ -50,7 +50,7 @@ VariantResult variant_result(const StudyVariant& variant, const dem::Spectra& sp
                              const VogelPeukertMaterial& material, double feed_mass);
 
 // The text of study.csv: exactly the columns first
-//   variant,parameter,value,class,representative_m,particles,collision_freq_per_s,
+//   variant,parameter,value,class,representative_um,particles,collision_freq_per_s,
 //   above_threshold_freq_per_s,impact_share_above_threshold,energy_share_above_threshold,
 //   rate_A_per_s,rate_B_per_s,rate_no_threshold_per_s,power_W,specific_energy_kWh_per_t_per_min
 // then feed_mass_kg,rate_A_onset_per_s,rate_no_threshold_onset_per_s,energy_rate_A_t_per_kWh.

@@ -4,7 +4,7 @@
 //   1. millpbm dem DIR/variant_<k>/mill.toml --out DIR/variant_<k> [--engine liggghts --ranks R
 //      [--mpi-launcher srun: on Slurm, with R > 1]]
 //      [--restart DIR/variant_<k>.checkpoint.bin   when that checkpoint exists as the run starts]
-//   2. millpbm rates DIR/variant_<k>/spectra.h5 MATERIAL --out DIR/variant_<k>   (rates.csv)
+//   2. millpbm rates DIR/variant_<k>/spectra.h5 MATERIAL --out DIR/variant_<k>   (dem_rates.csv)
 //   3. the done stamp DIR/variant_<k>/.millpbm-study.done, written atomically, holding
 //      done_stamp_text(mill.toml): the run is complete and was made from this mill text.
 // Both hand the finished folders to the same collector (study_runner.h), so study.csv does not

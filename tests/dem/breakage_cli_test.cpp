@@ -114,7 +114,7 @@ TEST(BreakageCli, ShortRunWritesPsdTablesThatTheFitReads) {
   EXPECT_LT(top_at_end, 1.0) << "something must have broken";
   r = run("fit " + (out / "psd_dem.csv").string() + " --model free-k --out " + (out / "fit").string() + " --quiet");
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_TRUE(fs::exists(out / "fit" / "rates.csv")) << r.output;
+  EXPECT_TRUE(fs::exists(out / "fit" / "k_fit.csv")) << r.output;
 }
 
 TEST(BreakageCli, UfrjMillRunsBreaksAndSaysItsModel) {

@@ -139,7 +139,7 @@ TEST(RatesCli, MissingMaterialKeyIsRefused) {
 namespace {
 
 // A tiny mill end to end: `millpbm dem` writes spectra.h5 (and nothing half-written: no .tmp
-// files left), `millpbm rates` writes rates.csv with exactly the issue's columns, class 1 first.
+// files left), `millpbm rates` writes dem_rates.csv with exactly the issue's columns, class 1 first.
 TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
   const std::string text = millpbm::dem::testing::tiny_lab_mill_text(MILLPBM_SOURCE_DIR, 0.03, 0.02);
   const fs::path dir = unique_dir("millpbm_dem_cli_test");
@@ -156,13 +156,13 @@ TEST(DemCli, TinyMillRunsEndToEndAndRatesCsvHasTheIssueColumns) {
   const std::string mat = std::string(MILLPBM_SOURCE_DIR) + "/datasets/materials/lab_mill_illustrative.toml";
   r = run("rates " + (out / "spectra.h5").string() + " " + mat + " --out " + out.string() + " --form B --energy onset");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const std::string csv = read_file((out / "rates.csv").string());
+  const std::string csv = read_file((out / "dem_rates.csv").string());
   EXPECT_EQ(
       csv.substr(0, csv.find('\n')),
-      "class,upper_m,lower_m,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_s");
+      "class,upper_um,lower_um,representative_um,particles,collision_freq_per_s,above_threshold_freq_per_s,rate_per_s");
   EXPECT_NE(csv.find("\n1,"), std::string::npos);
   EXPECT_NE(csv.find("\n2,"), std::string::npos);
-  // A bad material key after a good spectra file: exit 2, rates.csv untouched.
+  // A bad material key after a good spectra file: exit 2, dem_rates.csv untouched.
   const std::string bad = (dir / "bad_material2.toml").string();
   std::ofstream(bad) << "f_mat_kg_per_J_m = 1.0\nx_wmin = 2\n";
   const fs::path out2 = dir / "rates_never2";

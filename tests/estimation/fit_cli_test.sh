@@ -8,20 +8,20 @@ rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
 
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --out "$work/good" > "$work/good.log" || fail "fit of the shipped dataset"
-for f in params.csv rates.csv psd_fit.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
+for f in params.csv k_fit.csv psd_fit.csv psd_fit_stats.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
 [ "$(head -1 "$work/good/psd_fit.csv")" = "time_min,class,upper_um,lower_um,measured,predicted,predicted_ci95_low,predicted_ci95_high,sd,weighted_residual" ] || fail "psd_fit.csv header"
 # 30 classes x 8 times, plus the header.
 [ "$(wc -l < "$work/good/psd_fit.csv")" -eq 241 ] || fail "psd_fit.csv rows: $(wc -l < "$work/good/psd_fit.csv")"
-[ "$(head -1 "$work/good/params.csv")" = "name,value,std_error,ci95_low,ci95_high,unit,profile_low,profile_high,flags" ] || fail "params.csv header"
+[ "$(grep -v "^#" "$work/good/params.csv" | head -1)" = "name,value,std_error,ci95_low,ci95_high,unit,profile_low,profile_high,flags" ] || fail "params.csv header"
 # Size statistics: a measured and a fitted row per time; grinding makes x80 fall, measured and fitted.
-[ "$(head -1 "$work/good/psd_stats.csv")" = "time_min,x10_um,x50_um,x80_um,source" ] || fail "psd_stats.csv header"
-[ "$(wc -l < "$work/good/psd_stats.csv")" -eq 17 ] || fail "psd_stats.csv rows: $(wc -l < "$work/good/psd_stats.csv")"
+[ "$(head -1 "$work/good/psd_fit_stats.csv")" = "time_min,x10_um,x50_um,x80_um,source" ] || fail "psd_fit_stats.csv header"
+[ "$(wc -l < "$work/good/psd_fit_stats.csv")" -eq 17 ] || fail "psd_fit_stats.csv rows: $(wc -l < "$work/good/psd_fit_stats.csv")"
 awk -F, 'NR > 1 { if (($5 in last) && !($4 < last[$5])) { print "x80 rose at " $1 " min (" $5 ")"; bad = 1 }
                   last[$5] = $4; if ($4 == "nan") { print "x80 nan at " $1; bad = 1 } }
-         END { exit bad }' "$work/good/psd_stats.csv" > "$work/stats.diff" || fail "psd_stats.csv: $(cat "$work/stats.diff")"
+         END { exit bad }' "$work/good/psd_fit_stats.csv" > "$work/stats.diff" || fail "psd_fit_stats.csv: $(cat "$work/stats.diff")"
 # At t = 0 the fitted distribution is the feed: the same statistics as measured.
-[ "$(sed -n 2p "$work/good/psd_stats.csv" | cut -d, -f1-4)" = "$(sed -n 10p "$work/good/psd_stats.csv" | cut -d, -f1-4)" ] \
-  || fail "psd_stats.csv: measured and fitted feed differ"
+[ "$(sed -n 2p "$work/good/psd_fit_stats.csv" | cut -d, -f1-4)" = "$(sed -n 10p "$work/good/psd_fit_stats.csv" | cut -d, -f1-4)" ] \
+  || fail "psd_fit_stats.csv: measured and fitted feed differ"
 grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
 grep -q "Cumulative breakage function of class 1" "$work/good/report.html" || fail "no breakage-function chart"
@@ -93,10 +93,10 @@ grep -q "Function tolerance reached" "$work/loose.log" || fail "--ftol 1e-2: $(c
 # shipped .toml's exact √2 edges differ from the file's 6 digits). Agreement to 1e-6 in mass
 # fraction: both integrate at rtol 1e-8; lost kinetics or rounded values differ by far more.
 case_file="$work/round_trip.toml"
-same_prediction() {  # fit folder, predict folder, rows, name: psd.csv equals psd_fit.csv's predictions
+same_prediction() {  # fit folder, predict folder, rows, name: psd.csv (minutes, as psd_fit.csv) equals psd_fit.csv's predictions
   awk -F, -v rows="$3" 'FNR == 1 { next }
-           NR == FNR { fitted[$1 * 60 "," $2] = $6; next }
-           { key = $1 "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
+           NR == FNR { fitted[($1 + 0) "," $2] = $6; next }
+           { key = ($1 + 0) "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
              d = $5 - fitted[key]; if (d < 0) d = -d; if (d > 1e-6) { print key ": predict " $5 ", fit " fitted[key]; bad = 1 }
              n++ }
            END { if (n != rows) { print n " rows compared"; bad = 1 } exit bad }' \

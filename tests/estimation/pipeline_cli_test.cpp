@@ -31,7 +31,9 @@ int run(const std::string& args, std::string* output = nullptr) {
 std::map<std::string, std::vector<std::string>> read_csv(const fs::path& path) {
   std::ifstream in(path);
   std::string line;
-  std::getline(in, line);
+  // '#' lines above the header (params.csv's provenance, issue 19) are skipped, as every reader does.
+  while (std::getline(in, line) && !line.empty() && line[0] == '#') {
+  }
   std::vector<std::string> names;
   std::stringstream hs(line);
   for (std::string cell; std::getline(hs, cell, ',');) names.push_back(cell);
@@ -75,11 +77,11 @@ TEST(Pipeline, DemSpectraToRatesToPredictionToFitGivesBackTheMaterialConstants) 
       << out;
   // predict's k_i are the rates command's: the model classes are the DEM classes, so each impact
   // uses its particle's own diameter in both.
-  const auto rates = read_csv(dir / "rates" / "rates.csv");
+  const auto rates = read_csv(dir / "rates" / "dem_rates.csv");
   const auto psd = read_csv(dir / "pred" / "psd.csv");
   ASSERT_EQ(rates.at("rate_per_s").size(), 13u);
   // m_1(t) = exp(−k_1 t) for a feed in class 1, which only breaks out of.
-  const double t = std::stod(psd.at("time_s")[14]);
+  const double t = 60.0 * std::stod(psd.at("time_min")[14]);  // psd.csv is in minutes
   const double m1 = std::stod(psd.at("mass_fraction")[14]);
   EXPECT_NEAR(-std::log(m1) / t, std::stod(rates.at("rate_per_s")[0]), 1e-8 * std::stod(rates.at("rate_per_s")[0]));
 
@@ -167,7 +169,7 @@ TEST(Pipeline, AFreeBFitForecastsThroughPredictParams) {
   double worst = 0.0;
   for (std::size_t r = 0; r < data.at("mass_fraction").size(); ++r)
     worst = std::max(worst, std::abs(std::stod(data.at("mass_fraction")[r]) - std::stod(forecast.at("mass_fraction")[r])));
-  // params.csv keeps 10 significant digits and the fit converges to about 1e-6 relative.
+  // params.csv keeps the exact values and the fit converges to about 1e-6 relative.
   EXPECT_LT(worst, 1e-5);
   // On another grid the fitted B cannot apply: an input error that names params.csv, not the case.
   std::ofstream(dir / "other.toml") << "[grid]\ntop_um = 4000\nratio = 1.4142135623730951\nclasses = 14\n"

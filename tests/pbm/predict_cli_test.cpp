@@ -104,13 +104,14 @@ TEST_F(PredictCli, IssueCaseFileRunsAsWrittenAndWritesPsdCsvWithExactColumns) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   std::string header;
   const auto rows = read_psd(dir_ / "out" / "psd.csv", &header);
-  EXPECT_EQ(header, "time_s,class,upper_m,lower_m,mass_fraction");
+  // Issue 19: the lab units of the case file (minutes, µm), the top edge printed as typed.
+  EXPECT_EQ(header, "time_min,class,upper_um,lower_um,mass_fraction");
   ASSERT_EQ(rows.size(), 4u * 20u);
   EXPECT_EQ(rows[0][1], 1.0);             // class counts from 1 at the coarsest
-  EXPECT_NEAR(rows[0][2], 4e-3, 1e-15);   // upper_m of class 1
-  EXPECT_EQ(rows[19][3], 0.0);            // the pan's lower_m
+  EXPECT_EQ(rows[0][2], 4000.0);          // upper_um of class 1: top_um = 4000, exactly
+  EXPECT_EQ(rows[19][3], 0.0);            // the pan's lower_um
   EXPECT_NEAR(rows[0][4], 0.7, 1e-15);
-  EXPECT_NEAR(rows[79][0], 600.0, 1e-12);  // 10 min in seconds
+  EXPECT_EQ(rows[79][0], 10.0);           // 10 min, as the case says
   double mass = 0.0;
   for (std::size_t i = 60; i < 80; ++i) mass += rows[i][4];
   EXPECT_NEAR(mass, 1.0, 1e-12);
@@ -123,13 +124,13 @@ TEST_F(PredictCli, SizeStatisticsAreWrittenBesidePsdCsv) {
   ASSERT_EQ(run("predict " + c.string() + " --out " + (dir_ / "out").string()).exit_code, 0);
   std::string header;
   const auto rows = read_psd(dir_ / "out" / "psd_stats.csv", &header);
-  EXPECT_EQ(header, "time_s,x10_m,x50_m,x80_m");
+  EXPECT_EQ(header, "time_min,x10_um,x50_um,x80_um");
   ASSERT_EQ(rows.size(), 4u);
   // The feed: 70 % in 4–2.83 mm, 30 % in 2.83–2 mm; passing 0.3 at 2.83 mm and 0 at 2 mm.
-  const double x1 = 4e-3, x2 = 4e-3 / std::sqrt(2.0), x3 = 2e-3;
-  EXPECT_NEAR(rows[0][1], x3 * std::pow(x2 / x3, 0.1 / 0.3), 1e-12);
-  EXPECT_NEAR(rows[0][2], x2 * std::pow(x1 / x2, 0.2 / 0.7), 1e-12);
-  EXPECT_NEAR(rows[0][3], x2 * std::pow(x1 / x2, 0.5 / 0.7), 1e-12);
+  const double x1 = 4000.0, x2 = 4000.0 / std::sqrt(2.0), x3 = 2000.0;  // µm
+  EXPECT_NEAR(rows[0][1], x3 * std::pow(x2 / x3, 0.1 / 0.3), 1e-9);
+  EXPECT_NEAR(rows[0][2], x2 * std::pow(x1 / x2, 0.2 / 0.7), 1e-9);
+  EXPECT_NEAR(rows[0][3], x2 * std::pow(x1 / x2, 0.5 / 0.7), 1e-9);
   for (std::size_t t = 1; t < rows.size(); ++t) {
     EXPECT_LT(rows[t][3], rows[t - 1][3]) << "grinding makes x80 fall";
     EXPECT_LT(rows[t][1], rows[t][2]);
@@ -293,7 +294,7 @@ TEST_F(PredictCli, FineModelGridIsAggregatedOntoSieveGrid) {
   std::string h1, h2;
   const auto fine = read_psd(dir_ / "s" / "psd.csv", &h1);
   const auto sieve = read_psd(dir_ / "s" / "psd_sieve.csv", &h2);
-  EXPECT_EQ(h2, "time_s,class,upper_m,lower_m,mass_fraction");
+  EXPECT_EQ(h2, "time_min,class,upper_um,lower_um,mass_fraction");
   ASSERT_EQ(sieve.size(), 4u * 10u);
   // sieve class 2 = fine classes 5..8 (4 per octave); the sieve pan collects fine classes 37..40
   for (std::size_t t = 0; t < 4; ++t) {

@@ -182,10 +182,10 @@ TEST_F(SlurmStudy, AThreeVariantStudyOnSlurmWritesTheLocalRunnersStudyCsvByteFor
     const fs::path v = out("slurm") / ("variant_" + std::to_string(k));
     const std::string log = read_text(v / ("slurm-" + job + "_" + std::to_string(k) + ".log"));
     EXPECT_NE(log.find("millpbm dem: "), std::string::npos) << log;
-    EXPECT_NE(log.find("rates.csv"), std::string::npos) << log;
+    EXPECT_NE(log.find("dem_rates.csv"), std::string::npos) << log;
     EXPECT_EQ(read_text(v / ".millpbm-slurm.status"), "done " + job + "_" + std::to_string(k) + "\n");
-    // Each task ran millpbm rates too, as the local runner does: the same rates.csv.
-    EXPECT_EQ(read_text(v / "rates.csv"), read_text(out("local") / ("variant_" + std::to_string(k)) / "rates.csv"));
+    // Each task ran millpbm rates too, as the local runner does: the same dem_rates.csv.
+    EXPECT_EQ(read_text(v / "dem_rates.csv"), read_text(out("local") / ("variant_" + std::to_string(k)) / "dem_rates.csv"));
   }
   // A rerun finds everything done: nothing submitted, the same study.csv.
   const Result again = slurm(out("slurm"));

@@ -168,7 +168,7 @@ TEST_F(StudyCommand, ATinyTwoVariantStudyWritesStudyCsvWithTheIssuesColumnsAndAR
   EXPECT_NE(r.output.find(", ETA "), std::string::npos) << r.output;
   const std::string csv = read_text(out() / "study.csv");
   const std::string required =
-      "variant,parameter,value,class,representative_m,particles,collision_freq_per_s,above_threshold_freq_per_s,"
+      "variant,parameter,value,class,representative_um,particles,collision_freq_per_s,above_threshold_freq_per_s,"
       "impact_share_above_threshold,energy_share_above_threshold,rate_A_per_s,rate_B_per_s,rate_no_threshold_per_s,"
       "power_W,specific_energy_kWh_per_t_per_min";
   ASSERT_EQ(csv.rfind(required, 0), 0U) << csv.substr(0, 400);
@@ -188,7 +188,7 @@ TEST_F(StudyCommand, ATinyTwoVariantStudyWritesStudyCsvWithTheIssuesColumnsAndAR
   EXPECT_EQ(c2.feed[1].diameter_m, 0.0014);
   EXPECT_EQ(c2.run.seed, 3U);
   EXPECT_TRUE(fs::exists(out() / "variant_2/spectra.h5"));
-  EXPECT_TRUE(fs::exists(out() / "variant_2/rates.csv"));  // each variant's `millpbm rates`
+  EXPECT_TRUE(fs::exists(out() / "variant_2/dem_rates.csv"));  // each variant's `millpbm rates`
   // Physical sanity: impacts happened, the drum did work, and the energy columns follow from it.
   for (const auto& row : rows) {
     EXPECT_GT(std::stod(row.at("collision_freq_per_s")), 0.0);
@@ -306,7 +306,8 @@ TEST_F(StudyCommand, TheRateColumnsAreWhatMillpbmRatesGivesOnTheVariantsSpectra)
     EXPECT_NEAR(std::stod(row.at("rate_no_threshold_per_s")), kn[i].rate_per_s, 1e-12 * kn[i].rate_per_s);
     EXPECT_NEAR(std::stod(row.at("collision_freq_per_s")), ka[i].collision_freq_per_s, 1e-12 * ka[i].collision_freq_per_s);
   }
-  // And the command itself: rates.csv carries 9 significant digits, so it agrees to 1e-8.
+  // And the command itself: dem_rates.csv and study.csv both hold the shortest text that reads back
+  // exactly (src/common/csv_number.h), so they agree to the last bit (issue 19).
   const std::vector<std::pair<std::string, std::string>> forms = {
       {"", "rate_A_per_s"}, {"--form B", "rate_B_per_s"}, {"--no-threshold", "rate_no_threshold_per_s"}};
   for (const auto& [flag, column] : forms) {
@@ -314,11 +315,11 @@ TEST_F(StudyCommand, TheRateColumnsAreWhatMillpbmRatesGivesOnTheVariantsSpectra)
     const Result r = millpbm("rates '" + spectra_path.string() + "' '" + (dir_ / "glass.toml").string() + "' --out '" +
                              rates_dir.string() + "' --quiet " + flag);
     ASSERT_EQ(r.code, 0) << r.output;
-    const auto rates = read_csv(rates_dir / "rates.csv");
+    const auto rates = read_csv(rates_dir / "dem_rates.csv");
     ASSERT_EQ(rates.size(), 2U);
     for (std::size_t i = 0; i < 2; ++i) {
-      const double cli = std::stod(rates[i].at("rate_per_s")), ours = std::stod(rows[2 + i].at(column));
-      EXPECT_NEAR(ours, cli, 1e-8 * cli) << column;
+      EXPECT_EQ(rates[i].at("rate_per_s"), rows[2 + i].at(column)) << column;
+      EXPECT_EQ(rates[i].at("representative_um"), rows[2 + i].at("representative_um"));
     }
   }
 }
