@@ -13,6 +13,7 @@
 #include <string_view>
 
 #include "dem/spectra_accumulator.h"
+#include "src/common/csv_number.h"
 #include "src/common/input_error.h"
 
 namespace millpbm::dem {
@@ -262,9 +263,10 @@ void write_impact_table(const std::string& path, const ImpactTableHeader& h, con
   if (h.dt_s > 0.0) os << fmt::format("# dt_s: {:.17g}\n", h.dt_s);
   os << fmt::format("{}\n", fmt::join(std::begin(kColumns), std::begin(kColumns) + (with_contact_work ? 7 : 6), ","));
   for (const Impact& im : impacts) {
-    os << fmt::format("{:.17g},{},{:.17g},{},{:.17g},{:.17g}", im.time_s, im.particle, im.diameter_m,
-                      partner_name(im.partner_type), im.normal_speed_m_per_s, im.reduced_mass_kg);
-    if (with_contact_work) os << fmt::format(",{:.17g}", im.contact_work_J_per_kg);
+    // The shortest text that reads back exactly (src/common/csv_number.h), in the exchange format's SI.
+    os << fmt::format("{},{},{},{},{},{}", csv_number(im.time_s), im.particle, csv_number(im.diameter_m),
+                      partner_name(im.partner_type), csv_number(im.normal_speed_m_per_s), csv_number(im.reduced_mass_kg));
+    if (with_contact_work) os << "," << csv_number(im.contact_work_J_per_kg);
     os << '\n';
   }
   if (!os) throw std::runtime_error("error writing " + path);
