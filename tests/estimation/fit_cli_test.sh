@@ -20,8 +20,11 @@ awk -F, 'NR > 1 { if (($5 in last) && !($4 < last[$5])) { print "x80 rose at " $
                   last[$5] = $4; if ($4 == "nan") { print "x80 nan at " $1; bad = 1 } }
          END { exit bad }' "$work/good/psd_fit_stats.csv" > "$work/stats.diff" || fail "psd_fit_stats.csv: $(cat "$work/stats.diff")"
 # At t = 0 the fitted distribution is the feed: the same statistics as measured.
-[ "$(sed -n 2p "$work/good/psd_fit_stats.csv" | cut -d, -f1-4)" = "$(sed -n 10p "$work/good/psd_fit_stats.csv" | cut -d, -f1-4)" ] \
-  || fail "psd_fit_stats.csv: measured and fitted feed differ"
+# (Every number is the shortest exact text: the fitted feed is the measured one after normalisation,
+# equal to round-off, 1e-12 relative.)
+awk -F, 'NR == 2 { for (k = 1; k <= 4; ++k) m[k] = $k }
+         NR == 10 { for (k = 1; k <= 4; ++k) { d = $k - m[k]; if (d < 0) d = -d; if (d > 1e-12 * (m[k] < 0 ? -m[k] : m[k])) bad = 1 } }
+         END { exit bad }' "$work/good/psd_fit_stats.csv" || fail "psd_fit_stats.csv: measured and fitted feed differ"
 grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
 grep -q "Cumulative breakage function of class 1" "$work/good/report.html" || fail "no breakage-function chart"
@@ -40,6 +43,37 @@ grep -q "1 iterations" "$work/one_iteration.log" || fail "--max-iterations 1: $(
 grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-iterations 1: no warning"
 grep -q "the optimiser did not converge" "$work/one_iteration.log" || fail "--max-iterations 1: no exit-3 line"
 [ -s "$work/one_iteration/params.csv" ] || fail "--max-iterations 1: params.csv not written"
+
+# Provenance (issue 19, item 4): '#' lines above the exact header, which every reader skips: the
+# status, the command, the data file and its SHA-256 (as sha256sum prints it), the version.
+data="$root/datasets/psd/austin_30_synthetic.csv"
+p="$work/good/params.csv"
+grep -q "^# status: converged (" "$p" || fail "params.csv: no '# status: converged' line: $(head -3 "$p")"
+grep -q "^# command: millpbm fit .*austin_30_synthetic.csv --relative-error 0.01 --out" "$p" || fail "params.csv: no command line"
+grep -qx "# data: $data" "$p" || fail "params.csv: no data line"
+[ "$(sed -n 's/^# data_sha256: //p' "$p")" = "$(sha256sum "$data" | cut -d' ' -f1)" ] || fail "params.csv: data_sha256 is not sha256sum's"
+grep -q "^# millpbm_version: millpbm [0-9]" "$p" || fail "params.csv: no version"
+[ "$(grep -v '^#' "$p" | head -1)" = "$(grep -m1 -v '^#' "$p")" ] && [ "$(grep -c '^name,value' "$p")" -eq 1 ] || fail "params.csv: header"
+grep -q "^# status: not converged (" "$work/one_iteration/params.csv" || fail "exit 3 fit: no '# status: not converged' line"
+# predict refuses the parameters of a fit that did not converge: exit 2, nothing written.
+case30="$root/datasets/psd/austin_30_synthetic.toml"
+"$millpbm" predict "$case30" --params "$work/one_iteration/params.csv" --out "$work/unconverged" > "$work/unconverged.log" 2>&1
+rc=$?; [ $rc -eq 2 ] || fail "predict --params of a non-converged fit: exit $rc, expected 2: $(cat "$work/unconverged.log")"
+grep -q "params.csv: the fit did not converge" "$work/unconverged.log" && grep -q -- "--allow-unconverged" "$work/unconverged.log" \
+  || fail "predict --params of a non-converged fit: $(cat "$work/unconverged.log")"
+[ -e "$work/unconverged" ] && fail "predict --params of a non-converged fit wrote $work/unconverged"
+"$millpbm" predict "$case30" --params "$work/one_iteration/params.csv" --allow-unconverged --out "$work/unconverged" \
+  > "$work/unconverged.log" 2>&1 || fail "--allow-unconverged: $(cat "$work/unconverged.log")"
+grep -q "warning: .*did not converge" "$work/unconverged.log" || fail "--allow-unconverged: no warning"
+# A converged fit: predict says which values it replaced (old -> new), and psd.h5 records the
+# params file with its SHA-256 and the case actually run (case_text with the fitted values).
+"$millpbm" predict "$case30" --params "$p" --out "$work/forecast" > "$work/forecast.log" 2>&1 || fail "predict --params"
+a=$(grep '^a_per_min,' "$p" | cut -d, -f2)
+grep -qF "selection.a_per_min 0.8 → $a" "$work/forecast.log" || fail "predict does not print a_per_min 0.8 → $a: $(cat "$work/forecast.log")"
+grep -qF "breakage.phi 0.55 → $(grep '^phi,' "$p" | cut -d, -f2)" "$work/forecast.log" || fail "predict does not print phi"
+grep -aqF "a_per_min = $a  # --params $p: was 0.8" "$work/forecast/psd.h5" || fail "psd.h5: case_text is not the case run"
+grep -aqF "$(sha256sum "$p" | cut -d' ' -f1)" "$work/forecast/psd.h5" || fail "psd.h5: no params file hash"
+grep -aqF "selection.a_per_min: 0.8 -> $a" "$work/forecast/psd.h5" || fail "psd.h5: no parameters_replaced"
 
 # Lab dialects of the same numbers (issue 11, item 1) fit to byte-identical params.csv.
 data="$root/datasets/psd/austin_30_synthetic.csv"
@@ -60,8 +94,11 @@ for dialect in excel_de.csv:"" laser_fine_first.txt:"--quantity retained_fractio
   # shellcheck disable=SC2086
   "$millpbm" fit "$work/$file" --relative-error 0.01 $extra --out "$work/dialect_$file" > "$work/dialect_$file.log" 2>&1 \
     || fail "dialect $file: $(cat "$work/dialect_$file.log")"
-  cmp -s "$work/good/params.csv" "$work/dialect_$file/params.csv" \
-    || fail "dialect $file: params.csv differs from the canonical file's: $(diff "$work/good/params.csv" "$work/dialect_$file/params.csv" | head -5)"
+  # The parameters byte for byte; the '#' provenance lines name each file's own command and hash.
+  grep -v '^#' "$work/good/params.csv" > "$work/good_params.rows"
+  grep -v '^#' "$work/dialect_$file/params.csv" > "$work/dialect_$file.rows"
+  cmp -s "$work/good_params.rows" "$work/dialect_$file.rows" \
+    || fail "dialect $file: params.csv differs from the canonical file's: $(diff "$work/good_params.rows" "$work/dialect_$file.rows" | head -5)"
 done
 # Every start fit chains: free-k with κ(F) starts from a first-order free-k fit, which starts from a
 # power-law fit; values that came back on a bound must still be accepted as starts.
