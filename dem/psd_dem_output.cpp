@@ -94,7 +94,7 @@ void write_psd_dem_h5(const BreakageState& s, const std::string& mill_file, doub
   h5.write("upper_edges_m", upper_m, "m");
   h5.write("upper_um", upper_um, "um");
   h5.write("lower_um", lower_um, "um");
-  h5.write("mass_fraction", retained_fractions(s), "", nt, nc);
+  h5.write("mass_fraction", retained_fractions(s), "1", nt, nc);
   h5.write("mass_kg", s.psd_mass_kg, "kg", nt, nc);
   h5.create_group("mass_balance");
   h5.write("mass_balance/feed_kg", std::vector<double>(nt, s.feed_kg), "kg");
@@ -102,7 +102,7 @@ void write_psd_dem_h5(const BreakageState& s, const std::string& mill_file, doub
   h5.write("mass_balance/pan_kg", s.psd_pan_kg, "kg");
   std::vector<double> rel(nt);
   for (std::size_t t = 0; t < nt; ++t) rel[t] = (s.psd_simulated_kg[t] + s.psd_pan_kg[t] - s.feed_kg) / s.feed_kg;
-  h5.write("mass_balance/relative_error", rel);
+  h5.write("mass_balance/relative_error", rel, "1");
   h5.create_group("events");
   std::vector<double> time, diameter, energy, mass, pan;
   std::vector<double> same_class;
@@ -127,7 +127,7 @@ void write_psd_dem_h5(const BreakageState& s, const std::string& mill_file, doub
   h5.write("events/pan_kg", pan, "kg");
   h5.write("events/same_class_kg", same_class, "kg");
   h5.write_ints("events/parent_class", parent_class);
-  h5.write("same_class_share", s.same_class_shares(), "", 0, 0);
+  h5.write("same_class_share", s.same_class_shares(), "1", 0, 0);
 }
 
 }  // namespace millpbm::dem

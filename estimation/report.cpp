@@ -659,23 +659,30 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.write("/model/mass_fraction_ci95_low", flat(r.predicted_ci95_low), "1", nt, n);
       h5.write("/model/mass_fraction_ci95_high", flat(r.predicted_ci95_high), "1", nt, n);
       h5.write("/model/upper_edges_m", r.model_upper_edges_m, "m");
-      h5.write("/model/rate_per_min", r.rate_per_min, "1/min");
-      h5.write("/model/rate_ci95_low_per_min", r.rate_ci95_low_per_min, "1/min");
-      h5.write("/model/rate_ci95_high_per_min", r.rate_ci95_high_per_min, "1/min");
+      // HDF5 keeps SI (docs/science.md, "Units in files"): the rates in 1/s.
+      auto per_s = [](const std::vector<double>& per_min) {
+        std::vector<double> v(per_min.size());
+        for (std::size_t i = 0; i < v.size(); ++i) v[i] = units::per_minute_to_per_s(per_min[i]);
+        return v;
+      };
+      h5.write("/model/rate_per_s", per_s(r.rate_per_min), "1/s");
+      h5.write("/model/rate_ci95_low_per_s", per_s(r.rate_ci95_low_per_min), "1/s");
+      h5.write("/model/rate_ci95_high_per_s", per_s(r.rate_ci95_high_per_min), "1/s");
       if (r.rate_profile_low_per_min.size() == r.rate_per_min.size()) {
-        h5.write("/model/rate_profile_low_per_min", r.rate_profile_low_per_min, "1/min");
-        h5.write("/model/rate_profile_high_per_min", r.rate_profile_high_per_min, "1/min");
+        h5.write("/model/rate_profile_low_per_s", per_s(r.rate_profile_low_per_min), "1/s");
+        h5.write("/model/rate_profile_high_per_s", per_s(r.rate_profile_high_per_min), "1/s");
       }
       if (dem) {
-        h5.write("/model/dem_rate_per_min", dem->rate_per_min, "1/min");
-        h5.write("/model/dem_rate_no_threshold_per_min", dem->rate_no_threshold_per_min, "1/min");
+        h5.write("/model/dem_rate_per_s", per_s(dem->rate_per_min), "1/s");
+        h5.write("/model/dem_rate_no_threshold_per_s", per_s(dem->rate_no_threshold_per_min), "1/s");
       }
       h5.create_group("/parameters");
       std::vector<std::string> names;
       std::vector<double> value, se, lo, hi, plo, phi;
-      std::vector<std::string> flags;
+      std::vector<std::string> flags, row_units;
       for (const auto& p : r.parameters) {
         names.push_back(p.name);
+        row_units.push_back(p.unit);
         value.push_back(p.value);
         se.push_back(p.std_error);
         lo.push_back(p.ci95_low);
@@ -685,21 +692,24 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
         flags.push_back(p.flags.empty() ? "-" : p.flags);
       }
       h5.write_strings("/parameters/name", names);
-      h5.write("/parameters/value", value);
-      h5.write("/parameters/std_error", se);
-      h5.write("/parameters/ci95_low", lo);
-      h5.write("/parameters/ci95_high", hi);
-      h5.write("/parameters/profile_low", plo);
-      h5.write("/parameters/profile_high", phi);
+      // The parameters in params.csv's units, one per row (/parameters/unit), as `predict --params` reads them.
+      h5.write_strings("/parameters/unit", row_units);
+      const std::string per_row = "per row: /parameters/unit";
+      h5.write("/parameters/value", value, per_row);
+      h5.write("/parameters/std_error", se, per_row);
+      h5.write("/parameters/ci95_low", lo, per_row);
+      h5.write("/parameters/ci95_high", hi, per_row);
+      h5.write("/parameters/profile_low", plo, per_row);
+      h5.write("/parameters/profile_high", phi, per_row);
       h5.write_strings("/parameters/flags", flags);
       h5.attribute("/parameters", "error_model", r.error_model);
       std::vector<std::string> free_names;
       for (std::size_t a : r.free_index) free_names.push_back(r.parameters[a].name);
       const std::size_t nf = free_names.size();
       h5.write_strings("/parameters/free", free_names);
-      h5.write("/parameters/covariance", r.covariance, "", nf, nf);
+      h5.write("/parameters/covariance", r.covariance, "row unit x column unit (/parameters/unit of the free)", nf, nf);
       h5.write("/parameters/correlation", r.correlation, "1", nf, nf);
-      h5.write("/parameters/singular_values", r.singular_values);
+      h5.write("/parameters/singular_values", r.singular_values, "1");
       if (!r.non_identifiable.empty()) h5.write_strings("/parameters/non_identifiable", r.non_identifiable);
       h5.create_group("/solver");
       h5.attribute("/solver", "jacobian", r.jacobian);
@@ -727,11 +737,11 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
           seconds.push_back(st.seconds);
         }
         h5.create_group("/solver/starts");
-        h5.write("/solver/starts/start", from, "", ns, r.free_index.size());
-        h5.write("/solver/starts/end", to, "", ns, r.free_index.size());
-        h5.write("/solver/starts/final_cost", cost);
-        h5.write("/solver/starts/iterations", iterations);
-        h5.write("/solver/starts/usable", usable);
+        h5.write("/solver/starts/start", from, "per column: /parameters/unit of the free", ns, r.free_index.size());
+        h5.write("/solver/starts/end", to, "per column: /parameters/unit of the free", ns, r.free_index.size());
+        h5.write("/solver/starts/final_cost", cost, "1");
+        h5.write("/solver/starts/iterations", iterations, "1");
+        h5.write("/solver/starts/usable", usable, "1");
         h5.write("/solver/starts/seconds", seconds, "s");
       }
       h5.attribute("/solver", "seconds", r.seconds);

@@ -68,12 +68,13 @@ void Hdf5File::write(const std::string& name, const std::vector<double>& data, c
   H5Sclose(space);
 }
 
-void Hdf5File::write_ints(const std::string& name, const std::vector<long long>& data) {
+void Hdf5File::write_ints(const std::string& name, const std::vector<long long>& data, const std::string& unit) {
   hsize_t dims[1] = {data.size()};
   const hid_t space = H5Screate_simple(1, dims, nullptr);
   const hid_t set = check(H5Dcreate2(static_cast<hid_t>(id_), name.c_str(), H5T_NATIVE_LLONG, space, H5P_DEFAULT,
                                      H5P_DEFAULT, H5P_DEFAULT), "create dataset " + name);
   if (!data.empty()) H5Dwrite(set, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data());
+  if (!unit.empty()) set_string_attribute(set, "unit", unit);
   H5Dclose(set);
   H5Sclose(space);
 }

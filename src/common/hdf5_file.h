@@ -31,7 +31,8 @@ class Hdf5File {
   // 1-D or 2-D (rows × cols, row-major) double dataset; `unit` goes into a "unit" attribute.
   void write(const std::string& name, const std::vector<double>& data, const std::string& unit = "",
              std::size_t rows = 0, std::size_t cols = 0);
-  void write_ints(const std::string& name, const std::vector<long long>& data);
+  // Whole numbers (counts, indices): a "unit" attribute "1" unless another is given.
+  void write_ints(const std::string& name, const std::vector<long long>& data, const std::string& unit = "1");
   void write_strings(const std::string& name, const std::vector<std::string>& data);
   void attribute(const std::string& object, const std::string& name, const std::string& value);
   void attribute(const std::string& object, const std::string& name, double value);
