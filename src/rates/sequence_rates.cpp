@@ -7,11 +7,11 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "dem/spectra.h"
 #include "src/common/csv_number.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/input_error.h"
 #include "src/common/toml_reader.h"
+#include "src/spectra/spectra.h"
 
 namespace millpbm {
 
