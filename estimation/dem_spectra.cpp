@@ -82,6 +82,7 @@ DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, 
   without.threshold = false;
   std::vector<double> storage;
   for (std::size_t i = 0; i < grid.size(); ++i) {
+    out.extrapolated.push_back(i + 1 < grid.size() && a.outside[i] && outside == OutsideSpectrum::kNearest);
     if (i + 1 == grid.size()) {  // the pan does not break
       out.rate_per_min.push_back(nan);
       out.rate_no_threshold_per_min.push_back(nan);
@@ -97,12 +98,21 @@ DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat, 
 std::string borrowed_spectrum_note(const SizeGrid& grid, const std::vector<std::size_t>& borrowed,
                                    OutsideSpectrum outside) {
   if (borrowed.empty()) return {};
-  std::vector<std::string> names;
-  for (std::size_t i : borrowed)
-    names.push_back(fmt::format("{} ({:g}-{:g} um)", i + 1, units::m_to_um(grid.lower_m(i)), units::m_to_um(grid.upper_m(i))));
+  // One line however many (issue 19): runs of consecutive classes, each with its size span.
+  std::vector<std::string> runs;
+  for (std::size_t k = 0; k < borrowed.size();) {
+    std::size_t e = k;
+    while (e + 1 < borrowed.size() && borrowed[e + 1] == borrowed[e] + 1) ++e;
+    const std::size_t first = borrowed[k], last = borrowed[e];
+    runs.push_back(first == last ? fmt::format("{} ({:g}-{:g} µm)", first + 1, units::m_to_um(grid.lower_m(first)),
+                                               units::m_to_um(grid.upper_m(first)))
+                                 : fmt::format("{}-{} ({:g}-{:g} µm)", first + 1, last + 1,
+                                               units::m_to_um(grid.lower_m(last)), units::m_to_um(grid.upper_m(first))));
+    k = e + 1;
+  }
   return fmt::format(
-      "model class(es) {} lie outside every DEM feed class of the spectra; {} (--spectra-outside)",
-      fmt::join(names, ", "),
+      "{} of the {} breaking model classes ({}) lie outside every DEM feed class of the spectra; {} (--spectra-outside)",
+      borrowed.size(), grid.size() - 1, fmt::join(runs, ", "),
       outside == OutsideSpectrum::kZero ? "they get k = 0"
                                         : "they use the nearest DEM class's spectrum at their own size, an extrapolation");
 }

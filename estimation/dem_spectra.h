@@ -41,6 +41,9 @@ struct DemRates {
   std::vector<double> rate_per_min;               // with the threshold x W_min
   std::vector<double> rate_no_threshold_per_min;  // x W_min = 0 (the analysis docs/science.md §1(b) calls wrong)
   double f_mat_kg_per_J_m = 0.0, x_w_min_J_m_per_kg = 0.0;
+  // Per model class: outside every DEM feed class, its k from the nearest class's spectrum at its
+  // own size (--spectra-outside nearest), an extrapolation that the report draws apart.
+  std::vector<bool> extrapolated;
 };
 DemRates dem_rates(const SpectraFile& file, const SizeGrid& grid, double f_mat_kg_per_J_m,
                    double x_w_min_J_m_per_kg, ImpactEnergy energy = ImpactEnergy::kWork,

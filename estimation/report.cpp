@@ -42,6 +42,7 @@ struct Series {
   std::string label, color;
   std::vector<double> x, y;
   bool line = true;
+  bool filled = false;  // points: filled markers (open by default)
 };
 
 // Round tick values a reader can read off: 1, 2 or 5 times a power of ten apart, about four in a range.
@@ -129,8 +130,8 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
       if (se.line)
         path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", px(se.x[q]), py(se.y[q]));
       else
-        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='none' stroke='{}'/>", px(se.x[q]), py(se.y[q]),
-                         se.color);
+        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='{}' stroke='{}'/>", px(se.x[q]), py(se.y[q]),
+                         se.filled ? se.color : "none", se.color);
     }
     if (se.line && !path.empty())
       s += fmt::format("<path d='{}' fill='none' stroke='{}' stroke-width='1.4'/>", path, se.color);
@@ -448,7 +449,9 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
                        r.rate_per_min[i], profiled ? cell(r.rate_profile_low_per_min[i], "open") : "",
                        profiled ? cell(r.rate_profile_high_per_min[i], "open") : "", cell(r.rate_ci95_low_per_min[i], ""),
                        cell(r.rate_ci95_high_per_min[i], ""));
-      if (dem) h += fmt::format("<td>{:.5g}</td>", dem->rate_per_min[i]);
+      if (dem)
+        h += fmt::format("<td>{:.5g}{}</td>", dem->rate_per_min[i],
+                         i < dem->extrapolated.size() && dem->extrapolated[i] ? " (extrapolated)" : "");
       h += fmt::format("<td class='flag'>{}</td></tr>", profiled ? html_escape(r.rate_profile_flags[i]) : "");
     }
     h += "</table>";
@@ -551,16 +554,21 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   }
   std::vector<Series> rate_series{k, klo, khi};
   if (dem) {
-    Series d{"DEM (threshold)", "#d62728", {}, {}, false}, d0{"DEM, no threshold", "#ff7f0e", {}, {}, false};
+    // Classes inside a DEM feed class: filled markers; outside (the nearest class's spectrum at the
+    // class's own size, an extrapolation): open markers, labelled so (issue 19).
+    Series d{"DEM (threshold)", "#d62728", {}, {}, false, true}, d0{"DEM, no threshold", "#ff7f0e", {}, {}, false, true};
+    Series dx{"DEM, extrapolated", "#d62728", {}, {}, false, false};
+    Series d0x{"DEM, no threshold, extrapolated", "#ff7f0e", {}, {}, false, false};
     for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
       const double x = units::m_to_um(std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]));
-      d.x.push_back(x);
-      d.y.push_back(dem->rate_per_min[i]);
-      d0.x.push_back(x);
-      d0.y.push_back(dem->rate_no_threshold_per_min[i]);
+      const bool extrapolated = i < dem->extrapolated.size() && dem->extrapolated[i];
+      (extrapolated ? dx : d).x.push_back(x);
+      (extrapolated ? dx : d).y.push_back(dem->rate_per_min[i]);
+      (extrapolated ? d0x : d0).x.push_back(x);
+      (extrapolated ? d0x : d0).y.push_back(dem->rate_no_threshold_per_min[i]);
     }
-    rate_series.push_back(d);
-    rate_series.push_back(d0);
+    for (const Series* s : {&d, &d0, &dx, &d0x})
+      if (!s->x.empty()) rate_series.push_back(*s);
     h += fmt::format(
         "<p>DEM-predicted rates: src/rates/vogel_peukert_rates.h, form A, with f_Mat = {:.4g} kg/(J m), "
         "x W_min = {:.4g} J m/kg; ratios in k_fit.csv.</p>",

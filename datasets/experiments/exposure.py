@@ -98,7 +98,7 @@ def survival_matrix(t, p, a, n, times):
 
 
 def ufrj_strength_at(material, x, u):
-    """UFRJ (docs/science.md §6b, dem/ufrj_strength.h): the initial strength E [J/kg] at cumulative
+    """UFRJ (docs/science.md §6b, src/particle/ufrj_strength.h): the initial strength E [J/kg] at cumulative
     probability u of the upper-truncated log-normal F for particles of diameter x [m]."""
     from scipy.special import ndtri
     e50 = material["e_inf_J_per_kg"] * (1.0 + (material["d0_m"] / x) ** material["phi_size"])

@@ -1,6 +1,6 @@
 // The file names each command writes into its --out folder, in one table, so that no two commands
-// write a file of the same name with different contents (tests/common/output_names_test.cpp checks
-// the table; tests/cli/units_rule_test.py that every command writes only what it lists here).
+// write a file of the same name with different contents (tests/common/output_vocabulary_test.cpp checks
+// the table; tests/cli/output_vocabulary_test.py that every command writes only what it lists here).
 // The two exceptions are one format written by two commands: spectra.h5 (`dem` and `impacts`, the
 // same layout, dem/README.md) and report.html (each command's self-contained report).
 #pragma once

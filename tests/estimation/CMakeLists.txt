@@ -40,3 +40,8 @@ add_test(NAME estimation.plot_psd_fit_folder
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_psd_test.sh ${Python3_EXECUTABLE} $<TARGET_FILE:millpbm>
                  ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/plot_psd)
 set_tests_properties(estimation.plot_psd_fit_folder PROPERTIES SKIP_RETURN_CODE 77)
+
+# The README's "From DEM to a fitted PBM" chain end to end on a shortened lab mill (issue 19, item 3).
+add_test(NAME estimation.readme_chain
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/readme_chain_test.sh $<TARGET_FILE:millpbm> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/readme_chain)
