@@ -125,7 +125,7 @@ void register_predict_command(CLI::App& app) {
   auto args = std::make_shared<PredictArguments>();
   CLI::App* cmd = app.add_subcommand("predict", "Forward prediction of a batch grinding case (TOML) over time");
   cmd->add_option("case", args->case_file, "Case file (TOML): grid, selection, breakage, feed, output times")->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for psd.csv and psd.h5")->required();
+  cmd->add_option("--out", args->out_dir, "Output folder for psd.csv, psd_stats.csv, psd.h5 (and psd_sieve.csv with [output] sieve_upper_um)")->required();
   std::string solver_help;
   for (const SolverModel& m : solver_models()) solver_help += std::string(solver_help.empty() ? "" : "; ") + m.name + ": " + m.summary;
   cmd->add_option("--solver", args->solver, solver_help)->check(CLI::IsMember(solver_names()));

@@ -20,7 +20,7 @@ cp "$root/datasets/materials/lab_mill_illustrative.toml" datasets/materials/
 "$millpbm" rates results/dem/spectra.h5 datasets/materials/lab_mill_illustrative.toml --out results/dem --quiet || fail "step 2: rates"
 "$millpbm" predict datasets/cases/lab_mill_vogel_peukert.toml --out results/pred --quiet || fail "step 3: predict"
 "$millpbm" fit results/pred/psd.h5 --model vogel-peukert --spectra results/dem/spectra.h5 --relative-error 0.01 \
-  --out results/fit > fit.log 2>&1 || fail "step 4: fit: $(cat fit.log)"
+  --starts 8 --out results/fit > fit.log 2>&1 || fail "step 4: fit: $(cat fit.log)"
 "$millpbm" predict datasets/cases/lab_mill_vogel_peukert.toml --params results/fit/params.csv --out results/forecast \
   > forecast.log 2>&1 || fail "step 5: predict --params: $(cat forecast.log)"
 # Step 3 used step 2's rate: class 1 only breaks out, m_1(t) = exp(-k_1 t).
