@@ -218,7 +218,10 @@ TEST(Pipeline, SpectraOutsideTheDemClassesAreRefusedOnAskingAndReportedOtherwise
   EXPECT_NE(out.find("model class 4 "), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "refused"));
   ASSERT_EQ(run(fit + (dir / "nearest").string(), &out), 0) << out;
-  EXPECT_NE(out.find("model class(es) 4 (1000-1414.21 um) lie outside every DEM feed class"), std::string::npos) << out;
+  // One line however many classes (issue 19): the count and the runs of classes with their sizes.
+  EXPECT_NE(out.find("1 of the 9 breaking model classes (4 (1000-1414.21 µm)) lie outside every DEM feed class"),
+            std::string::npos)
+      << out;
   fs::remove_all(dir);
 }
 
