@@ -16,7 +16,7 @@ namespace millpbm::estimation {
 // version and the date (UTC, ISO 8601). Empty fields are left out.
 struct FitProvenance {
   std::string command_line, version, date_utc;
-  std::string data_sha256;  // SHA-256 of the data file's bytes (src/common/sha256.h), hex; may be empty
+  std::string data_sha256 = {};  // SHA-256 of the data file's bytes (src/common/sha256.h), hex; may be empty
 };
 
 // Writes params.csv, k_fit.csv, psd_fit.csv, psd_fit_stats.csv, report.html and fit.h5 into `out_dir`, which exists:

@@ -288,7 +288,7 @@ TEST(Report, LeadsWithTheAnswer) {
   const MeasuredPsd data = austin_data();
   const FitOptions o = options_for("austin", KineticsForm::first_order);
   const FitResult r = fit(data, o);
-  const std::string html = report_html(data, o, r, nullptr, nullptr, {"millpbm fit x.csv --out y", "millpbm 0.1.0", "2026-12-20T18:00:00Z"});
+  const std::string html = report_html(data, o, r, nullptr, nullptr, {"millpbm fit x.csv --out y", "millpbm 0.1.0", "2026-12-20T18:00:00Z", ""});
   const std::size_t answer = html.find("class='answer'"), warnings = html.find("<h2>Warnings"),
                     parameters = html.find("<h2>Parameters"), rates = html.find("Breakage rates k<sub>i</sub>");
   ASSERT_NE(answer, std::string::npos);
