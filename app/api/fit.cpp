@@ -7,6 +7,7 @@
 #include "estimation/fit_models.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
+#include "src/common/sha256.h"
 #include "src/common/units.h"
 #include "src/particle/material_parameters.h"
 #include "src/pbm/kinetics_table.h"
@@ -39,6 +40,7 @@ FitOutcome fit(const FitRequest& a) {
   if (!a.material.empty()) require_file(a.material, "a material TOML");
   FitOutcome out;
   out.data = a.data ? *a.data : read_psd(a.data_file, a.normalize, a.delimiter, a.quantity);
+  if (!a.data) out.data_sha256 = sha256_file_hex(a.data_file);
   const estimation::MeasuredPsd& data = out.data;
   estimation::FitOptions& o = out.options;
   o.model = a.model;
@@ -130,15 +132,18 @@ FitOutcome fit(const FitRequest& a) {
   return out;
 }
 
-void write_fit(const FitOutcome& r, const std::string& out_dir, const estimation::FitProvenance& provenance) {
-  OutputSet outputs(out_dir, "fit");
+void write_fit(const FitOutcome& r, const std::string& out_dir, const estimation::FitProvenance& provenance,
+               bool force) {
+  OutputSet outputs(out_dir, "fit", force);
+  estimation::FitProvenance with_data = provenance;
+  if (with_data.data_sha256.empty()) with_data.data_sha256 = r.data_sha256;
   estimation::write_fit(outputs.staging(), r.data, r.options, r.result, r.dem ? &*r.dem : nullptr,
-                        r.comparison ? &*r.comparison : nullptr, provenance);
+                        r.comparison ? &*r.comparison : nullptr, with_data);
   outputs.commit();
 }
 
 std::vector<std::string> fit_output_files(const FitOutcome& r) {
-  std::vector<std::string> files{"params.csv", "rates.csv", "psd_fit.csv", "psd_stats.csv"};
+  std::vector<std::string> files{"params.csv", "k_fit.csv", "psd_fit.csv", "psd_fit_stats.csv"};
   if (r.comparison) files.emplace_back("kinetics.csv");
   files.emplace_back("fit.h5");
   files.emplace_back("report.html");

@@ -1,5 +1,7 @@
 #include "app/api/predict.h"
 
+#include <fstream>
+#include <iterator>
 #include <memory>
 #include <stdexcept>
 
@@ -7,6 +9,7 @@
 #include "app/api/option_error.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
+#include "src/common/sha256.h"
 #include "src/pbm/params_file.h"
 #include "src/pbm/psd_output.h"
 
@@ -18,11 +21,24 @@ PredictResult predict(const PredictOptions& a) {
   if (!a.params_file.empty()) require_file(a.params_file, "a params.csv");
   CaseReadOptions read_options;
   read_options.normalize_feed = a.normalize_feed;
+  PredictResult r;
   if (!a.params_file.empty()) {
     read_options.parameter_overrides = read_params_csv(a.params_file);
     read_options.overrides_source = a.params_file;
+    std::ifstream in(a.params_file, std::ios::binary);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    r.params_file = a.params_file;
+    r.params_sha256 = sha256_hex(text);
+    // A fit that did not converge (exit 3) says so in params.csv: its values are where the
+    // optimiser stopped, not an optimum.
+    const ParamsFileInfo info = parse_params_info(text);
+    if (info.status == kParamsStatusNotConverged && !a.allow_unconverged)
+      throw OptionError(a.params_file + ": the fit did not converge (" + info.status_line +
+                            "); its values are where the optimiser stopped. Refit, or pass {allow_unconverged} to use them",
+                        false);
+    if (info.status == kParamsStatusNotConverged && a.on_warning)
+      a.on_warning(a.params_file + ": the fit did not converge; its values are used, as asked");
   }
-  PredictResult r;
   r.grinding_case = a.case_text ? parse_case(*a.case_text, a.case_file, read_options)
                                 : read_case_file(a.case_file, read_options);
   if (a.on_warning)
@@ -62,10 +78,10 @@ PredictResult predict(const PredictOptions& a) {
   return r;
 }
 
-void write_predict(const PredictResult& r, const std::string& out_dir) {
+void write_predict(const PredictResult& r, const std::string& out_dir, bool force) {
   if (!r.trajectory.writes_output) return;
-  OutputSet outputs(out_dir, "predict");
-  write_prediction(outputs.staging(), r.grinding_case, r.trajectory, r.solver_options);
+  OutputSet outputs(out_dir, "predict", force);
+  write_prediction(outputs.staging(), r.grinding_case, r.trajectory, r.solver_options, r.params_file, r.params_sha256);
   outputs.commit();
 }
 

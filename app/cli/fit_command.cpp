@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "app/api/fit.h"
+#include "app/api/input_checks.h"
 #include "app/cli/commands.h"
 #include "app/cli/shell.h"
 #include "src/common/input_error.h"
@@ -33,7 +34,7 @@ struct FitArguments {
   int starts = 0;  // signed: CLI11 would wrap "-1" into a huge std::size_t
   std::size_t refine = 1;
   unsigned seed = 1;
-  bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false;
+  bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false, force = false;
   bool no_profile_intervals = false;
 };
 
@@ -109,14 +110,15 @@ void run_fit(const FitArguments& a) {
     };
   // Doubts about the data are printed as soon as it is read, before a fit that may fail because of them.
   if (!a.quiet) r.on_warning = [](const std::string& w) { fmt::print(stderr, "millpbm: warning: {}\n", w); };
+  api::check_output_folder(a.out_dir, "fit", a.force);
   const api::FitOutcome outcome = api::fit(r);
   const estimation::FitResult& result = outcome.result;
-  api::write_fit(outcome, a.out_dir, {invoked_command_line(), kVersion, api::utc_now_iso8601()});
+  api::write_fit(outcome, a.out_dir, {invoked_command_line(), kVersion, api::utc_now_iso8601()}, a.force);
   if (!a.quiet) {
     if (outcome.comparison) fmt::print("{}", estimation::comparison_summary_text(*outcome.comparison));
     fmt::print("{}", estimation::summary_text(result));
     fmt::print(
-        "  wrote {0}/params.csv, {0}/rates.csv, {0}/psd_fit.csv, {0}/psd_stats.csv, {1}{0}/fit.h5 and "
+        "  wrote {0}/params.csv, {0}/k_fit.csv, {0}/psd_fit.csv, {0}/psd_fit_stats.csv, {1}{0}/fit.h5 and "
         "{0}/report.html\n",
         a.out_dir, outcome.comparison ? a.out_dir + "/kinetics.csv, " : "");
   }
@@ -134,7 +136,7 @@ void register_fit_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", kFitDescription);
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
       ->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, psd_fit.csv, fit.h5, report.html")->required();
+  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, k_fit.csv, psd_fit.csv, psd_fit_stats.csv, fit.h5, report.html (and kinetics.csv)")->required();
   cmd->add_option("--model", args->model, "austin (default; the hump with Λ in [0.5, 10]), power-law (no hump), free-k, vogel-peukert or free-b (mono-size feed)")
       ->check(CLI::IsMember({"austin", "power-law", "free-k", "vogel-peukert", "free-b"}));
   cmd->add_option("--spectra", args->spectra,
@@ -217,6 +219,7 @@ void register_fit_command(CLI::App& app) {
       ->check(CLI::IsMember(estimation::psd_quantities()));
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
+  cmd->add_flag("--force", args->force, kForceHelp);
   cmd->callback([args] { with_flag_names([&] { run_fit(*args); }); });
 }
 

@@ -4,10 +4,13 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <string>
 
+#include "app/api/input_checks.h"
 #include "app/api/predict.h"
 #include "app/cli/commands.h"
 #include "app/cli/petsc_arguments.h"
+#include "src/common/csv_number.h"
 #include "src/common/units.h"
 #include "src/pbm/solver.h"
 
@@ -24,6 +27,8 @@ struct PredictArguments {
   std::string linear_solver = "structured";
   bool normalize_feed = false;
   bool quiet = false;
+  bool force = false;
+  bool allow_unconverged = false;
 };
 
 void run_predict(const PredictArguments& a) {
@@ -36,10 +41,22 @@ void run_predict(const PredictArguments& a) {
   o.atol = a.atol;
   o.backend_arguments = petsc_arguments();
   o.normalize_feed = a.normalize_feed;
+  o.allow_unconverged = a.allow_unconverged;
   if (!a.quiet) o.on_warning = [](const std::string& w) { fmt::print(stderr, "millpbm: warning: {}\n", w); };
+  api::check_output_folder(a.out_dir, "predict", a.force);
   const api::PredictResult r = api::predict(o);
+  if (!a.params_file.empty() && !a.quiet) {
+    // Which values the fit replaced, old -> new, so that nothing changes unnoticed.
+    const auto& replaced = r.grinding_case.replaced;
+    fmt::print("millpbm predict: {} replaced {} value{} of {}:\n", a.params_file, replaced.size(),
+               replaced.size() == 1 ? "" : "s", a.case_file);
+    for (const ParameterReplacement& p : replaced)
+      fmt::print("  {} {} → {}\n", p.case_key,
+                 std::isnan(p.old_value) ? std::string("(not in the case)") : csv_number(p.old_value),
+                 csv_number(p.new_value));
+  }
   if (!r.trajectory.writes_output) return;
-  api::write_predict(r, a.out_dir);
+  api::write_predict(r, a.out_dir, a.force);
   if (a.quiet) return;
   const GrindingCase& grinding_case = r.grinding_case;
   const Trajectory& result = r.trajectory;
@@ -78,6 +95,9 @@ void register_predict_command(CLI::App& app) {
                   "params.csv of `millpbm fit`: its values replace the case file's (k_<i>_per_min make a rate table)");
   cmd->add_flag("--normalize-feed", args->normalize_feed, "Rescale a feed that does not sum to 1 instead of refusing it");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
+  cmd->add_flag("--force", args->force, kForceHelp);
+  cmd->add_flag("--allow-unconverged", args->allow_unconverged,
+                "Take --params from a fit that did not converge (its params.csv says '# status: not converged')");
   cmd->footer("PETSc options (-ts_type bdf, -ts_monitor, -pc_type ...) pass through to --solver petsc.");
   cmd->callback([args] { with_flag_names([&] { run_predict(*args); }); });
 }

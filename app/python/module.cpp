@@ -409,7 +409,7 @@ PYBIND11_MODULE(_millpbm, m) {
       })
       .def("write", [](const Rates& r, const std::filesystem::path& dir) { api::write_rates(r, dir.string()); }, py::arg("dir"),
            py::call_guard<py::gil_scoped_release>(),
-           "Write the output set of `millpbm rates --out DIR`: rates.csv (or the sequence files).");
+           "Write the output set of `millpbm rates --out DIR`: dem_rates.csv (or the sequence files).");
   m.def("_rates", [](const api::RatesRequest& r) { return std::make_shared<Rates>(api::rates(r)); },
         py::call_guard<py::gil_scoped_release>());
   m.def("_check_out_dir_usable", &api::check_out_dir_usable);

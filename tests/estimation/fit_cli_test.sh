@@ -8,20 +8,23 @@ rm -rf "$work"; mkdir -p "$work"
 fail() { echo "FAIL: $*"; exit 1; }
 
 "$millpbm" fit "$root/datasets/psd/austin_30_synthetic.csv" --relative-error 0.01 --out "$work/good" > "$work/good.log" || fail "fit of the shipped dataset"
-for f in params.csv rates.csv psd_fit.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
+for f in params.csv k_fit.csv psd_fit.csv psd_fit_stats.csv fit.h5 report.html; do [ -s "$work/good/$f" ] || fail "missing $f"; done
 [ "$(head -1 "$work/good/psd_fit.csv")" = "time_min,class,upper_um,lower_um,measured,predicted,predicted_ci95_low,predicted_ci95_high,sd,weighted_residual" ] || fail "psd_fit.csv header"
 # 30 classes x 8 times, plus the header.
 [ "$(wc -l < "$work/good/psd_fit.csv")" -eq 241 ] || fail "psd_fit.csv rows: $(wc -l < "$work/good/psd_fit.csv")"
-[ "$(head -1 "$work/good/params.csv")" = "name,value,std_error,ci95_low,ci95_high,unit,profile_low,profile_high,flags" ] || fail "params.csv header"
+[ "$(grep -v "^#" "$work/good/params.csv" | head -1)" = "name,value,std_error,ci95_low,ci95_high,unit,profile_low,profile_high,flags" ] || fail "params.csv header"
 # Size statistics: a measured and a fitted row per time; grinding makes x80 fall, measured and fitted.
-[ "$(head -1 "$work/good/psd_stats.csv")" = "time_min,x10_um,x50_um,x80_um,source" ] || fail "psd_stats.csv header"
-[ "$(wc -l < "$work/good/psd_stats.csv")" -eq 17 ] || fail "psd_stats.csv rows: $(wc -l < "$work/good/psd_stats.csv")"
+[ "$(head -1 "$work/good/psd_fit_stats.csv")" = "time_min,x10_um,x50_um,x80_um,source" ] || fail "psd_fit_stats.csv header"
+[ "$(wc -l < "$work/good/psd_fit_stats.csv")" -eq 17 ] || fail "psd_fit_stats.csv rows: $(wc -l < "$work/good/psd_fit_stats.csv")"
 awk -F, 'NR > 1 { if (($5 in last) && !($4 < last[$5])) { print "x80 rose at " $1 " min (" $5 ")"; bad = 1 }
                   last[$5] = $4; if ($4 == "nan") { print "x80 nan at " $1; bad = 1 } }
-         END { exit bad }' "$work/good/psd_stats.csv" > "$work/stats.diff" || fail "psd_stats.csv: $(cat "$work/stats.diff")"
+         END { exit bad }' "$work/good/psd_fit_stats.csv" > "$work/stats.diff" || fail "psd_fit_stats.csv: $(cat "$work/stats.diff")"
 # At t = 0 the fitted distribution is the feed: the same statistics as measured.
-[ "$(sed -n 2p "$work/good/psd_stats.csv" | cut -d, -f1-4)" = "$(sed -n 10p "$work/good/psd_stats.csv" | cut -d, -f1-4)" ] \
-  || fail "psd_stats.csv: measured and fitted feed differ"
+# (Every number is the shortest exact text: the fitted feed is the measured one after normalisation,
+# equal to round-off, 1e-12 relative.)
+awk -F, 'NR == 2 { for (k = 1; k <= 4; ++k) m[k] = $k }
+         NR == 10 { for (k = 1; k <= 4; ++k) { d = $k - m[k]; if (d < 0) d = -d; if (d > 1e-12 * (m[k] < 0 ? -m[k] : m[k])) bad = 1 } }
+         END { exit bad }' "$work/good/psd_fit_stats.csv" || fail "psd_fit_stats.csv: measured and fitted feed differ"
 grep -q "^alpha," "$work/good/params.csv" || fail "alpha row"
 grep -q "<svg" "$work/good/report.html" || fail "no inline SVG in report.html"
 grep -q "Cumulative breakage function of class 1" "$work/good/report.html" || fail "no breakage-function chart"
@@ -40,6 +43,37 @@ grep -q "1 iterations" "$work/one_iteration.log" || fail "--max-iterations 1: $(
 grep -q "did not report convergence" "$work/one_iteration.log" || fail "--max-iterations 1: no warning"
 grep -q "the optimiser did not converge" "$work/one_iteration.log" || fail "--max-iterations 1: no exit-3 line"
 [ -s "$work/one_iteration/params.csv" ] || fail "--max-iterations 1: params.csv not written"
+
+# Provenance (issue 19, item 4): '#' lines above the exact header, which every reader skips: the
+# status, the command, the data file and its SHA-256 (as sha256sum prints it), the version.
+data="$root/datasets/psd/austin_30_synthetic.csv"
+p="$work/good/params.csv"
+grep -q "^# status: converged (" "$p" || fail "params.csv: no '# status: converged' line: $(head -3 "$p")"
+grep -q "^# command: millpbm fit .*austin_30_synthetic.csv --relative-error 0.01 --out" "$p" || fail "params.csv: no command line"
+grep -qx "# data: $data" "$p" || fail "params.csv: no data line"
+[ "$(sed -n 's/^# data_sha256: //p' "$p")" = "$(sha256sum "$data" | cut -d' ' -f1)" ] || fail "params.csv: data_sha256 is not sha256sum's"
+grep -q "^# millpbm_version: millpbm [0-9]" "$p" || fail "params.csv: no version"
+[ "$(grep -v '^#' "$p" | head -1)" = "$(grep -m1 -v '^#' "$p")" ] && [ "$(grep -c '^name,value' "$p")" -eq 1 ] || fail "params.csv: header"
+grep -q "^# status: not converged (" "$work/one_iteration/params.csv" || fail "exit 3 fit: no '# status: not converged' line"
+# predict refuses the parameters of a fit that did not converge: exit 2, nothing written.
+case30="$root/datasets/psd/austin_30_synthetic.toml"
+"$millpbm" predict "$case30" --params "$work/one_iteration/params.csv" --out "$work/unconverged" > "$work/unconverged.log" 2>&1
+rc=$?; [ $rc -eq 2 ] || fail "predict --params of a non-converged fit: exit $rc, expected 2: $(cat "$work/unconverged.log")"
+grep -q "params.csv: the fit did not converge" "$work/unconverged.log" && grep -q -- "--allow-unconverged" "$work/unconverged.log" \
+  || fail "predict --params of a non-converged fit: $(cat "$work/unconverged.log")"
+[ -e "$work/unconverged" ] && fail "predict --params of a non-converged fit wrote $work/unconverged"
+"$millpbm" predict "$case30" --params "$work/one_iteration/params.csv" --allow-unconverged --out "$work/unconverged" \
+  > "$work/unconverged.log" 2>&1 || fail "--allow-unconverged: $(cat "$work/unconverged.log")"
+grep -q "warning: .*did not converge" "$work/unconverged.log" || fail "--allow-unconverged: no warning"
+# A converged fit: predict says which values it replaced (old -> new), and psd.h5 records the
+# params file with its SHA-256 and the case actually run (case_text with the fitted values).
+"$millpbm" predict "$case30" --params "$p" --out "$work/forecast" > "$work/forecast.log" 2>&1 || fail "predict --params"
+a=$(grep '^a_per_min,' "$p" | cut -d, -f2)
+grep -qF "selection.a_per_min 0.8 → $a" "$work/forecast.log" || fail "predict does not print a_per_min 0.8 → $a: $(cat "$work/forecast.log")"
+grep -qF "breakage.phi 0.55 → $(grep '^phi,' "$p" | cut -d, -f2)" "$work/forecast.log" || fail "predict does not print phi"
+grep -aqF "a_per_min = $a  # --params $p: was 0.8" "$work/forecast/psd.h5" || fail "psd.h5: case_text is not the case run"
+grep -aqF "$(sha256sum "$p" | cut -d' ' -f1)" "$work/forecast/psd.h5" || fail "psd.h5: no params file hash"
+grep -aqF "selection.a_per_min: 0.8 -> $a" "$work/forecast/psd.h5" || fail "psd.h5: no parameters_replaced"
 
 # Lab dialects of the same numbers (issue 11, item 1) fit to byte-identical params.csv.
 data="$root/datasets/psd/austin_30_synthetic.csv"
@@ -60,8 +94,11 @@ for dialect in excel_de.csv:"" laser_fine_first.txt:"--quantity retained_fractio
   # shellcheck disable=SC2086
   "$millpbm" fit "$work/$file" --relative-error 0.01 $extra --out "$work/dialect_$file" > "$work/dialect_$file.log" 2>&1 \
     || fail "dialect $file: $(cat "$work/dialect_$file.log")"
-  cmp -s "$work/good/params.csv" "$work/dialect_$file/params.csv" \
-    || fail "dialect $file: params.csv differs from the canonical file's: $(diff "$work/good/params.csv" "$work/dialect_$file/params.csv" | head -5)"
+  # The parameters byte for byte; the '#' provenance lines name each file's own command and hash.
+  grep -v '^#' "$work/good/params.csv" > "$work/good_params.rows"
+  grep -v '^#' "$work/dialect_$file/params.csv" > "$work/dialect_$file.rows"
+  cmp -s "$work/good_params.rows" "$work/dialect_$file.rows" \
+    || fail "dialect $file: params.csv differs from the canonical file's: $(diff "$work/good_params.rows" "$work/dialect_$file.rows" | head -5)"
 done
 # Every start fit chains: free-k with κ(F) starts from a first-order free-k fit, which starts from a
 # power-law fit; values that came back on a bound must still be accepted as starts.
@@ -93,10 +130,10 @@ grep -q "Function tolerance reached" "$work/loose.log" || fail "--ftol 1e-2: $(c
 # shipped .toml's exact √2 edges differ from the file's 6 digits). Agreement to 1e-6 in mass
 # fraction: both integrate at rtol 1e-8; lost kinetics or rounded values differ by far more.
 case_file="$work/round_trip.toml"
-same_prediction() {  # fit folder, predict folder, rows, name: psd.csv equals psd_fit.csv's predictions
+same_prediction() {  # fit folder, predict folder, rows, name: psd.csv (minutes, as psd_fit.csv) equals psd_fit.csv's predictions
   awk -F, -v rows="$3" 'FNR == 1 { next }
-           NR == FNR { fitted[$1 * 60 "," $2] = $6; next }
-           { key = $1 "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
+           NR == FNR { fitted[($1 + 0) "," $2] = $6; next }
+           { key = ($1 + 0) "," $2; if (!(key in fitted)) { print "no fitted value at " key; bad = 1; next }
              d = $5 - fitted[key]; if (d < 0) d = -d; if (d > 1e-6) { print key ": predict " $5 ", fit " fitted[key]; bad = 1 }
              n++ }
            END { if (n != rows) { print n " rows compared"; bad = 1 } exit bad }' \
