@@ -97,8 +97,6 @@ struct FitProblem::Impl {
 
   bool evaluate_uncached(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>* jac,
                          std::vector<std::vector<double>>* predicted = nullptr) const {
-    if (jac && model->definition().kinetics == KineticsForm::distributed_strength)
-      return evaluate_with_differences(internal, r, *jac, predicted);
     const std::vector<double> values = to_values(internal);
     ModelInstance instance;
     try {
@@ -137,13 +135,14 @@ struct FitProblem::Impl {
 
   // The model at times_s and, with `sensitivities`, ∂m/∂θ of every free parameter (each scaled by
   // `chain`): in closed form where it applies (estimation/exact_sensitivities.h), integrated by CVODES
-  // otherwise, the sensitivities of every free parameter in one call (SensitivityKernel; two
-  // populations: SubClassSensitivityKernel, estimation/subclass_sensitivities.h). Throws
+  // otherwise, the sensitivities of every free parameter in one call (SensitivityKernel; a
+  // distributed strength or two populations: SubClassSensitivityKernel,
+  // estimation/subclass_sensitivities.h). Throws
   // std::runtime_error when CVODES fails.
   SensitivityTrajectory forward(const ModelInstance& instance, std::span<const double> times_s, bool sensitivities,
                                 const std::vector<double>& chain) const {
     const std::size_t nf = sensitivities ? free.size() : 0;
-    if (instance.model->kinetics().two_population()) {  // exact sensitivities with sub-classes
+    if (instance.model->kinetics().distributed_strength()) {  // exact sensitivities with sub-classes
       ++integrated_solves;
       return solve_subclass_sensitivities(instance, std::span<const std::size_t>(free.data(), nf),
                                           std::span<const double>(chain.data(), nf), feed, times_s,
@@ -163,34 +162,6 @@ struct FitProblem::Impl {
     return solve_with_sensitivities(*instance.model, feed, times_s, nf, terms, options.integration);
   }
   mutable std::size_t closed_form_solves = 0, integrated_solves = 0;
-
-  // The distributed strength has no sensitivity kernel (its state has sub-classes): ∂r/∂internal by
-  // central differences of the forward solve, step h = 1e-3 (|x| + 0.1) in internal coordinates,
-  // forward differences where x − h leaves the bounds (cv at 0). The error is about h² (truncation)
-  // + rtol/h (the integration's, rtol 1e-8 by default): 1e-5 to 1e-4 relative, enough for
-  // Levenberg–Marquardt and the covariance (noise-free data still fit exactly: there r = 0), 2P
-  // forward solves per Jacobian.
-  bool evaluate_with_differences(const std::vector<double>& internal, std::vector<double>& r, std::vector<double>& jac,
-                                 std::vector<std::vector<double>>* predicted) const {
-    if (!evaluate_uncached(internal, r, nullptr, predicted)) return false;
-    const std::size_t nf = free.size(), nr = r.size();
-    jac.assign(nr * nf, 0.0);
-    std::vector<double> x = internal, r_plus, r_minus;
-    for (std::size_t k = 0; k < nf; ++k) {
-      const Parameter& p = parameters[free[k]];
-      const double lower = p.log_scale ? std::log(p.lower) : p.lower;
-      const double h = 1e-3 * (std::abs(internal[k]) + 0.1);
-      const bool central = internal[k] - h >= lower;
-      x[k] = internal[k] + h;
-      if (!evaluate_uncached(x, r_plus, nullptr)) return false;
-      x[k] = central ? internal[k] - h : internal[k];
-      if (central && !evaluate_uncached(x, r_minus, nullptr)) return false;
-      const std::vector<double>& base = central ? r_minus : r;
-      for (std::size_t o = 0; o < nr; ++o) jac[o * nf + k] = (r_plus[o] - base[o]) / (central ? 2.0 * h : h);
-      x[k] = internal[k];
-    }
-    return true;
-  }
 
   // Model classes summed onto the sieve classes, per time.
   std::vector<std::vector<double>> to_sieve_grid(const std::vector<std::vector<double>>& model_mass) const {
@@ -1292,18 +1263,11 @@ FitResult estimate(const MeasuredPsd& data, const FitOptions& options) {
   if (options.model == "free-k" && options.austin_start_for_free_k) return fit_from_power_law(data, options, clock_start);
 
   FitProblem fp(data, options);
-  // Not for the distributed strength: its Jacobian costs 2P forward solves (central differences),
-  // too many to spend on every trial point.
-  fp.reuse_jacobians(options.jacobian == JacobianType::kSensitivities &&
-                     options.kinetics != KineticsForm::distributed_strength);
+  fp.reuse_jacobians(options.jacobian == JacobianType::kSensitivities);
   const std::size_t nf = fp.free_index().size();
   FitResult res;
   res.model = options.model;
-  // The distributed strength has no sensitivity kernel: its Jacobian is always differenced.
-  res.jacobian =
-      options.kinetics == KineticsForm::distributed_strength && options.jacobian == JacobianType::kSensitivities
-          ? "central differences (distributed strength)"
-          : JacobianTypeToString(options.jacobian);
+  res.jacobian = JacobianTypeToString(options.jacobian);
   res.warnings = options.input_warnings;
   if (auto warning = coarse_grid_warning(data, options)) res.warnings.push_back(*warning);
 

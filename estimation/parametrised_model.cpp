@@ -167,8 +167,9 @@ ModelInstance ParametrisedModel::instantiate(std::span<const double> v) const {
 
   PopulationKinetics kinetics;
   if (definition_.kinetics == KineticsForm::distributed_strength) {
-    // kinetics_parameter stays unset: the sensitivity kernel has no lanes for sub-classes, and the
-    // fit differentiates this model numerically (estimation/README.md).
+    // kinetics_parameter stays unset (SensitivityKernel has no sub-classes); the fit's
+    // sensitivities come from SubClassSensitivityKernel (estimation/subclass_sensitivities.h).
+    out.strength_parameter = kinetics_parameter_;
     out.kinetics_c = v[kinetics_parameter_];
     kinetics = make_distributed_strength_kinetics(out.kinetics_c);
   } else if (definition_.kinetics == KineticsForm::two_population) {

@@ -7,9 +7,8 @@
 //   free-b         a_per_min, alpha, mu_um, lambda         + B_<i>_1 free (i = 3..n, B_21 = 1), for a
 //                  mono-size feed: a nonparametric B, normalisable (b_ij = b_{i−j+1,1}, geometric grid)
 // and optionally the non-first-order factor κ(F; c) of src/pbm/kinetics.h as parameter kinetics_c,
-// or a distributed strength as parameter kinetics_cv (no sensitivity kernel: the fit uses central
-// differences for it), or two populations as kinetics_f and kinetics_r (exact sensitivities by
-// estimation/subclass_sensitivities.h).
+// or a distributed strength as parameter kinetics_cv, or two populations as kinetics_f and
+// kinetics_r (both with sub-classes: exact sensitivities by estimation/subclass_sensitivities.h).
 #pragma once
 
 #include <cstddef>
@@ -90,6 +89,8 @@ struct ModelInstance {
   std::size_t kinetics_parameter = static_cast<std::size_t>(-1);  // index of kinetics_c, if present
   // Two populations: the index of kinetics_f (kinetics_r follows it), if present.
   std::size_t two_population_first = static_cast<std::size_t>(-1);
+  // A distributed strength: the index of kinetics_cv, if present (SubClassSensitivityKernel).
+  std::size_t strength_parameter = static_cast<std::size_t>(-1);
 };
 
 class ParametrisedModel {

@@ -21,8 +21,8 @@ SubClassSensitivityKernel::SubClassSensitivityKernel(const ModelInstance& instan
       n_(instance.model->size()),
       per_(instance.model->kinetics().sub_classes()),
       states_(instance.model->state_size()) {
-  if (!instance.model->kinetics().two_population())
-    throw std::invalid_argument("SubClassSensitivityKernel: the model has no two populations");
+  if (!instance.model->kinetics().distributed_strength())
+    throw std::invalid_argument("SubClassSensitivityKernel: the model has no sub-classes");
   if (scale_.size() != parameters_.size())
     throw std::invalid_argument("SubClassSensitivityKernel: one scale per parameter");
   x0_.assign(states_, 0.0);
@@ -37,13 +37,19 @@ std::vector<double> SubClassSensitivityKernel::initial(std::span<const double> c
   std::vector<double> y((np + 1) * states_, 0.0);
   const std::vector<double> x = instance_.model->initial_state(class_mass);
   std::copy(x.begin(), x.end(), y.begin());
-  // x_im(0) = w_m m_i(0) with w = {f, 1 − f}: only f moves the initial state.
+  // x_im(0) = w_m m_i(0): only the weights' parameters move the initial state, f of two populations
+  // (w = {f, 1 − f}) and cv of a distributed strength (∂w_m/∂cv).
+  const StrengthDistribution& d = *instance_.model->kinetics().strength;
   for (std::size_t q = 0; q < np; ++q) {
-    if (parameters_[q] != instance_.two_population_first) continue;
     double* s = &y[(q + 1) * states_];
-    for (std::size_t i = 0; i < n_; ++i) {
-      s[i * per_] = scale_[q] * class_mass[i];
-      s[i * per_ + 1] = -scale_[q] * class_mass[i];
+    if (parameters_[q] == instance_.two_population_first) {
+      for (std::size_t i = 0; i < n_; ++i) {
+        s[i * per_] = scale_[q] * class_mass[i];
+        s[i * per_ + 1] = -scale_[q] * class_mass[i];
+      }
+    } else if (parameters_[q] == instance_.strength_parameter) {
+      for (std::size_t i = 0; i < n_; ++i)
+        for (std::size_t m = 0; m < per_; ++m) s[i * per_ + m] = scale_[q] * d.weight_derivative[m] * class_mass[i];
     }
   }
   return y;
@@ -80,17 +86,39 @@ void SubClassSensitivityKernel::apply_parameter_derivative(std::size_t q, const 
       model.breakage().birth(v_, birth_);
     // Breakage: w_m ∂b V; f: ∂w_m b V with ∂w = {1, −1}.
     for (std::size_t i = 0; i < n; ++i) {
-      out[i * per] += (breakage ? d.weight[0] : 1.0) * birth_[i];
-      out[i * per + 1] += (breakage ? d.weight[1] : -1.0) * birth_[i];
+      if (breakage) {
+        for (std::size_t m = 0; m < per; ++m) out[i * per + m] += d.weight[m] * birth_[i];
+      } else {
+        out[i * per] += birth_[i];
+        out[i * per + 1] -= birth_[i];
+      }
     }
   }
-  if (p == in.two_population_first + 1) {  // r: s = {1, r}, ∂s = {0, 1}
+  // (two_population_first is npos without two populations: npos + 1 would wrap to parameter 0.)
+  if (in.two_population_first < in.drate_per_s.size() && p == in.two_population_first + 1) {  // r: s = {1, r}, ∂s = {0, 1}
     for (std::size_t j = 0; j < n; ++j) v_[j] = k[j] * x[j * per + 1];
     model.breakage().birth(v_, birth_);
     for (std::size_t i = 0; i < n; ++i) {
       out[i * per] += d.weight[0] * birth_[i];
       out[i * per + 1] += d.weight[1] * birth_[i] - k[i] * x[i * per + 1];
     }
+  }
+  if (p == in.strength_parameter) {
+    // cv moves the nodes and the weights: ∂w_m Σ_j b_ij V_j + w_m Σ_j b_ij k_j Σ_m' ∂s_m' x_jm'
+    // − ∂s_m k_i x_im.
+    for (std::size_t j = 0; j < n; ++j) v_[j] = k[j] * strength_sum(j);
+    model.breakage().birth(v_, birth_);
+    double* dbirth = scratch_.data();
+    for (std::size_t j = 0; j < n; ++j) {
+      double s = 0.0;
+      for (std::size_t m = 0; m < per; ++m) s += d.node_derivative[m] * x[j * per + m];
+      v_[j] = k[j] * s;
+    }
+    model.breakage().birth(v_, {dbirth, n});
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t m = 0; m < per; ++m)
+        out[i * per + m] += d.weight_derivative[m] * birth_[i] + d.weight[m] * dbirth[i] -
+                            d.node_derivative[m] * k[i] * x[i * per + m];
   }
   for (std::size_t e = 0; e < states_; ++e) out[e] *= scale_[q];
 }

@@ -1,11 +1,15 @@
-// Exact forward sensitivities of a model with sub-classes (two-population kinetics, docs/science.md
-// §3.2), where the state x holds M sub-classes per class and the right-hand side is linear,
+// Exact forward sensitivities of a model with sub-classes (a distributed strength, docs/science.md
+// §3.1, and two-population kinetics, §3.2), where the state x holds M sub-classes per class and the
+// right-hand side is linear,
 //   dx_im/dt = (A x)_im = w_m Σ_{j<i} b_ij V_j − s_m k_i x_im,   V_j = k_j Σ_m' s_m' x_jm'.
-// For every parameter θ_p (selection, breakage, f, r) the sensitivity σ_p = ∂x/∂θ_p obeys
+// For every parameter θ_p (selection, breakage, cv; f, r) the sensitivity σ_p = ∂x/∂θ_p obeys
 //   dσ_p/dt = A σ_p + (∂A/∂θ_p) x,   σ_p(0) = (∂w_m/∂θ_p) m_i(0)
-// (the feed is shared over the populations by w_m = {f, 1 − f}, so σ_f(0) = {m(0), −m(0)}), with
+// (the feed is shared over the sub-classes by w_m: σ_f(0) = {m(0), −m(0)}, σ_cv(0) = ∂w_m/∂cv m(0)),
+// with
 //   ∂A/∂θ_p x:  selection:  w_m (B − I)-birth of ∂k_j S_j − s_m ∂k_i x_im       (S_j = Σ_m s_m x_jm)
 //               breakage:   w_m Σ_j (∂b_ij/∂θ) V_j
+//               cv:         ∂w_m Σ_j b_ij V_j + w_m Σ_j b_ij k_j Σ_m' ∂s_m' x_jm' − ∂s_m k_i x_im
+//                           (∂s_m/∂cv, ∂w_m/∂cv of the Gauss rule: src/pbm/kinetics.h)
 //               f:          ∂w_m Σ_j b_ij V_j,  ∂w = {1, −1}
 //               r:          w_m Σ_j b_ij k_j x_j2 − [m = 2] k_i x_i2.
 // The augmented system is integrated by CVODES with its Newton system, block lower triangular
@@ -13,7 +17,7 @@
 // (ModelEvaluator::solve_newton): x_0 = M⁻¹ b_0, x_p = M⁻¹ (b_p + γ A_p x_0), exact because A does
 // not depend on the state. These derivatives are exact to the integration's accuracy (not finite
 // differences); tests/estimation/two_population_test.cpp holds them against central
-// differences at tight tolerance.
+// differences at tight tolerance, for both forms.
 #pragma once
 
 #include <cstddef>
@@ -28,7 +32,7 @@ namespace millpbm::estimation {
 class SubClassSensitivityKernel {
  public:
   // `parameters`: indices into the model's parameters; `scale`: the chain-rule factor of each (its
-  // value for a log-scaled one). Throws std::invalid_argument unless the model has two populations.
+  // value for a log-scaled one). Throws std::invalid_argument unless the model has sub-classes.
   SubClassSensitivityKernel(const ModelInstance& instance, std::vector<std::size_t> parameters,
                             std::vector<double> scale);
 

@@ -48,12 +48,13 @@ class PowerFactor final : public EffectivenessFactor {
   double c_;
 };
 
-// Eigenvalues of the symmetric tridiagonal matrix (diagonal d, off-diagonal e[1..n−1]) and the first
-// component of each normalised eigenvector, by the implicit QL iteration (tql2 of EISPACK, as in
-// Golub & Welsch 1969). On return d holds the eigenvalues, `first` the first components.
-void tridiagonal_eigen(std::vector<double>& d, std::vector<double> e, std::vector<double>& first) {
+// Eigenvalues of the symmetric tridiagonal matrix (diagonal d, off-diagonal e[1..n−1]) and its
+// normalised eigenvectors, by the implicit QL iteration (tql2 of EISPACK, as in
+// Golub & Welsch 1969). On return d holds the eigenvalues, `z` the eigenvectors (column k, of
+// eigenvalue d[k], at z[i·n + k]).
+void tridiagonal_eigen(std::vector<double>& d, std::vector<double> e, std::vector<double>& z) {
   const std::size_t n = d.size();
-  std::vector<double> z(n * n, 0.0);  // eigenvectors, column k at z[i·n + k]
+  z.assign(n * n, 0.0);  // eigenvectors, column k at z[i·n + k]
   for (std::size_t i = 0; i < n; ++i) z[i * n + i] = 1.0;
   for (std::size_t i = 1; i < n; ++i) e[i - 1] = e[i];
   e[n - 1] = 0.0;
@@ -102,7 +103,6 @@ void tridiagonal_eigen(std::vector<double>& d, std::vector<double> e, std::vecto
       e[m] = 0.0;
     }
   }
-  first.assign(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(n));
 }
 
 }  // namespace
@@ -117,30 +117,61 @@ StrengthDistribution gamma_strength_distribution(double cv, std::size_t nodes) {
   if (cv < 1e-8) {
     out.node.assign(nodes, 1.0);
     out.weight.assign(nodes, 1.0 / static_cast<double>(nodes));
+    out.node_derivative.assign(nodes, 0.0);
+    out.weight_derivative.assign(nodes, 0.0);
     return out;
   }
   // Gamma(shape α, scale θ) with mean αθ = 1, variance αθ² = cv²; s = θ x, x ~ Gamma(α, 1) whose
   // weight x^(α−1) e^(−x) is the generalised-Laguerre one with a = α − 1: Jacobi matrix diagonal
   // 2k + a + 1, off-diagonal √(k (k + a)) (k = 1..M−1).
   const double alpha = 1.0 / (cv * cv), theta = cv * cv, a = alpha - 1.0;
-  std::vector<double> diagonal(nodes), off(nodes, 0.0), first;
+  std::vector<double> diagonal(nodes), off(nodes, 0.0), z;
   for (std::size_t k = 0; k < nodes; ++k) {
     const double kk = static_cast<double>(k);
     diagonal[k] = 2.0 * kk + a + 1.0;
     if (k > 0) off[k] = std::sqrt(kk * (kk + a));
   }
-  tridiagonal_eigen(diagonal, off, first);
+  // ∂/∂a of the off-diagonal, ½ √(k/(k + a)); the diagonal's is 1 (the identity: it moves every
+  // eigenvalue by 1 and no eigenvector, so it is added exactly, not through the sums below).
+  std::vector<double> off_derivative(nodes, 0.0);
+  for (std::size_t k = 1; k < nodes; ++k) {
+    const double kk = static_cast<double>(k);
+    off_derivative[k] = 0.5 * std::sqrt(kk / (kk + a));
+  }
+  tridiagonal_eigen(diagonal, off, z);
+  const std::size_t n = nodes;
+  // (v_lᵀ J'_off v_j): the off-diagonal part of ∂J/∂a between eigenvectors l and j.
+  auto coupling = [&](std::size_t l, std::size_t j) {
+    double c = 0.0;
+    for (std::size_t i = 1; i < n; ++i)
+      c += off_derivative[i] * (z[(i - 1) * n + l] * z[i * n + j] + z[i * n + l] * z[(i - 1) * n + j]);
+    return c;
+  };
   std::vector<std::size_t> order(nodes);
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) { return diagonal[x] < diagonal[y]; });
-  double total = 0.0;
-  for (std::size_t k : order) {
-    out.node.push_back(theta * diagonal[k]);
-    out.weight.push_back(first[k] * first[k]);
+  // a = 1/cv² − 1, so ∂a/∂cv = −2/cv³. Node s_j = θ λ_j: ∂s_j/∂cv = 2 cv λ_j − (2/cv) ∂λ_j/∂a with
+  // ∂λ_j/∂a = 1 + v_jᵀ J'_off v_j, written (2/cv)(s_j − 1 − v_jᵀ J'_off v_j) so that the two O(1/cv)
+  // terms cancel exactly. Weight w_j = v_j[0]²: ∂w_j/∂a = 2 v_j[0] Σ_{l≠j} v_l[0] (v_lᵀ J'_off v_j)/(λ_j − λ_l).
+  double total = 0.0, total_derivative = 0.0;
+  for (std::size_t j : order) {
+    const double s = theta * diagonal[j];
+    out.node.push_back(s);
+    out.node_derivative.push_back(2.0 / cv * (s - 1.0 - coupling(j, j)));
+    double dv0 = 0.0;
+    for (std::size_t l = 0; l < n; ++l)
+      if (l != j) dv0 += z[l] * coupling(l, j) / (diagonal[j] - diagonal[l]);
+    out.weight.push_back(z[j] * z[j]);
+    out.weight_derivative.push_back(2.0 * z[j] * dv0 * (-2.0 / (cv * cv * cv)));
     total += out.weight.back();
+    total_derivative += out.weight_derivative.back();
   }
-  // The weights sum to μ0 = 1 up to roundoff; renormalised so that mass is conserved exactly.
-  for (double& w : out.weight) w /= total;
+  // The weights sum to μ0 = 1 up to roundoff; renormalised so that mass is conserved exactly (and
+  // their derivatives with the quotient rule, so that Σ ∂w_m/∂cv = 0 exactly too).
+  for (std::size_t m = 0; m < nodes; ++m) {
+    out.weight_derivative[m] = (out.weight_derivative[m] - out.weight[m] / total * total_derivative) / total;
+    out.weight[m] /= total;
+  }
   return out;
 }
 

@@ -49,10 +49,15 @@ struct StrengthDistribution {
   double fraction = 1.0, ratio = 1.0;  // two_population: f and r
   std::vector<double> node;    // s_m; gamma: ascending, Σ w_m s_m = 1; two_population: {1, r}
   std::vector<double> weight;  // w_m >= 0, Σ w_m = 1
+  // gamma: ∂s_m/∂cv and ∂w_m/∂cv (the fit's exact sensitivities in kinetics_cv); 0 below cv = 1e-8,
+  // where the nodes are 1 and every class mass has ∂m_i/∂cv = 0 (m depends on cv through cv²).
+  // Empty for two populations.
+  std::vector<double> node_derivative, weight_derivative;
 };
 // The M-point rule (Golub–Welsch: the eigenvalues of the generalised-Laguerre Jacobi matrix with
 // α = 1/cv², scaled by cv²). Exact for the moments E[s^r], r < 2M: mean 1, variance cv². cv = 0
-// gives M nodes at 1 (first order). Throws std::invalid_argument for cv < 0 or not finite, or M = 0.
+// gives M nodes at 1 (first order). The derivatives in cv come from first-order perturbation of the
+// Jacobi matrix's eigenpairs (exact to rounding, ~1e-16/cv). Throws std::invalid_argument for cv < 0 or not finite, or M = 0.
 StrengthDistribution gamma_strength_distribution(double cv, std::size_t nodes = kStrengthNodes);
 // Nodes {1, r}, weights {f, 1 − f}: m_1(t)/m_1(0) = f e^(−k_1 t) + (1 − f) e^(−r k_1 t) exactly. f = 1
 // or r = 1 is first order. Throws std::invalid_argument, the message starting with "f" or "r", for f

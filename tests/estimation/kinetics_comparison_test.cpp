@@ -1,7 +1,7 @@
 // --compare-kinetics (estimation/kinetics_comparison.h) as a specification, on synthetic data made
 // with the PBM itself (tests/estimation/synthetic.h): first-order data are not rejected; data of each
 // non-first-order candidate are, and the generating candidate has the lowest AIC. Also a fit of the
-// distributed strength alone (its finite-difference Jacobian) recovers cv from noise-free data.
+// distributed strength alone (its exact sensitivities) recovers cv from noise-free data.
 #include "estimation/kinetics_comparison.h"
 
 #include <gtest/gtest.h>
@@ -104,12 +104,14 @@ TEST(KineticsComparison, DistributedStrengthFitRecoversCvFromNoiseFreeData) {
   const MeasuredPsd data = synthetic_psd(model, c.truth, c.feed, kLongTimesMin);
   FitOptions o = testing::tight_options("austin");
   o.kinetics = KineticsForm::distributed_strength;
-  // The finite-difference Jacobian (about 1e-5 relative) limits how close Ceres gets: 1e-4.
+  // With the exact sensitivities (estimation/subclass_sensitivities.h) as close as the other models
+  // get from noise-free data: 1e-6 (the differenced Jacobian it had before reached 1e-4).
   o.function_tolerance = 1e-12;
   o.gradient_tolerance = 1e-12;
   const FitResult res = fit(data, o);
+  EXPECT_EQ(res.jacobian, "sensitivities");
   for (std::size_t p = 0; p < c.truth.size(); ++p)
-    EXPECT_NEAR(res.parameters[p].value, c.truth[p], 1e-4 * std::max(1.0, std::abs(c.truth[p])))
+    EXPECT_NEAR(res.parameters[p].value, c.truth[p], 1e-6 * std::max(1.0, std::abs(c.truth[p])))
         << res.parameters[p].name;
 }
 

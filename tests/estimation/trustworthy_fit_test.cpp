@@ -64,9 +64,8 @@ double norm(const std::vector<double>& v) {
 // Δ would make the quotient Δ/h) and its derivative is the one the fit uses. With steps h1 = 1e-3
 // and h2 = 1e-4 (internal units) the quotient at h2 errs by the curvature, about a ninth of the
 // quotients' difference (Richardson), plus the solver's rounding, ε‖r‖/h2 with ε = 1e-9 (the
-// integrations here run at rtol 1e-11), plus 2e-3 of the column for the Jacobians that are
-// themselves differences (the distributed strength's: one-sided at a bound with step
-// 1e-3 (|x| + 0.1), up to 1e-2 at |x| = 10, hence 1e-2 of the column there).
+// integrations here run at rtol 1e-11), plus 2e-3 of the column (every model's Jacobian is exact
+// now, the distributed strength's included: estimation/subclass_sensitivities.h).
 void expect_continuous_at_bounds(const FitProblem& fp, const std::string& what, double jacobian_error) {
   const auto& params = fp.parameters();
   const auto& free = fp.free_index();
@@ -136,8 +135,7 @@ TEST(Continuity, EveryModelAndKineticsIsContinuousWithExactDerivativesAtEveryBou
       if (model != "free-k") o.freed = {"delta"};
       if (model == "free-b") o.freed.clear();
       const FitProblem fp(data, o);
-      expect_continuous_at_bounds(fp, model + " with " + KineticsFormToString(form) + " kinetics",
-                                  form == KineticsForm::distributed_strength ? 1e-2 : 2e-3);
+      expect_continuous_at_bounds(fp, model + " with " + KineticsFormToString(form) + " kinetics", 2e-3);
     }
 }
 

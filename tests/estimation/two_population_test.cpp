@@ -114,6 +114,63 @@ TEST(TwoPopulationSensitivities, EveryParameterAgreesWithCentralDifferences) {
   }
 }
 
+// The distributed strength's sensitivities (five sub-classes per class, kinetics_cv moving the nodes
+// and the weights of the Gauss rule) against the same central differences, at cv = 0.6 and 1.5 and
+// near first order (cv = 0.02, where ∂m/∂cv is small: ∝ cv).
+// The distributed strength's sensitivities (five sub-classes per class, kinetics_cv moving the nodes
+// and the weights of the Gauss rule) against central differences of forward solves at rtol 1e-12,
+// at cv = 0.6 and 1.5 and near first order (cv = 0.02, where ∂m/∂cv ∝ cv is small). The steps as
+// above; for cv, whose scale is cv itself, Richardson-extrapolated with h = 1e-2 cv: truncation
+// ~(h/cv)⁴ = 1e-8, rounding ~1e-12/h.
+TEST(DistributedStrengthSensitivities, EveryParameterAgreesWithCentralDifferences) {
+  for (double cv : {0.6, 1.5, 0.02}) {
+    AustinCase c;
+    c.def.kinetics = KineticsForm::distributed_strength;
+    c.truth.push_back(cv);
+    const ParametrisedModel model(c.def);
+    ASSERT_EQ(model.default_parameters().back().name, "kinetics_cv");
+    const std::vector<std::size_t> params = all_parameters(model);
+    std::vector<double> scale(params.size(), 1.0);
+    scale[0] = c.truth[0];  // a chain-rule factor: ln a as the fit sees it
+    const std::vector<double> t = times_s();
+    const SensitivityTrajectory s =
+        solve_subclass_sensitivities(model.instantiate(c.truth), params, scale, c.feed, t, tight());
+    SolverOptions so;
+    so.relative_tolerance = 1e-12;
+    so.absolute_tolerance = 1e-16;
+    auto central = [&](std::size_t p, double h) {
+      std::vector<double> plus = c.truth, minus = c.truth;
+      plus[p] += h;
+      minus[p] -= h;
+      const Trajectory a = make_cvode_solver()->solve(*model.instantiate(plus).model, c.feed, t, so);
+      const Trajectory b = make_cvode_solver()->solve(*model.instantiate(minus).model, c.feed, t, so);
+      std::vector<std::vector<double>> d(t.size(), std::vector<double>(c.feed.size()));
+      for (std::size_t q = 0; q < t.size(); ++q)
+        for (std::size_t i = 0; i < c.feed.size(); ++i)
+          d[q][i] = scale[p] * (a.mass_fraction[q][i] - b.mass_fraction[q][i]) / (2.0 * h);
+      return d;
+    };
+    for (std::size_t p = 0; p < params.size(); ++p) {
+      const bool is_cv = p + 1 == params.size();
+      const double h = is_cv ? 1e-2 * cv : 1e-4 * (std::abs(c.truth[p]) + 0.1);
+      std::vector<std::vector<double>> fd = central(p, h);
+      if (is_cv) {
+        const std::vector<std::vector<double>> half = central(p, h / 2.0);
+        for (std::size_t q = 0; q < t.size(); ++q)
+          for (std::size_t i = 0; i < c.feed.size(); ++i) fd[q][i] = (4.0 * half[q][i] - fd[q][i]) / 3.0;
+      }
+      double largest = 0.0, worst = 0.0;
+      for (std::size_t q = 0; q < t.size(); ++q)
+        for (std::size_t i = 0; i < c.feed.size(); ++i) {
+          largest = std::max(largest, std::abs(fd[q][i]));
+          worst = std::max(worst, std::abs(fd[q][i] - s.sensitivity[q][p][i]));
+        }
+      ASSERT_GT(largest, 0.0) << model.default_parameters()[p].name;
+      EXPECT_LT(worst / largest, 1e-6) << model.default_parameters()[p].name << " cv " << cv;
+    }
+  }
+}
+
 // The fit integrates with the sensitivities following the state's steps (no error control) at
 // rtol 1e-8: still within 1e-5 of the error-controlled rtol 1e-12 sensitivities, because the
 // augmented system is linear and its Newton solve exact.

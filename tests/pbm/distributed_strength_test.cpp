@@ -49,6 +49,41 @@ TEST(StrengthDistribution, GammaQuadratureHasUnitMeanAndTheGammasMomentsUpToTheN
   }
 }
 
+// ∂s_m/∂cv and ∂w_m/∂cv (eigenpair perturbation) against differences of the rule itself (no
+// integrator): Richardson-extrapolated central differences, h = 1e-3 cv, truncation ~(h/cv)⁴ = 1e-12;
+// rounding ~1e-13 (the eigenvectors of a Jacobi matrix with entries ~1/cv²) over h, 1e-7 at cv = 1e-3.
+TEST(StrengthDistribution, GammaQuadratureDerivativesInCvAgreeWithDifferences) {
+  for (double cv : {1e-3, 0.05, 0.3, 0.6, 1.0, 2.0}) {
+    const StrengthDistribution d = gamma_strength_distribution(cv);
+    const double h = 1e-3 * cv;
+    auto central = [cv](double step, std::size_t m, bool weight) {
+      const StrengthDistribution p = gamma_strength_distribution(cv + step), q = gamma_strength_distribution(cv - step);
+      return weight ? (p.weight[m] - q.weight[m]) / (2.0 * step) : (p.node[m] - q.node[m]) / (2.0 * step);
+    };
+    auto richardson = [&](std::size_t m, bool weight) {
+      return (4.0 * central(h / 2.0, m, weight) - central(h, m, weight)) / 3.0;
+    };
+    ASSERT_EQ(d.node_derivative.size(), kStrengthNodes);
+    ASSERT_EQ(d.weight_derivative.size(), kStrengthNodes);
+    double sum = 0.0, mean = 0.0;
+    for (std::size_t m = 0; m < kStrengthNodes; ++m) {
+      const double ds = richardson(m, false), dw = richardson(m, true);
+      EXPECT_NEAR(d.node_derivative[m], ds, 1e-7 * (std::abs(ds) + 1.0)) << "cv " << cv << " node " << m;
+      EXPECT_NEAR(d.weight_derivative[m], dw, 1e-7 * (std::abs(dw) + 1.0)) << "cv " << cv << " weight " << m;
+      sum += d.weight_derivative[m];
+      mean += d.weight_derivative[m] * d.node[m] + d.weight[m] * d.node_derivative[m];
+    }
+    EXPECT_NEAR(sum, 0.0, 1e-12) << "cv " << cv;   // Σ w_m = 1 for every cv
+    EXPECT_NEAR(mean, 0.0, 1e-8) << "cv " << cv;   // Σ w_m s_m = 1 for every cv
+  }
+  // Below 1e-8 the nodes are 1 and the derivatives 0 (every class mass depends on cv through cv²).
+  const StrengthDistribution d = gamma_strength_distribution(0.0);
+  for (std::size_t m = 0; m < kStrengthNodes; ++m) {
+    EXPECT_EQ(d.node_derivative[m], 0.0);
+    EXPECT_EQ(d.weight_derivative[m], 0.0);
+  }
+}
+
 TEST(StrengthDistribution, CvZeroIsOneStrengthAndNegativeCvIsRefused) {
   const StrengthDistribution d = gamma_strength_distribution(0.0);
   for (double s : d.node) EXPECT_EQ(s, 1.0);
