@@ -10,6 +10,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "estimation/profile_likelihood.h"
@@ -81,30 +82,58 @@ std::map<std::string, double> parent_start(const MeasuredPsd& data, const FitOpt
   return s;
 }
 
-// Fits `o` from each start in `starts` (name -> value maps added to o.start) and keeps the lowest
-// cost; failures are counted, not fatal, as long as one start works.
+// `o` with the start values of `start` (name -> value) where the user set neither a start nor a value.
+FitOptions with_start(const FitOptions& o, const std::map<std::string, double>& start) {
+  FitOptions s = o;
+  for (const auto& [name, value] : start)
+    if (!o.start.count(name) && !o.fixed.count(name)) s.start[name] = value;
+  return s;
+}
+
+// One start's fit: its result, or why it failed (a std::runtime_error's message); an InputError is
+// kept to be rethrown (bad options are the user's, not a start's).
+struct StartFit {
+  std::optional<FitResult> result;
+  std::string failure;
+  std::exception_ptr input_error;
+  double seconds = 0.0;
+};
+
+StartFit fit_start(const MeasuredPsd& data, const FitOptions& o) {
+  StartFit out;
+  const auto clock = std::chrono::steady_clock::now();
+  try {
+    out.result = fit(data, o);
+  } catch (const InputError&) {
+    out.input_error = std::current_exception();
+  } catch (const std::runtime_error& e) {
+    out.failure = e.what();
+  }
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
+  return out;
+}
+
+// Adds one start's fit to `out`, keeping the lowest cost (the earlier start on a tie); failures are
+// counted, not fatal, as long as one start works.
+void keep_best(StartFit&& f, KineticsCandidate& out) {
+  if (f.input_error) std::rethrow_exception(f.input_error);
+  ++out.fits;
+  out.seconds += f.seconds;
+  if (f.result) {
+    if (!out.fitted || f.result->cost < out.result.cost) {
+      out.result = std::move(*f.result);
+      out.fitted = true;
+    }
+  } else if (out.failure.empty()) {
+    out.failure = f.failure;
+  }
+}
+
+// Fits `o` from each start in `starts` (name -> value maps added to o.start), one after the other,
+// and keeps the lowest cost.
 void fit_best(const MeasuredPsd& data, const FitOptions& o, const std::vector<std::map<std::string, double>>& starts,
               KineticsCandidate& out) {
-  for (const auto& start : starts) {
-    FitOptions s = o;
-    for (const auto& [name, value] : start)
-      if (!o.start.count(name) && !o.fixed.count(name)) s.start[name] = value;
-    ++out.fits;
-    const auto clock = std::chrono::steady_clock::now();
-    try {
-      FitResult r = fit(data, s);
-      out.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
-      if (!out.fitted || r.cost < out.result.cost) {
-        out.result = std::move(r);
-        out.fitted = true;
-      }
-    } catch (const InputError&) {
-      throw;
-    } catch (const std::runtime_error& e) {
-      out.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - clock).count();
-      if (out.failure.empty()) out.failure = e.what();
-    }
-  }
+  for (const auto& start : starts) keep_best(fit_start(data, with_start(o, start)), out);
 }
 
 // Wald–Wolfowitz runs test over the signs of `residuals` (zeros and NaN skipped): z of the number
@@ -227,17 +256,20 @@ KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& o
     if (!p.fixed) at_first_order[p.name] = p.value;
   out.candidates.push_back(std::move(first));
 
-  // The candidates are independent fits: one worker per core, each taking the next candidate
-  // (every fit builds its own problem), the table kept in kKineticsForms' order.
+  // The candidates' starts are independent fits: every (candidate, start) is one task, and one
+  // worker per core takes the next task (every fit builds its own problem). The slow candidates'
+  // starts go first so that no worker is left with a long one at the end; each candidate then keeps
+  // the lowest cost over its starts in their own order, so the result does not depend on the
+  // schedule.
   std::vector<KineticsForm> forms;
   for (KineticsForm form : kKineticsForms)
     if (form != KineticsForm::first_order) forms.push_back(form);
-  std::vector<KineticsCandidate> fitted(forms.size());
-  std::vector<std::exception_ptr> errors(forms.size());
-  std::atomic<std::size_t> next_form{0};
-  auto fit_candidate = [&](KineticsForm form, KineticsCandidate& cand) {
-    cand.kinetics = form;
+  std::vector<std::vector<std::map<std::string, double>>> candidate_starts(forms.size());
+  std::vector<FitOptions> candidate_fit_options;
+  for (std::size_t c = 0; c < forms.size(); ++c) {
+    const KineticsForm form = forms[c];
     const FitOptions o = candidate_options(options, form);
+    candidate_fit_options.push_back(o);
     const std::vector<ParameterSpec> own = kinetics_parameters(KineticsFormToString(form));
     std::vector<std::vector<double>> values;  // one value per own parameter, per start
     if (form == KineticsForm::two_population)
@@ -251,8 +283,10 @@ KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& o
     // kinetics is first order: it starts at first order's cost, so the nested candidate cannot end
     // above it), the first-order optimum with the candidate's parameter at each value, clamped into
     // the bounds (a first-order value on a bound may come back a rounding outside it), then the
-    // registry's default start.
-    std::vector<std::map<std::string, double>> starts{parent_start(data, o, at_first_order)};
+    // registry's default start. A start that repeats an earlier one exactly (two populations with
+    // r = 1 are the parent whatever f is) is fitted once.
+    std::vector<std::map<std::string, double>>& starts = candidate_starts[c];
+    starts.push_back(parent_start(data, o, at_first_order));
     const FitProblem probe(data, o);
     for (const std::vector<double>& v : values) {
       // Two populations: the rates scaled by 1/(f + (1 − f) r), so that the initial rate is the
@@ -272,25 +306,58 @@ KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& o
       starts.push_back(std::move(s));
     }
     starts.emplace_back();
-    fit_best(data, o, starts, cand);
-  };
-  auto work = [&] {
-    for (std::size_t q = next_form++; q < forms.size(); q = next_form++) try {
-        fit_candidate(forms[q], fitted[q]);
-      } catch (...) {
-        errors[q] = std::current_exception();
+    // Where a start would begin, every parameter's value (the probe's start where the map has none
+    // or the user set it): a start at the same point as an earlier one ends where it ended.
+    auto point = [&](const std::map<std::string, double>& start) {
+      std::vector<double> x;
+      for (const Parameter& p : probe.parameters()) {
+        const auto it = start.find(p.name);
+        const bool own_value = it != start.end() && !o.start.count(p.name) && !o.fixed.count(p.name);
+        x.push_back(own_value ? it->second : p.value);
       }
+      return x;
+    };
+    std::vector<std::vector<double>> points;
+    std::vector<std::map<std::string, double>> distinct;
+    for (auto& start : starts) {
+      std::vector<double> x = point(start);
+      if (std::find(points.begin(), points.end(), x) != points.end()) continue;
+      points.push_back(std::move(x));
+      distinct.push_back(std::move(start));
+    }
+    starts = std::move(distinct);
+  }
+  struct Task {
+    std::size_t candidate, start;
+  };
+  std::vector<Task> tasks;
+  for (KineticsForm slow : {KineticsForm::two_population, KineticsForm::distributed_strength, KineticsForm::power,
+                            KineticsForm::cushioning})
+    for (std::size_t q = 0; q < forms.size(); ++q)
+      if (forms[q] == slow)
+        for (std::size_t s = 0; s < candidate_starts[q].size(); ++s) tasks.push_back({q, s});
+  std::vector<std::vector<StartFit>> done(forms.size());
+  for (std::size_t q = 0; q < forms.size(); ++q) done[q].resize(candidate_starts[q].size());
+  std::atomic<std::size_t> next_task{0};
+  auto work = [&] {
+    for (std::size_t t = next_task++; t < tasks.size(); t = next_task++) {
+      const Task& task = tasks[t];
+      done[task.candidate][task.start] = fit_start(
+          data, with_start(candidate_fit_options[task.candidate], candidate_starts[task.candidate][task.start]));
+    }
   };
   {
-    const std::size_t workers = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, forms.size());
+    const std::size_t workers = std::clamp<std::size_t>(std::thread::hardware_concurrency(), 1, tasks.size());
     std::vector<std::thread> threads;
     for (std::size_t w = 1; w < workers; ++w) threads.emplace_back(work);
     work();
     for (std::thread& thread : threads) thread.join();
   }
   for (std::size_t q = 0; q < forms.size(); ++q) {
-    if (errors[q]) std::rethrow_exception(errors[q]);
-    out.candidates.push_back(std::move(fitted[q]));
+    KineticsCandidate cand;
+    cand.kinetics = forms[q];
+    for (StartFit& f : done[q]) keep_best(std::move(f), cand);
+    out.candidates.push_back(std::move(cand));
   }
 
   // First order once more from each candidate's optimum (its own parameter dropped): the verdict
