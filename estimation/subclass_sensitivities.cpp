@@ -30,6 +30,16 @@ SubClassSensitivityKernel::SubClassSensitivityKernel(const ModelInstance& instan
   v_.assign(n_, 0.0);
   birth_.assign(n_, 0.0);
   scratch_.assign(4 * n_, 0.0);
+  strength_sum_.assign(n_, 0.0);
+  loss_.assign(n_, 0.0);
+  loss_birth_.assign(n_, 0.0);
+  denominator_.assign(states_, 0.0);
+  inverse_.assign(states_, 0.0);
+  step_.assign(n_, 0.0);
+  inverse_d_.assign(n_, 0.0);
+  sum_d_.assign(n_, 0.0);
+  scaled_c_.assign(n_, 0.0);
+  z_.assign(n_, 0.0);
 }
 
 std::vector<double> SubClassSensitivityKernel::initial(std::span<const double> class_mass) const {
@@ -55,7 +65,27 @@ std::vector<double> SubClassSensitivityKernel::initial(std::span<const double> c
   return y;
 }
 
+void SubClassSensitivityKernel::prepare(const double* x) {
+  const BatchGrindingModel& model = *instance_.model;
+  const StrengthDistribution& d = *model.kinetics().strength;
+  const std::vector<double>& k = instance_.rate_per_s;
+  for (std::size_t j = 0; j < n_; ++j) {
+    double sum = 0.0;
+    for (std::size_t m = 0; m < per_; ++m) sum += d.node[m] * x[j * per_ + m];
+    strength_sum_[j] = sum;
+    loss_[j] = k[j] * sum;
+  }
+  model.breakage().birth(loss_, loss_birth_);
+}
+
 void SubClassSensitivityKernel::apply_parameter_derivative(std::size_t q, const double* x, double* out) {
+  prepare(x);
+  apply_prepared(q, x, out);
+}
+
+// S_j = Σ_m s_m x_jm, V_j = k_j S_j and Σ_j b_ij V_j of `x` come from prepare(x): the same for every
+// parameter.
+void SubClassSensitivityKernel::apply_prepared(std::size_t q, const double* x, double* out) {
   const ModelInstance& in = instance_;
   const BatchGrindingModel& model = *in.model;
   const StrengthDistribution& d = *model.kinetics().strength;
@@ -63,35 +93,27 @@ void SubClassSensitivityKernel::apply_parameter_derivative(std::size_t q, const 
   const std::vector<double>& k = in.rate_per_s;
   const std::vector<double>& dk = in.drate_per_s[p];
   std::fill(out, out + states_, 0.0);
-  auto strength_sum = [&](std::size_t i) {
-    double s = 0.0;
-    for (std::size_t m = 0; m < per; ++m) s += d.node[m] * x[i * per + m];
-    return s;
-  };
   bool any_dk = false;
   for (std::size_t i = 0; i < n; ++i) any_dk = any_dk || dk[i] != 0.0;
   if (any_dk) {
-    for (std::size_t j = 0; j < n; ++j) v_[j] = dk[j] * strength_sum(j);
+    for (std::size_t j = 0; j < n; ++j) v_[j] = dk[j] * strength_sum_[j];
     model.breakage().birth(v_, birth_);
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t m = 0; m < per; ++m)
         out[i * per + m] += d.weight[m] * birth_[i] - d.node[m] * dk[i] * x[i * per + m];
   }
   const bool breakage = p >= in.breakage_first && p < in.breakage_first + in.breakage_count;
-  if (breakage || p == in.two_population_first) {
-    for (std::size_t j = 0; j < n; ++j) v_[j] = k[j] * strength_sum(j);
-    if (breakage)
-      ParametrisedModel::apply_breakage_derivative(in, model.grid(), p, v_, birth_, scratch_);
-    else
-      model.breakage().birth(v_, birth_);
-    // Breakage: w_m ∂b V; f: ∂w_m b V with ∂w = {1, −1}.
+  if (breakage) {
+    // w_m Σ_j ∂b_ij V_j.
+    ParametrisedModel::apply_breakage_derivative(in, model.grid(), p, loss_, birth_, scratch_);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t m = 0; m < per; ++m) out[i * per + m] += d.weight[m] * birth_[i];
+  }
+  if (p == in.two_population_first) {
+    // f: ∂w_m Σ_j b_ij V_j with ∂w = {1, −1}.
     for (std::size_t i = 0; i < n; ++i) {
-      if (breakage) {
-        for (std::size_t m = 0; m < per; ++m) out[i * per + m] += d.weight[m] * birth_[i];
-      } else {
-        out[i * per] += birth_[i];
-        out[i * per + 1] -= birth_[i];
-      }
+      out[i * per] += loss_birth_[i];
+      out[i * per + 1] -= loss_birth_[i];
     }
   }
   // (two_population_first is npos without two populations: npos + 1 would wrap to parameter 0.)
@@ -106,18 +128,15 @@ void SubClassSensitivityKernel::apply_parameter_derivative(std::size_t q, const 
   if (p == in.strength_parameter) {
     // cv moves the nodes and the weights: ∂w_m Σ_j b_ij V_j + w_m Σ_j b_ij k_j Σ_m' ∂s_m' x_jm'
     // − ∂s_m k_i x_im.
-    for (std::size_t j = 0; j < n; ++j) v_[j] = k[j] * strength_sum(j);
-    model.breakage().birth(v_, birth_);
-    double* dbirth = scratch_.data();
     for (std::size_t j = 0; j < n; ++j) {
       double s = 0.0;
       for (std::size_t m = 0; m < per; ++m) s += d.node_derivative[m] * x[j * per + m];
       v_[j] = k[j] * s;
     }
-    model.breakage().birth(v_, {dbirth, n});
+    model.breakage().birth(v_, birth_);
     for (std::size_t i = 0; i < n; ++i)
       for (std::size_t m = 0; m < per; ++m)
-        out[i * per + m] += d.weight_derivative[m] * birth_[i] + d.weight[m] * dbirth[i] -
+        out[i * per + m] += d.weight_derivative[m] * loss_birth_[i] + d.weight[m] * birth_[i] -
                             d.node_derivative[m] * k[i] * x[i * per + m];
   }
   for (std::size_t e = 0; e < states_; ++e) out[e] *= scale_[q];
@@ -126,25 +145,56 @@ void SubClassSensitivityKernel::apply_parameter_derivative(std::size_t q, const 
 void SubClassSensitivityKernel::augmented_rhs(double time_s, const double* y, double* ydot) {
   const std::size_t N = states_;
   evaluator_.rhs(time_s, {y, N}, {ydot, N});
+  prepare(y);
   for (std::size_t q = 0; q < parameters_.size(); ++q) {
     const double* s = y + (q + 1) * N;
     double* out = ydot + (q + 1) * N;
     evaluator_.rhs(time_s, {s, N}, {out, N});  // A σ_q (the model is linear)
-    apply_parameter_derivative(q, y, coupling_.data());
+    apply_prepared(q, y, coupling_.data());
     for (std::size_t e = 0; e < N; ++e) out[e] += coupling_[e];
   }
 }
 
+// (I − γA) y = c block by block, as ModelEvaluator::solve_newton does for one state (row (i, m):
+// y_im (1 + γ s_m k_i) − w_m T_i = c_im, T_i = Σ_{j<i} b_ij γ k_j Z_j, Z_j = Σ_m s_m y_jm), with
+// the factors that depend on γ and k alone computed once for all P + 1 blocks.
 void SubClassSensitivityKernel::newton_solve(double time_s, double gamma, const double* b, double* x) {
-  const std::size_t N = states_;
-  // m_lin is not used: the sub-class model is linear.
-  evaluator_.solve_newton(time_s, gamma, {b, N}, {b, N}, x0_);
+  const std::size_t N = states_, n = n_, per = per_;
+  const StrengthDistribution& d = *instance_.model->kinetics().strength;
+  const std::span<const double> k = evaluator_.rates_per_s(time_s);
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum_d = 0.0;
+    for (std::size_t m = 0; m < per; ++m) {
+      const double denominator = 1.0 + gamma * d.node[m] * k[i];
+      denominator_[i * per + m] = denominator;
+      inverse_[i * per + m] = 1.0 / denominator;
+      sum_d += d.node[m] * d.weight[m] * inverse_[i * per + m];
+    }
+    step_[i] = gamma * k[i];
+    inverse_d_[i] = 1.0 / sum_d;
+    sum_d_[i] = sum_d;
+  }
+  auto solve = [&](const double* c, double* y) {
+    for (std::size_t i = 0; i < n; ++i) {
+      double sum_c = 0.0;
+      for (std::size_t m = 0; m < per; ++m) sum_c += d.node[m] * c[i * per + m] * inverse_[i * per + m];
+      scaled_c_[i] = sum_c / sum_d_[i];
+    }
+    instance_.model->breakage().solve_lower_from(0, step_, inverse_d_, scaled_c_, z_);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double total = z_[i] * inverse_d_[i] - scaled_c_[i];  // T_i = (Z_i − C_i)/D_i
+      for (std::size_t m = 0; m < per; ++m)
+        y[i * per + m] = (c[i * per + m] + d.weight[m] * total) / denominator_[i * per + m];
+    }
+  };
+  solve(b, x0_.data());
+  prepare(x0_.data());
   for (std::size_t q = 0; q < parameters_.size(); ++q) {
-    apply_parameter_derivative(q, x0_.data(), coupling_.data());
+    apply_prepared(q, x0_.data(), coupling_.data());
     const double* bq = b + (q + 1) * N;
     double* xq = x + (q + 1) * N;
     for (std::size_t e = 0; e < N; ++e) coupling_[e] = bq[e] + gamma * coupling_[e];
-    evaluator_.solve_newton(time_s, gamma, {bq, N}, coupling_, {xq, N});
+    solve(coupling_.data(), xq);
   }
   std::copy(x0_.begin(), x0_.end(), x);
 }

@@ -48,12 +48,20 @@ class SubClassSensitivityKernel {
   void apply_parameter_derivative(std::size_t q, const double* x, double* out);
 
  private:
+  // S_j = Σ_m s_m x_jm, V_j = k_j S_j and Σ_j b_ij V_j of x, shared by every parameter's term.
+  void prepare(const double* x);
+  // apply_parameter_derivative after prepare(x).
+  void apply_prepared(std::size_t q, const double* x, double* out);
+
   const ModelInstance& instance_;
   ModelEvaluator evaluator_;
   std::vector<std::size_t> parameters_;
   std::vector<double> scale_;
   std::size_t n_ = 0, per_ = 0, states_ = 0;
   std::vector<double> x0_, coupling_, v_, birth_, scratch_;
+  std::vector<double> strength_sum_, loss_, loss_birth_;  // prepare(x): S_j, V_j, Σ_j b_ij V_j
+  // newton_solve: 1 + γ s_m k_i and its inverse per state; γ k_i, 1/D_i, D_i, C_i/D_i, Z_i per class.
+  std::vector<double> denominator_, inverse_, step_, inverse_d_, sum_d_, scaled_c_, z_;
 };
 
 // The class masses at each of times_s (from times_s[0]) and ∂m_i/∂θ_p = Σ_m σ_p,im for the given
