@@ -1,6 +1,7 @@
 #include "src/pbm/breakage.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
@@ -453,7 +454,15 @@ void BreakageDistribution::solve_lower_from(std::size_t first, std::span<const d
     }
     return;
   }
-  std::vector<double> q(terms_.size(), 0.0);
+  // The running sums on the stack for the usual few terms (this runs once per Newton iteration and
+  // block: a heap allocation here was a measurable part of a sub-class model's solve).
+  std::array<double, 8> small{};
+  std::vector<double> large;
+  double* q = small.data();
+  if (terms_.size() > small.size()) {
+    large.assign(terms_.size(), 0.0);
+    q = large.data();
+  }
   for (std::size_t i = 0; i < n_; ++i) {
     if (i >= first) {
       double sum = c[i];
