@@ -112,7 +112,7 @@ same_prediction() {  # fit folder, predict folder, rows, name: psd.csv equals ps
 } > "$case_file"
 # The round trips check predictions, not intervals: the integrated kinetics skip the profile
 # intervals (tested in tests/estimation/trustworthy_fit_test.cpp), which under the sanitizers cost
-# minutes there (every profile point is a CVODES solve, the distributed strength's a differenced one).
+# minutes there (every profile point is a CVODES solve with sub-classes or κ(F)).
 for variant in "austin:" "free-k:--kinetics cushioning --fix kinetics_c=2 --no-profile-intervals" \
                "austin:--kinetics power --fix kinetics_c=1 --kinetics-reference-um 500 --no-profile-intervals" \
                "austin:--kinetics distributed-strength --fix kinetics_cv=0.5 --no-profile-intervals" \
