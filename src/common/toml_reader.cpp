@@ -1,5 +1,7 @@
 #include "src/common/toml_reader.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -162,6 +164,52 @@ std::pair<int, char32_t> unsafe_codepoint(const std::string& text) {
 
 }  // namespace
 
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  const auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
+  const std::size_t n = a.size(), m = b.size();
+  // d[i][j]: the distance of a[0, i) and b[0, j); three rows suffice for the swap of neighbours.
+  std::vector<std::size_t> prev2(m + 1), prev(m + 1), row(m + 1);
+  for (std::size_t j = 0; j <= m; ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= n; ++i) {
+    row[0] = i;
+    for (std::size_t j = 1; j <= m; ++j) {
+      const bool same = lower(a[i - 1]) == lower(b[j - 1]);
+      row[j] = std::min({prev[j] + 1, row[j - 1] + 1, prev[j - 1] + (same ? 0 : 1)});
+      if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+        row[j] = std::min(row[j], prev2[j - 2] + 1);
+    }
+    std::swap(prev2, prev);
+    std::swap(prev, row);
+  }
+  return prev[m];
+}
+
+std::string nearest_name(std::string_view typo, const std::vector<std::string>& known) {
+  std::string best;
+  std::size_t best_d = SIZE_MAX;
+  for (const std::string& k : known) {
+    if (k == typo) continue;
+    const std::size_t shorter = std::min(k.size(), typo.size());
+    const std::size_t limit = shorter <= 4 ? 1 : shorter <= 8 ? 2 : 3;
+    const std::size_t d = edit_distance(typo, k);
+    if (d <= limit && d < best_d) best = k, best_d = d;
+  }
+  return best;
+}
+
+std::string unknown_key_text(const std::string& key, const std::string& table_name, const std::string& suggestion) {
+  std::string s = "unknown key '" + key + "'";
+  if (!table_name.empty()) s += " in [" + table_name + "]";
+  if (!suggestion.empty()) s += "; did you mean '" + suggestion + "'?";
+  return s;
+}
+
+std::string unknown_table_text(const std::string& dotted, const std::string& suggestion_dotted) {
+  std::string s = "unknown table [" + dotted + "]";
+  if (!suggestion_dotted.empty()) s += "; did you mean [" + suggestion_dotted + "]?";
+  return s;
+}
+
 toml::table parse_toml(const std::string& text, const std::string& file) {
   if (const auto [line, c] = unsafe_codepoint(text); line > 0) {
     char hex[16];
@@ -285,7 +333,13 @@ std::vector<std::vector<double>> TableReader::matrix(const std::string& key) {
 }
 
 TableReader TableReader::table(const std::string& key) {
-  if (!has(key)) return TableReader(nullptr, full(key), file_);
+  if (!has(key)) {
+    TableReader absent(nullptr, full(key), file_);
+    absent.parent_ = table_;
+    absent.parent_asked_ = asked_;
+    absent.key_ = key;
+    return absent;
+  }
   const toml::node* n = require(key);
   if (!n->is_table()) fail(key, "expected a table [" + full(key) + "], found " + type_name(*n));
   return TableReader(n->as_table(), full(key), file_);
@@ -307,14 +361,72 @@ std::vector<TableReader> TableReader::tables(const std::string& key) {
 
 const toml::node* TableReader::node(const std::string& key) { return require(key); }
 
+std::string TableReader::where(int line) const {
+  return file_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": ";
+}
+
+std::string TableReader::typo_line(const std::string& missing) const {
+  const toml::table* in = table_ ? table_ : parent_;
+  const std::set<std::string>* asked = table_ ? asked_.get() : parent_asked_.get();
+  const std::string& wanted = table_ ? missing : key_;
+  if (!in || !asked) return "";
+  // The dotted name of the table `in`: this one, or the parent of this absent one.
+  const std::string in_name =
+      table_ ? name_ : (name_.size() > key_.size() ? name_.substr(0, name_.size() - key_.size() - 1) : std::string());
+  for (const auto& [key, node] : *in) {
+    const std::string k(key.str());
+    if ((table_ && used_.count(k)) || asked->count(k) || nearest_name(k, {wanted}).empty()) continue;
+    const std::string dotted = in_name.empty() ? k : in_name + "." + k;
+    const std::string wanted_dotted = in_name.empty() ? wanted : in_name + "." + wanted;
+    return where(static_cast<int>(node.source().begin.line)) +
+           (node.is_table() ? unknown_table_text(dotted, wanted_dotted) : unknown_key_text(k, in_name, wanted)) + "\n";
+  }
+  return "";
+}
+
+void TableReader::fail_missing(const std::string& key, const std::string& what) const {
+  const std::string typo = typo_line(key);
+  try {
+    fail(key, what);
+  } catch (const InputError& e) {
+    throw InputError(typo + e.what());
+  }
+}
+
+void TableReader::fail_unknown(const std::vector<std::string>& unknown, const std::vector<std::string>& known) const {
+  std::vector<std::pair<int, std::string>> lines;  // in the file's order (toml++ sorts the keys)
+  for (const auto& [k, node] : *table_) {
+    const std::string name(k.str());
+    if (std::find(unknown.begin(), unknown.end(), name) == unknown.end()) continue;
+    const std::string suggestion = nearest_name(name, known);
+    const int line = static_cast<int>(node.source().begin.line);
+    lines.emplace_back(line, where(line) + (node.is_table() ? unknown_table_text(full(name), suggestion.empty() ? "" : full(suggestion))
+                                                            : unknown_key_text(name, name_, suggestion)));
+  }
+  std::stable_sort(lines.begin(), lines.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::string text;
+  for (const auto& [line, what] : lines) text += (text.empty() ? "" : "\n") + what;
+  throw InputError(text);
+}
+
 void TableReader::finish() const {
   if (!table_) return;
+  std::vector<std::string> unknown;
   for (const auto& [key, node] : *table_)
-    if (!used_.count(std::string(key.str()))) {
-      const auto line = node.source().begin.line;
-      throw InputError(file_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": unknown key '" +
-                       full(std::string(key.str())) + "'");
-    }
+    if (!used_.count(std::string(key.str()))) unknown.emplace_back(key.str());
+  if (unknown.empty()) return;
+  std::vector<std::string> known(used_.begin(), used_.end());
+  for (const std::string& k : *asked_)
+    if (!used_.count(k) && std::find(unknown.begin(), unknown.end(), k) == unknown.end()) known.push_back(k);
+  fail_unknown(unknown, known);
+}
+
+void TableReader::only(const std::vector<std::string>& known) const {
+  if (!table_) return;
+  std::vector<std::string> unknown;
+  for (const auto& [key, node] : *table_)
+    if (std::find(known.begin(), known.end(), std::string(key.str())) == known.end()) unknown.emplace_back(key.str());
+  if (!unknown.empty()) fail_unknown(unknown, known);
 }
 
 std::string TableReader::format(double v) {
@@ -325,12 +437,11 @@ std::string TableReader::format(double v) {
 }
 
 const toml::node* TableReader::require(const std::string& key) {
-  if (!table_) throw InputError(file_ + ": missing table [" + name_ + "] (needed for key '" + full(key) + "')");
+  asked_->insert(key);
+  if (!table_)
+    throw InputError(typo_line(key) + file_ + ": missing table [" + name_ + "] (needed for key '" + full(key) + "')");
   const toml::node* node = table_->get(key);
-  if (!node) {
-    const auto line = table_->source().begin.line;
-    throw InputError(file_ + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": missing key '" + full(key) + "'");
-  }
+  if (!node) throw InputError(typo_line(key) + where(static_cast<int>(table_->source().begin.line)) + "missing key '" + full(key) + "'");
   used_.insert(key);
   return node;
 }

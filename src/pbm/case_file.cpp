@@ -370,12 +370,9 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
   auto& params = out.parameters;
 
   TableReader top(&root, "", file);
-  auto section = [&](const char* name) {
-    const toml::node* node = root.get(name);
-    if (node && !node->is_table()) top.fail(name, "expected a table [" + std::string(name) + "]");
-    if (node) top.has(name);
-    return TableReader(node ? node->as_table() : nullptr, name, file);
-  };
+  // The top level's names are fixed: a misspelt table is named first, with the nearest one.
+  top.only({"grid", "selection", "breakage", "kinetics", "feed", "output"});
+  auto section = [&](const char* name) { return top.table(name); };
 
   TableReader grid_t = section("grid");
   SizeGrid grid = read_grid(grid_t);
@@ -432,12 +429,6 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
   }
   output.finish();
   if (times[0] != 0.0) times.insert(times.begin(), 0.0);  // the feed is the state at t = 0
-
-  for (const auto& [key, node] : root)
-    if (!node.is_table() || (key != "grid" && key != "selection" && key != "breakage" && key != "kinetics" &&
-                             key != "feed" && key != "output"))
-      throw InputError(file + ":" + std::to_string(node.source().begin.line) + ": unknown key or table '" +
-                       std::string(key.str()) + "'; expected [grid], [selection], [breakage], [kinetics], [feed], [output]");
 
   out.model = std::make_shared<BatchGrindingModel>(std::move(grid), std::move(selection), std::move(breakage), std::move(kinetics));
   out.feed_mass_fraction = std::move(m0);

@@ -56,9 +56,56 @@ TEST(TomlReader, UnknownKeysAreRefused) {
   TableReader drum = top.table("drum");
   drum.number_or("diameter_m", 1.0);
   drum.text("name");
-  EXPECT_EQ(message_of([&] { drum.finish(); }), "mill.toml:5: unknown key 'drum.count'");
+  EXPECT_EQ(message_of([&] { drum.finish(); }), "mill.toml:5: unknown key 'count' in [drum]");
   drum.node("count");
   EXPECT_EQ(message_of([&] { drum.finish(); }), "(no error)");
+}
+
+TEST(TomlReader, NearestNameFollowsTheEditDistance) {
+  EXPECT_EQ(millpbm::edit_distance("a_per_mn", "a_per_min"), 1u);
+  EXPECT_EQ(millpbm::edit_distance("selecton", "selection"), 1u);
+  EXPECT_EQ(millpbm::edit_distance("lenght_m", "length_m"), 1u);  // a swap of neighbours is one edit
+  EXPECT_EQ(millpbm::edit_distance("Alpha", "alpha"), 0u);
+  EXPECT_EQ(millpbm::edit_distance("", "abc"), 3u);
+  const std::vector<std::string> known = {"a_per_min", "alpha", "mu_um", "lambda", "model"};
+  EXPECT_EQ(millpbm::nearest_name("a_per_mn", known), "a_per_min");
+  EXPECT_EQ(millpbm::nearest_name("alpah", known), "alpha");
+  EXPECT_EQ(millpbm::nearest_name("ALPHA", known), "alpha");
+  EXPECT_EQ(millpbm::nearest_name("beta", known), "");        // 4 letters: at most 1 edit
+  EXPECT_EQ(millpbm::nearest_name("threads", known), "");
+  EXPECT_EQ(millpbm::nearest_name("mu_m", known), "mu_um");
+  EXPECT_EQ(millpbm::nearest_name("a_pr_mn", known), "a_per_min");  // 7 letters: 2 edits
+}
+
+// A misspelt key is named first, on its own line, with its own line and the nearest name;
+// the missing key follows. A misspelt table is found in the parent the same way.
+TEST(TomlReader, TyposAreNamedBeforeWhatIsMissing) {
+  const char* text = "[drum]\ndiamter_m = 0.1\nfacets = 8\n[feeed]\ncount = 1\n";
+  toml::table root = millpbm::parse_toml(text, "mill.toml");
+  TableReader top(&root, "", "mill.toml");
+  TableReader drum = top.table("drum");
+  EXPECT_EQ(message_of([&] { drum.positive("diameter_m"); }),
+            "mill.toml:2: unknown key 'diamter_m' in [drum]; did you mean 'diameter_m'?\n"
+            "mill.toml:1: missing key 'drum.diameter_m'");
+  // A key already asked for is a known name, never a typo of another.
+  drum.number("facets");
+  EXPECT_EQ(message_of([&] { drum.number("facet"); }).find("facets"), std::string::npos);
+  TableReader feed = top.table("feed");
+  EXPECT_EQ(message_of([&] { feed.number("count"); }),
+            "mill.toml:4: unknown table [feeed]; did you mean [feed]?\n"
+            "mill.toml: missing table [feed] (needed for key 'feed.count')");
+  EXPECT_EQ(message_of([&] { drum.fail_missing("length_m", "missing (required)"); }),
+            "mill.toml:1: key 'drum.length_m': missing (required)");
+  // finish() names every unknown key, each on its own line, with the names this reader asked for.
+  toml::table r2 = millpbm::parse_toml("a_per_mn = 1\nalpah = 2\nzzz = 3\n", "c.toml");
+  TableReader t2(&r2, "", "c.toml");
+  (void)t2.has("a_per_min");
+  (void)t2.has("alpha");
+  EXPECT_EQ(message_of([&] { t2.finish(); }),
+            "c.toml:1: unknown key 'a_per_mn'; did you mean 'a_per_min'?\n"
+            "c.toml:2: unknown key 'alpah'; did you mean 'alpha'?\n"
+            "c.toml:3: unknown key 'zzz'");
+  EXPECT_EQ(message_of([&] { t2.only({"a_per_mn", "alpah", "zzz"}); }), "(no error)");
 }
 
 TEST(TomlReader, ArraysOfTablesAndChoices) {

@@ -78,12 +78,34 @@ TEST(CaseFile, MessagesNameTheFileTheLineAndTheKey) {
 
 TEST(CaseFile, UnknownKeysAndTablesAreRefused) {
   const std::string key = refusal(replace(kAustinCase, "lambda = 3.0", "lamda = 3.0"));
-  EXPECT_NE(key.find("selection.lamda"), std::string::npos) << key;
+  EXPECT_NE(key.find("unknown key 'lamda' in [selection]; did you mean 'lambda'?"), std::string::npos) << key;
   const std::string table = refusal(kAustinCase + "[mill]\nspeed = 1\n");
-  EXPECT_NE(table.find("unknown key or table 'mill'"), std::string::npos) << table;
+  EXPECT_NE(table.find("unknown table [mill]"), std::string::npos) << table;
+  EXPECT_EQ(table.find("did you mean"), std::string::npos) << table;  // nothing is close to "mill"
   // A key of another model is unknown to this one: q belongs to the vogel breakage.
   const std::string other = refusal(replace(kAustinCase, "beta = 4.5", "beta = 4.5\nq = 2"));
-  EXPECT_NE(other.find("breakage.q"), std::string::npos) << other;
+  EXPECT_NE(other.find("unknown key 'q' in [breakage]"), std::string::npos) << other;
+}
+
+// The misspelt name comes first, on its own line with its own line number, then the missing one.
+TEST(CaseFile, TyposAreNamedFirstWithTheNearestKnownName) {
+  const std::string key = refusal(replace(kAustinCase, "a_per_min = 0.8", "a_per_mn = 0.8"));
+  const std::size_t nl = key.find('\n');
+  ASSERT_NE(nl, std::string::npos) << key;
+  EXPECT_EQ(key.substr(0, nl), "case.toml:7: unknown key 'a_per_mn' in [selection]; did you mean 'a_per_min'?");
+  EXPECT_NE(key.find("missing key 'selection.a_per_min'", nl), std::string::npos) << key;
+
+  const std::string table = refusal(replace(kAustinCase, "[selection]", "[selecton]"));
+  EXPECT_EQ(table.substr(0, table.find('\n')), "case.toml:5: unknown table [selecton]; did you mean [selection]?");
+  // An unknown key elsewhere in the file is reported before a missing key of a later table:
+  // the top level's names are fixed, so [outptu] is named even though [feed] comes first.
+  const std::string both = refusal(replace(replace(kAustinCase, "[output]", "[outptu]"), "mass_fraction", "mass_fractoin"));
+  EXPECT_EQ(both.rfind("case.toml:", 0), 0u) << both;
+  EXPECT_NE(both.find("unknown table [outptu]; did you mean [output]?"), std::string::npos) << both;
+  EXPECT_EQ(both.find("mass_fraction"), std::string::npos) << both;
+  // An optional key misspelt (nothing is missing): named with its suggestion, case differences too.
+  const std::string opt = refusal(replace(kAustinCase, "lambda = 3.0", "lambda = 3.0\nLambda = 3"));
+  EXPECT_NE(opt.find("unknown key 'Lambda' in [selection]; did you mean 'lambda'?"), std::string::npos) << opt;
 }
 
 TEST(CaseFile, MuMayBeLeftOutOnlyWithoutTheHump) {
