@@ -22,11 +22,12 @@ constexpr double kBedPorosity = 0.4;
 double sphere_volume_m3(double d) { return std::numbers::pi / 6.0 * d * d * d; }
 
 // The keys a table must have, checked before any is read, so that a missing key is reported as
-// "file:line: key 'drum.length_m': missing" (the key first, as the mill file always reported it)
-// rather than TableReader's "missing key '...'".
+// "file:line: key 'drum.length_m': missing (required)" (the key first, as the mill file always
+// reported it), after the line naming its misspelling if the table has one.
 void require(const TableReader& r, std::initializer_list<const char*> keys) {
+  for (const char* k : keys) (void)r.has(k);  // every required name is known before one is missed
   for (const char* k : keys)
-    if (!r.has(k)) r.fail(k, "missing (required)");
+    if (!r.has(k)) r.fail_missing(k, "missing (required)");
 }
 
 // Marks an optional key as read (one that is read later, from another reader of the table).
@@ -34,27 +35,44 @@ void skip(TableReader& r, const char* key) {
   if (r.has(key)) r.node(key);
 }
 
-// Refuses every key of `table` that `r` has not read, in the mill file's form
-// "file:line: key 'drum.facet': unknown key (misspelt?)". TableReader::finish() finds the key but
-// words it "unknown key '...'"; on that error path the key is found again by probing each one.
-void finish(const TableReader& r, const toml::table* table) {
-  try {
-    r.finish();
-    return;
-  } catch (const InputError&) {
-    if (!table) throw;
+// Refuses every key of the table that `r` has not read (TableReader::finish, with the nearest name).
+void finish(const TableReader& r, const toml::table* /*table*/) { r.finish(); }
+
+// The names of the table `dotted` ("drum", "materials.*", "drum.lifters", "" for the top level)
+// by mill_file_keys(): its keys and its sub-tables.
+std::vector<std::string> names_of(const std::string& dotted) {
+  std::vector<std::string> out;
+  const std::string prefix = dotted.empty() ? "" : dotted + ".";
+  for (const std::string& k : mill_file_keys()) {
+    if (k.rfind(prefix, 0) != 0) continue;
+    std::string rest = k.substr(prefix.size());
+    rest = rest.substr(0, rest.find('.'));
+    if (std::find(out.begin(), out.end(), rest) == out.end()) out.push_back(rest);
   }
-  for (const auto& [key, node] : *table) {
-    TableReader probe = r;
-    for (const auto& [other, node2] : *table)
-      if (other != key) probe.node(std::string(other.str()));
-    try {
-      probe.finish();
-    } catch (const InputError&) {
-      r.fail(std::string(key.str()), "unknown key (misspelt?)");
+  return out;
+}
+
+// Before any value is read: every name of the file that the format does not have, with the
+// nearest one, so that a misspelt key is named first and not as the key it leaves missing.
+// [[interactions]] is not in mill_file_keys() (it cannot be addressed); its reader checks it.
+void refuse_unknown_names(const toml::table& root, const std::string& path) {
+  std::vector<std::string> top = names_of("");
+  top.emplace_back("interactions");
+  TableReader(&root, "", path).only(top);
+  for (const auto& [key, node] : root) {
+    const std::string name(key.str());
+    const toml::table* t = node.as_table();
+    if (!t || name == "interactions") continue;
+    if (name == "materials") {
+      for (const auto& [m, mnode] : *t)
+        if (mnode.is_table()) TableReader(mnode.as_table(), "materials." + std::string(m.str()), path).only(names_of("materials.*"));
+      continue;
     }
+    TableReader(t, name, path).only(names_of(name));
+    for (const auto& [sub, snode] : *t)
+      if (snode.is_table())
+        TableReader(snode.as_table(), name + "." + std::string(sub.str()), path).only(names_of(name + "." + std::string(sub.str())));
   }
-  r.finish();  // not reached: one of the keys above is the unread one
 }
 
 // A number or an array of at least one number (`diameter_m = 0.001` is one class).
@@ -95,7 +113,7 @@ void read_box(TableReader& r, InsertionBox& box) {
 // [materials.NAME]: density_kg_m3, youngs_modulus_Pa, poisson_ratio; at least one.
 void read_materials(TableReader& top, const toml::table& root, MillConfig& cfg) {
   TableReader mats = top.table("materials");
-  if (!mats.present()) top.fail("materials", "missing table [materials]");
+  if (!mats.present()) top.fail_missing("materials", "missing table [materials]");
   for (const auto& [name, node] : *root.get_as<toml::table>("materials")) {
     const std::string n(name.str());
     TableReader r = mats.table(n);
@@ -147,7 +165,7 @@ void read_interactions(TableReader& top, const toml::table& root, MillConfig& cf
 // (default 64), material (default "steel" when defined), [drum.lifters].
 void read_drum_geometry(TableReader& top, const toml::table& root, MillConfig& cfg) {
   TableReader r = top.table("drum");
-  if (!r.present()) top.fail("drum", "missing table [drum]");
+  if (!r.present()) top.fail_missing("drum", "missing table [drum]");
   require(r, {"diameter_m", "length_m"});
   cfg.drum.diameter_m = r.positive("diameter_m");
   cfg.drum.length_m = r.positive("length_m");
@@ -474,6 +492,7 @@ void read_breakage(TableReader& top, const toml::table& root, MillConfig& cfg) {
 MillConfig read_mill(const toml::table& root, const std::string& path) {
   MillConfig cfg;
   cfg.source_path = path;
+  refuse_unknown_names(root, path);
   TableReader top(&root, "", path);
   // Materials first: the other tables refer to them by name. The drum's speed needs the ball
   // diameter (critical speed), so it is read after [balls].

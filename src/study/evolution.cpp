@@ -30,7 +30,7 @@ EvolutionPlan read_evolution(const StudyDefinition& study) {
                                         TableReader::format(plan.times_min[i]),
                                         TableReader::format(plan.times_min[i - 1])));
   TableReader b = top.table("breakage");
-  if (!b.present()) top.fail("breakage", "expected the Austin breakage function, e.g. { phi = 0.5, gamma = 1.0, beta = 4.0 }");
+  if (!b.present()) top.fail_missing("breakage", "expected the Austin breakage function, e.g. { phi = 0.5, gamma = 1.0, beta = 4.0 }");
   plan.breakage.phi = b.number("phi");
   if (plan.breakage.phi < 0.0 || plan.breakage.phi > 1.0)
     b.fail("phi", "expected 0 <= phi <= 1, found " + TableReader::format(plan.breakage.phi));

@@ -41,6 +41,23 @@ std::string where(const std::string& file, int line) {
 
 int line_of(const toml::node& node) { return static_cast<int>(node.source().begin.line); }
 
+// The mill-file key nearest to `dotted` (nearest_name), a "*" of the format standing for the
+// name `dotted` has there ("materials.steel.densty_kg_m3" -> "materials.steel.density_kg_m3"); "" when none is close.
+std::string nearest_mill_file_key(const std::string& dotted) {
+  const std::vector<std::string_view> parts = split_dotted(dotted);
+  std::vector<std::string> known;
+  for (const std::string& pattern : dem::mill_file_keys()) {
+    const std::vector<std::string_view> want = split_dotted(pattern);
+    std::string k;
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      if (i > 0) k += '.';
+      k += want[i] == "*" && i < parts.size() ? std::string(parts[i]) : std::string(want[i]);
+    }
+    known.push_back(k);
+  }
+  return nearest_name(dotted, known);
+}
+
 // The entries of a study table ([set] or [vary]) in the file's order (toml++ keeps them sorted by
 // key). Each key is a quoted dotted mill-file key; an unquoted dotted key (`run.record_s = 0.5`)
 // makes a sub-table in TOML and is refused with the quoted form as the hint.
@@ -54,8 +71,11 @@ std::vector<std::pair<std::string, const toml::node*>> entries_in_file_order(con
       fail(file, line_of(node), table_name + "." + k,
            "expected a quoted dotted mill-file key with a value, e.g. \"" + k + ".key\" = ... (an unquoted "
            "dotted key makes a table)");
-    if (!is_mill_file_key(k))
-      fail(file, line_of(node), k, "not a key of the mill file format (misspelt? see dem/README.md)");
+    if (!is_mill_file_key(k)) {
+      const std::string near = nearest_mill_file_key(k);
+      fail(file, line_of(node), k,
+           "not a key of the mill file format" + (near.empty() ? std::string(" (see dem/README.md)") : "; did you mean '" + near + "'?"));
+    }
     out.emplace_back(k, &node);
   }
   std::stable_sort(out.begin(), out.end(),

@@ -80,15 +80,31 @@ TEST(MillConfig, BadValueInAnArrayOfTablesNamesTheElement) {
 TEST(MillConfig, UnknownKeyIsRefusedWithItsLine) {
   int line = 0;
   const std::string path = mutated("unknown", "facets = 64", "facets = 64\nfacet = 64", &line);
-  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line + 1) + ": key 'drum.facet': unknown key (misspelt?)");
+  EXPECT_EQ(refusal(path), path + ":" + std::to_string(line + 1) + ": unknown key 'facet' in [drum]; did you mean 'facets'?");
 }
 
 TEST(MillConfig, UnknownKeyInANestedTableAndAnUnknownTableAreRefused) {
   EXPECT_NE(refusal(mutated("unknown_feed", "count = 500", "count = 500\nmass_fraction_typo = 1"))
-                .find("key 'feed.mass_fraction_typo': unknown key"),
+                .find("unknown key 'mass_fraction_typo' in [feed]"),
             std::string::npos);
-  EXPECT_NE(refusal(mutated("unknown_table", "[run]", "[runs]\nx = 1\n[run]")).find("key 'runs': unknown key"),
+  EXPECT_NE(refusal(mutated("unknown_table", "[run]", "[runs]\nx = 1\n[run]")).find("unknown table [runs]; did you mean [run]?"),
             std::string::npos);
+}
+
+// A misspelt name is reported first, alone on its line, also when it leaves a required key missing
+// (the issue: "lenght_m" once gave only "drum.length_m: missing"), and a misspelt table too.
+TEST(MillConfig, TyposAreNamedFirstWithTheNearestName) {
+  int line = 0;
+  const std::string path = mutated("typo_first", "length_m = 0.05", "lenght_m = 0.05", &line);
+  const std::string m = refusal(path);
+  EXPECT_EQ(m.substr(0, m.find('\n')), path + ":" + std::to_string(line) + ": unknown key 'lenght_m' in [drum]; did you mean 'length_m'?");
+  // Also before a missing key of an earlier table ([materials] is read first).
+  const std::string both = refusal(mutated("typo_first2", "[drum]", "[drum]\nfacetz = 8"));
+  EXPECT_NE(both.find("unknown key 'facetz' in [drum]; did you mean 'facets'?"), std::string::npos) << both;
+  const std::string sub = refusal(mutated("typo_sub", "[run]", "[drum.lifter]\ncount = 2\n[run]"));
+  EXPECT_NE(sub.find("unknown table [drum.lifter]; did you mean [drum.lifters]?"), std::string::npos) << sub;
+  const std::string top = refusal(mutated("typo_top", "[drum]", "[drumm]"));
+  EXPECT_NE(top.substr(0, top.find('\n')).find(":4: unknown table [drumm]; did you mean [drum]?"), std::string::npos) << top;
 }
 
 TEST(MillConfig, MissingKeyNamesTheKeyAndTheTableLine) {

@@ -138,8 +138,17 @@ TEST_F(StudyFile, WithoutVaryTheStudyIsOneVariantThatKeepsEveryValueOfTheBase) {
 
 TEST_F(StudyFile, AnUnknownKeyIsRefusedNamingTheStudyFileLineAndKey) {
   const std::string msg = refusal(header() + "[vary]\n\"balls.diamter_m\" = [0.004, 0.006]\n");
-  EXPECT_NE(msg.find(study_name() + ":4: key 'balls.diamter_m': not a key of the mill file format"), std::string::npos)
+  EXPECT_NE(msg.find(study_name() + ":4: key 'balls.diamter_m': not a key of the mill file format; did you mean "
+                              "'balls.diameter_m'?"),
+            std::string::npos)
       << msg;
+  // A "*" of the format (a material's name) stands for the study's own name.
+  EXPECT_NE(refusal(header() + "[set]\n\"materials.steel.densty_kg_m3\" = 7000\n")
+                .find("did you mean 'materials.steel.density_kg_m3'?"),
+            std::string::npos);
+  // An unknown key of the study file itself, with the nearest of its names.
+  EXPECT_NE(refusal(header() + "[vray]\n\"balls.count\" = [1]\n").find("unknown table [vray]; did you mean [vary]?"),
+            std::string::npos);
   for (const char* key : {"\"drum\"", "\"interactions.friction\"", "\"speed_rpm\"", "\"materials.steel\"",
                           "\"materials..poisson_ratio\"", "\"run.record_s.x\""})
     EXPECT_NE(refusal(header() + "[set]\n" + key + " = 1\n").find("not a key of the mill file format"),
@@ -193,7 +202,7 @@ TEST_F(StudyFile, TheFileItselfIsChecked) {
   EXPECT_NE(refusal("material = \"glass.toml\"\n").find("missing key 'mill'"), std::string::npos);
   // No other top-level key or table.
   EXPECT_NE(refusal(header() + "threads = 2\n").find(":3: unknown key 'threads'"), std::string::npos);
-  EXPECT_NE(refusal(header() + "[sweep]\n\"balls.count\" = [1]\n").find("unknown key 'sweep'"), std::string::npos);
+  EXPECT_NE(refusal(header() + "[sweep]\n\"balls.count\" = [1]\n").find("unknown table [sweep]"), std::string::npos);
   // [vary] values are arrays, not empty, and a key is not both set and varied.
   EXPECT_NE(refusal(header() + "[vary]\n\"balls.count\" = 625\n").find("key 'balls.count': expected an array"),
             std::string::npos);
