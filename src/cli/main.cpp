@@ -16,6 +16,7 @@
 #include "src/cli/commands.h"
 #include "src/cli/shell.h"
 #include "src/common/plugin.h"
+#include "src/common/toml_reader.h"
 
 namespace {
 
@@ -26,29 +27,13 @@ std::string named_subcommand(const std::vector<std::string>& args) {
   return {};
 }
 
-// Edit distance with adjacent transpositions (optimal string alignment): "fti" is one step from
-// "fit", the typo people make, where plain Levenshtein counts two.
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
-  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
-  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i)
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  return d[a.size()][b.size()];
-}
-
 // An unknown subcommand: the message names the nearest one when it is a plausible typo (at most
 // two edits, and fewer than the name's length, so that "x" does not suggest "dem").
 std::string unknown_subcommand_message(const CLI::App& app, const std::string& name) {
   std::string best;
   std::size_t best_distance = 3;
   for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
-    const std::size_t d = edit_distance(name, sub->get_name());
+    const std::size_t d = millpbm::edit_distance(name, sub->get_name());  // src/common/toml_reader.h
     if (d < best_distance && d < name.size()) {
       best_distance = d;
       best = sub->get_name();

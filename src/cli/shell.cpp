@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "src/cli/commands.h"
 #include "src/cli/petsc_arguments.h"
@@ -38,8 +39,45 @@ void describe_app(CLI::App& app) {
   app.set_version_flag("--version", kVersion);
 }
 
+namespace {
+
+// Checks of the whole command line that hold for every command, before any runs:
+//  - `--out ""` (or `--out=`) names no folder: refused, naming the option, rather than failing on
+//    the empty path ("filesystem error", exit 1) after the work is done;
+//  - PETSc options are read only by `predict --solver petsc` (which refuses those it never used,
+//    src/pbm/petsc/petsc_solver.cpp); any other command would ignore them silently.
+void check_command_line(const std::vector<std::string>& args) {
+  for (std::size_t i = 0; i < args.size(); ++i)
+    if (args[i] == "--out=" || (args[i] == "--out" && i + 1 < args.size() && args[i + 1].empty()))
+      throw InputError("command line: option --out: expected a folder name, found an empty string");
+  if (petsc_arguments().empty()) return;
+  std::string command;
+  for (const std::string& a : args)
+    if (!a.empty() && a[0] != '-') {
+      command = a;
+      break;
+    }
+  if (command != "predict")
+    throw InputError("command line: PETSc option " + petsc_arguments().front() + ": PETSc options are read only by " +
+                     "`millpbm predict --solver petsc`" + (command.empty() ? "" : ", not by `millpbm " + command + "`"));
+}
+
+// "millpbm: error: " before every line of a message (a misspelt key's line, then the missing key's).
+void print_lines(const char* prefix, const std::string& text) {
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t nl = text.find('\n', start);
+    std::fprintf(stderr, "%s%s\n", prefix, text.substr(start, nl - start).c_str());
+    if (nl == std::string::npos) return;
+    start = nl + 1;
+  }
+}
+
+}  // namespace
+
 int run_command_line(CLI::App& app, const std::vector<std::string>& args) {
   try {
+    check_command_line(args);
     std::vector<std::string> reversed(args.rbegin(), args.rend());
     app.parse(reversed);
   } catch (const CLI::CallForHelp& e) {
@@ -55,7 +93,7 @@ int run_command_line(CLI::App& app, const std::vector<std::string>& args) {
     std::fprintf(stderr, "millpbm: warning: %s\n", e.what());
     return kExitIncomplete;
   } catch (const InputError& e) {
-    std::fprintf(stderr, "millpbm: error: %s\n", e.what());
+    print_lines("millpbm: error: ", e.what());
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "millpbm: failed: %s\n", e.what());

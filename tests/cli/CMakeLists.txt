@@ -4,3 +4,15 @@ target_link_libraries(cli_fault_tests PRIVATE GTest::gtest_main millpbm_warnings
 target_compile_definitions(cli_fault_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>")
 add_dependencies(cli_fault_tests millpbm)
 gtest_discover_tests(cli_fault_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+
+# Checks of the command line that hold for every command (--out "", PETSc options, messages).
+add_executable(cli_command_line_tests command_line_test.cpp)
+target_include_directories(cli_command_line_tests PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(cli_command_line_tests PRIVATE GTest::gtest_main millpbm_warnings)
+target_compile_definitions(cli_command_line_tests PRIVATE MILLPBM_EXECUTABLE="$<TARGET_FILE:millpbm>"
+                           MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MILLPBM_TEST_PETSC=$<BOOL:${MILLPBM_WITH_PETSC}>)
+add_dependencies(cli_command_line_tests millpbm millpbm_fit)
+if(MILLPBM_WITH_PETSC)
+  add_dependencies(cli_command_line_tests millpbm_petsc)
+endif()
+gtest_discover_tests(cli_command_line_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)

@@ -96,9 +96,10 @@ TEST(DemCli, MissingKeyIsRefused) {
   expect_refused(mutated("missing", "diameter_m = 0.10\n", ""), "drum\\.diameter_m");
 }
 TEST(DemCli, MisspeltKeyIsRefused) {
-  // The loader reports the now-missing key first (an unknown key is reported when nothing is missing).
-  expect_refused(mutated("typo", "length_m = 0.05", "lenght_m = 0.05"), "drum\\.length_m.*missing");
-  expect_refused(mutated("typo2", "facets = 64", "facets = 64\nfacet = 64"), "drum\\.facet'.*unknown");
+  // The misspelt key is named first, with the nearest name; the key it leaves missing follows.
+  expect_refused(mutated("typo", "length_m = 0.05", "lenght_m = 0.05"),
+                 "unknown key 'lenght_m' in \\[drum\\]; did you mean 'length_m'\\?");
+  expect_refused(mutated("typo2", "facets = 64", "facets = 64\nfacet = 64"), "unknown key 'facet' in \\[drum\\]");
 }
 TEST(DemCli, UndefinedMaterialIsRefused) {
   expect_refused(

@@ -202,7 +202,7 @@ TEST_F(PredictCli, NanAndInfinityAreRefused) {
 TEST_F(PredictCli, UnknownModelNameIsRefused) {
   expect_refused(replace(kAustinCase, "model = \"austin\"", "model = \"austen\""), "selection.model");
 }
-TEST_F(PredictCli, MisspeltKeyIsRefused) { expect_refused(replace(kAustinCase, "lambda = 3.0", "lamda = 3.0"), "selection.lamda"); }
+TEST_F(PredictCli, MisspeltKeyIsRefused) { expect_refused(replace(kAustinCase, "lambda = 3.0", "lamda = 3.0"), "unknown key 'lamda' in [selection]; did you mean 'lambda'?"); }
 TEST_F(PredictCli, OutputTimesNotIncreasingAreRefused) {
   expect_refused(replace(kAustinCase, "[0.0, 0.5, 2.0, 10.0]", "[0.0, 2.0, 0.5]"), "output.times_min");
 }

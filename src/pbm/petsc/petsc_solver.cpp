@@ -20,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "src/common/input_error.h"
 #include "src/pbm/solver.h"
 
 namespace millpbm {
@@ -232,6 +233,32 @@ class ScopedOptions {
   std::vector<std::string> names_;
 };
 
+// The options of `arguments` (the user's, from the command line) that PETSc never read in this
+// solve: a misspelt -ts_monitr, or an option of an object the solve does not make (a prefix the
+// solve does not use, -foo_ts_type). PETSc would ignore them silently;
+// millpbm refuses them (InputError, exit 2) after the solve, when every object has read its own.
+// The options PetscFinalize reads (at exit, after this check) are not refused.
+void refuse_unused_options(const std::vector<std::string>& arguments) {
+  static constexpr const char* kReadAtFinalize[] = {"-options_left", "-options_view", "-malloc_dump", "-malloc_view",
+                                                    "-memory_view", "-objects_dump"};
+  PetscInt left = 0;
+  char** names = nullptr;
+  char** values = nullptr;
+  MILLPBM_PETSC(PetscOptionsLeftGet(nullptr, &left, &names, &values));
+  std::string unused;
+  for (PetscInt i = 0; i < left; ++i) {
+    const std::string name = std::string("-") + names[i];
+    bool given = false;
+    for (const std::string& a : arguments) given = given || a == name;
+    for (const char* f : kReadAtFinalize) given = given && name != f;
+    if (given) unused += (unused.empty() ? "" : ", ") + name;
+  }
+  MILLPBM_PETSC(PetscOptionsLeftRestore(nullptr, &left, &names, &values));
+  if (!unused.empty())
+    throw InputError("command line: PETSc option" + std::string(unused.find(',') == std::string::npos ? " " : "s ") +
+                     unused + " never used by the solve (misspelt?)");
+}
+
 class PetscSolver final : public ForwardSolver {
  public:
   std::string name() const override { return "petsc"; }
@@ -328,6 +355,7 @@ class PetscSolver final : public ForwardSolver {
     if (integrate) MILLPBM_PETSC(TSSetTimeSpan(ts, static_cast<PetscInt>(span_times.size()), span_times.data()));
     MILLPBM_PETSC(TSSetFromOptions(ts));  // -ts_type, -ts_bdf_order, -ts_monitor, -pc_type ... override the above
     if (integrate) MILLPBM_PETSC(TSSolve(ts, u));
+    refuse_unused_options(options.backend_arguments);
 
     std::vector<Vec> solutions;
     if (integrate) {

@@ -1,0 +1,118 @@
+// Checks of the command line that hold for every command (src/cli/shell.cpp): `--out ""` is a
+// clean exit-2 error naming the option; PETSc options go only to `predict --solver petsc`, which
+// refuses those it never used; a message of several lines has the prefix on every line.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "tests/pbm/austin_case.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int exit_code;
+  std::string output;
+};
+
+RunResult run(const std::string& args) {
+  const std::string cmd = std::string(MILLPBM_EXECUTABLE) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t got = fread(buf, 1, sizeof buf, pipe)) out.append(buf, got);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class CommandLine : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("millpbm_cmdline_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    case_ = dir_ / "case.toml";
+    std::ofstream(case_) << millpbm::test::kAustinCaseToml;
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path dir_, case_;
+};
+
+const std::string kSource = MILLPBM_SOURCE_DIR;
+
+// Every command that writes a folder, with arguments that are otherwise complete.
+std::vector<std::string> commands_with_out(const fs::path& case_file) {
+  return {"predict " + case_file.string(),
+          "dem " + kSource + "/datasets/mills/lab_mill.toml",
+          "impacts " + kSource + "/datasets/mills/lab_mill.toml",
+          "rates " + kSource + "/datasets/mills/lab_mill.toml " + kSource + "/datasets/materials/lab_mill_illustrative.toml",
+          "fit " + kSource + "/datasets/psd/austin_30_synthetic.csv",
+          "study " + kSource + "/datasets/studies/ball_size.toml"};
+}
+
+TEST_F(CommandLine, AnEmptyOutIsRefusedByEveryCommandNamingTheOption) {
+  for (const std::string& c : commands_with_out(case_)) {
+    for (const std::string& out : {std::string("--out ''"), std::string("--out=")}) {
+      const RunResult r = run(c + " " + out);
+      EXPECT_EQ(r.exit_code, 2) << c << " " << out << "\n" << r.output;
+      EXPECT_NE(r.output.find("option --out: expected a folder name, found an empty string"), std::string::npos)
+          << c << "\n" << r.output;
+      EXPECT_EQ(r.output.find("filesystem error"), std::string::npos) << r.output;
+    }
+  }
+}
+
+TEST_F(CommandLine, PetscOptionsAreRefusedByCommandsThatDoNotReadThem) {
+  const RunResult r = run("fit " + kSource + "/datasets/psd/austin_30_synthetic.csv --out " + (dir_ / "f").string() +
+                          " -ts_monitor");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("PETSc option -ts_monitor: PETSc options are read only by `millpbm predict --solver petsc`, "
+                          "not by `millpbm fit`"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir_ / "f"));
+  const RunResult p = run("predict " + case_.string() + " --out " + (dir_ / "p").string() + " -ts_monitor");
+  EXPECT_EQ(p.exit_code, 2) << p.output;
+  EXPECT_NE(p.output.find("need --solver petsc"), std::string::npos) << p.output;
+}
+
+TEST_F(CommandLine, UnusedPetscOptionsAreAnErrorNamingThem) {
+  if (!MILLPBM_TEST_PETSC) GTEST_SKIP() << "built without PETSc";
+  const fs::path out = dir_ / "p";
+  const RunResult bad = run("predict " + case_.string() + " --out " + out.string() +
+                            " --solver petsc -ts_monitr -ts_type bdf -ksp_typ gmres");
+  EXPECT_EQ(bad.exit_code, 2) << bad.output;
+  EXPECT_NE(bad.output.find("millpbm: error: command line: PETSc options -ksp_typ, -ts_monitr never used by the solve"),
+            std::string::npos)
+      << bad.output;
+  EXPECT_EQ(bad.output.find("-ts_type"), std::string::npos) << bad.output;  // used: not named
+  EXPECT_FALSE(fs::exists(out));                                            // nothing half-written
+  // Options the solve reads, and one PETSc reads at exit, pass.
+  const RunResult good = run("predict " + case_.string() + " --out " + out.string() +
+                             " --solver petsc -ts_type bdf -ts_bdf_order 3 -snes_max_it 20 -options_left");
+  EXPECT_EQ(good.exit_code, 0) << good.output;
+  EXPECT_TRUE(fs::exists(out / "psd.csv"));
+}
+
+TEST_F(CommandLine, EveryLineOfAMessageCarriesThePrefix) {
+  std::string text = millpbm::test::kAustinCaseToml;
+  text.replace(text.find("a_per_min = 0.8"), 15, "a_per_mn = 0.8");
+  std::ofstream(case_) << text;
+  const RunResult r = run("predict " + case_.string() + " --out " + (dir_ / "p").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("millpbm: error: " + case_.string() +
+                          ":7: unknown key 'a_per_mn' in [selection]; did you mean 'a_per_min'?\n"
+                          "millpbm: error: " + case_.string() + ":5: missing key 'selection.a_per_min'"),
+            std::string::npos)
+      << r.output;
+}
+
+}  // namespace
