@@ -161,6 +161,15 @@ void read_interactions(TableReader& top, const toml::table& root, MillConfig& cf
   }
 }
 
+// A plausible drum, refused otherwise before the DEM derives its charge and time step from it
+// (a 100 m drum once failed with a time-step message): the largest tumbling mills built, SAG mills,
+// are about 12.8 m (42 ft) across and tube mills about 15 m long; the smallest laboratory jars are
+// a few cm across. Outside 0.01..15 m (length up to 30 m) the value is a unit slip (mm or cm typed
+// as m).
+constexpr double kSmallestDrumDiameter_m = 0.01;
+constexpr double kLargestDrumDiameter_m = 15.0;
+constexpr double kLongestDrum_m = 30.0;
+
 // [drum] without the speed (which needs the ball diameter): diameter_m, length_m, facets
 // (default 64), material (default "steel" when defined), [drum.lifters].
 void read_drum_geometry(TableReader& top, const toml::table& root, MillConfig& cfg) {
@@ -169,6 +178,18 @@ void read_drum_geometry(TableReader& top, const toml::table& root, MillConfig& c
   require(r, {"diameter_m", "length_m"});
   cfg.drum.diameter_m = r.positive("diameter_m");
   cfg.drum.length_m = r.positive("length_m");
+  if (cfg.drum.diameter_m > kLargestDrumDiameter_m)
+    r.fail("diameter_m", fmt::format("a drum {:g} m across is larger than any tumbling mill (at most {:g} m; the largest, "
+                                     "SAG mills, are about 12.8 m); the diameter is in metres (is it in mm or cm?)",
+                                     cfg.drum.diameter_m, kLargestDrumDiameter_m));
+  if (cfg.drum.diameter_m < kSmallestDrumDiameter_m)
+    r.fail("diameter_m", fmt::format("a drum {:g} m across is smaller than any laboratory mill (at least {:g} m); the "
+                                     "diameter is in metres",
+                                     cfg.drum.diameter_m, kSmallestDrumDiameter_m));
+  if (cfg.drum.length_m > kLongestDrum_m)
+    r.fail("length_m", fmt::format("a drum {:g} m long is longer than any tumbling mill (tube mills reach about 15 m); "
+                                   "the length is in metres (is it in mm or cm?)",
+                                   cfg.drum.length_m));
   cfg.drum.facets = r.small_integer_or("facets", 64);
   if (cfg.drum.facets != 0 && cfg.drum.facets < 8)
     r.fail("facets", fmt::format("expected 0 (exact cylinder) or >= 8, got {}", cfg.drum.facets));

@@ -41,6 +41,9 @@ void run_predict(const PredictArguments& a) {
     read_options.overrides_source = a.params_file;
   }
   GrindingCase grinding_case = read_case_file(a.case_file, read_options);
+  if (!a.quiet) {
+    for (const std::string& w : grinding_case.warnings) fmt::print(stderr, "millpbm: warning: {}\n", w);
+  }
   if (!a.quiet)
     for (const std::string& w : grinding_case.model->breakage().warnings())
       fmt::print(stderr, "millpbm: warning: {}: [breakage] {}\n", a.case_file, w);

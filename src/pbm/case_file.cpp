@@ -9,6 +9,7 @@
 #include <set>
 #include <string_view>
 #include <sstream>
+#include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include "src/common/input_error.h"
@@ -23,6 +24,40 @@ namespace {
 // More classes than any grid needs (the largest run so far has 200 000); a larger count is a typing
 // error, refused before the grid's vectors are allocated (found by fuzzing).
 constexpr std::size_t kMaxClasses = 10'000'000;
+
+// Plausible sizes and rates, the same doubts the fit has about measured tables
+// (estimation/psd_data.cpp), from the physics of a tumbling mill:
+//  - comminution stops near 0.1 um (the grinding limit: finer particles deform rather than break,
+//    and no sieve or laser measures a class there), so a top edge below it is a unit slip
+//    (metres typed as um, top_um = 0.004 for 4 mm) and is refused, naming what it would be in m;
+//  - the coarsest feed any tumbling mill takes (a SAG mill's) is about 0.3 m, so a top edge above
+//    1 m is refused, and one above 100 mm (a crusher's product, no ball mill's feed) is warned
+//    about, as the fit does;
+//  - a particle can break at most about once per drum revolution, when the charge nips it, and
+//    the fastest laboratory drums turn at about 200 rpm (critical speed 42.3/sqrt(D) rpm at D =
+//    0.05 m), so a class breaking faster than 200 /min (its mass halved in 0.2 s) is warned about:
+//    is a rate typed per second as per minute, or per hour?
+constexpr double kGrindingLimit_um = 0.1;
+constexpr double kLargestFeed_um = 1e6;
+constexpr double kLargestBallMillFeed_um = 100e3;
+constexpr double kFastestRate_per_min = 200.0;
+
+void check_grid_plausible(TableReader& t, const SizeGrid& grid, std::vector<std::string>& warnings) {
+  const std::string key = t.has("upper_um") ? "upper_um" : "top_um";
+  const double top_um = units::m_to_um(grid.upper_edges_m()[0]);
+  if (top_um < kGrindingLimit_um)
+    t.fail(key, fmt::format("the top size {:g} um is finer than any particle a mill breaks (the grinding limit is "
+                            "about {:g} um); sizes in [grid] are in micrometres: for {:g} m write {:g}",
+                            top_um, kGrindingLimit_um, top_um, top_um * 1e6));
+  if (top_um > kLargestFeed_um)
+    t.fail(key, fmt::format("the top size {:g} um is {:g} m, coarser than any mill's feed (at most about 0.3 m); sizes "
+                            "in [grid] are in micrometres",
+                            top_um, units::um_to_m(top_um)));
+  if (top_um > kLargestBallMillFeed_um)
+    warnings.push_back(fmt::format("{}:{}: key '{}': the top size is {:g} um, more than 100 mm (a crusher's product, "
+                                   "not a ball mill's feed): are the sizes in um?",
+                                   t.file(), t.line_of(key), t.full(key), top_um));
+}
 
 SizeGrid read_grid(TableReader& t) {
   try {
@@ -376,6 +411,7 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
 
   TableReader grid_t = section("grid");
   SizeGrid grid = read_grid(grid_t);
+  check_grid_plausible(grid_t, grid, out.warnings);
   grid_t.finish();
   const std::size_t n = grid.size();
 
@@ -431,6 +467,20 @@ GrindingCase parse_case(const std::string& text, const std::filesystem::path& pa
   if (times[0] != 0.0) times.insert(times.begin(), 0.0);  // the feed is the state at t = 0
 
   out.model = std::make_shared<BatchGrindingModel>(std::move(grid), std::move(selection), std::move(breakage), std::move(kinetics));
+  {
+    std::vector<double> k(n);
+    out.model->selection().rates_per_s(0.0, k);
+    std::size_t fastest = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (k[i] > k[fastest]) fastest = i;
+    const double k_per_min = units::per_s_to_per_minute(k[fastest]);
+    if (k_per_min > kFastestRate_per_min)
+      out.warnings.push_back(fmt::format(
+          "{}:{}: [selection] class {} breaks at {:.4g} /min, faster than a particle can be caught by the charge (about "
+          "once per drum revolution, at most about {:g} /min in the fastest laboratory mill): is a rate in 1/s or 1/h "
+          "where the key says 1/min?",
+          file, sel.line_of("model"), fastest + 1, k_per_min, kFastestRate_per_min));
+  }
   out.feed_mass_fraction = std::move(m0);
   out.times_s = std::move(times);
   out.selection_model = sel_model;

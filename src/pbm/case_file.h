@@ -35,6 +35,9 @@ struct GrindingCase {
   // Parameters as the user gave them (name, value, unit), for the results file.
   std::vector<std::tuple<std::string, double, std::string>> parameters;
   std::string selection_model, breakage_model, kinetics_model;
+  // Doubts that do not stop a run ("case.toml:2: key 'grid.top_um': ..."), printed by predict:
+  // a value plausible in another unit (check_plausible in case_file.cpp has the thresholds).
+  std::vector<std::string> warnings;
 };
 
 GrindingCase read_case_file(const std::filesystem::path& path, const CaseReadOptions& options = {});

@@ -107,6 +107,27 @@ TEST(MillConfig, TyposAreNamedFirstWithTheNearestName) {
   EXPECT_NE(top.substr(0, top.find('\n')).find(":4: unknown table [drumm]; did you mean [drum]?"), std::string::npos) << top;
 }
 
+// A drum outside what tumbling mills are (0.01 m to 15 m across, at most 30 m long) is a unit slip,
+// refused with a message about the drum, not about the time step the DEM would derive from it.
+TEST(MillConfig, ADrumOfImplausibleSizeIsRefusedAboutTheDrum) {
+  int line = 0;
+  const std::string big = mutated("drum_100m", "diameter_m = 0.10", "diameter_m = 100", &line);
+  EXPECT_EQ(refusal(big), big + ":" + std::to_string(line) +
+                              ": key 'drum.diameter_m': a drum 100 m across is larger than any tumbling mill (at most "
+                              "15 m; the largest, SAG mills, are about 12.8 m); the diameter is in metres (is it in mm or cm?)");
+  EXPECT_NE(refusal(mutated("drum_small", "diameter_m = 0.10", "diameter_m = 0.005")).find("smaller than any laboratory mill"),
+            std::string::npos);
+  EXPECT_NE(refusal(mutated("drum_long", "length_m = 0.05", "length_m = 50")).find("a drum 50 m long is longer than any"),
+            std::string::npos);
+  std::string sag;  // a SAG mill's 12 m is a drum (whatever else the lab mill's charge makes of it)
+  try {
+    load_mill_config(mutated("drum_sag", "diameter_m = 0.10", "diameter_m = 12"));
+  } catch (const InputError& e) {
+    sag = e.what();
+  }
+  EXPECT_EQ(sag.find("key 'drum.diameter_m'"), std::string::npos) << sag;
+}
+
 TEST(MillConfig, MissingKeyNamesTheKeyAndTheTableLine) {
   const std::string path = mutated("missing_length", "length_m = 0.05\n", "");
   // [drum] is on line 4 of the lab mill.

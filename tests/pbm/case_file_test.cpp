@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 #include "src/common/input_error.h"
@@ -106,6 +107,51 @@ TEST(CaseFile, TyposAreNamedFirstWithTheNearestKnownName) {
   // An optional key misspelt (nothing is missing): named with its suggestion, case differences too.
   const std::string opt = refusal(replace(kAustinCase, "lambda = 3.0", "lambda = 3.0\nLambda = 3"));
   EXPECT_NE(opt.find("unknown key 'Lambda' in [selection]; did you mean 'lambda'?"), std::string::npos) << opt;
+}
+
+// Sizes and rates plausible for a tumbling mill (case_file.cpp, check_grid_plausible): below the
+// grinding limit (0.1 um) or above 1 m the top size is refused, above 100 mm warned about; a class
+// breaking faster than about once per drum revolution of the fastest laboratory mill (200 /min) is warned about.
+TEST(CaseFile, SizesAndRatesInTheWrongUnitAreRefusedOrWarnedAbout) {
+  const std::string metres = refusal(replace(kAustinCase, "top_um = 4000", "top_um = 0.004"));
+  EXPECT_NE(metres.find("case.toml:2: key 'grid.top_um': the top size 0.004 um is finer than any particle a mill "
+                        "breaks (the grinding limit is about 0.1 um); sizes in [grid] are in micrometres: for 0.004 m "
+                        "write 4000"),
+            std::string::npos)
+      << metres;
+  EXPECT_EQ(refusal(replace(kAustinCase, "top_um = 4000", "top_um = 0.2")), "");  // above the limit: a (fine) case
+  const std::string huge = refusal(replace(kAustinCase, "top_um = 4000", "top_um = 4e6"));
+  EXPECT_NE(huge.find("key 'grid.top_um': the top size 4e+06 um is 4 m, coarser than any mill's feed"), std::string::npos) << huge;
+  const std::string upper = refusal(replace(replace(kAustinCase, "top_um = 4000", "upper_um = [0.004, 0.002, 0.001]"),
+                                            "ratio = 1.4142135623730951", ""));
+  EXPECT_NE(upper.find("key 'grid.upper_um': the top size 0.004 um"), std::string::npos) << upper;
+
+  const GrindingCase ok = parse_case(kAustinCase, "case.toml");
+  EXPECT_TRUE(ok.warnings.empty());
+  const GrindingCase coarse = parse_case(replace(kAustinCase, "top_um = 4000", "top_um = 200000"), "case.toml");
+  ASSERT_EQ(coarse.warnings.size(), 1u);
+  EXPECT_NE(coarse.warnings[0].find("case.toml:2: key 'grid.top_um': the top size is 200000 um, more than 100 mm"),
+            std::string::npos)
+      << coarse.warnings[0];
+  // a = 0.8 /min at 1 mm, α = 1.2, μ = 2.5 mm, Λ = 3: the fastest class is class 2 (2-2.83 mm,
+  // 1.52 /min, past the hump's top); a = 200 makes it 304 /min, above the bound; a = 80 (122 /min) stays below it.
+  const GrindingCase fast = parse_case(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = 200"), "case.toml");
+  ASSERT_EQ(fast.warnings.size(), 1u);
+  EXPECT_NE(fast.warnings[0].find("case.toml:6: [selection] class 2 breaks at 304 /min"), std::string::npos) << fast.warnings[0];
+  EXPECT_NE(fast.warnings[0].find("is a rate in 1/s or 1/h where the key says 1/min?"), std::string::npos);
+  EXPECT_TRUE(parse_case(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = 80"), "case.toml").warnings.empty());
+}
+
+// The thresholds leave every shipped case alone (no refusal, no warning).
+TEST(CaseFile, ShippedCasesArePlausible) {
+  int cases = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(MILLPBM_SOURCE_DIR) + "/datasets/cases")) {
+    if (e.path().extension() != ".toml") continue;
+    ++cases;
+    const GrindingCase c = read_case_file(e.path());
+    EXPECT_TRUE(c.warnings.empty()) << e.path() << ": " << c.warnings.front();
+  }
+  EXPECT_GE(cases, 5);
 }
 
 TEST(CaseFile, MuMayBeLeftOutOnlyWithoutTheHump) {

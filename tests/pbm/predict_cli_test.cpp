@@ -203,6 +203,15 @@ TEST_F(PredictCli, UnknownModelNameIsRefused) {
   expect_refused(replace(kAustinCase, "model = \"austin\"", "model = \"austen\""), "selection.model");
 }
 TEST_F(PredictCli, MisspeltKeyIsRefused) { expect_refused(replace(kAustinCase, "lambda = 3.0", "lamda = 3.0"), "unknown key 'lamda' in [selection]; did you mean 'lambda'?"); }
+TEST_F(PredictCli, SizesInTheWrongUnitAreRefusedOrWarnedAbout) {
+  expect_refused(replace(kAustinCase, "top_um = 4000", "top_um = 0.004"), "for 0.004 m write 4000");
+  const fs::path c = write_case(replace(kAustinCase, "top_um = 4000", "top_um = 200000"));
+  const RunResult r = run("predict " + c.string() + " --out " + (dir_ / "out").string());
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("millpbm: warning: " + c.string() + ":2: key 'grid.top_um': the top size is 200000 um, more than 100 mm"),
+            std::string::npos)
+      << r.output;
+}
 TEST_F(PredictCli, OutputTimesNotIncreasingAreRefused) {
   expect_refused(replace(kAustinCase, "[0.0, 0.5, 2.0, 10.0]", "[0.0, 2.0, 0.5]"), "output.times_min");
 }
