@@ -114,7 +114,10 @@ std::optional<double> time_of_column(const std::string& name, const std::string&
     if (name.size() <= prefix.size() + suffix.size() ||
         name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
       continue;
-    const auto v = parse_number(name.substr(prefix.size(), name.size() - prefix.size() - suffix.size()));
+    // A decimal comma (t_0,5_min, as a European sheet names the column) is a decimal point.
+    std::string number = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+    std::replace(number.begin(), number.end(), ',', '.');
+    const auto v = parse_number(number);
     if (!v) return std::nullopt;
     return *v * seconds_per_unit;
   }
@@ -149,10 +152,20 @@ std::optional<double> parse_size_um(const std::string& s, int shift) {
 
 std::string format_minutes(double seconds) { return fmt::format("{}", units::s_to_minutes(seconds)); }
 
+// A fraction quantity (scale 1) whose sum, or largest passing value, is 100 within the 2 %
+// tolerance: percentages under a fraction's name.
+bool looks_like_percent(double value, double scale) {
+  return scale == 1.0 && std::abs(value / 100.0 - 1.0) <= kSumTolerance;
+}
+// retained_fraction -> retained_percent, passing_fraction -> passing_percent.
+std::string percent_name(const std::string& quantity) {
+  return quantity.substr(0, quantity.find('_')) + "_percent";
+}
+
 }  // namespace
 
 std::vector<std::string> psd_quantities() {
-  return {"retained_fraction", "retained_percent", "retained_g", "passing_fraction", "passing_percent"};
+  return {"retained_fraction", "retained_percent", "retained_g", "passing_fraction", "passing_percent", "volume_percent"};
 }
 
 MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::path& path, const PsdReadOptions& options) {
@@ -243,12 +256,80 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
                                  fmt::join(psd_quantities(), ", ")));
   if (header.empty()) throw InputError(fmt::format("{}: no column header line", loc.file));
 
+  // A laser-diffraction export (volume_percent): one column of bin edges and, per time, the volume
+  // % of the bin from a row's edge up to the next coarser edge (the coarsest edge's row closes the
+  // last bin: empty or 0). Turned into the class table it means, coarsest first: the empty bins at
+  // the coarse end are dropped, and those below the finest bin with volume become the pan.
+  if (out.quantity == "volume_percent") {
+    const std::optional<int> shift = size_column_shift(header[0], "size");
+    if (!shift)
+      throw InputError(fmt::format("{}: a volume_percent table (laser diffraction) starts with one column of bin "
+                                   "edges, size_um (or size_mm, size_m); got '{}'",
+                                   loc.at(header_line, 1, header[0]), header[0]));
+    if (rows.size() < 3) throw InputError(fmt::format("{}: a volume_percent table needs at least three bin edges", loc.file));
+    for (Row& r : rows)  // an export often ends the coarsest edge's row at its size
+      if (r.fields.size() < header.size()) r.fields.resize(header.size());
+    auto edge_um = [&](const Row& r) {
+      const auto v = parse_size_um(r.fields[0], *shift);
+      if (!v || *v < 0.0)
+        throw InputError(fmt::format("{}: expected a bin edge (a number >= 0), got '{}'", loc.at(r.line, 1, header[0]),
+                                     r.fields[0]));
+      return *v;
+    };
+    if (edge_um(rows.front()) > edge_um(rows.back())) std::reverse(rows.begin(), rows.end());  // finest first
+    for (std::size_t k = 1; k < rows.size(); ++k)
+      if (!(edge_um(rows[k]) > edge_um(rows[k - 1])))
+        throw InputError(fmt::format("{}: bin edges must increase (or decrease) strictly down the column; {} um follows {} um",
+                                     loc.at(rows[k].line, 1, header[0]), edge_um(rows[k]), edge_um(rows[k - 1])));
+    auto volume = [&](const Row& r, std::size_t c) {
+      if (is_missing(r.fields[c])) return 0.0;
+      const auto v = parse_number(r.fields[c]);
+      if (!v) throw InputError(fmt::format("{}: not a number: '{}'", loc.at(r.line, c + 1, header[c]), r.fields[c]));
+      return *v;
+    };
+    for (std::size_t c = 1; c < header.size(); ++c)
+      if (volume(rows.back(), c) != 0.0)
+        throw InputError(fmt::format("{}: the coarsest edge closes the last bin, so its value must be empty or 0, got '{}'",
+                                     loc.at(rows.back().line, c + 1, header[c]), rows.back().fields[c]));
+    auto has_volume = [&](std::size_t k) {
+      for (std::size_t c = 1; c < header.size(); ++c)
+        if (volume(rows[k], c) != 0.0) return true;
+      return false;
+    };
+    std::size_t lo = 0, hi = rows.size() - 1;  // the bins [lo, hi) from edge k to edge k + 1
+    while (lo < hi && !has_volume(lo)) ++lo;
+    while (hi > lo && !has_volume(hi - 1)) --hi;
+    if (lo == hi) throw InputError(fmt::format("{}: no bin holds any volume", loc.file));
+    const std::string unit = header[0].substr(4);  // "_um", "_mm" or "_m"
+    std::vector<Row> classes;
+    for (std::size_t k = hi; k-- > lo;) {
+      Row r{rows[k].line, {rows[k + 1].fields[0], rows[k].fields[0]}};
+      r.fields.insert(r.fields.end(), rows[k].fields.begin() + 1, rows[k].fields.end());
+      classes.push_back(std::move(r));
+    }
+    Row pan{rows[lo].line, {rows[lo].fields[0], "0"}};
+    for (std::size_t c = 1; c < header.size(); ++c) {
+      double below = 0.0;  // the bins under the finest one with volume hold none (or it was missing)
+      for (std::size_t k = 0; k < lo; ++k) below += volume(rows[k], c);
+      pan.fields.push_back(fmt::format("{}", below));
+    }
+    classes.push_back(std::move(pan));
+    out.comments.push_back(fmt::format("laser diffraction: {} of {} bins hold volume, {} to {} um; the bins below {} um "
+                                       "are the pan",
+                                       hi - lo, rows.size() - 1, edge_um(rows[lo]), edge_um(rows[hi]), edge_um(rows[lo])));
+    header.erase(header.begin());
+    header.insert(header.begin(), {"upper" + unit, "lower" + unit});
+    rows = std::move(classes);
+  }
+
   // Column layout: the size columns carry their unit in the name (_um, _mm, _m).
   const std::optional<int> aperture_shift = size_column_shift(header[0], "aperture");
   const bool sieve_table = aperture_shift.has_value();
   const std::size_t first_value_column = sieve_table ? 1 : 2;
   const std::optional<int> upper_shift = size_column_shift(header[0], "upper");
-  const std::optional<int> lower_shift = header.size() > 1 ? size_column_shift(header[1], "lower") : std::nullopt;
+  // (Not `header.size() > 1 ? ... : std::nullopt`: GCC 12 then warns, falsely, maybe-uninitialized.)
+  std::optional<int> lower_shift;
+  if (header.size() > 1) lower_shift = size_column_shift(header[1], "lower");
   if (!sieve_table && (!upper_shift || !lower_shift))
     throw InputError(fmt::format(
         "{}: the first columns must be 'upper_um,lower_um' (class table) or 'aperture_um' (sieve table), sizes in "
@@ -296,8 +377,17 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
   }
   if (times_s.empty())
     throw InputError(fmt::format("{}: no time columns (t_<x>_min, t_<x>_s or t_<x>_h)", loc.at(header_line)));
+  if (times_s.front() != 0.0 && options.feed_from_first_time) {
+    out.time_shift_s = times_s.front();
+    out.warnings.push_back(fmt::format(
+        "{}: no t = 0 column: the earliest measured time, {} min, is the feed (--feed-from-first-time); every time "
+        "is shifted by -{} min, so t = 0 in the fit and its outputs is {} min in the file",
+        loc.file, format_minutes(out.time_shift_s), format_minutes(out.time_shift_s), format_minutes(out.time_shift_s)));
+    for (double& t : times_s) t -= out.time_shift_s;
+  }
   if (times_s.front() != 0.0)
-    throw InputError(fmt::format("{}: no feed: the first time column must be t_0_min (the PSD at t = 0)",
+    throw InputError(fmt::format("{}: no feed: the first time column must be t_0_min (the PSD at t = 0); "
+                                 "--feed-from-first-time takes the earliest measured time as the feed",
                                  loc.at(header_line, value_columns.front() + 1, header[value_columns.front()])));
   if (rows.size() < 2) throw InputError(fmt::format("{}: at least two size classes are needed", loc.file));
   const bool any_sd = std::any_of(sd_columns.begin(), sd_columns.end(), [](const auto& c) { return c.has_value(); });
@@ -309,6 +399,24 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
     const auto first = rows.front().fields.empty() ? std::nullopt : parse_size_um(rows.front().fields[0], shift);
     const auto last = rows.back().fields.empty() ? std::nullopt : parse_size_um(rows.back().fields[0], shift);
     if (first && last && *first < *last) std::reverse(rows.begin(), rows.end());
+  }
+
+  // A passing (cumulative undersize) table may leave the pan row out: the pan is everything below
+  // the finest size, i.e. that row's passing value (100 % minus what the classes above retain).
+  // A pan row with passing 0 at size 0 is added, which makes exactly that class.
+  if (out.quantity.rfind("passing", 0) == 0) {
+    const Row& last = rows.back();
+    const std::size_t size_column = sieve_table ? 0 : 1;
+    const int shift = sieve_table ? aperture_shift.value_or(0) : lower_shift.value_or(0);
+    const auto finest = last.fields.size() > size_column ? parse_size_um(last.fields[size_column], shift) : std::nullopt;
+    if (finest && *finest > 0.0) {
+      Row pan{last.line, std::vector<std::string>(header.size(), "0")};
+      if (!sieve_table) pan.fields[0] = last.fields[1];
+      out.warnings.push_back(fmt::format("{}: no pan row: the pan (below {} um) is the finest row's cumulative passing "
+                                         "(100 % minus what the classes above it retain)",
+                                         loc.file, *finest));
+      rows.push_back(std::move(pan));
+    }
   }
 
   // Values, edges and their checks.
@@ -332,7 +440,7 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
       return *parse_size_um(row.fields[c], shift);
     };
     if (sieve_table) {
-      lower_um[i] = size_um(0, *aperture_shift);
+      lower_um[i] = size_um(0, aperture_shift.value_or(0));
       upper_um[i] = i == 0 ? *top_size_um : lower_um[i - 1];
       if (lower_um[i] < 0.0) throw InputError(fmt::format("{}: negative aperture", loc.at(row.line, 1, header[0])));
       if (lower_um[i] >= upper_um[i])
@@ -341,8 +449,8 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
                         "top size; {} um follows {} um",
                         loc.at(row.line, 1, header[0]), lower_um[i], upper_um[i]));
     } else {
-      upper_um[i] = size_um(0, *upper_shift);
-      lower_um[i] = size_um(1, *lower_shift);
+      upper_um[i] = size_um(0, upper_shift.value_or(0));  // both checked with the header
+      lower_um[i] = size_um(1, lower_shift.value_or(0));
       if (lower_um[i] < 0.0) throw InputError(fmt::format("{}: negative size", loc.at(row.line, 2, header[1])));
       if (upper_um[i] <= lower_um[i])
         throw InputError(fmt::format("{}: upper edge {} um is not above the lower edge {} um",
@@ -381,7 +489,7 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
     }
   }
   if (lower_um.back() != 0.0)
-    throw InputError(fmt::format("{}: the finest class must be the pan ({} 0), got {} um",
+    throw InputError(fmt::format("{}: the finest class must be the pan ({} 0; only a passing table may leave it out), got {} um",
                                  loc.at(rows.back().line, sieve_table ? 1 : 2, header[sieve_table ? 0 : 1]),
                                  sieve_table ? "aperture" : "lower edge", lower_um.back()));
 
@@ -393,7 +501,8 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
       throw InputError(fmt::format("{}: class {} ({} to {} um) has no data at any time", loc.at(rows[i].line), i + 1,
                                    lower_um[i], upper_um[i]));
   }
-  const bool retained = out.quantity.rfind("retained", 0) == 0;
+  // volume_percent: each bin's volume % (a mass % for one solid density) is a retained percent.
+  const bool retained = out.quantity.rfind("retained", 0) == 0 || out.quantity == "volume_percent";
   const bool fraction_like = out.quantity != "retained_g";
   const double scale = out.quantity.find("percent") != std::string::npos ? 0.01 : 1.0;
   if (!retained && any_sd)
@@ -430,6 +539,11 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
         if (sum <= 0.0) throw InputError(fmt::format("{}: no mass retained", loc.at(header_line, c + 1, header[c])));
         factor = 1.0 / sum;
       } else if (missing == 0 && std::abs(sum * scale - 1.0) > kSumTolerance) {
+        if (!options.normalize && looks_like_percent(sum, scale))
+          throw InputError(fmt::format("{}: values sum to {:.4g}, not 1: they look like percentages; declare "
+                                       "'# quantity: {}' (or --quantity {})",
+                                       loc.at(header_line, c + 1, header[c]), sum, percent_name(out.quantity),
+                                       percent_name(out.quantity)));
         if (!options.normalize)
           throw InputError(
               fmt::format("{}: values sum to {:.4g} {}, off by more than 2 %; check the data or pass "
@@ -455,6 +569,12 @@ MeasuredPsd parse_psd_text(const std::string& text_in, const std::filesystem::pa
       if (passing.back() != 0.0)
         throw InputError(fmt::format("{}: the pan's cumulative passing must be 0, got {}",
                                      loc.at(rows.back().line, c + 1, header[c]), value[t].back()));
+      const double most = *std::max_element(passing.begin(), passing.end());
+      if (!options.normalize && scale == 1.0 && most > 1.0 + kSumTolerance && most <= 100.0 * (1.0 + kSumTolerance))
+        throw InputError(fmt::format("{}: cumulative passing {} is above 1 (and at most 100): the values look like percentages; declare "
+                                     "'# quantity: {}' (or --quantity {})",
+                                     loc.at(rows[0].line, c + 1, header[c]), value[t][0], percent_name(out.quantity),
+                                     percent_name(out.quantity)));
       if (passing[0] > 1.0 + kSumTolerance && !options.normalize)
         throw InputError(fmt::format("{}: cumulative passing {} exceeds 100 % by more than 2 %",
                                      loc.at(rows[0].line, c + 1, header[c]), value[t][0]));

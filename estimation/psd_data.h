@@ -2,10 +2,16 @@
 // to. Two text layouts are read (both documented in estimation/README.md):
 //  - class table:  `# quantity: ...` then `upper_um,lower_um,t_<x>_min,...[,sd_t_<x>_min,...]`;
 //  - sieve table:  `# quantity: ...`, `# top_size_um: ...` then `aperture_um,t_<x>_min,...`, one row
-//    per sieve (the mass retained on it), the pan as aperture 0.
+//    per sieve (the mass retained on it), the pan as aperture 0; a passing table may leave the pan
+//    row out (the pan is then the finest row's passing value);
+//  - laser-diffraction table (`volume_percent`): `size_um,t_<x>_min,...`, one row per bin edge,
+//    the value on a row the volume % of the bin from that edge up to the next coarser one (the
+//    coarsest edge's value empty or 0); empty bins at both ends are dropped, the bins below the
+//    finest one with volume become the pan.
 //  Both in the dialects labs export: a UTF-8 BOM, CRLF, `,` `;` or tab between fields (with `;`,
 //  decimal commas), quoted fields, trailing empty columns and empty rows; sizes in _um, _mm or _m
-//  (the column name says), times in t_<x>_min, t_<x>_s or t_<x>_h; rows finest first.
+//  (the column name says), times in t_<x>_min, t_<x>_s or t_<x>_h (a decimal comma too:
+//  t_0,5_min); rows coarsest or finest first.
 //  - HDF5: `times_s` (or `times_min`), `upper_edges_m` (or `grid/upper_m`, as `millpbm predict`
 //    writes it) and `mass_fraction` [time][class], optionally `std_dev`; so a prediction's psd.h5
 //    can be fitted directly.
@@ -30,6 +36,9 @@ struct PsdReadOptions {
   // The quantity of a text table that has no `# quantity:` line (one of psd_quantities()); empty
   // (the default): the file must declare it. A file that declares another one is refused.
   std::string quantity;
+  // Data without a t = 0 column: the earliest measured time is the feed, and every time is shifted
+  // by it (MeasuredPsd::time_shift_s; a warning says so). Otherwise such a file is refused.
+  bool feed_from_first_time = false;
 };
 
 // Mass fractions per sieve class (coarsest first, the pan last) at each measured time; the first
@@ -50,6 +59,9 @@ struct MeasuredPsd {
   // Doubts about the data that do not stop a fit (sizes that look like the wrong unit), each a
   // sentence naming the file; the fit's summary and report show them.
   std::vector<std::string> warnings;
+  // What was subtracted from the file's times (PsdReadOptions::feed_from_first_time), 0 otherwise:
+  // times_s[k] + time_shift_s is the time the file gives.
+  double time_shift_s = 0.0;
 
   std::size_t classes() const { return upper_edges_m.size(); }
   SizeGrid grid() const { return SizeGrid::from_upper_edges(upper_edges_m); }

@@ -3,6 +3,7 @@ add_executable(estimation_tests fit_test.cpp psd_data_test.cpp dem_spectra_test.
   parametrised_model_test.cpp student_t_test.cpp kinetics_comparison_test.cpp exact_sensitivities_test.cpp
   two_population_test.cpp trustworthy_fit_test.cpp)
 target_link_libraries(estimation_tests PRIVATE millpbm_estimation GTest::gtest_main millpbm_warnings)
+target_compile_definitions(estimation_tests PRIVATE MILLPBM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Fast ones (a few seconds) are rerun under ASan/UBSan; the replicate study is not.
 gtest_discover_tests(estimation_tests TEST_FILTER "-Uncertainty.*:Fit.*:Identifiability.*:KineticsComparison*" PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
 gtest_discover_tests(estimation_tests TEST_FILTER "Uncertainty.*:Fit.*:Identifiability.*" TEST_PREFIX "slow." DISCOVERY_TIMEOUT 60)

@@ -4,7 +4,10 @@
 #include <gtest/gtest.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <numeric>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -315,6 +318,138 @@ TEST(PsdImportErrors, Hdf5ErrorsNameTheDatasetAndTheClass) {
     EXPECT_NE(std::string(e.what()).find("negative amount"), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+}
+
+// Percentages under a fraction's name: the hint names the quantity to declare, not --normalize.
+TEST(PsdImportErrors, PercentValuesInAFractionFileGetTheHintToDeclarePercent) {
+  const std::string percent =
+      replace(replace(replace(kGood, "1.0,0.78,0.61", "100,78,61"), "0.0,0.12,0.2", "0,12,20"), "0.0,0.10,0.19", "0,10,19");
+  const std::string m = error_of(percent);
+  EXPECT_NE(m.find("data.csv:2:3 (column t_0_min): values sum to 100, not 1: they look like percentages; declare "
+                   "'# quantity: retained_percent' (or --quantity retained_percent)"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(m.find("--normalize"), std::string::npos) << m;
+  // A sum that is merely off (not 100) keeps the --normalize advice.
+  EXPECT_NE(error_of(replace(kGood, "1.0,0.78,0.61", "1.5,0.78,0.61")).find("--normalize"), std::string::npos);
+  const std::string passing = error_of(
+      "# quantity: passing_fraction\nupper_um,lower_um,t_0_min,t_1_min\n2000,1414,0,85\n1414,1000,0,40\n1000,0,0,0\n");
+  EXPECT_NE(passing.find("look like percentages; declare '# quantity: passing_percent'"), std::string::npos) << passing;
+}
+
+// A decimal comma in a time header (a European sheet's t_0,5_min) is a decimal point: in a ';'
+// file, and quoted in a ',' file.
+TEST(PsdDialects, ADecimalCommaInATimeHeaderIsRead) {
+  const MeasuredPsd a = parse_psd_text(
+      "# quantity: retained_fraction\nupper_um;lower_um;t_0_min;t_0,5_min;t_1_min\n2000;1414;1,0;0,78;0,61\n"
+      "1414;1000;0;0,12;0,2\n1000;0;0;0,10;0,19\n",
+      "eu.csv");
+  ASSERT_EQ(a.times_s.size(), 3u);
+  EXPECT_DOUBLE_EQ(a.times_s[1], 30.0);
+  const MeasuredPsd b = parse_psd_text(replace(kGood, "t_0.5_min", "\"t_0,5_min\""), "q.csv");
+  EXPECT_DOUBLE_EQ(b.times_s[1], 30.0);
+  EXPECT_DOUBLE_EQ(b.mass_fraction[1][0], 0.78);
+  // The standard deviation's header may use the comma too and still meet its time.
+  const MeasuredPsd c = parse_psd_text(
+      "# quantity: retained_fraction\nupper_um;lower_um;t_0_min;t_0,5_min;sd_t_0,5_min\n2000;1000;1;0,8;0,01\n"
+      "1000;0;0;0,2;0,01\n",
+      "sd.csv");
+  ASSERT_EQ(c.std_dev.size(), 2u);
+  EXPECT_DOUBLE_EQ(c.std_dev[1][0], 0.01);
+}
+
+// A passing table without a pan row: the pan is the finest row's passing value (what passes the
+// finest sieve), i.e. 100 % minus what the classes above retain; the same fractions as with the row.
+TEST(PsdImport, APassingTableWithoutAPanRowGetsThePanFromTheFinestPassingValue) {
+  const std::string with_pan =
+      "# quantity: passing_percent\nupper_um,lower_um,t_0_min,t_0.5_min,t_1_min\n2000,1414,0,22,39\n"
+      "1414,1000,0,10,19\n1000,0,0,0,0\n";
+  const MeasuredPsd a = parse_psd_text(with_pan, "a.csv");
+  // Without the pan row: classes 2000-1414 and 1414-1000 um, passing at 1000 um = 10 and 19 %.
+  const MeasuredPsd b = parse_psd_text(
+      "# quantity: passing_percent\nupper_um,lower_um,t_0_min,t_0.5_min,t_1_min\n2000,1414,0,22,39\n"
+      "1414,1000,0,10,19\n",
+      "b.csv");
+  ASSERT_EQ(b.classes(), 3u);
+  EXPECT_DOUBLE_EQ(b.upper_edges_m[2], 1000e-6);
+  for (std::size_t t = 0; t < 3; ++t)
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(a.mass_fraction[t][i], b.mass_fraction[t][i], 1e-15);
+  EXPECT_NEAR(b.mass_fraction[2][2], 0.19, 1e-15);
+  ASSERT_EQ(b.warnings.size(), 1u);
+  EXPECT_NE(b.warnings[0].find("no pan row: the pan (below 1000 um) is the finest row's cumulative passing"),
+            std::string::npos);
+  // A sieve table too: apertures 1414 and 1000 without aperture 0.
+  const MeasuredPsd c = parse_psd_text(
+      "# quantity: passing_percent\n# top_size_um: 2000\naperture_um,t_0_min,t_0.5_min,t_1_min\n1414,0,22,39\n"
+      "1000,0,10,19\n",
+      "c.csv");
+  for (std::size_t t = 0; t < 3; ++t)
+    for (std::size_t i = 0; i < 3; ++i) EXPECT_NEAR(a.mass_fraction[t][i], c.mass_fraction[t][i], 1e-15);
+  // A retained table cannot leave its pan out: the pan's mass is a measurement.
+  EXPECT_NE(error_of(replace(kGood, "1000,0,0.0,0.10,0.19\n", "")).find("only a passing table may leave it out"),
+            std::string::npos);
+}
+
+// A laser-diffraction export (tests/estimation/data/laser_diffraction_synthetic.txt, synthetic, made
+// as its header says: 101 log edges 0.01-10000 um, tab-separated, CRLF, finest first, volume % per
+// bin on the row of its lower edge, the last edge's values empty, zeros at both ends):
+//   import math; edges=[0.01*10**(6*k/100) for k in range(101)]; sigma_ln = 0.7, medians 400, 250,
+//   150, 90 um; value_k = 100 (Phi(ln(e_{k+1}/med)/s) - Phi(ln(e_k/med)/s)) printed with "{:.2f}".
+// Bins 47..96 (5.754 to 5754 um) hold volume at some time: 50 classes and the pan below 5.754 um.
+TEST(PsdLaserDiffraction, AVolumePercentExportOpensAsItsClassTable) {
+  PsdReadOptions o;
+  o.quantity = "volume_percent";
+  const MeasuredPsd p = read_psd_file(std::string(MILLPBM_SOURCE_DIR) + "/tests/estimation/data/laser_diffraction_synthetic.txt", o);
+  EXPECT_EQ(p.quantity, "volume_percent");
+  ASSERT_EQ(p.classes(), 51u);
+  EXPECT_NEAR(p.upper_edges_m[0], 5754e-6, 1e-12);      // the coarsest bin with volume: 5012-5754 um
+  EXPECT_NEAR(p.upper_edges_m[50], 5.754e-6, 1e-15);    // the pan: below the finest bin with volume
+  ASSERT_EQ(p.times_s, (std::vector<double>{0.0, 120.0, 300.0, 600.0}));
+  EXPECT_NEAR(p.mass_fraction[0][0], 0.0001, 1e-15);    // 0.01 % in the 5012-5754 um bin at t = 0
+  EXPECT_EQ(p.mass_fraction[0][50], 0.0);
+  for (std::size_t t = 0; t < 4; ++t) {
+    const double sum = std::accumulate(p.mass_fraction[t].begin(), p.mass_fraction[t].end(), 0.0);
+    EXPECT_NEAR(sum, 1.0, 5e-4) << t;  // 2-decimal rounding of 50 values: at most 50 × 0.005 % off
+  }
+  // The same table coarsest first, comma-separated, reads to the same numbers.
+  std::ifstream in(std::string(MILLPBM_SOURCE_DIR) + "/tests/estimation/data/laser_diffraction_synthetic.txt");
+  std::vector<std::string> lines;
+  std::string header, line;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::replace(line.begin(), line.end(), '\t', ',');
+    if (header.empty()) header = line; else lines.push_back(line);
+  }
+  std::string reversed = header + "\n";
+  for (auto it = lines.rbegin(); it != lines.rend(); ++it) reversed += *it + "\n";
+  const MeasuredPsd q = parse_psd_text(reversed, "rev.csv", o);
+  EXPECT_EQ(q.upper_edges_m, p.upper_edges_m);
+  EXPECT_EQ(q.mass_fraction, p.mass_fraction);
+  // Without --quantity (no '# quantity:' line) the file is refused naming the choices.
+  EXPECT_NE(error_of(reversed).find("volume_percent"), std::string::npos);
+  // The coarsest edge closes the last bin: a value there is an error, and a retained table's layout is not a size column.
+  EXPECT_NE(error_of("size_um,t_0_min\n1,0\n2,50\n4,50\n8,1\n", o).find("the coarsest edge closes the last bin"),
+            std::string::npos);
+  EXPECT_NE(error_of("upper_um,t_0_min\n1,0\n2,50\n4,50\n", o).find("starts with one column of bin edges, size_um"),
+            std::string::npos);
+}
+
+// Data without a t = 0 column: refused, or with --feed-from-first-time the earliest time is the feed
+// and every time is shifted by it (and a warning says so).
+TEST(PsdImport, FeedFromFirstTimeShiftsTheTimes) {
+  const std::string late = replace(replace(replace(kGood, "t_0_min", "t_2_min"), "t_0.5_min", "t_2.5_min"), "t_1_min", "t_3_min");
+  EXPECT_NE(error_of(late).find("--feed-from-first-time takes the earliest measured time as the feed"), std::string::npos);
+  PsdReadOptions o;
+  o.feed_from_first_time = true;
+  const MeasuredPsd p = parse_psd_text(late, "late.csv", o);
+  EXPECT_EQ(p.times_s, (std::vector<double>{0.0, 30.0, 60.0}));
+  EXPECT_DOUBLE_EQ(p.time_shift_s, 120.0);
+  EXPECT_EQ(p.mass_fraction, parse_psd_text(kGood, "data.csv").mass_fraction);
+  ASSERT_EQ(p.warnings.size(), 1u);
+  EXPECT_NE(p.warnings[0].find("the earliest measured time, 2 min, is the feed (--feed-from-first-time)"), std::string::npos);
+  // A file that has t = 0 is read as it is.
+  EXPECT_EQ(parse_psd_text(kGood, "data.csv", o).time_shift_s, 0.0);
 }
 
 }  // namespace
