@@ -51,6 +51,7 @@ struct FitArguments {
   unsigned seed = 1;
   bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false;
   bool no_profile_intervals = false;
+  bool feed_from_first_time = false;
 };
 
 std::pair<std::string, std::string> split_assignment(const std::string& s, const char* option) {
@@ -79,6 +80,7 @@ void run_fit(const FitArguments& a) {
   estimation::PsdReadOptions read_options;
   read_options.normalize = a.normalize;
   read_options.quantity = a.quantity;
+  read_options.feed_from_first_time = a.feed_from_first_time;
   if (!a.delimiter.empty()) read_options.delimiter = a.delimiter == "tab" ? '\t' : a.delimiter[0];
   estimation::MeasuredPsd data = estimation::read_psd_file(a.data_file, read_options);
   estimation::FitOptions o;
@@ -279,9 +281,13 @@ void register_fit_command(CLI::App& app) {
       ->check(CLI::IsMember({",", ";", "tab"}));
   cmd->add_option("--quantity", args->quantity,
                   "What a text table without a '# quantity:' line holds: retained_fraction, retained_percent, "
-                  "retained_g, passing_fraction or passing_percent")
+                  "retained_g, passing_fraction, passing_percent, or volume_percent (a laser-diffraction export: "
+                  "one column size_um of bin edges, the volume % of each bin)")
       ->check(CLI::IsMember(estimation::psd_quantities()));
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
+  cmd->add_flag("--feed-from-first-time", args->feed_from_first_time,
+                "Data without a t = 0 column: the earliest measured time is the feed, every time shifted by it "
+                "(the summary and the report say so)");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
   cmd->callback([args] { run_fit(*args); });
 }

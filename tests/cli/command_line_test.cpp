@@ -115,4 +115,48 @@ TEST_F(CommandLine, EveryLineOfAMessageCarriesThePrefix) {
       << r.output;
 }
 
+// The value column of params.csv, by name ('#' lines and the header skipped).
+std::vector<std::string> param_values(const fs::path& params) {
+  std::ifstream in(params);
+  std::vector<std::string> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("name,", 0) == 0) continue;
+    const std::size_t a = line.find(','), b = line.find(',', a + 1);
+    out.push_back(line.substr(0, b));
+  }
+  return out;
+}
+
+// Data without a t = 0 column (the shipped table with every time 5 min later): refused with the
+// hint, and with --feed-from-first-time fitted to the same parameters as the table itself, the
+// shift said on stderr. (The times are multiples of 30 s, so the shift back is exact.)
+TEST_F(CommandLine, FeedFromFirstTimeFitsDataWithoutATimeZeroColumn) {
+  std::ifstream in(kSource + "/datasets/psd/austin_30_synthetic.csv");
+  std::string text, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("upper_um,", 0) == 0)
+      line = "upper_um,lower_um,t_5_min,t_5.5_min,t_6_min,t_7_min,t_9_min,t_13_min,t_20_min,t_35_min";
+    text += line + "\n";
+  }
+  const fs::path late = dir_ / "late.csv";
+  std::ofstream(late) << text;
+  const std::string common = " --relative-error 0.01 --no-profile-intervals --out ";
+  const RunResult refused = run("fit " + late.string() + common + (dir_ / "r").string());
+  EXPECT_EQ(refused.exit_code, 2) << refused.output;
+  EXPECT_NE(refused.output.find("--feed-from-first-time takes the earliest measured time as the feed"), std::string::npos)
+      << refused.output;
+  const RunResult shifted = run("fit " + late.string() + " --feed-from-first-time" + common + (dir_ / "s").string());
+  ASSERT_EQ(shifted.exit_code, 0) << shifted.output;
+  EXPECT_NE(shifted.output.find("millpbm: warning: " + late.string() +
+                                ": no t = 0 column: the earliest measured time, 5 min, is the feed"),
+            std::string::npos)
+      << shifted.output;
+  const RunResult plain = run("fit " + kSource + "/datasets/psd/austin_30_synthetic.csv" + common + (dir_ / "p").string());
+  ASSERT_EQ(plain.exit_code, 0) << plain.output;
+  const std::vector<std::string> a = param_values(dir_ / "s" / "params.csv"), b = param_values(dir_ / "p" / "params.csv");
+  ASSERT_GE(a.size(), 7u);
+  EXPECT_EQ(a, b);
+}
+
 }  // namespace
