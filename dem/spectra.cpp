@@ -110,14 +110,8 @@ void attr_int(hid_t loc, const std::string& name, std::int64_t v) {
   H5Id a(H5Acreate2(loc, name.c_str(), H5T_NATIVE_INT64, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   check(H5Awrite(a, H5T_NATIVE_INT64, &v), name);
 }
-void attr_string(hid_t loc, const std::string& name, const std::string& v) {
-  H5Id type(H5Tcopy(H5T_C_S1), H5Tclose);
-  check(H5Tset_size(type, std::max<std::size_t>(1, v.size())), name);
-  check(H5Tset_strpad(type, H5T_STR_NULLPAD), name);
-  H5Id space(H5Screate(H5S_SCALAR), H5Sclose);
-  H5Id a(H5Acreate2(loc, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  check(H5Awrite(a, type, v.empty() ? " " : v.c_str()), name);
-}
+// Variable-length UTF-8, as every millpbm HDF5 string (src/common/hdf5_file.h): h5py reads it as str.
+void attr_string(hid_t loc, const std::string& name, const std::string& v) { write_string_attribute(loc, name, v); }
 
 void write_moments(hid_t parent, const char* name, const LogMoments& m) {
   H5Id g(H5Gcreate2(parent, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
@@ -152,18 +146,10 @@ struct Reader {
   }
   std::string attr_string(hid_t loc, const std::string& obj, const std::string& name) const {
     if (H5Aexists(loc, name.c_str()) <= 0) fail(obj + "@" + name, "missing attribute");
-    H5Id a(H5Aopen(loc, name.c_str(), H5P_DEFAULT), H5Aclose);
-    H5Id t(H5Aget_type(a), H5Tclose);
-    if (H5Tget_class(t) != H5T_STRING) fail(obj + "@" + name, "expected a string");
-    const std::size_t stored = H5Tget_size(t);
-    if (stored == 0 || stored > file_bytes) fail(obj + "@" + name, "string longer than the file (damaged file?)");
-    const std::size_t n = stored + 1;  // room for a terminator the file may not store
-    std::string s(n, '\0');
-    H5Id mt(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(mt, n);
-    if (H5Aread(a, mt, s.data()) < 0) fail(obj + "@" + name, "unreadable string");
-    s.erase(std::find(s.begin(), s.end(), '\0'), s.end());
-    return s;
+    // Variable-length (this millpbm) or fixed-length (spectra.h5 files of earlier versions).
+    std::optional<std::string> s = read_string_attribute(loc, name, file_bytes);
+    if (!s) fail(obj + "@" + name, "expected a string no longer than the file (damaged file?)");
+    return *s;
   }
   LogMoments moments(hid_t parent, const std::string& obj, const char* name) const {
     if (H5Lexists(parent, name, H5P_DEFAULT) <= 0) fail(obj + "/" + name, "missing group");

@@ -16,7 +16,7 @@ packages=(
   build-essential cmake pkg-config
   petsc-dev libsundials-dev libceres-dev libeigen3-dev libhdf5-dev libhdf5-openmpi-dev libsuitesparse-dev
   libcli11-dev libtomlplusplus-dev libfmt-dev libgtest-dev libbenchmark-dev
-  clang-tidy openmpi-bin python3-numpy python3-scipy python3-h5py python3-matplotlib
+  clang-tidy openmpi-bin python3-numpy python3-scipy python3-h5py python3-matplotlib python3-pytest
   slurm-wlm munge
 )
 if [[ "${MILLPBM_WITH_LIGGGHTS:-0}" == 1 ]]; then packages+=(liggghts); fi

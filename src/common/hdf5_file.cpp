@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstring>
 #include <fstream>
 #include <stdexcept>
 
@@ -16,18 +17,70 @@ hid_t check(hid_t id, const std::string& what) {
 }
 
 void set_string_attribute(hid_t obj, const std::string& name, const std::string& value) {
+  write_string_attribute(obj, name, value);
+}
+
+// The variable-length UTF-8 string type of every string written (the caller closes it).
+hid_t variable_utf8() {
   const hid_t type = check(H5Tcopy(H5T_C_S1), "copy a string type");
-  H5Tset_size(type, value.empty() ? 1 : value.size());
+  H5Tset_size(type, H5T_VARIABLE);
   H5Tset_cset(type, H5T_CSET_UTF8);
-  const hid_t space = H5Screate(H5S_SCALAR);
-  const hid_t attr = check(H5Acreate2(obj, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name);
-  H5Awrite(attr, type, value.empty() ? "" : value.c_str());
-  H5Aclose(attr);
-  H5Sclose(space);
-  H5Tclose(type);
+  return type;
 }
 
 }  // namespace
+
+void write_string_attribute(long long object_id, const std::string& name, const std::string& value) {
+  const hid_t type = variable_utf8();
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(static_cast<hid_t>(object_id), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT);
+  if (attr >= 0) {
+    const char* text = value.c_str();
+    H5Awrite(attr, type, &text);
+    H5Aclose(attr);
+  }
+  H5Sclose(space);
+  H5Tclose(type);
+  check(attr, "create attribute " + name);
+}
+
+std::optional<std::string> read_string_attribute(long long object_id, const std::string& name, std::size_t max_bytes) {
+  const hid_t obj = static_cast<hid_t>(object_id);
+  if (H5Aexists(obj, name.c_str()) <= 0) return std::nullopt;
+  const hid_t attr = H5Aopen(obj, name.c_str(), H5P_DEFAULT);
+  if (attr < 0) return std::nullopt;
+  std::optional<std::string> out;
+  const hid_t type = H5Aget_type(attr), space = H5Aget_space(attr);
+  // One value only: a vector read into one pointer (or one buffer) would overrun it.
+  if (type >= 0 && space >= 0 && H5Tget_class(type) == H5T_STRING && H5Sget_simple_extent_npoints(space) == 1) {
+    if (H5Tis_variable_str(type) > 0) {
+      const hid_t memory = variable_utf8();
+      char* text = nullptr;
+      if (H5Aread(attr, memory, &text) >= 0 && text) {
+        const std::size_t n = std::strlen(text);
+        if (n <= max_bytes) out = std::string(text, n);
+        H5free_memory(text);
+      }
+      H5Tclose(memory);
+    } else {
+      const std::size_t stored = H5Tget_size(type);
+      if (stored > 0 && stored <= max_bytes) {
+        std::string text(stored + 1, '\0');  // room for a terminator the file may not store
+        const hid_t memory = H5Tcopy(H5T_C_S1);
+        H5Tset_size(memory, stored + 1);
+        if (H5Aread(attr, memory, text.data()) >= 0) {
+          text.erase(std::find(text.begin(), text.end(), '\0'), text.end());
+          out = std::move(text);
+        }
+        H5Tclose(memory);
+      }
+    }
+  }
+  if (space >= 0) H5Sclose(space);
+  if (type >= 0) H5Tclose(type);
+  H5Aclose(attr);
+  return out;
+}
 
 long long create_checksummed_hdf5(const std::filesystem::path& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // errors become exceptions, not stderr noise
@@ -81,9 +134,7 @@ void Hdf5File::write_ints(const std::string& name, const std::vector<long long>&
 void Hdf5File::write_strings(const std::string& name, const std::vector<std::string>& data) {
   std::vector<const char*> ptrs;
   for (const auto& s : data) ptrs.push_back(s.c_str());
-  const hid_t type = H5Tcopy(H5T_C_S1);
-  H5Tset_size(type, H5T_VARIABLE);
-  H5Tset_cset(type, H5T_CSET_UTF8);
+  const hid_t type = variable_utf8();
   hsize_t dims[1] = {data.size()};
   const hid_t space = H5Screate_simple(1, dims, nullptr);
   const hid_t set = check(H5Dcreate2(static_cast<hid_t>(id_), name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT,

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,17 @@ long long create_checksummed_hdf5(const std::filesystem::path& path);
 // True when the file starts with the HDF5 signature and a superblock of version 2 or later (the
 // checksummed format above); false for the older format or anything else.
 bool has_checksummed_metadata(const std::filesystem::path& path);
+
+// Every string millpbm writes to HDF5 is variable-length UTF-8 (H5T_VARIABLE, H5T_CSET_UTF8), the
+// one kind h5py reads as `str` where it reads strings as text at all: attributes (`f.attrs['unit']`
+// is 'm', not b'm'); string datasets are read by h5py 3 as bytes whatever their storage, and give
+// `str` with `.asstr()` (`f['/parameters/name'].asstr()[()]`).
+
+// A scalar string attribute `name` on the object `object_id` (an hid_t, opaque here).
+void write_string_attribute(long long object_id, const std::string& name, const std::string& value);
+// A scalar string attribute, variable-length (as written above) or fixed-length (older files);
+// nullopt when it is absent, not a scalar string, or longer than `max_bytes` (a damaged file).
+std::optional<std::string> read_string_attribute(long long object_id, const std::string& name, std::size_t max_bytes);
 
 class Hdf5File {
  public:
