@@ -201,8 +201,10 @@ void register_dem_commands(CLI::App& app) {
   dem->add_option("mill", d->mill_file, "Mill file (TOML): drum, materials, interactions, balls, feed, run")
       ->required();
   dem->add_option("--out", d->out_dir,
-                  "Output folder for spectra.h5, checkpoint_final.bin and vtk/, moved into place when the run "
-                  "ends (an interrupted run leaves DIR as it was)")
+                  "Output folder for spectra.h5 and checkpoint_final.bin; with [spectra] impact_table = true also "
+                  "impacts.csv, with [breakage] psd_dem.csv and psd_dem.h5, with run.vtk_interval_s vtk/, with "
+                  "--engine liggghts liggghts/ (its input, log and dumps); moved into place when the run ends (an "
+                  "interrupted run leaves DIR as it was; DIR.checkpoint.bin beside DIR while it runs)")
       ->type_name("DIR")
       ->required();
   dem->add_option("--restart", d->restart_file,
@@ -244,7 +246,10 @@ void register_dem_commands(CLI::App& app) {
   rates->add_option("spectra", r->spectra_file, "spectra.h5 written by millpbm dem")->required();
   rates->add_option("material", r->material_file, "Material file (TOML): f_mat_kg_per_J_m, x_w_min_J_m_per_kg")
       ->required();
-  rates->add_option("--out", r->out_dir, "Output folder for rates.csv")->required();
+  rates->add_option("--out", r->out_dir,
+                    "Output folder for rates.csv (with --form sequence: sequence.csv, sequence_rates.csv and sequence.h5)")
+      ->type_name("DIR")
+      ->required();
   rates->add_option("--form", r->form,
                     "A (damage accumulates, default), B (memory-less) or sequence (each particle's own recorded "
                     "impacts, streamed from /impacts; needs [spectra] raw_impacts = true)")

@@ -206,7 +206,11 @@ void register_fit_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", kFitDescription);
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
       ->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, rates.csv, psd_fit.csv, fit.h5, report.html")->required();
+  cmd->add_option("--out", args->out_dir,
+                  "Output folder for params.csv, rates.csv, psd_fit.csv, psd_stats.csv, fit.h5, report.html and, "
+                  "with --compare-kinetics, kinetics.csv")
+      ->type_name("DIR")
+      ->required();
   cmd->add_option("--model", args->model, "austin (default; the hump with Λ in [0.5, 10]), power-law (no hump), free-k, vogel-peukert or free-b (mono-size feed)")
       ->check(CLI::IsMember({"austin", "power-law", "free-k", "vogel-peukert", "free-b"}));
   cmd->add_option("--spectra", args->spectra,
@@ -278,7 +282,8 @@ void register_fit_command(CLI::App& app) {
                 "Error-control the sensitivities too (more steps; by default only the state steers the steps)");
   cmd->add_option("--delimiter", args->delimiter,
                   "Field separator of a text table: ',', ';' or tab (default: detected from the header line)")
-      ->check(CLI::IsMember({",", ";", "tab"}));
+      ->check(CLI::IsMember({",", ";", "tab"}))
+      ->option_text("{',' | ';' | tab}");  // not CLI11's "TEXT:{,,;,tab}"
   cmd->add_option("--quantity", args->quantity,
                   "What a text table without a '# quantity:' line holds: retained_fraction, retained_percent, "
                   "retained_g, passing_fraction, passing_percent, or volume_percent (a laser-diffraction export: "

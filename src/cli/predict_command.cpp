@@ -90,7 +90,10 @@ void register_predict_command(CLI::App& app) {
   auto args = std::make_shared<PredictArguments>();
   CLI::App* cmd = app.add_subcommand("predict", "Forward prediction of a batch grinding case (TOML) over time");
   cmd->add_option("case", args->case_file, "Case file (TOML): grid, selection, breakage, feed, output times")->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for psd.csv and psd.h5")->required();
+  cmd->add_option("--out", args->out_dir,
+                  "Output folder for psd.csv, psd_stats.csv, psd.h5 and, with [output] sieve_upper_um, psd_sieve.csv")
+      ->type_name("DIR")
+      ->required();
   cmd->add_option("--solver", args->solver, "cvode (default), petsc or reid")
       ->check(CLI::IsMember({"cvode", "petsc", "reid"}));
   cmd->add_option("--linear-solver", args->linear_solver,

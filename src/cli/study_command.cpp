@@ -81,7 +81,8 @@ void register_study_command(CLI::App& app) {
                   "Study file (TOML): mill, material, [set], [vary], [evolution] (src/study/README.md)")
       ->required();
   cmd->add_option("--out", s->out_dir,
-                  "Output folder: variant_<k>/ (mill.toml and its DEM run), study.csv, report.html; a rerun "
+                  "Output folder: variant_<k>/ (mill.toml and its DEM run), study.csv, report.html and, with "
+                  "[evolution], evolution.csv; a rerun "
                   "reruns only the variants whose outputs are missing or whose mill.toml changed")
       ->type_name("DIR")
       ->required();

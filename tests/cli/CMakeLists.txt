@@ -15,4 +15,6 @@ add_dependencies(cli_command_line_tests millpbm millpbm_fit)
 if(MILLPBM_WITH_PETSC)
   add_dependencies(cli_command_line_tests millpbm_petsc)
 endif()
-gtest_discover_tests(cli_command_line_tests PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+# The --help check runs a DEM, fits and predictions (12 s here): not rerun under the sanitizers.
+gtest_discover_tests(cli_command_line_tests TEST_FILTER "-*Help*" PROPERTIES LABELS sanitize DISCOVERY_TIMEOUT 60)
+gtest_discover_tests(cli_command_line_tests TEST_FILTER "*Help*" TEST_PREFIX "cli." DISCOVERY_TIMEOUT 60)

@@ -5,12 +5,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include "tests/dem/dem_test_util.h"
 #include "tests/pbm/austin_case.h"
 
 namespace fs = std::filesystem;
@@ -113,6 +115,76 @@ TEST_F(CommandLine, EveryLineOfAMessageCarriesThePrefix) {
                           "millpbm: error: " + case_.string() + ":5: missing key 'selection.a_per_min'"),
             std::string::npos)
       << r.output;
+}
+
+// The files of a command's output set, as it lists them (DIR/.millpbm-<command>.files).
+std::vector<std::string> files_of(const fs::path& dir, const std::string& command) {
+  std::ifstream in(dir / (".millpbm-" + command + ".files"));
+  std::vector<std::string> out;
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
+void expect_named_in_help(const std::string& command, const std::vector<std::string>& files) {
+  const std::string help = run(command + " --help").output;
+  EXPECT_FALSE(files.empty()) << command;
+  for (const std::string& f : files) {
+    // A file in a sub-folder (vtk/particles_..., variant_1/...) is named by its folder.
+    const std::string name = f.find('/') == std::string::npos ? f : f.substr(0, f.find('/') + 1);
+    EXPECT_NE(help.find(name), std::string::npos) << "millpbm " << command << " --help does not name " << name;
+  }
+}
+
+// Every file a command writes is named in its --help: the output sets of real runs (predict with a
+// sieve grid, fit with --compare-kinetics, a tiny DEM run with the impact table and VTK, impacts,
+// rates in both forms), and by name the files of runs too long for a test.
+TEST_F(CommandLine, EveryCommandsHelpNamesEveryFileItWrites) {
+  std::ofstream(case_) << millpbm::test::kAustinCaseToml << "sieve_upper_um = [4000, 1000, 250]\n";
+  RunResult r = run("predict " + case_.string() + " --out " + (dir_ / "p").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> predicted = files_of(dir_ / "p", "predict");
+  EXPECT_NE(std::find(predicted.begin(), predicted.end(), "psd_sieve.csv"), predicted.end());
+  expect_named_in_help("predict", predicted);
+
+  r = run("fit " + kSource + "/datasets/psd/austin_30_synthetic.csv --relative-error 0.01 --no-profile-intervals "
+          "--compare-kinetics --out " + (dir_ / "f").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> fitted = files_of(dir_ / "f", "fit");
+  EXPECT_NE(std::find(fitted.begin(), fitted.end(), "kinetics.csv"), fitted.end());
+  expect_named_in_help("fit", fitted);
+  // A dimensionless value prints no unit "1" after it ("alpha 1.20387 –").
+  const std::size_t alpha = r.output.find("\n  alpha ");
+  ASSERT_NE(alpha, std::string::npos) << r.output;
+  const std::string line = r.output.substr(alpha + 1, r.output.find('\n', alpha + 1) - alpha - 1);
+  EXPECT_NE(line.find(" – "), std::string::npos) << line;
+  EXPECT_EQ(line.find(" 1 "), std::string::npos) << line;
+
+  const fs::path mill = dir_ / "tiny.toml";
+  std::ofstream(mill) << millpbm::dem::testing::tiny_lab_mill_text(
+      kSource, 0.02, 0.02, "[spectra]\nraw_impacts = true\nimpact_table = true\n", "vtk_interval_s = 0.01");
+  r = run("dem " + mill.string() + " --out " + (dir_ / "d").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::vector<std::string> dem = files_of(dir_ / "d", "dem");
+  EXPECT_NE(std::find(dem.begin(), dem.end(), "impacts.csv"), dem.end());
+  expect_named_in_help("dem", dem);
+  // [breakage] (psd_dem.*) and --engine liggghts take minutes or LIGGGHTS: named by name.
+  expect_named_in_help("dem", {"psd_dem.csv", "psd_dem.h5", "liggghts/", "vtk/"});
+
+  r = run("impacts " + (dir_ / "d" / "impacts.csv").string() + " --mill " + mill.string() + " --out " +
+          (dir_ / "i").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  expect_named_in_help("impacts", files_of(dir_ / "i", "impacts"));
+
+  const std::string material = kSource + "/datasets/materials/lab_mill_illustrative.toml";
+  for (const std::string form : {"A", "sequence"}) {
+    const fs::path out = dir_ / ("r" + form);
+    r = run("rates " + (dir_ / "d" / "spectra.h5").string() + " " + material + " --form " + form + " --out " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    expect_named_in_help("rates", files_of(out, "rates"));
+  }
+  // A study runs DEMs for minutes: its files by name (src/study/study_runner.cpp).
+  expect_named_in_help("study", {"variant_", "study.csv", "report.html", "evolution.csv"});
 }
 
 // The value column of params.csv, by name ('#' lines and the header skipped).
