@@ -1,4 +1,4 @@
-// Checks of the command line that hold for every command (src/cli/shell.cpp): `--out ""` is a
+// Checks of the command line that hold for every command (app/cli/shell.cpp): `--out ""` is a
 // clean exit-2 error naming the option; PETSc options go only to `predict --solver petsc`, which
 // refuses those it never used; a message of several lines has the prefix on every line.
 #include <gtest/gtest.h>
@@ -183,7 +183,7 @@ TEST_F(CommandLine, EveryCommandsHelpNamesEveryFileItWrites) {
     ASSERT_EQ(r.exit_code, 0) << r.output;
     expect_named_in_help("rates", files_of(out, "rates"));
   }
-  // A study runs DEMs for minutes: its files by name (src/study/study_runner.cpp).
+  // A study runs DEMs for minutes: its files by name (app/study/study_runner.cpp).
   expect_named_in_help("study", {"variant_", "study.csv", "report.html", "evolution.csv"});
 }
 

@@ -60,8 +60,9 @@ TEST(KineticsTable, EveryModelIsFirstOrderAtItsFirstOrderValue) {
       for (double F : {0.0, 0.3, 0.7, 1.0}) EXPECT_DOUBLE_EQ(k.factor->value(F), 1.0) << m.name << " F " << F;
       ASSERT_NE(m.factor, nullptr) << m.name;
     }
-    if (k.distributed_strength())
+    if (k.distributed_strength()) {
       for (double s : k.strength->node) EXPECT_NEAR(s, 1.0, 1e-12) << m.name;
+    }
   }
 }
 
