@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "src/common/csv_number.h"
 #include "src/common/hdf5_file.h"
 #include "src/common/html.h"
 #include "src/common/input_error.h"
@@ -18,12 +19,13 @@
 namespace millpbm::estimation {
 namespace {
 
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : "nan"; }
+// A CSV number: the shortest text that reads back exactly (src/common/csv_number.h).
+std::string num(double v) { return std::isfinite(v) ? csv_number(v) : "nan"; }
 // A unit as a person reads it after a value: a dimensionless one as "–".
 std::string unit_text(const std::string& unit) { return unit == "1" || unit.empty() ? "–" : unit == "um" ? "µm" : unit; }
 std::string interval_end(double v, const char* open) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : open; }
 // An interval end that may be open: empty then (a spreadsheet reads an empty cell as no value).
-std::string empty_if_nan(double v) { return std::isfinite(v) ? fmt::format("{:.10g}", v) : ""; }
+std::string empty_if_nan(double v) { return std::isfinite(v) ? csv_number(v) : ""; }
 // A value that is read back (params.csv into `predict --params`): the shortest text that reads
 // back as the same double, so that the prediction uses exactly the fitted parameters.
 std::string exact(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "nan"; }
@@ -40,6 +42,7 @@ struct Series {
   std::string label, color;
   std::vector<double> x, y;
   bool line = true;
+  bool filled = false;  // points: filled markers (open by default)
 };
 
 // Round tick values a reader can read off: 1, 2 or 5 times a power of ten apart, about four in a range.
@@ -127,8 +130,8 @@ std::string svg_chart(const std::string& title, const std::string& xlabel, const
       if (se.line)
         path += fmt::format("{}{:.1f},{:.1f} ", path.empty() ? "M" : "L", px(se.x[q]), py(se.y[q]));
       else
-        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='none' stroke='{}'/>", px(se.x[q]), py(se.y[q]),
-                         se.color);
+        s += fmt::format("<circle cx='{:.1f}' cy='{:.1f}' r='2.6' fill='{}' stroke='{}'/>", px(se.x[q]), py(se.y[q]),
+                         se.filled ? se.color : "none", se.color);
     }
     if (se.line && !path.empty())
       s += fmt::format("<path d='{}' fill='none' stroke='{}' stroke-width='1.4'/>", path, se.color);
@@ -150,9 +153,9 @@ std::string psd_fit_csv(const FitResult& r) {
   const std::size_t n = r.sieve_upper_edges_m.size();
   for (std::size_t t = 0; t < r.times_s.size(); ++t)
     for (std::size_t i = 0; i < n; ++i) {
-      const double lower_um = i + 1 < n ? units::m_to_um(r.sieve_upper_edges_m[i + 1]) : 0.0;
-      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", num(units::s_to_minutes(r.times_s[t])), i + 1,
-                         num(units::m_to_um(r.sieve_upper_edges_m[i])), num(lower_um), num(r.measured[t][i]),
+      const double lower_m = i + 1 < n ? r.sieve_upper_edges_m[i + 1] : 0.0;
+      out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", csv_number_min(r.times_s[t]), i + 1,
+                         csv_number_um(r.sieve_upper_edges_m[i]), csv_number_um(lower_m), num(r.measured[t][i]),
                          num(r.predicted[t][i]), num(r.predicted_ci95_low[t][i]), num(r.predicted_ci95_high[t][i]),
                          num(r.std_dev[t][i]), num(r.weighted_residual[t][i]));
     }
@@ -165,8 +168,8 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
   out += ",k_fit_profile_low_per_min,k_fit_profile_high_per_min,k_fit_flags\n";
   const std::size_t n = r.rate_per_min.size();
   for (std::size_t i = 0; i + 1 < n; ++i) {
-    out += fmt::format("{},{},{},{},{},{}", i + 1, num(units::m_to_um(r.model_upper_edges_m[i])),
-                       num(units::m_to_um(r.model_upper_edges_m[i + 1])), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
+    out += fmt::format("{},{},{},{},{},{}", i + 1, csv_number_um(r.model_upper_edges_m[i]),
+                       csv_number_um(r.model_upper_edges_m[i + 1]), num(r.rate_per_min[i]), num(r.rate_ci95_low_per_min[i]),
                        num(r.rate_ci95_high_per_min[i]));
     if (dem)
       out += fmt::format(",{},{},{},{}", num(dem->rate_per_min[i]), num(dem->rate_no_threshold_per_min[i]),
@@ -185,16 +188,30 @@ std::string psd_stats_csv(const FitResult& r) {
   std::string out = "time_min,x10_um,x50_um,x80_um,source\n";
   for (const auto& [source, table] : {std::pair{"measured", &r.measured}, std::pair{"fitted", &r.predicted}})
     for (std::size_t t = 0; t < r.times_s.size() && t < table->size(); ++t) {
-      out += num(units::s_to_minutes(r.times_s[t]));
+      out += csv_number_min(r.times_s[t]);
       for (double p : kCharacteristicPassing)
-        out += fmt::format(",{}", num(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, (*table)[t], p))));
+        out += fmt::format(",{}", csv_number_um(size_at_passing_m(r.sieve_upper_edges_m, (*table)[t], p)));
       out += fmt::format(",{}\n", source);
     }
   return out;
 }
 
-std::string params_csv(const FitResult& r, const FitOptions& options, const MeasuredPsd& data) {
-  std::string out = std::string(kParamsCsvHeader) + "\n";
+std::string params_csv(const FitResult& r, const FitOptions& options, const MeasuredPsd& data,
+                       const FitProvenance& provenance) {
+  // Provenance in '#' lines above the exact header (issue 19); `predict --params` reads the status.
+  auto one_line = [](std::string text) {
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    std::replace(text.begin(), text.end(), '\r', ' ');
+    return text;
+  };
+  std::string out = fmt::format("# {} {} ({})\n", kParamsStatusPrefix,
+                                r.converged ? kParamsStatusConverged : kParamsStatusNotConverged, one_line(r.termination));
+  if (!provenance.command_line.empty()) out += "# command: " + one_line(provenance.command_line) + "\n";
+  out += "# data: " + one_line(data.source.string()) + "\n";
+  if (!provenance.data_sha256.empty()) out += "# data_sha256: " + provenance.data_sha256 + "\n";
+  if (!provenance.version.empty()) out += "# millpbm_version: " + one_line(provenance.version) + "\n";
+  if (!provenance.date_utc.empty()) out += "# date_utc: " + provenance.date_utc + "\n";
+  out += std::string(kParamsCsvHeader) + "\n";
   for (const auto& p : r.parameters)
     out += fmt::format("{},{},{},{},{},{},{},{},{}\n", p.name, exact(p.value), num(p.std_error), num(p.ci95_low),
                        num(p.ci95_high), p.unit, empty_if_nan(p.profile_low), empty_if_nan(p.profile_high), p.flags);
@@ -207,8 +224,8 @@ std::string params_csv(const FitResult& r, const FitOptions& options, const Meas
     const double reference_m =
         options.kinetics_reference_m > 0.0 ? options.kinetics_reference_m : data.upper_edges_m.back();
     // The size came from µm text (a sieve edge or --kinetics-reference-um) as text × 1e-6; back in µm
-    // with 10 digits it is that text again, which predict turns into the same metres.
-    out += fmt::format("kinetics_reference_um,{},nan,nan,nan,um,,,setting\n", num(units::m_to_um(reference_m)));
+    // it is that text again (csv_number_um), which predict turns into the same metres.
+    out += fmt::format("kinetics_reference_um,{},nan,nan,nan,um,,,setting\n", csv_number_um(reference_m));
   }
   return out;
 }
@@ -327,7 +344,7 @@ std::string comparison_section(const KineticsComparison& c) {
   return h;
 }
 
-// x80 against time, measured and fitted: the numbers of psd_stats.csv.
+// x80 against time, measured and fitted: the numbers of psd_fit_stats.csv.
 std::string p80_chart(const FitResult& r) {
   Series measured{"x80 measured", "#1f77b4", {}, {}, false}, fitted{"x80 fitted", "#1f77b4", {}, {}, true};
   for (std::size_t t = 0; t < r.times_s.size(); ++t) {
@@ -338,7 +355,7 @@ std::string p80_chart(const FitResult& r) {
     fitted.y.push_back(units::m_to_um(size_at_passing_m(r.sieve_upper_edges_m, r.predicted[t], 0.80)));
   }
   return "<h2>P80 against time</h2><p>The size 80 % of the mass passes (x80, log-linear between sieve edges; "
-         "psd_stats.csv has x10, x50 and x80 of every time; a point in the pan is left out).</p>" +
+         "psd_fit_stats.csv has x10, x50 and x80 of every time; a point in the pan is left out).</p>" +
          svg_chart("x80 (P80) against grinding time", "time (min)", "x80 (um)", {measured, fitted}, false, false);
 }
 
@@ -432,7 +449,9 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
                        r.rate_per_min[i], profiled ? cell(r.rate_profile_low_per_min[i], "open") : "",
                        profiled ? cell(r.rate_profile_high_per_min[i], "open") : "", cell(r.rate_ci95_low_per_min[i], ""),
                        cell(r.rate_ci95_high_per_min[i], ""));
-      if (dem) h += fmt::format("<td>{:.5g}</td>", dem->rate_per_min[i]);
+      if (dem)
+        h += fmt::format("<td>{:.5g}{}</td>", dem->rate_per_min[i],
+                         i < dem->extrapolated.size() && dem->extrapolated[i] ? " (extrapolated)" : "");
       h += fmt::format("<td class='flag'>{}</td></tr>", profiled ? html_escape(r.rate_profile_flags[i]) : "");
     }
     h += "</table>";
@@ -535,19 +554,24 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
   }
   std::vector<Series> rate_series{k, klo, khi};
   if (dem) {
-    Series d{"DEM (threshold)", "#d62728", {}, {}, false}, d0{"DEM, no threshold", "#ff7f0e", {}, {}, false};
+    // Classes inside a DEM feed class: filled markers; outside (the nearest class's spectrum at the
+    // class's own size, an extrapolation): open markers, labelled so (issue 19).
+    Series d{"DEM (threshold)", "#d62728", {}, {}, false, true}, d0{"DEM, no threshold", "#ff7f0e", {}, {}, false, true};
+    Series dx{"DEM, extrapolated", "#d62728", {}, {}, false, false};
+    Series d0x{"DEM, no threshold, extrapolated", "#ff7f0e", {}, {}, false, false};
     for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
       const double x = units::m_to_um(std::sqrt(r.model_upper_edges_m[i] * r.model_upper_edges_m[i + 1]));
-      d.x.push_back(x);
-      d.y.push_back(dem->rate_per_min[i]);
-      d0.x.push_back(x);
-      d0.y.push_back(dem->rate_no_threshold_per_min[i]);
+      const bool extrapolated = i < dem->extrapolated.size() && dem->extrapolated[i];
+      (extrapolated ? dx : d).x.push_back(x);
+      (extrapolated ? dx : d).y.push_back(dem->rate_per_min[i]);
+      (extrapolated ? d0x : d0).x.push_back(x);
+      (extrapolated ? d0x : d0).y.push_back(dem->rate_no_threshold_per_min[i]);
     }
-    rate_series.push_back(d);
-    rate_series.push_back(d0);
+    for (const Series* s : {&d, &d0, &dx, &d0x})
+      if (!s->x.empty()) rate_series.push_back(*s);
     h += fmt::format(
         "<p>DEM-predicted rates: src/rates/vogel_peukert_rates.h, form A, with f_Mat = {:.4g} kg/(J m), "
-        "x W_min = {:.4g} J m/kg; ratios in rates.csv.</p>",
+        "x W_min = {:.4g} J m/kg; ratios in k_fit.csv.</p>",
         dem->f_mat_kg_per_J_m, dem->x_w_min_J_m_per_kg);
   }
   h += svg_chart(dem ? "Fitted and DEM-predicted k_i (log axes)"
@@ -608,10 +632,10 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
                const FitResult& r, const DemRates* dem, const KineticsComparison* comparison,
                const FitProvenance& provenance) {
   try {
-    write_text(out_dir / "params.csv", params_csv(r, options, data));
-    write_text(out_dir / "rates.csv", rates_csv(r, dem));
+    write_text(out_dir / "params.csv", params_csv(r, options, data, provenance));
+    write_text(out_dir / "k_fit.csv", rates_csv(r, dem));
     write_text(out_dir / "psd_fit.csv", psd_fit_csv(r));
-    write_text(out_dir / "psd_stats.csv", psd_stats_csv(r));
+    write_text(out_dir / "psd_fit_stats.csv", psd_stats_csv(r));
     write_text(out_dir / "report.html", report_html(data, options, r, dem, comparison, provenance));
     if (comparison) write_text(out_dir / "kinetics.csv", kinetics_csv(*comparison));
     {
@@ -623,6 +647,7 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.attribute("/", "error_model", r.error_model);
       if (!provenance.command_line.empty()) h5.attribute("/", "command_line", provenance.command_line);
       if (!provenance.version.empty()) h5.attribute("/", "millpbm_version", provenance.version);
+      if (!provenance.data_sha256.empty()) h5.attribute("/", "data_sha256", provenance.data_sha256);
       if (!provenance.date_utc.empty()) h5.attribute("/", "date_utc", provenance.date_utc);
       h5.create_group("/data");
       if (!data.comments.empty()) h5.write_strings("/data/file_comments", data.comments);
@@ -642,23 +667,30 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.write("/model/mass_fraction_ci95_low", flat(r.predicted_ci95_low), "1", nt, n);
       h5.write("/model/mass_fraction_ci95_high", flat(r.predicted_ci95_high), "1", nt, n);
       h5.write("/model/upper_edges_m", r.model_upper_edges_m, "m");
-      h5.write("/model/rate_per_min", r.rate_per_min, "1/min");
-      h5.write("/model/rate_ci95_low_per_min", r.rate_ci95_low_per_min, "1/min");
-      h5.write("/model/rate_ci95_high_per_min", r.rate_ci95_high_per_min, "1/min");
+      // HDF5 keeps SI (docs/science.md, "Units in files"): the rates in 1/s.
+      auto per_s = [](const std::vector<double>& per_min) {
+        std::vector<double> v(per_min.size());
+        for (std::size_t i = 0; i < v.size(); ++i) v[i] = units::per_minute_to_per_s(per_min[i]);
+        return v;
+      };
+      h5.write("/model/rate_per_s", per_s(r.rate_per_min), "1/s");
+      h5.write("/model/rate_ci95_low_per_s", per_s(r.rate_ci95_low_per_min), "1/s");
+      h5.write("/model/rate_ci95_high_per_s", per_s(r.rate_ci95_high_per_min), "1/s");
       if (r.rate_profile_low_per_min.size() == r.rate_per_min.size()) {
-        h5.write("/model/rate_profile_low_per_min", r.rate_profile_low_per_min, "1/min");
-        h5.write("/model/rate_profile_high_per_min", r.rate_profile_high_per_min, "1/min");
+        h5.write("/model/rate_profile_low_per_s", per_s(r.rate_profile_low_per_min), "1/s");
+        h5.write("/model/rate_profile_high_per_s", per_s(r.rate_profile_high_per_min), "1/s");
       }
       if (dem) {
-        h5.write("/model/dem_rate_per_min", dem->rate_per_min, "1/min");
-        h5.write("/model/dem_rate_no_threshold_per_min", dem->rate_no_threshold_per_min, "1/min");
+        h5.write("/model/dem_rate_per_s", per_s(dem->rate_per_min), "1/s");
+        h5.write("/model/dem_rate_no_threshold_per_s", per_s(dem->rate_no_threshold_per_min), "1/s");
       }
       h5.create_group("/parameters");
       std::vector<std::string> names;
       std::vector<double> value, se, lo, hi, plo, phi;
-      std::vector<std::string> flags;
+      std::vector<std::string> flags, row_units;
       for (const auto& p : r.parameters) {
         names.push_back(p.name);
+        row_units.push_back(p.unit);
         value.push_back(p.value);
         se.push_back(p.std_error);
         lo.push_back(p.ci95_low);
@@ -668,21 +700,24 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
         flags.push_back(p.flags.empty() ? "-" : p.flags);
       }
       h5.write_strings("/parameters/name", names);
-      h5.write("/parameters/value", value);
-      h5.write("/parameters/std_error", se);
-      h5.write("/parameters/ci95_low", lo);
-      h5.write("/parameters/ci95_high", hi);
-      h5.write("/parameters/profile_low", plo);
-      h5.write("/parameters/profile_high", phi);
+      // The parameters in params.csv's units, one per row (/parameters/unit), as `predict --params` reads them.
+      h5.write_strings("/parameters/unit", row_units);
+      const std::string per_row = "per row: /parameters/unit";
+      h5.write("/parameters/value", value, per_row);
+      h5.write("/parameters/std_error", se, per_row);
+      h5.write("/parameters/ci95_low", lo, per_row);
+      h5.write("/parameters/ci95_high", hi, per_row);
+      h5.write("/parameters/profile_low", plo, per_row);
+      h5.write("/parameters/profile_high", phi, per_row);
       h5.write_strings("/parameters/flags", flags);
       h5.attribute("/parameters", "error_model", r.error_model);
       std::vector<std::string> free_names;
       for (std::size_t a : r.free_index) free_names.push_back(r.parameters[a].name);
       const std::size_t nf = free_names.size();
       h5.write_strings("/parameters/free", free_names);
-      h5.write("/parameters/covariance", r.covariance, "", nf, nf);
+      h5.write("/parameters/covariance", r.covariance, "row unit x column unit (/parameters/unit of the free)", nf, nf);
       h5.write("/parameters/correlation", r.correlation, "1", nf, nf);
-      h5.write("/parameters/singular_values", r.singular_values);
+      h5.write("/parameters/singular_values", r.singular_values, "1");
       if (!r.non_identifiable.empty()) h5.write_strings("/parameters/non_identifiable", r.non_identifiable);
       h5.create_group("/solver");
       h5.attribute("/solver", "jacobian", r.jacobian);
@@ -710,11 +745,11 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
           seconds.push_back(st.seconds);
         }
         h5.create_group("/solver/starts");
-        h5.write("/solver/starts/start", from, "", ns, r.free_index.size());
-        h5.write("/solver/starts/end", to, "", ns, r.free_index.size());
-        h5.write("/solver/starts/final_cost", cost);
-        h5.write("/solver/starts/iterations", iterations);
-        h5.write("/solver/starts/usable", usable);
+        h5.write("/solver/starts/start", from, "per column: /parameters/unit of the free", ns, r.free_index.size());
+        h5.write("/solver/starts/end", to, "per column: /parameters/unit of the free", ns, r.free_index.size());
+        h5.write("/solver/starts/final_cost", cost, "1");
+        h5.write("/solver/starts/iterations", iterations, "1");
+        h5.write("/solver/starts/usable", usable, "1");
         h5.write("/solver/starts/seconds", seconds, "s");
       }
       h5.attribute("/solver", "seconds", r.seconds);

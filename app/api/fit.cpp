@@ -4,9 +4,12 @@
 
 #include "app/api/input_checks.h"
 #include "app/api/option_error.h"
+#include "estimation/fit_models.h"
 #include "src/common/input_error.h"
 #include "src/common/output_set.h"
+#include "src/common/sha256.h"
 #include "src/common/units.h"
+#include "src/particle/material_parameters.h"
 #include "src/pbm/kinetics_table.h"
 #include "src/rates/vogel_peukert_rates.h"
 
@@ -38,6 +41,7 @@ FitOutcome fit(const FitRequest& a) {
   if (!a.material.empty()) require_file(a.material, "a material TOML");
   FitOutcome out;
   out.data = a.data ? *a.data : read_psd(a.data_file, a.normalize, a.delimiter, a.quantity, a.feed_from_first_time);
+  if (!a.data) out.data_sha256 = sha256_file_hex(a.data_file);
   const estimation::MeasuredPsd& data = out.data;
   estimation::FitOptions& o = out.options;
   o.model = a.model;
@@ -54,7 +58,7 @@ FitOutcome fit(const FitRequest& a) {
     throw OptionError("{loss} " + a.loss + ": expected none, huber, cauchy or soft_l1");
   if (!estimation::StringToKineticsForm(a.kinetics, &o.kinetics))
     throw OptionError("{kinetics} " + a.kinetics + ": expected " + kinetics_model_list());
-  if (a.compare_kinetics && a.kinetics != "first-order")
+  if (a.compare_kinetics && a.kinetics != first_order_kinetics().name)
     throw OptionError("{compare_kinetics} fits every kinetics; leave out {kinetics} " + a.kinetics);
   o.loss_scale = a.loss_scale;
   o.relative_error = a.relative_error;
@@ -70,8 +74,11 @@ FitOutcome fit(const FitRequest& a) {
   o.max_iterations = a.max_iterations;
   o.profile_intervals = !a.no_profile_intervals;
   o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
-  if (a.model == "vogel-peukert" && a.spectra.empty())
-    throw OptionError("{model} vogel-peukert needs {spectra} spectra.h5 (the DEM side of the rates)");
+  // The model's descriptor (estimation/fit_models.h); an unknown name is refused by the fit itself.
+  const estimation::FitModel* fit_model = estimation::find_fit_model(a.model);
+  const bool rates_from_spectra = fit_model != nullptr && fit_model->needs_spectrum;
+  if (rates_from_spectra && a.spectra.empty())
+    throw OptionError("{model} " + a.model + " needs {spectra} spectra.h5 (the DEM side of the rates)");
   if (!a.material.empty() && a.spectra.empty()) throw OptionError("{material} needs {spectra}");
   if (a.spectrum_energy != "work" && a.spectrum_energy != "onset")
     throw OptionError("{spectrum_energy} " + a.spectrum_energy + ": expected work or onset");
@@ -85,12 +92,12 @@ FitOutcome fit(const FitRequest& a) {
   std::optional<estimation::SpectraFile> spectra;  // read once: the fit and the DEM comparison share it
   if (!a.spectra.empty()) {
     spectra = estimation::load_spectra(a.spectra);
-    if (a.model == "vogel-peukert") o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
+    if (rates_from_spectra) o.spectrum = estimation::impact_spectrum(*spectra, model_grid, energy, outside);
     const std::string note = estimation::borrowed_spectrum_note(
         model_grid, estimation::classes_outside_spectra(*spectra, model_grid), outside);
     if (!note.empty()) o.input_warnings.push_back(a.spectra + ": " + note);
   }
-  if (!a.spectra.empty() && a.model != "vogel-peukert" && a.material.empty())
+  if (!a.spectra.empty() && !rates_from_spectra && a.material.empty())
     throw OptionError("comparing a " + a.model +
                       " fit with DEM rates needs {material} MATERIAL.toml "
                       "(f_mat_kg_per_J_m, x_w_min_J_m_per_kg)");
@@ -110,11 +117,14 @@ FitOutcome fit(const FitRequest& a) {
   }
   out.result = out.comparison ? out.comparison->best().result : estimation::fit(data, o);
   if (spectra) {
-    if (a.model == "vogel-peukert" && a.material.empty())
+    if (rates_from_spectra && a.material.empty()) {
+      // The fitted constants, by their declared names (src/particle/material_parameters.h).
+      const std::vector<ParameterSpec>& constants = vogel_peukert_parameters();
       for (const auto& p : out.result.parameters) {
-        if (p.name == "f_mat_kg_per_J_m") material.f_mat_kg_per_J_m = p.value;
-        if (p.name == "x_w_min_J_m_per_kg") material.x_w_min_J_m_per_kg = p.value;
+        if (p.name == constants[0].name) material.f_mat_kg_per_J_m = p.value;
+        if (p.name == constants[1].name) material.x_w_min_J_m_per_kg = p.value;
       }
+    }
     out.dem = estimation::dem_rates(*spectra, model_grid, material.f_mat_kg_per_J_m, material.x_w_min_J_m_per_kg,
                                     energy, outside);
   }
@@ -123,15 +133,18 @@ FitOutcome fit(const FitRequest& a) {
   return out;
 }
 
-void write_fit(const FitOutcome& r, const std::string& out_dir, const estimation::FitProvenance& provenance) {
-  OutputSet outputs(out_dir, "fit");
+void write_fit(const FitOutcome& r, const std::string& out_dir, const estimation::FitProvenance& provenance,
+               bool force) {
+  OutputSet outputs(out_dir, "fit", force);
+  estimation::FitProvenance with_data = provenance;
+  if (with_data.data_sha256.empty()) with_data.data_sha256 = r.data_sha256;
   estimation::write_fit(outputs.staging(), r.data, r.options, r.result, r.dem ? &*r.dem : nullptr,
-                        r.comparison ? &*r.comparison : nullptr, provenance);
+                        r.comparison ? &*r.comparison : nullptr, with_data);
   outputs.commit();
 }
 
 std::vector<std::string> fit_output_files(const FitOutcome& r) {
-  std::vector<std::string> files{"params.csv", "rates.csv", "psd_fit.csv", "psd_stats.csv"};
+  std::vector<std::string> files{"params.csv", "k_fit.csv", "psd_fit.csv", "psd_fit_stats.csv"};
   if (r.comparison) files.emplace_back("kinetics.csv");
   files.emplace_back("fit.h5");
   files.emplace_back("report.html");

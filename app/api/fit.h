@@ -51,6 +51,7 @@ struct FitOutcome {
   estimation::FitResult result;    // the fit, or the lowest AIC's under compare_kinetics
   std::optional<estimation::DemRates> dem;                   // with spectra: the DEM-predicted rates
   std::optional<estimation::KineticsComparison> comparison;  // with compare_kinetics
+  std::string data_sha256;  // SHA-256 of the data file's bytes (empty when the data came as arrays)
 };
 
 // Reads the data as `millpbm fit` does (PsdReadOptions from the request).
@@ -66,7 +67,9 @@ std::string utc_now_iso8601();
 
 // The output set of `millpbm fit --out DIR` (params.csv, rates.csv, psd_fit.csv, psd_stats.csv,
 // kinetics.csv under compare_kinetics, fit.h5, report.html), moved into place whole.
-void write_fit(const FitOutcome& outcome, const std::string& out_dir, const estimation::FitProvenance& provenance);
+// With `force`, files another command's output set claims in out_dir are replaced.
+void write_fit(const FitOutcome& outcome, const std::string& out_dir, const estimation::FitProvenance& provenance,
+               bool force = false);
 
 // The files write_fit writes, in the order the CLI names them.
 std::vector<std::string> fit_output_files(const FitOutcome& outcome);

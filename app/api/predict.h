@@ -22,12 +22,15 @@ struct PredictOptions {
   double rtol = 1e-8, atol = 1e-12;
   std::vector<std::string> backend_arguments;  // PETSc options (-ts_type bdf, ...), for solver petsc
   bool normalize_feed = false;
+  // Take params_file from a fit that did not converge (its params.csv says so); refused otherwise.
+  bool allow_unconverged = false;
   // Called with each warning about the case (its [breakage]) before the solve.
   std::function<void(const std::string&)> on_warning;
 };
 
 struct PredictResult {
   GrindingCase grinding_case;
+  std::string params_file, params_sha256;  // recorded in psd.h5
   Trajectory trajectory;
   SolverOptions solver_options;
 };
@@ -38,6 +41,7 @@ PredictResult predict(const PredictOptions& options);
 
 // The output set of `millpbm predict --out DIR` (psd.csv, psd_stats.csv, psd.h5, psd_sieve.csv),
 // moved into place whole. Nothing is written on the ranks of a distributed solve other than 0.
-void write_predict(const PredictResult& result, const std::string& out_dir);
+// With `force`, files another command's output set claims in out_dir are replaced.
+void write_predict(const PredictResult& result, const std::string& out_dir, bool force = false);
 
 }  // namespace millpbm::api

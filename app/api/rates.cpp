@@ -81,14 +81,14 @@ RatesOutcome rates(const RatesRequest& a) {
   return out;
 }
 
-void write_rates(const RatesOutcome& r, const std::string& out_dir) {
-  OutputSet outputs(out_dir, "rates");
+void write_rates(const RatesOutcome& r, const std::string& out_dir, bool force) {
+  OutputSet outputs(out_dir, "rates", force);
   if (r.sequence) {
     write_sequence_csv(*r.sequence, outputs.path("sequence.csv").string(), outputs.path("sequence_rates.csv").string(),
                        r.sequence_comment);
     write_sequence_h5(*r.sequence, outputs.path("sequence.h5").string(), r.sequence_comment);
   } else {
-    write_rates_csv(r.rates, outputs.path("rates.csv").string());
+    write_rates_csv(r.rates, outputs.path("dem_rates.csv").string());
   }
   outputs.commit();
 }

@@ -46,9 +46,10 @@ struct RatesOutcome {
 // Reads and checks everything, then computes. Throws InputError (OptionError for the options).
 RatesOutcome rates(const RatesRequest& request);
 
-// The output set of `millpbm rates --out DIR`: rates.csv (forms A and B) or sequence.csv,
-// sequence_rates.csv and sequence.h5 (form sequence), moved into place whole.
-void write_rates(const RatesOutcome& outcome, const std::string& out_dir);
+// The output set of `millpbm rates --out DIR`: dem_rates.csv (forms A and B) or sequence.csv,
+// sequence_rates.csv and sequence.h5 (form sequence), moved into place whole. With `force`, files
+// another command's output set claims in out_dir are replaced.
+void write_rates(const RatesOutcome& outcome, const std::string& out_dir, bool force = false);
 
 // Refuses an output folder that exists and is not a folder, before any work.
 void check_out_dir_usable(const std::string& dir);

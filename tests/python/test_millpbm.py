@@ -102,7 +102,7 @@ def test_predict_errors(root, cli, tmp_path):
 
 # ---------------------------------------------------------------- fit
 
-FIT_FILES = ["params.csv", "psd_fit.csv", "psd_stats.csv", "fit.h5"]
+FIT_FILES = ["params.csv", "psd_fit.csv", "psd_fit_stats.csv", "fit.h5"]
 
 
 def test_fit_austin_equals_cli(root, cli, tmp_path):

@@ -199,8 +199,8 @@ def _fit_parameters(self):
 
 
 def _fit_write(self, dir):
-    """Write the output set of `millpbm fit --out DIR`: params.csv, rates.csv, psd_fit.csv,
-    psd_stats.csv, kinetics.csv (compare_kinetics), fit.h5 and report.html; the provenance names
+    """Write the output set of `millpbm fit --out DIR`: params.csv, k_fit.csv, psd_fit.csv,
+    psd_fit_stats.csv, kinetics.csv (compare_kinetics), fit.h5 and report.html; the provenance names
     the Python call."""
     self._write(_path(dir), getattr(self, "_command_line", "millpbm.fit"), "millpbm " + __version__)
 
@@ -242,7 +242,7 @@ def rates(spectra, material, form="A", energy="work", no_threshold=False, times=
     recorded impacts); energy: work (default) or onset; no_threshold: x W_min = 0.
     Form sequence: times (s of recording), points, window_start_s, strength_nodes, chunk.
     Returns a RatesResult: .upper_um, .representative_um, .collision_freq_per_s, .rate_per_s, ...
-    (the columns of rates.csv), or .sequence_times_s, .sequence_survival for form sequence;
+    (the columns of dem_rates.csv), or .sequence_times_s, .sequence_survival for form sequence;
     .write(dir) writes the CLI's files; .to_pandas()."""
     r = _millpbm._RatesRequest()
     r.spectra_file = _path(spectra)
