@@ -225,7 +225,7 @@ TEST(ImpactTableRoundTrip, ImpactsCsvOfARunHoldsTheImpactsOfItsSpectra) {
   const std::string mill = (dir / "tiny.toml").string();
   std::ofstream(mill) << text;
   const PreparedRun run = prepare_mill_run(mill);
-  const MillRunSummary sum = run_mill(run, {(dir / "out").string(), "", true, {}});
+  const MillRunSummary sum = run_mill(run, {(dir / "out").string(), "", true, false, {}});
   const Spectra s = read_spectra_h5((dir / "out" / "spectra.h5").string());
   const Spectra t = import_impact_table((dir / "out" / "impacts.csv").string(), run.config);
   ASSERT_EQ(s.classes.size(), 2u);
