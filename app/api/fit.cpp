@@ -24,11 +24,12 @@ std::string utc_now_iso8601() {
 }
 
 estimation::MeasuredPsd read_psd(const std::string& path, bool normalize, const std::string& delimiter,
-                                 const std::string& quantity) {
+                                 const std::string& quantity, bool feed_from_first_time) {
   require_file(path, "a PSD data");
   estimation::PsdReadOptions read_options;
   read_options.normalize = normalize;
   read_options.quantity = quantity;
+  read_options.feed_from_first_time = feed_from_first_time;
   if (!delimiter.empty()) read_options.delimiter = delimiter == "tab" ? '\t' : delimiter[0];
   return estimation::read_psd_file(path, read_options);
 }
@@ -39,7 +40,7 @@ FitOutcome fit(const FitRequest& a) {
   if (!a.spectra.empty()) require_file(a.spectra, "a spectra.h5");
   if (!a.material.empty()) require_file(a.material, "a material TOML");
   FitOutcome out;
-  out.data = a.data ? *a.data : read_psd(a.data_file, a.normalize, a.delimiter, a.quantity);
+  out.data = a.data ? *a.data : read_psd(a.data_file, a.normalize, a.delimiter, a.quantity, a.feed_from_first_time);
   if (!a.data) out.data_sha256 = sha256_file_hex(a.data_file);
   const estimation::MeasuredPsd& data = out.data;
   estimation::FitOptions& o = out.options;

@@ -38,6 +38,7 @@ struct FitRequest {
   std::size_t starts = 0, refine = 1;
   unsigned seed = 1;
   bool normalize = false, sensitivity_error_control = false, compare_kinetics = false, no_profile_intervals = false;
+  bool feed_from_first_time = false;  // data without a t = 0 column: the earliest time is the feed
   // Called with each doubt about the data once it is read, before the fit (which may fail because of it).
   std::function<void(const std::string&)> on_warning;
   // Called after each Latin-hypercube start (estimation::FitOptions::on_start_done).
@@ -55,7 +56,7 @@ struct FitOutcome {
 
 // Reads the data as `millpbm fit` does (PsdReadOptions from the request).
 estimation::MeasuredPsd read_psd(const std::string& path, bool normalize = false, const std::string& delimiter = "",
-                                 const std::string& quantity = "");
+                                 const std::string& quantity = "", bool feed_from_first_time = false);
 
 // Reads and checks everything, then fits. A fit that does not converge returns (result.converged
 // false); bad input throws InputError (OptionError for the options).

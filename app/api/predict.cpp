@@ -42,6 +42,8 @@ PredictResult predict(const PredictOptions& a) {
   r.grinding_case = a.case_text ? parse_case(*a.case_text, a.case_file, read_options)
                                 : read_case_file(a.case_file, read_options);
   if (a.on_warning)
+    for (const std::string& w : r.grinding_case.warnings) a.on_warning(w);  // sizes, rates in another unit
+  if (a.on_warning)
     for (const std::string& w : r.grinding_case.model->breakage().warnings())
       a.on_warning(a.case_file + ": [breakage] " + w);
   SolverOptions& options = r.solver_options;

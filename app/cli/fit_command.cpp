@@ -36,6 +36,7 @@ struct FitArguments {
   unsigned seed = 1;
   bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false, force = false;
   bool no_profile_intervals = false;
+  bool feed_from_first_time = false;
 };
 
 std::pair<std::string, std::string> split_assignment(const std::string& s, const char* option) {
@@ -100,6 +101,7 @@ void run_fit(const FitArguments& a) {
   r.refine = a.refine;
   r.seed = a.seed;
   r.normalize = a.normalize;
+  r.feed_from_first_time = a.feed_from_first_time;
   r.sensitivity_error_control = a.sensitivity_error_control;
   r.compare_kinetics = a.compare_kinetics;
   r.no_profile_intervals = a.no_profile_intervals;
@@ -136,7 +138,11 @@ void register_fit_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("fit", kFitDescription);
   cmd->add_option("data", args->data_file, "Measured PSDs (CSV class table or sieve table, see estimation/README.md)")
       ->required();
-  cmd->add_option("--out", args->out_dir, "Output folder for params.csv, k_fit.csv, psd_fit.csv, psd_fit_stats.csv, fit.h5, report.html (and kinetics.csv)")->required();
+  cmd->add_option("--out", args->out_dir,
+                  "Output folder for params.csv, k_fit.csv, psd_fit.csv, psd_fit_stats.csv, fit.h5, report.html "
+                  "and, with --compare-kinetics, kinetics.csv")
+      ->type_name("DIR")
+      ->required();
   cmd->add_option("--model", args->model, "austin (default; the hump with Λ in [0.5, 10]), power-law (no hump), free-k, vogel-peukert or free-b (mono-size feed)")
       ->check(CLI::IsMember({"austin", "power-law", "free-k", "vogel-peukert", "free-b"}));
   cmd->add_option("--spectra", args->spectra,
@@ -212,12 +218,17 @@ void register_fit_command(CLI::App& app) {
                 "Error-control the sensitivities too (more steps; by default only the state steers the steps)");
   cmd->add_option("--delimiter", args->delimiter,
                   "Field separator of a text table: ',', ';' or tab (default: detected from the header line)")
-      ->check(CLI::IsMember({",", ";", "tab"}));
+      ->check(CLI::IsMember({",", ";", "tab"}))
+      ->option_text("{',' | ';' | tab}");  // not CLI11's "TEXT:{,,;,tab}"
   cmd->add_option("--quantity", args->quantity,
                   "What a text table without a '# quantity:' line holds: retained_fraction, retained_percent, "
-                  "retained_g, passing_fraction or passing_percent")
+                  "retained_g, passing_fraction, passing_percent, or volume_percent (a laser-diffraction export: "
+                  "one column size_um of bin edges, the volume % of each bin)")
       ->check(CLI::IsMember(estimation::psd_quantities()));
   cmd->add_flag("--normalize", args->normalize, "Rescale distributions whose sums are off by more than 2 %");
+  cmd->add_flag("--feed-from-first-time", args->feed_from_first_time,
+                "Data without a t = 0 column: the earliest measured time is the feed, every time shifted by it "
+                "(the summary and the report say so)");
   cmd->add_flag("--quiet", args->quiet, "Print nothing on success");
   cmd->add_flag("--force", args->force, kForceHelp);
   cmd->callback([args] { with_flag_names([&] { run_fit(*args); }); });

@@ -146,7 +146,7 @@ PYBIND11_MODULE(_millpbm, m) {
         return fmt::format("<millpbm.PsdData {}: {} classes, {} times>", d.source.string(), d.classes(), d.times_s.size());
       });
   m.def("_read_psd", &api::read_psd, py::arg("path"), py::arg("normalize") = false, py::arg("delimiter") = "",
-        py::arg("quantity") = "");
+        py::arg("quantity") = "", py::arg("feed_from_first_time") = false);
   m.def("_psd_from_arrays", &psd_from_arrays);
 
   // ---- spectra
@@ -257,7 +257,8 @@ PYBIND11_MODULE(_millpbm, m) {
       .def_readwrite("normalize", &api::FitRequest::normalize)
       .def_readwrite("sensitivity_error_control", &api::FitRequest::sensitivity_error_control)
       .def_readwrite("compare_kinetics", &api::FitRequest::compare_kinetics)
-      .def_readwrite("no_profile_intervals", &api::FitRequest::no_profile_intervals);
+      .def_readwrite("no_profile_intervals", &api::FitRequest::no_profile_intervals)
+      .def_readwrite("feed_from_first_time", &api::FitRequest::feed_from_first_time);
   py::class_<estimation::ParameterEstimate>(m, "Parameter")
       .def_readonly("name", &estimation::ParameterEstimate::name)
       .def_readonly("unit", &estimation::ParameterEstimate::unit)

@@ -44,6 +44,9 @@ struct GrindingCase {
   // Parameters as the user gave them (name, value, unit), for the results file.
   std::vector<std::tuple<std::string, double, std::string>> parameters;
   std::string selection_model, breakage_model, kinetics_model;
+  // Doubts that do not stop a run ("case.toml:2: key 'grid.top_um': ..."), printed by predict:
+  // a value plausible in another unit (check_plausible in case_file.cpp has the thresholds).
+  std::vector<std::string> warnings;
   // What the overrides replaced, in the order read, and the case actually run: source_text with
   // each replaced key's value rewritten on its line (and the old value in a comment), the values
   // that have no key in the case file listed in a comment block at the end. Equal to source_text

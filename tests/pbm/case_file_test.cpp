@@ -5,6 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 #include "src/common/input_error.h"
@@ -78,12 +81,82 @@ TEST(CaseFile, MessagesNameTheFileTheLineAndTheKey) {
 
 TEST(CaseFile, UnknownKeysAndTablesAreRefused) {
   const std::string key = refusal(replace(kAustinCase, "lambda = 3.0", "lamda = 3.0"));
-  EXPECT_NE(key.find("selection.lamda"), std::string::npos) << key;
+  EXPECT_NE(key.find("unknown key 'lamda' in [selection]; did you mean 'lambda'?"), std::string::npos) << key;
   const std::string table = refusal(kAustinCase + "[mill]\nspeed = 1\n");
-  EXPECT_NE(table.find("unknown key or table 'mill'"), std::string::npos) << table;
+  EXPECT_NE(table.find("unknown table [mill]"), std::string::npos) << table;
+  EXPECT_EQ(table.find("did you mean"), std::string::npos) << table;  // nothing is close to "mill"
   // A key of another model is unknown to this one: q belongs to the vogel breakage.
   const std::string other = refusal(replace(kAustinCase, "beta = 4.5", "beta = 4.5\nq = 2"));
-  EXPECT_NE(other.find("breakage.q"), std::string::npos) << other;
+  EXPECT_NE(other.find("unknown key 'q' in [breakage]"), std::string::npos) << other;
+}
+
+// The misspelt name comes first, on its own line with its own line number, then the missing one.
+TEST(CaseFile, TyposAreNamedFirstWithTheNearestKnownName) {
+  const std::string key = refusal(replace(kAustinCase, "a_per_min = 0.8", "a_per_mn = 0.8"));
+  const std::size_t nl = key.find('\n');
+  ASSERT_NE(nl, std::string::npos) << key;
+  EXPECT_EQ(key.substr(0, nl), "case.toml:7: unknown key 'a_per_mn' in [selection]; did you mean 'a_per_min'?");
+  EXPECT_NE(key.find("missing key 'selection.a_per_min'", nl), std::string::npos) << key;
+
+  const std::string table = refusal(replace(kAustinCase, "[selection]", "[selecton]"));
+  EXPECT_EQ(table.substr(0, table.find('\n')), "case.toml:5: unknown table [selecton]; did you mean [selection]?");
+  // An unknown key elsewhere in the file is reported before a missing key of a later table:
+  // the top level's names are fixed, so [outptu] is named even though [feed] comes first.
+  const std::string both = refusal(replace(replace(kAustinCase, "[output]", "[outptu]"), "mass_fraction", "mass_fractoin"));
+  EXPECT_EQ(both.rfind("case.toml:", 0), 0u) << both;
+  EXPECT_NE(both.find("unknown table [outptu]; did you mean [output]?"), std::string::npos) << both;
+  EXPECT_EQ(both.find("mass_fraction"), std::string::npos) << both;
+  // An optional key misspelt (nothing is missing): named with its suggestion, case differences too.
+  const std::string opt = refusal(replace(kAustinCase, "lambda = 3.0", "lambda = 3.0\nLambda = 3"));
+  EXPECT_NE(opt.find("unknown key 'Lambda' in [selection]; did you mean 'lambda'?"), std::string::npos) << opt;
+}
+
+// Sizes and rates plausible for a tumbling mill (case_file.cpp, check_grid_plausible): below the
+// grinding limit (0.1 um) or above 1 m the top size is refused, above 100 mm warned about; a class
+// breaking faster than about once per drum revolution of the fastest laboratory mill (200 /min) is warned about.
+TEST(CaseFile, SizesAndRatesInTheWrongUnitAreRefusedOrWarnedAbout) {
+  const std::string metres = refusal(replace(kAustinCase, "top_um = 4000", "top_um = 0.004"));
+  EXPECT_NE(metres.find("case.toml:2: key 'grid.top_um': the top size 0.004 um is finer than any particle a mill "
+                        "breaks (the grinding limit is about 0.1 um); sizes in [grid] are in micrometres: for 0.004 m "
+                        "write 4000"),
+            std::string::npos)
+      << metres;
+  EXPECT_EQ(refusal(replace(kAustinCase, "top_um = 4000", "top_um = 0.2")), "");  // above the limit: a (fine) case
+  const std::string huge = refusal(replace(kAustinCase, "top_um = 4000", "top_um = 4e6"));
+  EXPECT_NE(huge.find("key 'grid.top_um': the top size 4e+06 um is 4 m, coarser than any mill's feed"), std::string::npos) << huge;
+  const std::string upper = refusal(replace(replace(kAustinCase, "top_um = 4000", "upper_um = [0.004, 0.002, 0.001]"),
+                                            "ratio = 1.4142135623730951", ""));
+  EXPECT_NE(upper.find("key 'grid.upper_um': the top size 0.004 um"), std::string::npos) << upper;
+
+  const GrindingCase ok = parse_case(kAustinCase, "case.toml");
+  EXPECT_TRUE(ok.warnings.empty());
+  const GrindingCase coarse = parse_case(replace(kAustinCase, "top_um = 4000", "top_um = 200000"), "case.toml");
+  ASSERT_EQ(coarse.warnings.size(), 1u);
+  EXPECT_NE(coarse.warnings[0].find("case.toml:2: key 'grid.top_um': the top size is 200000 um, more than 100 mm"),
+            std::string::npos)
+      << coarse.warnings[0];
+  // a = 0.8 /min at 1 mm, α = 1.2, μ = 2.5 mm, Λ = 3: the fastest class is class 2 (2-2.83 mm,
+  // 1.52 /min, past the hump's top); a = 200 makes it 304 /min, above the bound; a = 80 (122 /min) stays below it.
+  const GrindingCase fast = parse_case(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = 200"), "case.toml");
+  ASSERT_EQ(fast.warnings.size(), 1u);
+  EXPECT_NE(fast.warnings[0].find("case.toml:6: [selection] class 2 breaks at 304 /min"), std::string::npos) << fast.warnings[0];
+  EXPECT_NE(fast.warnings[0].find("is a rate in 1/s or 1/h where the key says 1/min?"), std::string::npos);
+  EXPECT_TRUE(parse_case(replace(kAustinCase, "a_per_min = 0.8", "a_per_min = 80"), "case.toml").warnings.empty());
+}
+
+// The thresholds leave every shipped case alone (no refusal, no warning).
+TEST(CaseFile, ShippedCasesArePlausible) {
+  int cases = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::string(MILLPBM_SOURCE_DIR) + "/datasets/cases")) {
+    if (e.path().extension() != ".toml") continue;
+    std::ifstream in(e.path());
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    if (text.find("model = \"vogel-peukert\"") != std::string::npos) continue;  // needs the README's DEM run
+    ++cases;
+    const GrindingCase c = read_case_file(e.path());
+    EXPECT_TRUE(c.warnings.empty()) << e.path() << ": " << c.warnings.front();
+  }
+  EXPECT_GE(cases, 5);
 }
 
 TEST(CaseFile, MuMayBeLeftOutOnlyWithoutTheHump) {
