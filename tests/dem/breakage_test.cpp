@@ -388,7 +388,11 @@ TEST(BreakageConfig, BadKeysAreRefusedNamingFileAndKey) {
   for (const Case& c : cases) {
     const std::string msg = refusal(breakage_text(c.from, c.to));
     EXPECT_NE(msg.find("bad_breakage.toml"), std::string::npos) << c.to << ": " << msg;
-    EXPECT_NE(msg.find("'" + c.key + "'"), std::string::npos) << c.to << ": " << msg;
+    // A value is named by its dotted key; an unknown key by its name and table (issue 19).
+    const std::size_t dot = c.key.find('.');
+    const std::string unknown = "'" + c.key.substr(dot + 1) + "' in [" + c.key.substr(0, dot) + "]";
+    EXPECT_TRUE(msg.find("'" + c.key + "'") != std::string::npos || msg.find("unknown key " + unknown) != std::string::npos)
+        << c.to << ": " << msg;
   }
 }
 
