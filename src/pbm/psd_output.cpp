@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -28,10 +29,21 @@ void write_prediction(const std::filesystem::path& out_dir, const GrindingCase& 
       std::FILE* f = std::fopen(path.c_str(), "wb");
       if (!f) throw InputError(out_dir.string() + ": cannot write into the output folder");
       fmt::print(f, "time_min,class,upper_um,lower_um,mass_fraction\n");
-      for (std::size_t t = 0; t < trajectory.times_s.size(); ++t)
-        for (std::size_t i = 0; i < g.size(); ++i)
-          fmt::print(f, "{},{},{},{},{}\n", csv_number_min(trajectory.times_s[t]), i + 1, csv_number_um(g.upper_m(i)),
-                     csv_number_um(g.lower_m(i)), csv_number(mass[t][i]));
+      // Each edge's text once: every time repeats them, and class i's lower edge is class i + 1's
+      // upper (src/common/size_grid.h), the pan's lower edge 0.
+      std::vector<std::string> edge_um(g.size() + 1);
+      for (std::size_t i = 0; i < g.size(); ++i) edge_um[i] = csv_number_um(g.upper_m(i));
+      edge_um[g.size()] = csv_number_um(g.lower_m(g.size() - 1));
+      fmt::memory_buffer row;
+      for (std::size_t t = 0; t < trajectory.times_s.size(); ++t) {
+        const std::string time_min = csv_number_min(trajectory.times_s[t]);
+        for (std::size_t i = 0; i < g.size(); ++i) {
+          row.clear();
+          fmt::format_to(std::back_inserter(row), "{},{},{},{},{}\n", time_min, i + 1, edge_um[i], edge_um[i + 1],
+                         csv_number(mass[t][i]));
+          std::fwrite(row.data(), 1, row.size(), f);
+        }
+      }
       if (std::fclose(f) != 0) throw InputError(out_dir.string() + "/" + name + ": write failed (disk full?)");
     }
   };
