@@ -48,7 +48,7 @@ int significant_digits(const std::string& s) {
 template <class ToSi>
 std::string in_unit(double si, double shown, ToSi to_si) {
   if (!std::isfinite(si) || !std::isfinite(shown)) return non_finite(shown);
-  const std::string shortest = chars(shown, 0);
+  std::string shortest = chars(shown, 0);
   if (significant_digits(shortest) <= 15 && to_si(read_back(shortest)) == si) return shortest;
   for (int p = 15; p <= 17; ++p) {
     const double v = read_back(chars(shown, p));
