@@ -8,6 +8,7 @@
 #include "app/api/input_checks.h"
 #include "app/api/option_error.h"
 #include "src/common/input_error.h"
+#include "src/common/model_table.h"
 #include "src/common/output_set.h"
 #include "src/common/sha256.h"
 #include "src/pbm/params_file.h"
@@ -51,11 +52,7 @@ PredictResult predict(const PredictOptions& a) {
   options.absolute_tolerance = a.atol;
   options.backend_arguments = a.backend_arguments;
   const SolverModel* chosen = find_solver_model(a.solver);
-  if (chosen == nullptr) {
-    std::string names;
-    for (const SolverModel& m : solver_models()) names += std::string(names.empty() ? "" : ", ") + m.name;
-    throw OptionError("{solver} " + a.solver + ": expected " + names);
-  }
+  if (chosen == nullptr) throw OptionError("{solver} " + a.solver + ": expected " + as_sentence(solver_names()));
   if (!StringToLinearSolver(a.linear_solver, &options.linear_solver))
     throw OptionError("{linear_solver} " + a.linear_solver + ": expected structured or klu");
   auto solvers_that = [](bool SolverModel::*takes) {
