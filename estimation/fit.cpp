@@ -1107,6 +1107,12 @@ struct Identifiability {
   std::vector<double> singular_values;  // descending
   std::vector<bool> identifiable;       // per free parameter
   std::vector<std::string> sentences;   // what is not determined, and why
+  // The numerically null directions (those the pseudo-inverse covariance drops), unit vectors in
+  // relative-change coordinates (internal change = column_scale ∘ direction), with the parameters
+  // that carry them.
+  Eigen::VectorXd column_scale;
+  std::vector<Eigen::VectorXd> null_directions;
+  std::vector<std::string> null_direction_names;
 };
 
 // The SVD of the weighted Jacobian `jac` (residuals × free, row-major) with its columns scaled to
@@ -1119,17 +1125,19 @@ Identifiability identifiability(const FitProblem& fp, const FitOptions& options,
   const auto& params = fp.parameters();
   const auto& free = fp.free_index();
   const std::size_t nf = free.size(), nr = jac.size() / std::max<std::size_t>(nf, 1);
+  Identifiability out;
+  out.column_scale.resize(static_cast<Eigen::Index>(nf));
   Eigen::MatrixXd js(static_cast<Eigen::Index>(nr), static_cast<Eigen::Index>(nf));
   for (std::size_t k = 0; k < nf; ++k) {
     const Parameter& p = params[free[k]];
     const double v = values[free[k]];
     const double column_scale = p.log_scale ? 1.0 : (std::abs(v) > 1e-8 ? std::abs(v) : 1.0);
+    out.column_scale(static_cast<Eigen::Index>(k)) = column_scale;
     for (std::size_t o = 0; o < nr; ++o)
       js(static_cast<Eigen::Index>(o), static_cast<Eigen::Index>(k)) = jac[o * nf + k] * column_scale;
   }
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(js, Eigen::ComputeThinV);
   const Eigen::VectorXd& sv = svd.singularValues();
-  Identifiability out;
   out.identifiable.assign(nf, true);
   for (Eigen::Index q = 0; q < sv.size(); ++q) out.singular_values.push_back(sv(q));
   const double sv_max = sv.size() > 0 ? sv(0) : 0.0;
@@ -1144,6 +1152,10 @@ Identifiability identifiability(const FitProblem& fp, const FitOptions& options,
       out.identifiable[k] = false;
       names.push_back(params[free[k]].name);
       terms.push_back(fmt::format("{:+.2f}·{}{}", v, params[free[k]].log_scale ? "ln " : "", params[free[k]].name));
+    }
+    if (null) {
+      out.null_directions.push_back(svd.matrixV().col(q));
+      out.null_direction_names.push_back(names.empty() ? "several parameters" : fmt::format("{}", fmt::join(names, ", ")));
     }
     if (names.empty()) continue;
     const std::string why = null ? fmt::format("singular value {:.2e} of {:.2e}", sv(q), sv_max)
@@ -1343,10 +1355,15 @@ void suggest_error_model(std::size_t free_parameters, FitResult& res) {
       res.scatter_slope, res.suggested_relative_error, res.suggested_relative_error));
 }
 
-// Fitted rates per model class with 95 % intervals, var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i/∂(internal)
-// (NaN where a non-identifiable parameter moves k_i), and class 1's cumulative B for the report.
+// Fitted rates per model class with 95 % intervals, var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i/∂(internal),
+// and class 1's cumulative B for the report. Σ is the pseudo-inverse covariance, which keeps the
+// weakly determined directions (their variance widens the interval, as it should) and drops the
+// null ones: k_i is left without a Wald interval (NaN, flagged) only where it moves along a null
+// direction, i.e. where the data do not determine k_i itself. A k_i made of parameters that are
+// not determined one by one (the hump's μ and Λ above the top size) is still determined when the
+// data see it, e.g. the top class's k_1 through m_1(t), and then gets its interval.
 void assemble_rates(const FitProblem& fp, const std::vector<double>& values, const Eigen::MatrixXd& cov_int,
-                    const std::vector<bool>& identifiable, double t95, FitResult& res) {
+                    const Identifiability& id, double t95, FitResult& res) {
   const auto& free = fp.free_index();
   const std::size_t nf = free.size();
   const std::vector<double> chain = chain_factors(fp, values);
@@ -1360,15 +1377,23 @@ void assemble_rates(const FitProblem& fp, const std::vector<double>& values, con
     const double k_per_min = units::per_s_to_per_minute(k);
     res.rate_per_min.push_back(k_per_min);
     double var = 0.0;
-    bool undetermined = false;
+    std::vector<std::string> moved_by;
     if (k > 0.0) {
       Eigen::VectorXd g(static_cast<Eigen::Index>(nf));
-      for (std::size_t a = 0; a < nf; ++a) {
-        g(static_cast<Eigen::Index>(a)) = instance.drate_per_s[free[a]][i] * chain[a] / k;
-        if (g(static_cast<Eigen::Index>(a)) != 0.0 && !identifiable[a]) undetermined = true;
-      }
+      for (std::size_t a = 0; a < nf; ++a) g(static_cast<Eigen::Index>(a)) = instance.drate_per_s[free[a]][i] * chain[a] / k;
       var = g.dot(cov_int * g);
+      // Cosine between the gradient and a null direction, in relative-change coordinates: where
+      // k_i does not move along the direction it is rounding (the SVD resolves a null vector to
+      // about 1e-16 · σ_max/gap); where it does, order 1. 1e-6 separates the two.
+      const Eigen::VectorXd g_relative = g.cwiseProduct(id.column_scale);
+      const double size = g_relative.norm();
+      for (std::size_t q = 0; q < id.null_directions.size(); ++q)
+        if (size > 0.0 && std::abs(g_relative.dot(id.null_directions[q])) > 1e-6 * size)
+          moved_by.push_back(id.null_direction_names[q]);
     }
+    const bool undetermined = !moved_by.empty();
+    res.rate_wald_flags.push_back(
+        undetermined ? fmt::format("Wald not determined (moves with {})", fmt::join(moved_by, "; ")) : "");
     const double half = undetermined || !std::isfinite(var) ? kNaN : t95 * std::sqrt(std::max(var, 0.0));
     res.rate_ci95_low_per_min.push_back(k_per_min * std::exp(-half));
     res.rate_ci95_high_per_min.push_back(k_per_min * std::exp(half));
@@ -1376,6 +1401,13 @@ void assemble_rates(const FitProblem& fp, const std::vector<double>& values, con
 }
 
 }  // namespace
+
+std::string FitResult::rate_flags(std::size_t i) const {
+  std::vector<std::string> words;
+  if (i < rate_wald_flags.size() && !rate_wald_flags[i].empty()) words.push_back(rate_wald_flags[i]);
+  if (i < rate_profile_flags.size() && !rate_profile_flags[i].empty()) words.push_back(rate_profile_flags[i]);
+  return fmt::format("{}", fmt::join(words, ";"));
+}
 
 bool ParameterEstimate::has_flag(std::string_view flag) const {
   if (flag.empty()) return false;
@@ -1572,7 +1604,7 @@ FitResult estimate(const MeasuredPsd& data, const FitOptions& options) {
   res.non_identifiable = std::move(id.sentences);
   assemble_parameters(fp, values, cov_int, id.identifiable, t95, res);
   assemble_predictions(data, fp, values, r, jac, cov_int, t95, res);
-  assemble_rates(fp, values, cov_int, id.identifiable, t95, res);
+  assemble_rates(fp, values, cov_int, id, t95, res);
   suggest_error_model(nf, res);
   std::tie(res.forward_solves_closed_form, res.forward_solves_integrated) = fp.forward_solve_counts();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();

@@ -198,8 +198,11 @@ struct FitResult {
   // The model's 95 % interval at every measured point (delta method: var = g Σ gᵀ with g the
   // sensitivity of the prediction to the free parameters; Student t); NaN where nothing was measured.
   std::vector<std::vector<double>> predicted_ci95_low, predicted_ci95_high;
-  // Fitted rates per model class with 95 % intervals (delta method on ln k).
+  // Fitted rates per model class with 95 % intervals (delta method on ln k), and why an interval
+  // is NaN ("Wald not determined (moves with beta)": k_i moves along a direction the data do not
+  // see), empty otherwise.
   std::vector<double> model_upper_edges_m, rate_per_min, rate_ci95_low_per_min, rate_ci95_high_per_min;
+  std::vector<std::string> rate_wald_flags;
   // ... and their 95 % profile-likelihood intervals (NaN where open-ended or not computed), with flags.
   std::vector<double> rate_profile_low_per_min, rate_profile_high_per_min;
   std::vector<std::string> rate_profile_flags;
@@ -222,6 +225,8 @@ struct FitResult {
   double chi_square = std::numeric_limits<double>::quiet_NaN();
   double chi_square_p = std::numeric_limits<double>::quiet_NaN();
   bool residuals_exceed_error() const { return chi_square_p < kLackOfFitP; }  // false when NaN
+  // k_fit.csv's flags of model class i: why its Wald interval is NaN, then the profile's words.
+  std::string rate_flags(std::size_t i) const;
   // Without an error model: the slope of ln|e| against ln(fitted value) (0: a common σ, 1: a
   // relative scatter), and where it is above 0.5 the relative error the residuals show (a warning
   // suggests it as --relative-error); NaN otherwise.

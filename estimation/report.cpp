@@ -59,6 +59,7 @@ std::string psd_fit_csv(const FitResult& r) {
   return out;
 }
 
+
 std::string rates_csv(const FitResult& r, const DemRates* dem) {
   std::string out = "class,upper_um,lower_um,k_fit_per_min,k_fit_ci95_low_per_min,k_fit_ci95_high_per_min";
   if (dem) out += ",k_dem_per_min,k_dem_no_threshold_per_min,ratio_fit_to_dem,ratio_fit_to_dem_no_threshold";
@@ -74,8 +75,7 @@ std::string rates_csv(const FitResult& r, const DemRates* dem) {
                          num(r.rate_per_min[i] / dem->rate_no_threshold_per_min[i]));
     const bool profiled = i < r.rate_profile_flags.size();
     out += fmt::format(",{},{},{}\n", profiled ? empty_if_nan(r.rate_profile_low_per_min[i]) : "",
-                       profiled ? empty_if_nan(r.rate_profile_high_per_min[i]) : "",
-                       profiled ? r.rate_profile_flags[i] : "");
+                       profiled ? empty_if_nan(r.rate_profile_high_per_min[i]) : "", r.rate_flags(i));
   }
   return out;
 }
@@ -384,7 +384,7 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
       if (dem)
         h += fmt::format("<td>{:.5g}{}</td>", dem->rate_per_min[i],
                          i < dem->extrapolated.size() && dem->extrapolated[i] ? " (extrapolated)" : "");
-      h += fmt::format("<td class='flag'>{}</td></tr>", profiled ? html_escape(r.rate_profile_flags[i]) : "");
+      h += fmt::format("<td class='flag'>{}</td></tr>", html_escape(r.rate_flags(i)));
     }
     h += "</table>";
   }

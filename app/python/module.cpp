@@ -354,6 +354,17 @@ PYBIND11_MODULE(_millpbm, m) {
       })
       .def_property_readonly("model_upper_um", [](const Outcome& o) { return vector_array(o.result.model_upper_edges_m, 1e6); })
       .def_property_readonly("rate_per_min", [](const Outcome& o) { return vector_array(o.result.rate_per_min); })
+      .def_property_readonly("rate_ci95_low_per_min", [](const Outcome& o) { return vector_array(o.result.rate_ci95_low_per_min); })
+      .def_property_readonly("rate_ci95_high_per_min", [](const Outcome& o) { return vector_array(o.result.rate_ci95_high_per_min); })
+      .def_property_readonly("rate_profile_low_per_min",
+                             [](const Outcome& o) { return vector_array(o.result.rate_profile_low_per_min); })
+      .def_property_readonly("rate_profile_high_per_min",
+                             [](const Outcome& o) { return vector_array(o.result.rate_profile_high_per_min); })
+      .def_property_readonly("rate_flags", [](const Outcome& o) {
+        std::vector<std::string> flags;
+        for (std::size_t i = 0; i < o.result.rate_per_min.size(); ++i) flags.push_back(o.result.rate_flags(i));
+        return flags;
+      })
       .def_property_readonly("cost", [](const Outcome& o) { return o.result.cost; })
       .def_property_readonly("rmse", [](const Outcome& o) { return o.result.rmse; })
       .def_property_readonly("r_squared", [](const Outcome& o) { return o.result.r_squared; })

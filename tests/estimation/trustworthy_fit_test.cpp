@@ -25,6 +25,7 @@ namespace millpbm::estimation {
 namespace {
 
 using testing::AustinCase;
+using testing::geometric_edges;
 using testing::synthetic_psd;
 using testing::with_relative_noise;
 
@@ -247,6 +248,57 @@ TEST(ProfileIntervals, AreOpenAndFlaggedWhereTheDataDoNotDetermineAParameter) {
   // params.csv leaves an open end empty and names it in flags.
   const std::string csv = params_csv(r, options_for("austin", &first_order_kinetics()), data);
   EXPECT_NE(csv.find("name,value,std_error,ci95_low,ci95_high,unit,profile_low,profile_high,flags,lower_bound,upper_bound\n"), std::string::npos);
+}
+
+TEST(WaldIntervals, OfARateAreGivenWhereTheDataDetermineTheRateAndFlaggedWhereTheyAreNot) {
+  // μ and Λ are not determined one by one (the hump far above the top size), yet every k_i is: the
+  // data see k_i = a x̄_i^α S_i through each class's loss. So each k_i has a Wald interval, which
+  // holds its profile interval's ends to within the width of the wider (the Wald interval is the
+  // linearisation along the weak μ–Λ direction, the profile follows its curve).
+  {
+    const MeasuredPsd data = austin_data(&first_order_kinetics(), {}, 5, 1e6);
+    const FitResult r = fit(data, options_for("austin", &first_order_kinetics()));
+    ASSERT_FALSE(r.non_identifiable.empty()) << "the case must have parameters the data do not determine";
+    for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
+      const double lo = r.rate_ci95_low_per_min[i], hi = r.rate_ci95_high_per_min[i];
+      ASSERT_TRUE(std::isfinite(lo) && std::isfinite(hi)) << "k_" << i + 1 << ": " << r.rate_wald_flags[i];
+      EXPECT_TRUE(r.rate_wald_flags[i].empty()) << r.rate_wald_flags[i];
+      EXPECT_LT(lo, r.rate_per_min[i]);
+      EXPECT_GT(hi, r.rate_per_min[i]);
+      const double plo = r.rate_profile_low_per_min[i], phi = r.rate_profile_high_per_min[i];
+      ASSERT_TRUE(std::isfinite(plo) && std::isfinite(phi)) << "k_" << i + 1 << " profile " << r.rate_profile_flags[i];
+      const double width = std::max(hi - lo, phi - plo);
+      EXPECT_NEAR(lo, plo, width) << "k_" << i + 1;
+      EXPECT_NEAR(hi, phi, width) << "k_" << i + 1;
+    }
+  }
+  // free-k with the top class empty at every time: nothing in the data depends on k_1, so its Wald
+  // interval is NaN and k_fit.csv says why; every other k_j keeps its interval.
+  {
+    ModelDefinition def;
+    def.model = "free-k";
+    def.upper_edges_m = geometric_edges(4e-3, std::sqrt(2.0), 10);
+    ParametrisedModel model(def);
+    std::vector<double> truth;
+    for (std::size_t i = 0; i + 1 < 10; ++i) truth.push_back(0.9 * std::pow(std::sqrt(2.0), -static_cast<double>(i) * 1.1));
+    for (double b : {0.55, 0.85, 4.5, 0.0}) truth.push_back(b);
+    std::vector<double> feed(10, 0.0);
+    feed[1] = 1.0;
+    const MeasuredPsd data = with_relative_noise(testing::synthetic_psd(model, truth, feed, kTimesMin), 0.01, 3);
+    FitOptions o = testing::tight_options("free-k");
+    o.relative_error = 0.01;
+    const FitResult r = fit(data, o);
+    EXPECT_TRUE(std::isnan(r.rate_ci95_low_per_min[0]) && std::isnan(r.rate_ci95_high_per_min[0]));
+    EXPECT_NE(r.rate_wald_flags[0].find("Wald not determined (moves with k_1"), std::string::npos) << r.rate_wald_flags[0];
+    for (std::size_t i = 1; i + 1 < r.rate_per_min.size(); ++i) {
+      EXPECT_TRUE(std::isfinite(r.rate_ci95_low_per_min[i])) << "k_" << i + 1 << ": " << r.rate_wald_flags[i];
+      EXPECT_TRUE(r.rate_wald_flags[i].empty()) << "k_" << i + 1 << ": " << r.rate_wald_flags[i];
+    }
+    const std::string csv = rates_csv(r, nullptr);
+    EXPECT_NE(csv.find("\n1,4000,"), std::string::npos) << csv.substr(0, 400);
+    EXPECT_NE(csv.substr(0, csv.find("\n2,")).find(",Wald not determined (moves with k_1"), std::string::npos)
+        << csv.substr(0, 400);
+  }
 }
 
 TEST(WaldIntervals, AreCutToTheBoundsAndTheCutSideIsFlagged) {

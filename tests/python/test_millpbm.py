@@ -5,6 +5,7 @@ import pathlib
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import millpbm
@@ -129,6 +130,16 @@ def test_fit_austin_equals_cli(root, cli, tmp_path):
     assert f.measured.shape == f.predicted.shape == f.residual.shape == (8, 30)
     np.testing.assert_allclose(f.residual, f.measured - f.predicted)
     assert "converged" in f.summary and f.kinetics_table is None and f.verdict is None
+    # The k_i with their intervals and flags are k_fit.csv's columns (the pan has no rate row).
+    k = pd.read_csv(tmp_path / "py" / "k_fit.csv", comment="#", keep_default_na=False, na_values=["nan"])
+    rows = len(k)
+    for attr, column in (("rate_per_min", "k_fit_per_min"), ("rate_ci95_low_per_min", "k_fit_ci95_low_per_min"),
+                         ("rate_ci95_high_per_min", "k_fit_ci95_high_per_min"),
+                         ("rate_profile_low_per_min", "k_fit_profile_low_per_min"),
+                         ("rate_profile_high_per_min", "k_fit_profile_high_per_min")):
+        np.testing.assert_allclose(getattr(f, attr)[:rows], k[column].to_numpy(dtype=float), rtol=1e-12, err_msg=attr)
+    assert list(f.rate_flags[:rows]) == list(k["k_fit_flags"])
+    assert np.all(f.rate_ci95_low_per_min[:rows] < f.rate_per_min[:rows])
 
 
 def test_fit_from_arrays_equals_file(root):
