@@ -179,8 +179,18 @@ struct FitProblem::Impl {
   std::vector<double> to_values(const std::vector<double>& internal) const {
     std::vector<double> v(parameters.size());
     for (std::size_t p = 0; p < parameters.size(); ++p) v[p] = parameters[p].value;
-    for (std::size_t k = 0; k < free.size(); ++k)
-      v[free[k]] = parameters[free[k]].log_scale ? std::exp(internal[k]) : internal[k];
+    for (std::size_t k = 0; k < free.size(); ++k) {
+      const Parameter& p = parameters[free[k]];
+      if (!p.log_scale) {
+        v[free[k]] = internal[k];
+        continue;
+      }
+      // exp(ln u) can exceed u by an ulp: a point inside the internal box is inside the bounds (a
+      // restart from a profile point on μ's upper bound was refused as "outside its bounds").
+      const double value = std::exp(internal[k]);
+      const bool inside = internal[k] >= std::log(p.lower) && internal[k] <= std::log(p.upper);
+      v[free[k]] = inside ? std::clamp(value, p.lower, p.upper) : value;
+    }
     return v;
   }
   double to_internal(std::size_t p, double value) const { return parameters[p].log_scale ? std::log(value) : value; }
@@ -1393,7 +1403,7 @@ void assemble_rates(const FitProblem& fp, const std::vector<double>& values, con
     }
     const bool undetermined = !moved_by.empty();
     res.rate_wald_flags.push_back(
-        undetermined ? fmt::format("Wald not determined (moves with {})", fmt::join(moved_by, "; ")) : "");
+        undetermined ? fmt::format("Wald not determined (moves with {})", fmt::join(moved_by, " and ")) : "");
     const double half = undetermined || !std::isfinite(var) ? kNaN : t95 * std::sqrt(std::max(var, 0.0));
     res.rate_ci95_low_per_min.push_back(k_per_min * std::exp(-half));
     res.rate_ci95_high_per_min.push_back(k_per_min * std::exp(half));

@@ -41,6 +41,13 @@ void write_text(const std::filesystem::path& target, const std::string& text) {
   if (std::fclose(f) != 0 || !ok) throw InputError(target.string() + ": write failed (disk full?)");
 }
 
+// Flags as a person reads them: "a; b" (the files keep "a;b", which whole-word matching splits).
+std::string readable_flags(const std::string& flags) {
+  std::string out;
+  for (char c : flags) out += c == ';' ? std::string("; ") : std::string(1, c);
+  return out;
+}
+
 }  // namespace
 
 std::string psd_fit_csv(const FitResult& r) {
@@ -166,7 +173,7 @@ std::string summary_text(const FitResult& r) {
                                 : std::string(),
                        p.identifiable ? fmt::format("± {:.3g} [{:.6g}, {:.6g}]", p.std_error, p.ci95_low, p.ci95_high)
                                       : std::string("not identifiable"),
-                       p.flags.empty() ? "" : "  (" + p.flags + ")");
+                       p.flags.empty() ? "" : "  (" + readable_flags(p.flags) + ")");
   }
   for (const auto& w : r.non_identifiable) s += "  warning: " + w + "\n";
   for (const auto& w : r.warnings) s += "  warning: " + w + "\n";

@@ -161,6 +161,37 @@ TEST(Continuity, AustinHumpIsBoundedAwayFromItsJumpAtLambdaZero) {
   }
 }
 
+TEST(Continuity, APointOnALogScaledBoundMapsBackInsideTheBounds) {
+  // exp(ln u) exceeds u by an ulp for many u (2.36e6, μ's upper bound for a 2360 µm top size, is
+  // one): a profile point on that bound became a restart "outside its bounds", and the fit failed
+  // on 4 of 18 replicates of the foreign cumulative-kinetic table.
+  const MeasuredPsd data = austin_data();
+  int rounding_past_the_bound = 0;
+  for (double upper : {2.36e6, 1.7e6, 3.3e5, 4.1e4, 123456.789, 9.99e6}) {
+    FitOptions o = options_for("austin", &first_order_kinetics());
+    o.bounds["mu_um"] = {2.36, upper};
+    const FitProblem fp(data, o);
+    const auto& params = fp.parameters();
+    std::vector<double> values;
+    for (const Parameter& p : params) values.push_back(p.value);
+    std::vector<double> x = fp.to_internal(values);
+    for (std::size_t k = 0; k < fp.free_index().size(); ++k) {
+      const Parameter& p = params[fp.free_index()[k]];
+      if (!p.log_scale) continue;
+      for (double bound : {p.lower, p.upper}) {
+        rounding_past_the_bound += std::exp(std::log(bound)) > p.upper || std::exp(std::log(bound)) < p.lower;
+        std::vector<double> at = x;
+        at[k] = std::log(bound);
+        const double back = fp.to_values(at)[fp.free_index()[k]];
+        EXPECT_GE(back, p.lower) << p.name;
+        EXPECT_LE(back, p.upper) << p.name;
+        EXPECT_NEAR(back, bound, 1e-14 * bound) << p.name;  // ulp(ln u) × u
+      }
+    }
+  }
+  EXPECT_GT(rounding_past_the_bound, 0) << "no bound here rounds past itself: the test would not catch the bug";
+}
+
 TEST(KineticsComparison, NoNestedCandidateEndsAboveFirstOrderOnFirstOrderOrNonFirstOrderData) {
   for (const MeasuredPsd& data :
        {austin_data(), austin_data(&power_kinetics(), {2.0}, 7), austin_data(&two_population_kinetics(), {0.4, 0.05}, 9)}) {
