@@ -1111,6 +1111,34 @@ Eigen::MatrixXd internal_covariance(const FitProblem& fp, const FitOptions& opti
   return cov;
 }
 
+// The heteroscedasticity- and misfit-robust ("sandwich", HC3) covariance of the internal
+// coordinates: A⁺ (Σ_o J_oᵀ J_o r_o²/(1 − h_o)²) A⁺ with A = JᵀJ of the weighted residuals, A⁺ its
+// pseudo-inverse (the null directions dropped as in internal_covariance) and h_o = J_o A⁺ J_oᵀ the
+// leverage. It takes the scatter from each residual instead of from one s², so residuals that are
+// larger where the model misses the data, or where the error model understates the scatter, widen
+// the intervals of the parameters that rest on them (MacKinnon & White 1985, HC3).
+Eigen::MatrixXd sandwich_covariance(const std::vector<double>& r, const std::vector<double>& jac, std::size_t nf,
+                                    double singular_value_floor) {
+  const auto n = static_cast<Eigen::Index>(nf), nr = static_cast<Eigen::Index>(r.size());
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> J(jac.data(), nr, n);
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd& sv = svd.singularValues();
+  const double sv_max = sv.size() > 0 ? sv(0) : 0.0;
+  Eigen::Index kept = 0;
+  while (kept < sv.size() && sv(kept) > singular_value_floor * sv_max) ++kept;
+  const Eigen::MatrixXd U = svd.matrixU().leftCols(kept);
+  const Eigen::MatrixXd V = svd.matrixV().leftCols(kept);
+  const Eigen::VectorXd inv_sv = sv.head(kept).cwiseInverse();
+  // A⁺ Jᵀ = V S⁻¹ Uᵀ; the sandwich is (V S⁻¹ Uᵀ) diag(w) (U S⁻¹ Vᵀ).
+  Eigen::MatrixXd weighted_u = U;
+  for (Eigen::Index o = 0; o < nr; ++o) {
+    const double leverage = std::min(U.row(o).squaredNorm(), 0.99);  // h_o; capped where one point holds a parameter
+    weighted_u.row(o) *= std::abs(r[static_cast<std::size_t>(o)]) / (1.0 - leverage);
+  }
+  const Eigen::MatrixXd half = weighted_u * inv_sv.asDiagonal() * V.transpose();  // diag(√w) J A⁺
+  return half.transpose() * half;
+}
+
 // ---- Identifiability -------------------------------------------------------------------------
 
 struct Identifiability {
@@ -1267,6 +1295,19 @@ void assemble_parameters(const FitProblem& fp, const std::vector<double>& values
           fmt::format("{} = {:g} is on a bound: its Wald interval assumes it is not (the profile interval does not)",
                       p.name, v));
   }
+  // Austin's hump above the top size, undetermined: what the engineer can do about it, in words.
+  const ParameterEstimate* mu = nullptr;
+  const ParameterEstimate* lambda = nullptr;
+  for (const ParameterEstimate& e : res.parameters) {
+    if (e.name == "mu_um") mu = &e;
+    if (e.name == "lambda") lambda = &e;
+  }
+  const double top_um = units::m_to_um(fp.model().grid().upper_m(0));
+  if (mu && lambda && !mu->fixed && !lambda->fixed && (!mu->identifiable || !lambda->identifiable) && mu->value > top_um)
+    res.warnings.push_back(fmt::format(
+        "the rate's maximum lies above the top size (mu_um = {:g} µm, top size {:g} µm): the data show no hump, only "
+        "k_i = a·x^α; --model power-law fits that with two parameters fewer (or fix mu_um and lambda)",
+        mu->value, top_um));
 }
 
 // Data, model and residuals on the sieve grid, the model's 95 % interval at every measured point
@@ -1608,7 +1649,9 @@ FitResult estimate(const MeasuredPsd& data, const FitOptions& options) {
   res.residual_variance = ss_res / static_cast<double>(res.degrees_of_freedom);
   describe_error_model(data, options, res);
   const double t95 = student_t_quantile(0.975, static_cast<double>(res.degrees_of_freedom));
-  const Eigen::MatrixXd cov_int = internal_covariance(fp, options, best, res.residual_variance, res.warnings);
+  const Eigen::MatrixXd cov_int = options.robust_covariance
+                                      ? sandwich_covariance(r, jac, nf, options.singular_value_floor)
+                                      : internal_covariance(fp, options, best, res.residual_variance, res.warnings);
   Identifiability id = identifiability(fp, options, values, jac, std::sqrt(res.residual_variance), t95);
   res.singular_values = std::move(id.singular_values);
   res.non_identifiable = std::move(id.sentences);

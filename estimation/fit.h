@@ -147,6 +147,10 @@ struct FitOptions {
   // (estimation/profile_likelihood.h) beside the Wald intervals. Default: on; the fits that only
   // give starting values or compete as candidates turn it off.
   bool profile_intervals = true;
+  // The Wald intervals (parameters, k_i, the model's band) from the sandwich covariance (HC3),
+  // which takes the scatter from each residual rather than from one s²: robust to an error model
+  // that is wrong in shape and to a model that misses the data. Default off (s²(JᵀJ)⁻¹).
+  bool robust_covariance = false;
 };
 
 struct ParameterEstimate {

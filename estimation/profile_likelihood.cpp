@@ -113,12 +113,13 @@ class Profiler {
     std::optional<Evaluation> e = evaluate(target, x);
     if (!e) return kNaN;
     double damping = 1e-10;
-    for (int iteration = 0; iteration < 12; ++iteration) {
+    for (int iteration = 0; iteration < 40; ++iteration) {
       std::vector<bool> held(nf, false);
       Vector step;
+      double multiplier = 0.0;
       // Up to nf passes: each holds the variables the step would take past a bound.
       for (std::size_t pass = 0; pass <= nf; ++pass) {
-        step = kkt_step(*e, v, x, held, damping);
+        step = kkt_step(*e, v, x, held, damping, multiplier);
         bool clamped = false;
         for (std::size_t a = 0; a < nf; ++a) {
           if (held[a]) continue;
@@ -148,16 +149,22 @@ class Profiler {
         trial[a] = std::clamp(x[a] + step(static_cast<Eigen::Index>(a)), lower_[a], upper_[a]);
       const std::optional<Evaluation> next = evaluate(target, trial);
       const double violation = std::abs(e->g - v), next_violation = next ? std::abs(next->g - v) : kInf;
-      // Merit: the cost plus a penalty on the constraint, weighted by the size of its multiplier's
-      // scale (the cost per unit of g along the step) so that a step may trade one for the other.
-      const double weight = 10.0 * (std::abs(e->gradient_cost.dot(e->gradient_g)) + 1.0);
+      // Merit: the cost plus a penalty on the constraint, weighted above the constraint's Lagrange
+      // multiplier (the cost per unit of g: an exact penalty needs weight > |λ|) so that a step may
+      // trade one for the other. Without the multiplier the weight (then 10(|∇C·∇g| + 1), about 10
+      // at the optimum) was below the ≈ 600 it takes to move ln k_1 by its Wald half-width: every
+      // step towards g = v was refused, and the point came back as unreachable or far too costly.
+      const double weight =
+          std::max(10.0 * (std::abs(e->gradient_cost.dot(e->gradient_g)) + 1.0), 2.0 * std::abs(multiplier));
       const bool better =
           next && std::isfinite(next->cost) &&
           next->cost + weight * next_violation <= e->cost + weight * violation + 1e-14 * std::max(e->cost, 1e-300);
       if (!better) {
         // An integrated model's cost carries the integrator's noise (rtol): a step that promised
-        // less than 1e-3 s² (the deviance to 2e-3) and did not pay is noise, not a direction.
-        if (promised <= 1e-3 * s2_) break;
+        // less than 1e-3 s² (the deviance to 2e-3) and did not pay is noise, not a direction —
+        // once g = v holds. Before, a step that must raise the cost to reach g = v promises less
+        // than nothing, and stopping there gave up on a reachable point (an "open" profile end).
+        if (promised <= 1e-3 * s2_ && violation < 1e-9 * std::max(1.0, std::abs(v))) break;
         damping = std::max(damping * 10.0, 1e-6);
         if (damping > 1e8) break;
         continue;
@@ -173,6 +180,29 @@ class Profiler {
           (std::abs(decrease) <= 1e-5 * s2_ && next_violation < 1e-9 * std::max(1.0, std::abs(v))))
         break;
     }
+    // Deep along a curved valley (μ and Λ of a hump near the top size) the damped steps can run
+    // out of iterations a hair from g = v (1e-6 in ln k_i): Newton steps on g alone, along ∇g over
+    // the variables inside their bounds, close that gap at a cost change of order λ·1e-6, which
+    // the deviance does not feel; before, such a point counted as unreachable and the side "open".
+    for (int restore = 0; restore < 4 && std::abs(e->g - v) > 1e-9 * std::max(1.0, std::abs(v)) &&
+                          std::abs(e->g - v) < 1e-3 * std::max(1.0, std::abs(v));
+         ++restore) {
+      Vector direction = e->gradient_g;
+      for (std::size_t a = 0; a < nf; ++a) {
+        const bool at_lower = x[a] <= lower_[a] && direction(static_cast<Eigen::Index>(a)) * (v - e->g) < 0.0;
+        const bool at_upper = x[a] >= upper_[a] && direction(static_cast<Eigen::Index>(a)) * (v - e->g) > 0.0;
+        if (at_lower || at_upper) direction(static_cast<Eigen::Index>(a)) = 0.0;
+      }
+      const double along = direction.dot(e->gradient_g);
+      if (!(along > 0.0)) break;
+      std::vector<double> trial(nf);
+      for (std::size_t a = 0; a < nf; ++a)
+        trial[a] = std::clamp(x[a] + direction(static_cast<Eigen::Index>(a)) * (v - e->g) / along, lower_[a], upper_[a]);
+      std::optional<Evaluation> next = evaluate(target, trial);
+      if (!next || !std::isfinite(next->cost)) break;
+      x = trial;
+      e = next;
+    }
     if (std::abs(e->g - v) > 1e-7 * std::max(1.0, std::abs(v))) return kNaN;  // g = v not reachable
     return 2.0 * (e->cost - cost_min_) / s2_;
   }
@@ -181,7 +211,8 @@ class Profiler {
   // The KKT step [H + μ diag(H), ∇g; ∇gᵀ, 0] [Δ; λ] = [−Jᵀr; v − g] over the variables not held
   // (Δ = 0 for those).
   Vector kkt_step(const Evaluation& e, double v, const std::vector<double>&, const std::vector<bool>& held,
-                  double damping) const {
+                  double damping, double& multiplier) const {
+    multiplier = 0.0;
     const std::size_t nf = held.size();
     std::vector<std::size_t> active;
     for (std::size_t a = 0; a < nf; ++a)
@@ -209,6 +240,7 @@ class Profiler {
     if (size == 0 || !kkt.allFinite() || !rhs.allFinite()) return step;
     const Vector solution = kkt.completeOrthogonalDecomposition().solve(rhs);
     for (Eigen::Index i = 0; i < na; ++i) step(static_cast<Eigen::Index>(active[i])) = solution(i);
+    if (constrained && std::isfinite(solution(na))) multiplier = solution(na);
     return step;
   }
 
@@ -247,7 +279,21 @@ Side walk(const Profiler& profiler, const Target& target, const std::vector<doub
   auto solve = [&](double v, const std::vector<double>& from, double from_v, std::vector<double>& x) {
     x = from;
     for (std::size_t a = 0; a < x.size(); ++a) x[a] += predictor(static_cast<Eigen::Index>(a)) * (v - from_v);
-    const double d = profiler.deviance_at(target, v, x);
+    double d = profiler.deviance_at(target, v, x);
+    // A point that claims to lie outside (or fails) is solved again from the last point inside
+    // without the Wald predictor: along a weakly determined direction (μ and Λ of a hump above the
+    // top size) the predictor's linear step runs far along the valley into the bounds, and the
+    // constrained Gauss–Newton from there can stop above the profile (on 50 replicates of the
+    // foreign cumulative-kinetic table, k_1's profile interval then missed the truth 3 times more
+    // than its Wald interval). The lower deviance is the profile's.
+    if (!(d < threshold)) {
+      std::vector<double> again = from;
+      const double d_again = profiler.deviance_at(target, v, again);
+      if (d_again < d || std::isnan(d)) {
+        d = d_again;
+        x = std::move(again);
+      }
+    }
     if (d < -1e-6 * threshold) side.lower_cost = true;
     return std::sqrt(std::max(d, 0.0)) * (std::isnan(d) ? kNaN : 1.0);
   };

@@ -96,6 +96,7 @@ FitOutcome fit(const FitRequest& a) {
   o.gradient_tolerance = a.gtol;
   o.max_iterations = a.max_iterations;
   o.profile_intervals = !a.no_profile_intervals;
+  o.robust_covariance = a.robust_covariance;
   o.kinetics_reference_m = units::um_to_m(a.kinetics_reference_um);
   // The model's descriptor (estimation/fit_models.h); an unknown name is refused by the fit itself.
   const estimation::FitModel* fit_model = estimation::find_fit_model(a.model);

@@ -39,6 +39,7 @@ struct FitRequest {
   std::size_t starts = 0, refine = 1;
   unsigned seed = 1;
   bool normalize = false, sensitivity_error_control = false, compare_kinetics = false, no_profile_intervals = false;
+  bool robust_covariance = false;  // --robust-covariance: Wald intervals from the sandwich (HC3)
   bool feed_from_first_time = false;  // data without a t = 0 column: the earliest time is the feed
   // Called with each doubt about the data once it is read, before the fit (which may fail because of it).
   std::function<void(const std::string&)> on_warning;

@@ -81,6 +81,7 @@ struct FitArguments {
   unsigned seed = 1;
   bool normalize = false, quiet = false, sensitivity_error_control = false, compare_kinetics = false, force = false;
   bool no_profile_intervals = false;
+  bool robust_covariance = false;
   bool feed_from_first_time = false;
 };
 
@@ -150,6 +151,7 @@ void run_fit(const FitArguments& a) {
   r.sensitivity_error_control = a.sensitivity_error_control;
   r.compare_kinetics = a.compare_kinetics;
   r.no_profile_intervals = a.no_profile_intervals;
+  r.robust_covariance = a.robust_covariance;
   if (!a.quiet && a.starts > 0)
     r.on_start_done = [](std::size_t index, std::size_t count, const estimation::StartSummary& s) {
       fmt::print(stderr, "  start {}/{}: cost {:.6g}, {} iterations, {}, {:.3g} s\n", index, count, s.final_cost,
@@ -258,6 +260,10 @@ void register_fit_command(CLI::App& app) {
       ->check(CLI::IsMember(kinetics_model_names()));
   cmd->add_flag("--no-profile-intervals", args->no_profile_intervals,
                 "Skip the profile-likelihood intervals (params.csv profile_low/profile_high empty; Wald intervals only)");
+  cmd->add_flag("--robust-covariance", args->robust_covariance,
+                "Wald intervals (params.csv ci95_*, k_fit.csv, the model's band) from the sandwich covariance (HC3), "
+                "which takes the scatter from each residual: for data whose error model is unknown or that the model "
+                "misses (estimation/README.md, Intervals)");
   cmd->add_flag("--compare-kinetics", args->compare_kinetics,
                 "Fit every kinetics (" + kinetics_model_list() + ") from several starts, write "
                 "kinetics.csv, and say whether first order is rejected (another AIC lower by more than 10); the "

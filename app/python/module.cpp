@@ -296,6 +296,7 @@ PYBIND11_MODULE(_millpbm, m) {
       .def_readwrite("sensitivity_error_control", &api::FitRequest::sensitivity_error_control)
       .def_readwrite("compare_kinetics", &api::FitRequest::compare_kinetics)
       .def_readwrite("no_profile_intervals", &api::FitRequest::no_profile_intervals)
+      .def_readwrite("robust_covariance", &api::FitRequest::robust_covariance)
       .def_readwrite("feed_from_first_time", &api::FitRequest::feed_from_first_time);
   py::class_<estimation::ParameterEstimate>(m, "Parameter")
       .def_readonly("name", &estimation::ParameterEstimate::name)

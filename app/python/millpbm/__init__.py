@@ -166,14 +166,14 @@ def fit(data, *, command_line=None, **options):
       fix={"delta": 0}, start={"a_per_min": 1}, bound={"alpha": (0.5, 2)}, free=["delta"],
       refine, jacobian ("sensitivities", "numeric"), solver ("auto", "cvode"), loss ("none",
       "huber", "cauchy", "soft_l1"), loss_scale, rtol, atol, ftol, xtol, gtol, max_iterations,
-      sensitivity_error_control, no_profile_intervals, kinetics_reference_um, spectra (a
+      sensitivity_error_control, no_profile_intervals, robust_covariance, kinetics_reference_um, spectra (a
       spectra.h5 path), material (a material TOML path), spectrum_energy ("work", "onset"),
       spectra_outside ("nearest", "zero", "error"), normalize, delimiter, quantity (for a path).
     Returns a FitResult: .parameters[name] (.value, .unit, .std_error, .ci95_low, .ci95_high,
     .profile_low, .profile_high, .flags, .lower_bound, .upper_bound: the columns of params.csv),
     .converged, .covariance
     (ndarray over .free_parameters), .measured, .predicted, .residual, .weighted_residual
-    [time, sieve class], .rate_per_min, .kinetics_table/.verdict (compare_kinetics), .summary
+    [time, sieve class], .rate_per_min (.rate_ci95_low_per_min, ... : k_fit.csv), .kinetics_table/.verdict (compare_kinetics), .summary
     (the CLI's text); .write(dir) writes the CLI's output set; .to_pandas().
     A fit that does not converge returns with .converged False and a RuntimeWarning."""
     r = _millpbm._FitRequest()
