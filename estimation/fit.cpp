@@ -1061,21 +1061,24 @@ void describe_error_model(const MeasuredPsd& data, const FitOptions& o, FitResul
       res.chi_square_p = boost::math::cdf(boost::math::complement(chi2, res.chi_square));
       // "= 0.0012", or "< 1e-300" where p underflows to 0 (past χ² ≈ dof + 40 √dof).
       auto p_is = [](double p) { return p > 0.0 ? fmt::format("= {:.2g}", p) : std::string("< 1e-300"); };
+      const char* scaled = o.robust_covariance ? "from the sandwich (each residual's scatter)" : "scaled by s";
       res.error_model += fmt::format("; χ² = {:.4g} on {} degrees of freedom, p {}", res.chi_square,
                                      res.degrees_of_freedom, p_is(res.chi_square_p));
       if (res.residuals_exceed_error())
         res.warnings.push_back(fmt::format(
             "the residuals are {:.3g} times the stated error (s² = {:.3g}, χ² p {}): the error model is too "
-            "small for the scatter, or the model misses the data; the intervals are scaled by s, but check the "
-            "residual chart",
-            std::sqrt(res.residual_variance), res.residual_variance, p_is(res.chi_square_p)));
+            "small for the scatter, or the model misses the data; the intervals are {}, but check the residual chart",
+            std::sqrt(res.residual_variance), res.residual_variance, p_is(res.chi_square_p), scaled));
       else if (const double below = boost::math::cdf(chi2, res.chi_square); below < kLackOfFitP)
         res.warnings.push_back(fmt::format(
             "the residuals are {:.3g} times the stated error (s² = {:.3g}, P(χ² this small) {}): the error model "
-            "is larger than the scatter; the intervals are scaled by s, so they follow the scatter",
-            std::sqrt(res.residual_variance), res.residual_variance, p_is(below)));
+            "is larger than the scatter; the intervals are {}, so they follow the scatter",
+            std::sqrt(res.residual_variance), res.residual_variance, p_is(below), scaled));
     }
   }
+  if (o.robust_covariance)
+    res.error_model += "; Wald intervals from the sandwich covariance (HC3: each residual's own scatter, "
+                       "--robust-covariance), not from s²";
 }
 
 // ---- Covariance ------------------------------------------------------------------------------
@@ -1372,7 +1375,7 @@ void assemble_predictions(const MeasuredPsd& data, const FitProblem& fp, const s
 // relative error they show, 1.4826 × the median of |e|/m over the values above 1e-4 (a robust σ:
 // an unweighted fit misses the small values by more than their scatter, which an RMS would count),
 // so that the user can weight them as they scatter (estimation/README.md "Error model").
-void suggest_error_model(std::size_t free_parameters, FitResult& res) {
+void suggest_error_model(std::size_t free_parameters, bool robust, FitResult& res) {
   if (!res.error_model_estimated) return;
   std::vector<double> log_m, log_e, relative;
   for (std::size_t t = 1; t < res.measured.size(); ++t)
@@ -1402,8 +1405,9 @@ void suggest_error_model(std::size_t free_parameters, FitResult& res) {
   res.suggested_relative_error = 1.4826 * *middle;
   res.warnings.push_back(fmt::format(
       "the residuals grow with the value (|e| ∝ value^{:.2f}): one common σ is not how these data scatter; "
-      "they scatter by about {:.2g} of the value, so --relative-error {:.2g} would weight them as they scatter",
-      res.scatter_slope, res.suggested_relative_error, res.suggested_relative_error));
+      "they scatter by about {:.2g} of the value, so --relative-error {:.2g} would weight them as they scatter{}",
+      res.scatter_slope, res.suggested_relative_error, res.suggested_relative_error,
+      robust ? "" : " (--robust-covariance gives intervals that follow each residual's scatter as it is)"));
 }
 
 // Fitted rates per model class with 95 % intervals, var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i/∂(internal),
@@ -1658,7 +1662,7 @@ FitResult estimate(const MeasuredPsd& data, const FitOptions& options) {
   assemble_parameters(fp, values, cov_int, id.identifiable, t95, res);
   assemble_predictions(data, fp, values, r, jac, cov_int, t95, res);
   assemble_rates(fp, values, cov_int, id, t95, res);
-  suggest_error_model(nf, res);
+  suggest_error_model(nf, options.robust_covariance, res);
   std::tie(res.forward_solves_closed_form, res.forward_solves_integrated) = fp.forward_solve_counts();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
   return res;

@@ -113,7 +113,7 @@ class Profiler {
     std::optional<Evaluation> e = evaluate(target, x);
     if (!e) return kNaN;
     double damping = 1e-10;
-    for (int iteration = 0; iteration < 40; ++iteration) {
+    for (int iteration = 0; iteration < 12; ++iteration) {
       std::vector<bool> held(nf, false);
       Vector step;
       double multiplier = 0.0;

@@ -685,6 +685,7 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.attribute("/solver", "chi_square", r.chi_square);
       h5.attribute("/solver", "chi_square_dof", static_cast<double>(r.degrees_of_freedom));
       h5.attribute("/solver", "chi_square_p", r.chi_square_p);
+      h5.attribute("/solver", "covariance", options.robust_covariance ? "sandwich (HC3)" : "s2 (J^T J)^-1");
       h5.attribute("/solver", "aic", r.aic);
       h5.attribute("/solver", "bic", r.bic);
       h5.attribute("/solver", "starts", static_cast<double>(r.starts.size()));

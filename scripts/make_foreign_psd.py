@@ -16,6 +16,10 @@ loss of 0.5-1.5 % of the charge, 2 % relative and 0.05 g absolute scatter):
 Usage (from the repository root):  /usr/bin/python3 scripts/make_foreign_psd.py
 (numpy.random.default_rng(seed), seeds 20261221 and 20261222; the files are committed, so the tests
 do not need numpy).
+  --replicate-seed S [S ...]  also writes foreign_cumulative_kinetic_seed<S>.csv, the same table with
+                      the noise of seed S (the replicates of bench/estimation/foreign_coverage.py,
+                      which uses seeds 1000 ...; 1010 and 1043 are shipped: their k_1 profiles
+                      exposed two faults of the profile walk, tests/estimation/trustworthy_fit_test.cpp).
 """
 import argparse
 import pathlib
@@ -68,9 +72,15 @@ def write(path, name, description, table):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", default="tests/estimation/data", help="folder (default tests/estimation/data)")
+    parser.add_argument("--replicate-seed", type=int, nargs="*", default=[],
+                        help="also write the cumulative kinetic table with the noise of these seeds")
     a = parser.parse_args()
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
+    for seed in a.replicate_seed:
+        write(out / f"foreign_cumulative_kinetic_seed{seed}.csv", f"cumulative_kinetic, seed {seed}",
+              f"cumulative kinetic model R(x,t) = exp(-0.35 (x/1700 um)^0.9 t/min), noise of seed {seed}",
+              grams_retained(oversize_cumulative_kinetic, np.random.default_rng(seed)))
     write(out / "foreign_cumulative_kinetic.csv", "cumulative_kinetic",
           "cumulative kinetic model R(x,t) = exp(-0.35 (x/1700 um)^0.9 t/min)",
           grams_retained(oversize_cumulative_kinetic, np.random.default_rng(20261221)))

@@ -15,6 +15,7 @@
 
 #include "estimation/fit.h"
 #include "estimation/kinetics_comparison.h"
+#include "estimation/psd_data.h"
 #include "estimation/profile_likelihood.h"
 #include "estimation/report.h"
 #include "src/common/input_error.h"
@@ -260,6 +261,34 @@ TEST(ProfileIntervals, StayInsideTheBoundsAndMatchWaldWhereTheModelIsNearlyLinea
   }
 }
 
+TEST(ProfileIntervals, OfTheTopRateOnForeignReplicatesAgreeWithWaldWhereTheRateIsNearlyLinear) {
+  // Two replicates of the foreign cumulative-kinetic table (scripts/make_foreign_psd.py
+  // --replicate-seed 1010 1043) with μ and Λ of the hump weakly determined near their bounds. The
+  // data see k_1 through m_1(t) = exp(−k_1 t) alone, so its profile interval is its Wald interval
+  // to a few per cent of the half-width (observed 0.96–1.01 over 50 replicates). Before the profile
+  // walk was mended, seed 1010's lower side came out at 0.07 of the Wald half-width (the merit
+  // weight refused every step towards g = v) and seed 1043's was "open below" (the constraint
+  // missed by 1e-6 counted as unreachable).
+  for (int seed : {1010, 1043}) {
+    const std::string file = fmt::format("{}/tests/estimation/data/foreign_cumulative_kinetic_seed{}.csv", MILLPBM_SOURCE_DIR, seed);
+    const MeasuredPsd data = read_psd_file(file);
+    FitOptions o;
+    o.model = "austin";
+    o.relative_error = 0.02;
+    o.absolute_error = 1e-4;
+    const FitResult r = fit(data, o);
+    ASSERT_TRUE(r.converged) << seed;
+    const double k = r.rate_per_min[0], wald_low = r.rate_ci95_low_per_min[0], wald_high = r.rate_ci95_high_per_min[0];
+    const double low = r.rate_profile_low_per_min[0], high = r.rate_profile_high_per_min[0];
+    ASSERT_TRUE(std::isfinite(wald_low) && std::isfinite(wald_high)) << seed << ": " << r.rate_flags(0);
+    ASSERT_TRUE(std::isfinite(low) && std::isfinite(high)) << seed << ": k_1 profile " << r.rate_flags(0);
+    EXPECT_NEAR((k - low) / (k - wald_low), 1.0, 0.25) << seed << ": profile [" << low << ", " << high << "], Wald ["
+                                                      << wald_low << ", " << wald_high << "]";
+    EXPECT_NEAR((high - k) / (wald_high - k), 1.0, 0.25) << seed << ": profile [" << low << ", " << high << "], Wald ["
+                                                        << wald_low << ", " << wald_high << "]";
+  }
+}
+
 TEST(ProfileIntervals, AreOpenAndFlaggedWhereTheDataDoNotDetermineAParameter) {
   // The hump sits far above the top size (μ = 1 m): the data show a power law, so μ and Λ are not
   // determined; their profiles never rise to the threshold inside the bounds.
@@ -424,6 +453,41 @@ TEST(WaldIntervals, ACutIsNotMistakenForAParameterOnItsBound) {
       }
     }
   }
+}
+
+TEST(ErrorModel, TheSandwichCovarianceHoldsItsCoverageWhereOneCommonSigmaDoesNot) {
+  // Relative scatter (5 %) fitted without an error model: one common σ, estimated, is too large
+  // for the small values and too small for the large ones, so the Wald intervals of the rates are
+  // wrong in width; the sandwich (HC3) takes each residual's own scatter. Over 40 replicates of a
+  // PBM-made case (truth known exactly) k_1 ... k_11 pooled: the sandwich covers within the
+  // binomial spread of 95 % (≥ 88 %: 440 correlated trials, ~ 6 SE of 40 independent ones below),
+  // the common σ does not (observed 74 %, and 76 % on seeds 3000 ...; the sandwich 97 and 95 %); the sandwich must also beat it by 15 points.
+  const AustinCase c(2500.0, 12);
+  ParametrisedModel model(c.def);
+  const MeasuredPsd clean = synthetic_psd(model, c.truth, c.feed, kTimesMin);
+  const ModelInstance truth = model.instantiate(c.truth);
+  FitOptions common;
+  common.model = "austin";
+  common.profile_intervals = false;
+  FitOptions sandwich = common;
+  sandwich.robust_covariance = true;
+  int trials = 0, common_hits = 0, sandwich_hits = 0;
+  for (unsigned r = 0; r < 40; ++r) {
+    const MeasuredPsd data = with_relative_noise(clean, 0.05, 2000u + r);
+    const FitResult a = fit(data, common), b = fit(data, sandwich);
+    ASSERT_EQ(a.rate_per_min, b.rate_per_min) << "the covariance must not change the estimate";
+    for (std::size_t i = 0; i + 1 < a.rate_per_min.size(); ++i) {
+      const double k = truth.rate_per_s[i] * 60.0;
+      ++trials;
+      common_hits += a.rate_ci95_low_per_min[i] <= k && k <= a.rate_ci95_high_per_min[i];
+      sandwich_hits += b.rate_ci95_low_per_min[i] <= k && k <= b.rate_ci95_high_per_min[i];
+    }
+  }
+  const double common_coverage = static_cast<double>(common_hits) / trials;
+  const double sandwich_coverage = static_cast<double>(sandwich_hits) / trials;
+  EXPECT_GE(sandwich_coverage, 0.88) << "common σ " << common_coverage;
+  EXPECT_LE(sandwich_coverage, 0.995);
+  EXPECT_GE(sandwich_coverage - common_coverage, 0.15) << "sandwich " << sandwich_coverage << ", common σ " << common_coverage;
 }
 
 TEST(ErrorModel, IsAlwaysStatedAndEstimatedWhenNoneIsGiven) {
