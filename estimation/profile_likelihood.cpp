@@ -184,7 +184,7 @@ class Profiler {
     // out of iterations a hair from g = v (1e-6 in ln k_i): Newton steps on g alone, along ∇g over
     // the variables inside their bounds, close that gap at a cost change of order λ·1e-6, which
     // the deviance does not feel; before, such a point counted as unreachable and the side "open".
-    for (int restore = 0; restore < 4 && std::abs(e->g - v) > 1e-9 * std::max(1.0, std::abs(v)) &&
+    for (int restore = 0; restore < 4 && std::abs(e->g - v) > 1e-7 * std::max(1.0, std::abs(v)) &&
                           std::abs(e->g - v) < 1e-3 * std::max(1.0, std::abs(v));
          ++restore) {
       Vector direction = e->gradient_g;
@@ -280,13 +280,14 @@ Side walk(const Profiler& profiler, const Target& target, const std::vector<doub
     x = from;
     for (std::size_t a = 0; a < x.size(); ++a) x[a] += predictor(static_cast<Eigen::Index>(a)) * (v - from_v);
     double d = profiler.deviance_at(target, v, x);
-    // A point that claims to lie outside (or fails) is solved again from the last point inside
+    // A point that claims to lie well outside (√D above 1.5 √threshold, where the walk aims at
+    // √threshold) or fails is solved again from the last point inside
     // without the Wald predictor: along a weakly determined direction (μ and Λ of a hump above the
     // top size) the predictor's linear step runs far along the valley into the bounds, and the
     // constrained Gauss–Newton from there can stop above the profile (on 50 replicates of the
     // foreign cumulative-kinetic table, k_1's profile interval then missed the truth 3 times more
     // than its Wald interval). The lower deviance is the profile's.
-    if (!(d < threshold)) {
+    if (!(d < 2.25 * threshold)) {
       std::vector<double> again = from;
       const double d_again = profiler.deviance_at(target, v, again);
       if (d_again < d || std::isnan(d)) {

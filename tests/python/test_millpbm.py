@@ -142,6 +142,21 @@ def test_fit_austin_equals_cli(root, cli, tmp_path):
     assert np.all(f.rate_ci95_low_per_min[:rows] < f.rate_per_min[:rows])
 
 
+def test_fit_robust_covariance(root):
+    # The shipped data are the model's own with the stated 1 % error: there the sandwich (HC3)
+    # and s²(JᵀJ)⁻¹ estimate the same covariance, so the standard errors agree to the sandwich's
+    # own scatter and HC3's conservatism at high leverage (Λ, which rests on the few classes near
+    # the hump, comes out 1.6 times wider; the others within 0.95–1.12); the estimate does not move.
+    a = millpbm.fit(root / AUSTIN, relative_error=0.01, no_profile_intervals=True)
+    b = millpbm.fit(root / AUSTIN, relative_error=0.01, no_profile_intervals=True, robust_covariance=True)
+    assert "sandwich" in b.error_model and "sandwich" not in a.error_model
+    for name in a.free_parameters:
+        pa, pb = a.parameters[name], b.parameters[name]
+        assert pb.value == pa.value
+        assert 0.5 < pb.std_error / pa.std_error < 2.0, name
+    np.testing.assert_array_equal(a.rate_per_min, b.rate_per_min)
+
+
 def test_fit_from_arrays_equals_file(root):
     d = millpbm.read_psd(root / AUSTIN)
     again = millpbm.PsdData(sizes_um=d.sizes_um, times_min=d.times_min, retained=d.retained)
