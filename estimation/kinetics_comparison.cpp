@@ -297,6 +297,21 @@ std::string base_bounds_note(const KineticsCandidate& c) {
 }  // namespace
 
 std::string KineticsComparison::verdict() const {
+  std::string out = verdict_on_the_fits();
+  // Without an error model the verdict weighs every value alike; where the residuals grow with the
+  // value that is the wrong weighting, and on the foreign cumulative-kinetic replicates (first
+  // order at the top size) it rejected first order and flagged the top size as missed where the
+  // stated error model does neither (bench/RESULTS.md, "Coverage on data millpbm did not make").
+  const FitResult& r = reported_candidate().result;
+  if (r.error_model_estimated && std::isfinite(r.suggested_relative_error))
+    out += fmt::format("; but without an error model, and the residuals grow with the value: AIC, the runs tests and "
+                       "|r|/s weigh the large values too much, so rerun with --relative-error {:.2g} (or the lab's "
+                       "error model) before acting on this verdict",
+                       r.suggested_relative_error);
+  return out;
+}
+
+std::string KineticsComparison::verdict_on_the_fits() const {
   const KineticsCandidate& first = candidates.front();
   double best_other = std::numeric_limits<double>::infinity();
   const KineticsCandidate* other = nullptr;

@@ -99,6 +99,9 @@ struct KineticsComparison {
   // (power AIC lower by 35.2; rejected when lower by more than 10); no candidate describes the
   // data: the best, power, has kinetics_c on its upper bound".
   std::string verdict() const;
+  // The same without the error-model caveat verdict() adds when the fits had none and their
+  // residuals grow with the value.
+  std::string verdict_on_the_fits() const;
   // True when the preferred candidate carries kinetics flags: it is named the best, but not a description.
   bool preferred_is_flagged() const { return !best().kinetics_flags.empty(); }
 };

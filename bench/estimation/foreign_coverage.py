@@ -60,18 +60,22 @@ def one(millpbm, model, table, args, out, compare):
     if compare:
         command.append("--compare-kinetics")
     p = subprocess.run(command, capture_output=True, text=True)
-    if p.returncode != 0:
+    # 3: the optimiser did not converge; the outputs are where it stopped, and count (they are what
+    # the user gets), with the fit counted as not converged.
+    if p.returncode not in (0, 3):
         return {"error": p.stderr.strip()[-300:]}
     k = k1_row(out)
     result = {key: number(k[col]) for key, col in (("k", "k_fit_per_min"), ("wald_low", "k_fit_ci95_low_per_min"),
                                                      ("wald_high", "k_fit_ci95_high_per_min"),
                                                      ("profile_low", "k_fit_profile_low_per_min"),
                                                      ("profile_high", "k_fit_profile_high_per_min"))}
+    result["converged"] = p.returncode == 0
     if compare:
-        verdict = (out / "kinetics.csv").read_text()
-        summary = p.stdout + p.stderr
-        result["rejected"] = "first-order kinetics: REJECTED" in summary
-        result["verdict"] = verdict
+        # First order is rejected when another candidate's AIC is lower by more than 10, i.e. when
+        # first order's delta_aic (AIC − the lowest) exceeds 10 (kinetics.csv; --quiet prints no verdict).
+        with open(out / "kinetics.csv", newline="") as f:
+            table = {row["kinetics"]: row for row in csv.DictReader(line for line in f if not line.startswith("#"))}
+        result["rejected"] = number(table["first-order"]["delta_aic"]) > 10.0
     return result
 
 
@@ -98,7 +102,7 @@ def main():
             results[name].append(job.result())
     print(f"k_1 of the cumulative kinetic table (truth {K1_TRUE_PER_MIN} /min), {a.replicates} replicates, "
           f"`millpbm fit --model {a.model}`{' --compare-kinetics' if a.compare_kinetics else ''}:\n")
-    head = "| error model | fits | Wald covers | profile covers | median k_1 | median Wald half-width |"
+    head = "| error model | converged | Wald covers | profile covers | median k_1 | median Wald half-width |"
     if a.compare_kinetics:
         head += " first order rejected |"
     print(head)
@@ -112,7 +116,8 @@ def main():
         prof = sum(1 for r in ok if r["profile_low"] <= K1_TRUE_PER_MIN <= r["profile_high"])
         ks = sorted(r["k"] for r in ok)
         halves = sorted(0.5 * (r["wald_high"] - r["wald_low"]) for r in ok)
-        line = (f"| {name} | {len(ok)}/{len(rs)} | {100 * wald / len(ok):.0f} % ({wald}/{len(ok)}) | "
+        converged = sum(1 for r in ok if r["converged"])
+        line = (f"| {name} | {converged}/{len(rs)} | {100 * wald / len(ok):.0f} % ({wald}/{len(ok)}) | "
                 f"{100 * prof / len(ok):.0f} % ({prof}/{len(ok)}) | {ks[len(ks) // 2]:.4f} | {halves[len(halves) // 2]:.4f} |")
         if a.compare_kinetics:
             rejected = sum(1 for r in ok if r["rejected"])

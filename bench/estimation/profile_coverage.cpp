@@ -2,8 +2,9 @@
 // replicates of the shipped case (datasets/psd/austin_30_synthetic.toml's truth on the grid, times
 // and feed of austin_30_synthetic.csv), each with fresh 1 % relative noise (seeded: replicate r uses
 // seed 1000 + r), fitted with --relative-error 0.01. Prints, per parameter and for the k_i pooled,
-// how often the profile and the Wald 95 % intervals hold the truth, and the time of a fit with and
-// without the profiles, alternating, in the same process.
+// how often the profile and the Wald 95 % intervals hold the truth (the Wald ones also from the
+// sandwich covariance, --robust-covariance), and the time of a fit with and without the profiles,
+// alternating, in the same process.
 //   bench_profile_coverage DATASET.csv [replicates = 50]
 #include <fmt/format.h>
 
@@ -44,9 +45,11 @@ int main(int argc, char** argv) {
   with.relative_error = 0.01;
   FitOptions without = with;
   without.profile_intervals = false;
+  FitOptions sandwich = without;
+  sandwich.robust_covariance = true;
 
-  std::map<std::string, int> profile_hits, wald_hits, open_ends, count;
-  int rate_profile_hits = 0, rate_wald_hits = 0, rate_count = 0, converged = 0;
+  std::map<std::string, int> profile_hits, wald_hits, sandwich_hits, open_ends, count;
+  int rate_profile_hits = 0, rate_wald_hits = 0, rate_sandwich_hits = 0, rate_count = 0, converged = 0;
   double seconds_with = 0.0, seconds_without = 0.0;
   std::size_t evaluations = 0;
   for (int r = 0; r < replicates; ++r) {
@@ -61,6 +64,7 @@ int main(int argc, char** argv) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       (profiles_first ? seconds_with : seconds_without) += s;
     }
+    const FitResult c = fit(data, sandwich);
     if (a.converged) ++converged;
     evaluations += a.profile_evaluations;
     for (std::size_t k : a.free_index) {
@@ -72,24 +76,29 @@ int main(int argc, char** argv) {
       if (!std::isfinite(p.profile_low) || !std::isfinite(p.profile_high)) ++open_ends[p.name];
       if (lo <= t && t <= hi) ++profile_hits[p.name];
       if (p.ci95_low <= t && t <= p.ci95_high) ++wald_hits[p.name];
+      if (c.parameters[k].ci95_low <= t && t <= c.parameters[k].ci95_high) ++sandwich_hits[p.name];
     }
     for (std::size_t i = 0; i + 1 < a.rate_per_min.size(); ++i) {
       const double k_true = true_instance.rate_per_s[i] * 60.0;
       ++rate_count;
       if (a.rate_profile_low_per_min[i] <= k_true && k_true <= a.rate_profile_high_per_min[i]) ++rate_profile_hits;
       if (a.rate_ci95_low_per_min[i] <= k_true && k_true <= a.rate_ci95_high_per_min[i]) ++rate_wald_hits;
+      if (c.rate_ci95_low_per_min[i] <= k_true && k_true <= c.rate_ci95_high_per_min[i]) ++rate_sandwich_hits;
     }
     fmt::print(stderr, "\rreplicate {}/{}", r + 1, replicates);
   }
   fmt::print(stderr, "\n");
   fmt::print("{} replicates of {} (truth of austin_30_synthetic.toml, 1 % noise, seeds 1000..{}), {} converged\n",
              replicates, argv[1], 1000 + replicates - 1, converged);
-  fmt::print("| parameter | profile coverage | Wald coverage | open-ended |\n| --- | --- | --- | --- |\n");
+  fmt::print("| parameter | profile coverage | Wald coverage | Wald, sandwich (HC3) | open-ended |\n"
+             "| --- | --- | --- | --- | --- |\n");
   for (const auto& [name, n] : count)
-    fmt::print("| {} | {:.0f} % ({}/{}) | {:.0f} % ({}/{}) | {} |\n", name, 100.0 * profile_hits[name] / n,
-               profile_hits[name], n, 100.0 * wald_hits[name] / n, wald_hits[name], n, open_ends[name]);
-  fmt::print("| k_i, 29 classes pooled | {:.1f} % ({}/{}) | {:.1f} % ({}/{}) | |\n", 100.0 * rate_profile_hits / rate_count,
-             rate_profile_hits, rate_count, 100.0 * rate_wald_hits / rate_count, rate_wald_hits, rate_count);
+    fmt::print("| {} | {:.0f} % ({}/{}) | {:.0f} % ({}/{}) | {:.0f} % ({}/{}) | {} |\n", name,
+               100.0 * profile_hits[name] / n, profile_hits[name], n, 100.0 * wald_hits[name] / n, wald_hits[name], n,
+               100.0 * sandwich_hits[name] / n, sandwich_hits[name], n, open_ends[name]);
+  fmt::print("| k_i, 29 classes pooled | {:.1f} % ({}/{}) | {:.1f} % ({}/{}) | {:.1f} % ({}/{}) | |\n",
+             100.0 * rate_profile_hits / rate_count, rate_profile_hits, rate_count, 100.0 * rate_wald_hits / rate_count,
+             rate_wald_hits, rate_count, 100.0 * rate_sandwich_hits / rate_count, rate_sandwich_hits, rate_count);
   fmt::print("fit with profile intervals: {:.2f} ms, without: {:.2f} ms (ratio {:.2f}); {:.0f} profile evaluations per fit\n",
              1e3 * seconds_with / replicates, 1e3 * seconds_without / replicates, seconds_with / seconds_without,
              static_cast<double>(evaluations) / replicates);
