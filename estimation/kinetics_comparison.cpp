@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <boost/math/distributions/students_t.hpp>
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <atomic>
 #include <exception>
@@ -294,10 +297,59 @@ std::string base_bounds_note(const KineticsCandidate& c) {
                      fmt::join(c.base_on_bounds, ", "), c.base_on_bounds.size() == 1 ? "a bound" : "bounds");
 }
 
+// KineticsComparison::top_size_curvature*: weighted least squares of y = ln m_1(t)/m_1(0) on t and
+// t² through the origin (y(0) = 0 by definition), var(y_t) ∝ (sd_t/m_1(t))².
+void top_size_curvature_test(KineticsComparison& out) {
+  const FitResult& r = out.reported_candidate().result;
+  std::vector<double> t_min, y, w;
+  for (std::size_t t = 1; t < out.measured_times_s.size(); ++t) {
+    const double ratio = out.measured_top_size_log_ratio[t];
+    const double m1 = t < r.measured.size() ? r.measured[t][0] : kNaN;
+    const double sd = t < r.std_dev.size() ? r.std_dev[t][0] : kNaN;
+    if (!std::isfinite(ratio) || !(m1 > 0.0) || !(sd > 0.0)) continue;
+    t_min.push_back(units::s_to_minutes(out.measured_times_s[t]));
+    y.push_back(ratio);
+    w.push_back((m1 / sd) * (m1 / sd));
+  }
+  const std::size_t n = y.size();
+  if (n < 4) return;
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(n), 2);
+  Eigen::VectorXd Y(static_cast<Eigen::Index>(n));
+  for (std::size_t k = 0; k < n; ++k) {
+    const double root_w = std::sqrt(w[k]);
+    X(static_cast<Eigen::Index>(k), 0) = root_w * t_min[k];
+    X(static_cast<Eigen::Index>(k), 1) = root_w * t_min[k] * t_min[k];
+    Y(static_cast<Eigen::Index>(k)) = root_w * y[k];
+  }
+  const Eigen::Matrix2d XtX = X.transpose() * X;
+  const Eigen::Vector2d b = XtX.ldlt().solve(X.transpose() * Y);
+  const double dof = static_cast<double>(n - 2);
+  const double s2 = (Y - X * b).squaredNorm() / dof;
+  const double se = std::sqrt(s2 * XtX.inverse()(1, 1));
+  if (!(se > 0.0) || !std::isfinite(se)) return;
+  out.top_size_curvature = b(1);
+  out.top_size_curvature_t = b(1) / se;
+  out.top_size_curvature_dof = n - 2;
+  const boost::math::students_t student(dof);
+  out.top_size_curvature_p = 2.0 * boost::math::cdf(boost::math::complement(student, std::abs(out.top_size_curvature_t)));
+}
+
 }  // namespace
 
 std::string KineticsComparison::verdict() const {
   std::string out = verdict_on_the_fits();
+  // Where the top size on its own says otherwise than the comparison of the whole distributions.
+  if (std::isfinite(top_size_curvature_p)) {
+    const std::string test = fmt::format("curvature of ln m_1 against t: t = {:.2f} on {} degrees of freedom, p = {:.2g}",
+                                         top_size_curvature_t, top_size_curvature_dof, top_size_curvature_p);
+    if (first_order_rejected && top_size_curvature_p >= kTopSizeCurvatureP)
+      out += "; yet the top size alone decays as first order (" + test +
+             "): what the other kinetics gain lies in the finer classes, where the breakage function, not the "
+             "kinetics, may be what first order misses";
+    else if (!first_order_rejected && top_size_curvature_p < kTopSizeCurvatureP)
+      out += fmt::format("; yet the top size alone departs from first order ({}: it {})", test,
+                         top_size_curvature > 0.0 ? "slows down" : "speeds up");
+  }
   // Without an error model the verdict weighs every value alike; where the residuals grow with the
   // value that is the wrong weighting, and on the foreign cumulative-kinetic replicates (first
   // order at the top size) it rejected first order and flagged the top size as missed where the
@@ -575,6 +627,7 @@ KineticsComparison compare_kinetics(const MeasuredPsd& data, const FitOptions& o
     out.measured_times_s.push_back(data.times_s[t]);
     out.measured_top_size_log_ratio.push_back(top_log_ratio(data.mass_fraction[t][0], m1_feed));
   }
+  top_size_curvature_test(out);
   const double t0 = data.times_s.front(), t1 = data.times_s.back();
   const std::size_t points = std::max<std::size_t>(comparison.curve_points, 2);
   std::vector<double> times;

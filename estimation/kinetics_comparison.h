@@ -75,6 +75,10 @@ struct KineticsCandidate {
   double runs_z_sizes = 0.0;
 };
 
+// The top-size curvature test's level (KineticsComparison::top_size_curvature_p): below it the
+// verdict says where the top size alone disagrees with the comparison.
+inline constexpr double kTopSizeCurvatureP = 0.01;
+
 struct KineticsComparison {
   // first-order, cushioning, power, distributed-strength, two-population
   std::vector<KineticsCandidate> candidates;
@@ -90,6 +94,14 @@ struct KineticsComparison {
   double rejection_margin = 10.0;
   // ln m_1(t)/m_1(0) of the data (NaN where m_1(t) is not positive or not measured).
   std::vector<double> measured_times_s, measured_top_size_log_ratio;
+  // The top size on its own, the classic first-order test: ln m_1(t)/m_1(0) = −k t + c t², weighted
+  // by (m_1/sd)² of the reported fit's error model, σ from the residuals; t = ĉ/se(ĉ) on n − 2
+  // degrees of freedom and its two-sided p (NaN with fewer than four measured times). c > 0: the
+  // top size slows down (cushioning, a resistant fraction); c < 0: it speeds up.
+  double top_size_curvature = std::numeric_limits<double>::quiet_NaN();
+  double top_size_curvature_t = std::numeric_limits<double>::quiet_NaN();
+  double top_size_curvature_p = std::numeric_limits<double>::quiet_NaN();
+  std::size_t top_size_curvature_dof = 0;
   // The options the reported candidate was fitted with (its params.csv and report use them).
   FitOptions reported_options;
 

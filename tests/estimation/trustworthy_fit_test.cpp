@@ -545,6 +545,44 @@ TEST(ErrorModel, IsAlwaysStatedAndEstimatedWhenNoneIsGiven) {
   EXPECT_FALSE(warned(common, "the residuals grow with the value"));
 }
 
+TEST(KineticsComparison, TheTopSizeAloneIsTestedForFirstOrderAndTheVerdictSaysWhereItDisagrees) {
+  // Power kinetics c = 2 on PBM-made data: the top size slows down (ln m_1 bends towards 0), which
+  // the quadratic term of ln m_1(t) = −k t + c t² finds with c > 0; first-order data give no
+  // significant curvature (the test's level is 1 %: seeds chosen at random, not tuned).
+  FitOptions o = options_for("austin", &first_order_kinetics());
+  o.profile_intervals = false;
+  {
+    const KineticsComparison c = compare_kinetics(austin_data(&power_kinetics(), {2.0}, 7), o);
+    ASSERT_TRUE(std::isfinite(c.top_size_curvature_p));
+    EXPECT_GT(c.top_size_curvature, 0.0);
+    EXPECT_LT(c.top_size_curvature_p, kTopSizeCurvatureP);
+    EXPECT_EQ(c.top_size_curvature_dof, kTimesMin.size() - 3);  // times after t = 0, less two coefficients
+  }
+  {
+    const KineticsComparison c = compare_kinetics(austin_data(&first_order_kinetics(), {}, 7), o);
+    ASSERT_TRUE(std::isfinite(c.top_size_curvature_p));
+    EXPECT_GE(c.top_size_curvature_p, kTopSizeCurvatureP) << "t = " << c.top_size_curvature_t;
+  }
+  // A foreign replicate whose whole-distribution comparison rejects first order (two populations
+  // absorb the PBM's lack of fit to the cumulative kinetic model) while its top size is exactly
+  // first order: the verdict says so in words.
+  {
+    const MeasuredPsd data = read_psd_file(fmt::format("{}/tests/estimation/data/foreign_cumulative_kinetic_seed1010.csv",
+                                                       MILLPBM_SOURCE_DIR));
+    FitOptions f;
+    f.model = "austin";
+    f.relative_error = 0.02;
+    f.absolute_error = 1e-4;
+    f.profile_intervals = false;
+    const KineticsComparison c = compare_kinetics(data, f);
+    ASSERT_TRUE(std::isfinite(c.top_size_curvature_p));
+    EXPECT_GE(c.top_size_curvature_p, kTopSizeCurvatureP) << "t = " << c.top_size_curvature_t;
+    const std::string verdict = c.verdict();
+    EXPECT_EQ(verdict.find("yet the top size alone decays as first order") != std::string::npos, c.first_order_rejected)
+        << verdict;
+  }
+}
+
 TEST(KineticsComparison, ACandidatePinnedOnABoundIsFlaggedAndNotNamedAsADescription) {
   // Cushioning with c = 200, far beyond its upper bound 50: the fit can only pin c there.
   const MeasuredPsd data = austin_data(&cushioning_kinetics(), {200.0}, 13);
