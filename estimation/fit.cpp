@@ -1450,10 +1450,17 @@ void assemble_rates(const FitProblem& fp, const std::vector<double>& values, con
         if (size > 0.0 && std::abs(g_relative.dot(id.null_directions[q])) > 1e-6 * size)
           moved_by.push_back(id.null_direction_names[q]);
     }
-    const bool undetermined = !moved_by.empty();
-    res.rate_wald_flags.push_back(
-        undetermined ? fmt::format("Wald not determined (moves with {})", fmt::join(moved_by, " and ")) : "");
-    const double half = undetermined || !std::isfinite(var) ? kNaN : t95 * std::sqrt(std::max(var, 0.0));
+    // As for a parameter (identifiability()): where the 95 % change of ln k_i exceeds 1 (a factor e
+    // either way) the data do not determine k_i, and a Wald interval such as [0.003, 49000] /min (the
+    // fast fraction of a two-population fit with f = 0.006) would only dress that up as a number.
+    const double wald_half = t95 * std::sqrt(std::max(var, 0.0));
+    std::string flag;
+    if (!moved_by.empty())
+      flag = fmt::format("Wald not determined (moves with {})", fmt::join(moved_by, " and "));
+    else if (wald_half > 1.0)
+      flag = fmt::format("Wald not determined (a 95 % change of ln k_i of {:.3g})", wald_half);
+    res.rate_wald_flags.push_back(flag);
+    const double half = !flag.empty() || !std::isfinite(var) ? kNaN : wald_half;
     res.rate_ci95_low_per_min.push_back(k_per_min * std::exp(-half));
     res.rate_ci95_high_per_min.push_back(k_per_min * std::exp(half));
   }

@@ -21,6 +21,7 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kRateProfileSpan = 1e4;  // how far a k_i profile walks, as a factor either way
 
 using Vector = Eigen::VectorXd;
 using Matrix = Eigen::MatrixXd;
@@ -500,6 +501,12 @@ void add_profile_intervals(const MeasuredPsd& data, const FitOptions& options, F
       if (!(result.rate_per_min[i] > 0.0)) continue;
       Target target;
       target.rate_class = i;
+      // ln k_i has no bounds of its own; the walk stops a factor 10⁴ either way of the estimate and
+      // calls that side open, rather than reporting an "end" such as 7.9e76 /min (a two-population
+      // fit's fast fraction, where only the parameters' bounds stop the rate).
+      const double ln_k = std::log(result.rate_per_min[i]);
+      target.lower = ln_k - std::log(kRateProfileSpan);
+      target.upper = ln_k + std::log(kRateProfileSpan);
       if (const std::optional<Evaluation> at = probe.target_at(target, best)) {
         std::optional<std::size_t> only;
         bool unit = true;

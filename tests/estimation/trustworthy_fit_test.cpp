@@ -580,6 +580,18 @@ TEST(KineticsComparison, TheTopSizeAloneIsTestedForFirstOrderAndTheVerdictSaysWh
     const std::string verdict = c.verdict();
     EXPECT_EQ(verdict.find("yet the top size alone decays as first order") != std::string::npos, c.first_order_rejected)
         << verdict;
+    // The reported candidate's k_i: a Wald interval wider than a factor e either way is not given
+    // as a number (the two-population fast fraction's reached [0.003, 49000] /min) but flagged.
+    const FitResult& r = c.reported_candidate().result;
+    for (std::size_t i = 0; i + 1 < r.rate_per_min.size(); ++i) {
+      const double lo = r.rate_ci95_low_per_min[i], hi = r.rate_ci95_high_per_min[i];
+      if (std::isnan(lo)) {
+        EXPECT_NE(r.rate_wald_flags[i].find("Wald not determined"), std::string::npos) << "k_" << i + 1;
+      } else {
+        EXPECT_LE(std::log(hi / r.rate_per_min[i]), 1.0 + 1e-12) << "k_" << i + 1;
+        EXPECT_LE(std::log(r.rate_per_min[i] / lo), 1.0 + 1e-12) << "k_" << i + 1;
+      }
+    }
   }
 }
 
