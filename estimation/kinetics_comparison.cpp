@@ -338,29 +338,35 @@ void top_size_curvature_test(KineticsComparison& out) {
 
 std::string KineticsComparison::verdict() const {
   std::string out = verdict_on_the_fits();
+  for (const std::string& note : verdict_notes()) out += "; " + note;
+  return out;
+}
+
+std::vector<std::string> KineticsComparison::verdict_notes() const {
+  std::vector<std::string> notes;
   // Where the top size on its own says otherwise than the comparison of the whole distributions.
   if (std::isfinite(top_size_curvature_p)) {
     const std::string test = fmt::format("curvature of ln m_1 against t: t = {:.2f} on {} degrees of freedom, p = {:.2g}",
                                          top_size_curvature_t, top_size_curvature_dof, top_size_curvature_p);
     if (first_order_rejected && top_size_curvature_p >= kTopSizeCurvatureP)
-      out += "; yet the top size alone decays as first order (" + test +
-             "): what the other kinetics gain lies in the finer classes, where the breakage function, not the "
-             "kinetics, may be what first order misses";
+      notes.push_back("yet the top size alone decays as first order (" + test +
+                      "): what the other kinetics gain lies in the finer classes, where the breakage function, not "
+                      "the kinetics, may be what first order misses");
     else if (!first_order_rejected && top_size_curvature_p < kTopSizeCurvatureP)
-      out += fmt::format("; yet the top size alone departs from first order ({}: it {})", test,
-                         top_size_curvature > 0.0 ? "slows down" : "speeds up");
+      notes.push_back(fmt::format("yet the top size alone departs from first order ({}: it {})", test,
+                                  top_size_curvature > 0.0 ? "slows down" : "speeds up"));
   }
   // Without an error model the verdict weighs every value alike; where the residuals grow with the
   // value that is the wrong weighting, and on the foreign cumulative-kinetic replicates (first
-  // order at the top size) it rejected first order and flagged the top size as missed where the
-  // stated error model does neither (bench/RESULTS.md, "Coverage on data millpbm did not make").
+  // order at the top size) it rejected first order 10 times in 50 and flagged the top size as
+  // missed, the stated error model 3-5 times (bench/RESULTS.md, "Coverage on data millpbm did not make").
   const FitResult& r = reported_candidate().result;
   if (r.error_model_estimated && std::isfinite(r.suggested_relative_error))
-    out += fmt::format("; but without an error model, and the residuals grow with the value: AIC, the runs tests and "
-                       "|r|/s weigh the large values too much, so rerun with --relative-error {:.2g} (or the lab's "
-                       "error model) before acting on this verdict",
-                       r.suggested_relative_error);
-  return out;
+    notes.push_back(fmt::format("but without an error model, and the residuals grow with the value: AIC, the runs "
+                                "tests and |r|/s weigh the large values too much, so rerun with --relative-error "
+                                "{:.2g} (or the lab's error model) before acting on this verdict",
+                                r.suggested_relative_error));
+  return notes;
 }
 
 std::string KineticsComparison::verdict_on_the_fits() const {

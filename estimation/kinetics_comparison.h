@@ -111,9 +111,11 @@ struct KineticsComparison {
   // (power AIC lower by 35.2; rejected when lower by more than 10); no candidate describes the
   // data: the best, power, has kinetics_c on its upper bound".
   std::string verdict() const;
-  // The same without the error-model caveat verdict() adds when the fits had none and their
-  // residuals grow with the value.
+  // verdict() is these two joined: the verdict on the fits, and the notes that qualify it (the top
+  // size alone disagreeing with the comparison; no error model while the residuals grow with the
+  // value), each a clause without the leading "; ". The report sets the notes under the verdict.
   std::string verdict_on_the_fits() const;
+  std::vector<std::string> verdict_notes() const;
   // True when the preferred candidate carries kinetics flags: it is named the best, but not a description.
   bool preferred_is_flagged() const { return !best().kinetics_flags.empty(); }
 };

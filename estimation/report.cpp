@@ -320,14 +320,21 @@ std::string report_html(const MeasuredPsd& data, const FitOptions& options, cons
       "<!DOCTYPE html><html><head><meta charset='utf-8'><meta name='viewport' content='width=device-width'>"
       "<title>millpbm fit: {} selection, {} kinetics</title><style>{}"
       "pre{{white-space:pre-wrap;overflow-wrap:anywhere}}"
-      ".verdict{{font-size:18px;font-weight:bold}}.flag{{color:#b00;text-align:left;white-space:normal}}"
+      ".verdict{{font-size:18px;font-weight:bold}}.verdict-note{{font-size:16px;margin-top:-6px}}.flag{{color:#b00;text-align:left;white-space:normal}}"
       "{}"
       "</style></head><body>",
       html_escape(r.model), html_escape(kinetics), kReportPageCss, chart::chart_css());
   h += fmt::format("<h1>millpbm fit: {} selection, {} kinetics</h1>", html_escape(r.model), html_escape(kinetics));
   // The answer first: what was found, how well it fits, how far it can be trusted, and who made it.
   h += "<div class='answer'>";
-  if (comparison) h += "<p class='verdict'>" + html_escape(comparison->verdict()) + "</p>";
+  if (comparison) {
+    h += "<p class='verdict'>" + html_escape(comparison->verdict_on_the_fits()) + "</p>";
+    // Each note a sentence of its own under the verdict ("Yet the top size alone ...").
+    for (std::string note : comparison->verdict_notes()) {
+      note[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(note[0])));
+      h += "<p class='verdict-note'>" + html_escape(note) + ".</p>";
+    }
+  }
   h += "<table>";
   auto row = [&h](const std::string& key, const std::string& value) {
     h += "<tr><th>" + key + "</th><td>" + value + "</td></tr>";
