@@ -1417,10 +1417,11 @@ void suggest_error_model(std::size_t free_parameters, bool robust, FitResult& re
 // Fitted rates per model class with 95 % intervals, var(ln k_i) = g Σ gᵀ, g = ∂ ln k_i/∂(internal),
 // and class 1's cumulative B for the report. Σ is the pseudo-inverse covariance, which keeps the
 // weakly determined directions (their variance widens the interval, as it should) and drops the
-// null ones: k_i is left without a Wald interval (NaN, flagged) only where it moves along a null
-// direction, i.e. where the data do not determine k_i itself. A k_i made of parameters that are
-// not determined one by one (the hump's μ and Λ above the top size) is still determined when the
-// data see it, e.g. the top class's k_1 through m_1(t), and then gets its interval.
+// null ones: k_i is left without a Wald interval (NaN, flagged) where it moves along a null
+// direction or its interval spans more than a factor e, i.e. where the data do not determine k_i
+// itself. A k_i made of parameters that are not determined one by one (the hump's μ and Λ above
+// the top size) is still determined when the data see it, e.g. the top class's k_1 through m_1(t),
+// and then gets its interval.
 void assemble_rates(const FitProblem& fp, const std::vector<double>& values, const Eigen::MatrixXd& cov_int,
                     const Identifiability& id, double t95, FitResult& res) {
   const auto& free = fp.free_index();
@@ -1560,6 +1561,10 @@ bool FitOptions::Validate(std::string* error) const {
   // differences per block would integrate the model 2P times for every observation.
   if (loss != LossType::kNone && jacobian == JacobianType::kNumeric)
     return fail("--loss needs --jacobian sensitivities (a robust loss is applied per observation)");
+  // The sandwich is built from the plain residuals; a robust loss reweights them, and the two
+  // answers to one question (residuals that do not follow the error model) would mix.
+  if (loss != LossType::kNone && robust_covariance)
+    return fail("--robust-covariance and --loss are two answers to the same question: choose one");
   return true;
 }
 

@@ -272,6 +272,11 @@ TEST(FitOptions, ValidateNamesTheOptionOutOfRange) {
          o.jacobian = JacobianType::kNumeric;
        },
        "--loss needs --jacobian sensitivities"},
+      {[](FitOptions& o) {
+         o.loss = LossType::kHuber;
+         o.robust_covariance = true;
+       },
+       "--robust-covariance and --loss"},
   };
   for (const auto& [spoil, option] : cases) {
     FitOptions o;
