@@ -678,6 +678,40 @@ void write_fit(const std::filesystem::path& out_dir, const MeasuredPsd& data, co
       h5.write("/parameters/correlation", r.correlation, "1", nf, nf);
       h5.write("/parameters/singular_values", r.singular_values, "1");
       if (!r.non_identifiable.empty()) h5.write_strings("/parameters/non_identifiable", r.non_identifiable);
+      if (comparison) {
+        // kinetics.csv's table and the verdict, for a reader of fit.h5 alone (one row per candidate).
+        const std::string g = "/kinetics_comparison";
+        constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+        h5.create_group(g);
+        std::vector<std::string> kinetics, candidate_flags;
+        std::vector<double> free, cost, aic, bic, r2, delta;
+        for (const KineticsCandidate& c : comparison->candidates) {
+          kinetics.push_back(KineticsFormToString(c.kinetics));
+          candidate_flags.push_back(!c.fitted ? "not fitted" : c.flags.empty() ? "-" : c.flags);
+          free.push_back(c.fitted ? static_cast<double>(c.result.free_index.size()) : kNaN);
+          cost.push_back(c.fitted ? c.result.cost : kNaN);
+          aic.push_back(c.fitted ? c.result.aic : kNaN);
+          bic.push_back(c.fitted ? c.result.bic : kNaN);
+          r2.push_back(c.fitted ? c.result.r_squared : kNaN);
+          delta.push_back(c.fitted ? c.delta_aic : kNaN);
+        }
+        h5.write_strings(g + "/kinetics", kinetics);
+        h5.write(g + "/free_parameters", free, "1");
+        h5.write(g + "/cost", cost, "1");
+        h5.write(g + "/aic", aic, "1");
+        h5.write(g + "/bic", bic, "1");
+        h5.write(g + "/r2", r2, "1");
+        h5.write(g + "/delta_aic", delta, "1");
+        h5.write_strings(g + "/flags", candidate_flags);
+        h5.attribute(g, "verdict", comparison->verdict());
+        h5.attribute(g, "first_order_rejected", comparison->first_order_rejected ? 1.0 : 0.0);
+        h5.attribute(g, "reported", KineticsFormToString(comparison->reported_candidate().kinetics));
+        h5.attribute(g, "reported_because", comparison->reported_because);
+        h5.attribute(g, "top_size_curvature_per_min2", comparison->top_size_curvature);
+        h5.attribute(g, "top_size_curvature_t", comparison->top_size_curvature_t);
+        h5.attribute(g, "top_size_curvature_dof", static_cast<double>(comparison->top_size_curvature_dof));
+        h5.attribute(g, "top_size_curvature_p", comparison->top_size_curvature_p);
+      }
       h5.create_group("/solver");
       h5.attribute("/solver", "jacobian", r.jacobian);
       h5.attribute("/solver", "forward_solves_closed_form", static_cast<double>(r.forward_solves_closed_form));

@@ -22,6 +22,7 @@ common σ estimated) and with --relative-error 0.02, and the answer must be trus
 Usage: foreign_data_test.py MILLPBM REPO_ROOT WORK_DIR [--laser]
 """
 import csv
+import json
 import math
 import pathlib
 import re
@@ -60,6 +61,31 @@ def number(text):
 def kinetics_flags(flags):
     """The flags that speak against the kinetics: all but "on bounds: ..." (estimation/README.md)."""
     return [f for f in flags.split("; ") if f and not f.startswith("on bounds: ")]
+
+
+# fit.h5's /kinetics_comparison as plain Python values, read by whichever Python has h5py (the
+# test's own, or Debian's: python3-h5py, scripts/install-deps.sh); None, with a note, without one.
+H5_READ = r"""
+import json, sys, h5py
+with h5py.File(sys.argv[1], "r") as f:
+    g = f["kinetics_comparison"]
+    text = lambda v: v.decode() if isinstance(v, bytes) else str(v)
+    print(json.dumps({"kinetics": [text(k) for k in g["kinetics"][:]],
+                      **{c: [float(x) for x in g[c][:]] for c in ("cost", "aic", "delta_aic")},
+                      "verdict": text(g.attrs["verdict"]),
+                      "first_order_rejected": float(g.attrs["first_order_rejected"])}))
+"""
+
+
+def kinetics_comparison_h5(path):
+    for python in (sys.executable, "/usr/bin/python3"):
+        if subprocess.run([python, "-c", "import h5py"], capture_output=True).returncode == 0:
+            r = subprocess.run([python, "-c", H5_READ, str(path)], capture_output=True, text=True)
+            if r.returncode != 0:
+                fail(f"{path}: /kinetics_comparison unreadable: {r.stderr.strip()}")
+            return json.loads(r.stdout)
+    print("note: no Python with h5py; fit.h5's /kinetics_comparison is not checked")
+    return None
 
 
 def check(millpbm, data, error_model, extra, work):
@@ -140,6 +166,21 @@ def check(millpbm, data, error_model, extra, work):
     expected = {**EXPECTED, **LASER}[data.name]
     if expected not in verdict:
         fail(f"{tag}: expected '{expected}' in the verdict: {verdict}")
+
+    # fit.h5 carries kinetics.csv's table and the verdict, for a reader of the HDF5 file alone.
+    g = kinetics_comparison_h5(out / "fit.h5")
+    if g is not None:
+        if g["kinetics"] != list(candidates):
+            fail(f"{tag}: fit.h5 /kinetics_comparison/kinetics {g['kinetics']} against kinetics.csv {list(candidates)}")
+        for i, name in enumerate(g["kinetics"]):
+            for column in ("cost", "aic", "delta_aic"):
+                a, b = g[column][i], number(candidates[name][column])
+                if not (a == b or (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-12 * max(abs(a), abs(b))):
+                    fail(f"{tag}: fit.h5 {column} of {name} {a} against kinetics.csv {b}")
+        if g["verdict"] != verdict:
+            fail(f"{tag}: fit.h5 verdict '{g['verdict']}' is not the summary's '{verdict}'")
+        if bool(g["first_order_rejected"]) != ("REJECTED" in verdict):
+            fail(f"{tag}: fit.h5 first_order_rejected {g['first_order_rejected']} against the verdict")
 
     html = (out / "report.html").read_text()
     answer, parameters = html.find("class='answer'"), html.find("<h2>Parameters")
