@@ -185,9 +185,10 @@ class Profiler {
     // out of iterations a hair from g = v (1e-6 in ln k_i): Newton steps on g alone, along ∇g over
     // the variables inside their bounds, close that gap at a cost change of order λ·1e-6, which
     // the deviance does not feel; before, such a point counted as unreachable and the side "open".
-    for (int restore = 0; restore < 4 && std::abs(e->g - v) > 1e-7 * std::max(1.0, std::abs(v)) &&
-                          std::abs(e->g - v) < 1e-3 * std::max(1.0, std::abs(v));
-         ++restore) {
+    // |g − v| relative to max(1, |v|): reached below 1e-7 (the reachability test below), restored
+    // from below 1e-3.
+    auto gap = [&] { return std::abs(e->g - v) / std::max(1.0, std::abs(v)); };
+    for (int restore = 0; restore < 4 && gap() > 1e-7 && gap() < 1e-3; ++restore) {
       Vector direction = e->gradient_g;
       for (std::size_t a = 0; a < nf; ++a) {
         const bool at_lower = x[a] <= lower_[a] && direction(static_cast<Eigen::Index>(a)) * (v - e->g) < 0.0;
@@ -204,7 +205,7 @@ class Profiler {
       x = trial;
       e = next;
     }
-    if (std::abs(e->g - v) > 1e-7 * std::max(1.0, std::abs(v))) return kNaN;  // g = v not reachable
+    if (gap() > 1e-7) return kNaN;  // g = v not reachable
     return 2.0 * (e->cost - cost_min_) / s2_;
   }
 
